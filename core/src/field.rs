@@ -1,0 +1,318 @@
+//! Dense gyro fields: per-pixel motion `(u, v) = (H p)_xy / (H p)_z − p` of frame a's pixels
+//! into frame b, written into a caller buffer of interleaved `u, v` f32 with any row stride.
+//!
+//! Which homography a row uses is the field mode:
+//! - [`FieldMode::Banded`]: the authors' convention. Band `i` of `P` covers rows
+//!   `[i·(H/P), (i+1)·(H/P))` (integer division, the last band takes the remainder) and uses
+//!   patch `i`'s homography.
+//! - [`FieldMode::Slerp`]: the paper's. The row at stream fraction `φ` (its top edge, readout
+//!   order) takes the rotation SLERPed between the two patches around it, at `s = φ·P − anchor`;
+//!   rows beyond the first or last anchor extrapolate along the same geodesic. No steps between
+//!   bands.
+//! - [`FieldMode::PerRow`]: every row at its own time (the limit of infinitely many patches).
+//!
+//! Pyramid level `k` is evaluated directly at the level's pixels (`W >> k` × `H >> k`), with
+//! intrinsics `f / 2^k`, `c' = (c + ½)/2^k − ½` and row times of the level's rows: it equals the
+//! field of a camera `2^k` times smaller, in that camera's pixels. The backward field (frame b's
+//! pixels into frame a) uses the inverse rotations; the authors' approximation, the negated
+//! forward field, is [`FieldDirection::NegatedForward`].
+//!
+//! Once [`write_field`] has checked the buffer and the pair's coverage, it cannot fail; nothing
+//! here panics or allocates. Points that a homography maps to infinity (`z = 0`, a rotation of
+//! more than the half field of view) give non-finite values.
+
+use core::fmt;
+
+use nalgebra::Matrix3;
+
+use crate::camera::{CameraModel, ReadoutDirection};
+use crate::frame::Frame;
+use crate::gyro::GyroHistory;
+use crate::integrate::{Integrator, Pair, PairError};
+use crate::patches::{PatchHomographies, PatchLayout};
+use crate::rotation::{self, Rotation};
+
+/// Deepest pyramid level accepted.
+pub const MAX_LEVEL: u32 = 12;
+
+/// How rows between patch anchors get their rotation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FieldMode {
+    /// One homography per band (the authors' released code).
+    Banded,
+    /// SLERP between patch rotations for every row (the paper).
+    #[default]
+    Slerp,
+    /// Every row integrated at its own time.
+    PerRow,
+}
+
+/// Which way the field points.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FieldDirection {
+    /// Frame a's pixels into frame b.
+    #[default]
+    Forward,
+    /// Frame b's pixels into frame a, from the inverse rotations.
+    Backward,
+    /// The negated forward field (the authors' approximation of the backward field).
+    NegatedForward,
+}
+
+/// Everything that chooses how a field is computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FieldSettings {
+    /// Rates → rotations.
+    pub integrator: Integrator,
+    /// Row patches.
+    pub layout: PatchLayout,
+    /// Rows between patches.
+    pub mode: FieldMode,
+}
+
+/// Why a field could not be written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum FieldError {
+    /// The frames or the gyro history do not allow the pair.
+    Pair(PairError),
+    /// The level is above [`MAX_LEVEL`] or leaves no pixel.
+    BadLevel,
+    /// The buffer's width and height are not the level's.
+    SizeMismatch {
+        /// Expected (width, height) at the level.
+        expected: (usize, usize),
+        /// Given (width, height).
+        given: (usize, usize),
+    },
+    /// The row stride is below the row's length (elements).
+    StrideTooSmall,
+    /// A plane's channel count is not 1..=4 or differs between source and destination.
+    BadChannels,
+    /// The buffer is shorter than `(height − 1) · stride + row length` elements.
+    BufferTooSmall {
+        /// Elements needed.
+        needed: usize,
+        /// Elements given.
+        given: usize,
+    },
+}
+
+impl fmt::Display for FieldError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::Pair(e) => write!(f, "{e}"),
+            Self::BadLevel => write!(f, "pyramid level must be 0..={MAX_LEVEL} and leave at least one pixel"),
+            Self::SizeMismatch { expected, given } => {
+                write!(f, "buffer is {}x{} but the level is {}x{}", given.0, given.1, expected.0, expected.1)
+            }
+            Self::StrideTooSmall => f.write_str("row stride is shorter than a row"),
+            Self::BadChannels => f.write_str("planes need 1..=4 channels, the same in source and destination"),
+            Self::BufferTooSmall { needed, given } => {
+                write!(f, "buffer holds {given} elements but {needed} are needed")
+            }
+        }
+    }
+}
+
+impl core::error::Error for FieldError {}
+
+impl From<PairError> for FieldError {
+    fn from(e: PairError) -> Self {
+        Self::Pair(e)
+    }
+}
+
+/// (width, height) of pyramid level `level` of the camera's stream: `(W >> k, H >> k)`.
+pub fn level_size(camera: &CameraModel, level: u32) -> Result<(usize, usize), FieldError> {
+    if level > MAX_LEVEL {
+        return Err(FieldError::BadLevel);
+    }
+    let (w, h) = ((camera.width() >> level) as usize, (camera.height() >> level) as usize);
+    if w == 0 || h == 0 {
+        return Err(FieldError::BadLevel);
+    }
+    Ok((w, h))
+}
+
+/// A caller's buffer of `height` rows, each `stride` elements apart, of which the first
+/// `width · channels` are written.
+pub(crate) fn check_buffer(
+    len: usize,
+    width: usize,
+    height: usize,
+    channels: usize,
+    stride: usize,
+) -> Result<(), FieldError> {
+    let row = width.saturating_mul(channels);
+    if stride < row {
+        return Err(FieldError::StrideTooSmall);
+    }
+    let needed = (height.saturating_sub(1)).saturating_mul(stride).saturating_add(row);
+    if len < needed {
+        return Err(FieldError::BufferTooSmall { needed, given: len });
+    }
+    Ok(())
+}
+
+/// Writes the gyro field of frames `a` → `b` at pyramid `level` into `out`: row `y` starts at
+/// `out[y · stride]` and holds `u, v` (px at the level, f32) for `x = 0..width`.
+///
+/// `width`, `height` must be [`level_size`]`(camera, level)`. Nothing is written on error.
+#[allow(clippy::too_many_arguments)] // Every argument is a separate input of the one operation.
+pub fn write_field<const N: usize>(
+    history: &GyroHistory<N>,
+    camera: &CameraModel,
+    settings: &FieldSettings,
+    a: &Frame,
+    b: &Frame,
+    level: u32,
+    direction: FieldDirection,
+    out: &mut [f32],
+    width: usize,
+    height: usize,
+    stride: usize,
+) -> Result<(), FieldError> {
+    let expected = level_size(camera, level)?;
+    if expected != (width, height) {
+        return Err(FieldError::SizeMismatch { expected, given: (width, height) });
+    }
+    check_buffer(out.len(), width, height, 2, stride)?;
+    let mut rows = RowHomographies::new(history, camera, settings, a, b, level, direction)?;
+    let negate = direction == FieldDirection::NegatedForward;
+    rows.for_each(|y, h| {
+        let start = y.saturating_mul(stride);
+        if let Some(row) = out.get_mut(start..start.saturating_add(2 * width)) {
+            fill_row(row, y as f64, h);
+            if negate {
+                row.iter_mut().for_each(|v| *v = -*v);
+            }
+        }
+    });
+    Ok(())
+}
+
+/// Writes `u, v` for `x = 0..row.len()/2` on image row `y` of homography `h`.
+///
+/// The numerators are formed as `H p − p (H p)_z` per row in f64, so the f32 loop works on
+/// flow-sized numbers and keeps ~1e-7 relative precision of the flow, not of the coordinates.
+#[inline]
+pub(crate) fn fill_row(row: &mut [f32], y: f64, h: &Matrix3<f64>) {
+    // z = h20 x + c;  u·z = x (p0 − h20 x) + a;  v·z = x r + s.
+    let c = h.m32 * y + h.m33;
+    let a = h.m12 * y + h.m13;
+    let p0 = (h.m11 - c) as f32;
+    let q = h.m31 as f32;
+    let r = (h.m21 - y * h.m31) as f32;
+    let s = (h.m22 * y + h.m23 - y * c) as f32;
+    let (a, c) = (a as f32, c as f32);
+    for (i, uv) in row.as_chunks_mut::<2>().0.iter_mut().enumerate() {
+        let x = i as f32;
+        let inv_z = 1.0 / (q * x + c);
+        let u = (x * (p0 - q * x) + a) * inv_z;
+        let v = (x * r + s) * inv_z;
+        uv[0] = u;
+        uv[1] = v;
+    }
+}
+
+/// The homography of every row of one level, in readout order.
+pub(crate) struct RowHomographies<'h, const N: usize> {
+    source: Source<'h, N>,
+    k: Matrix3<f64>,
+    k_inv: Matrix3<f64>,
+    rows: usize,
+    rows_exact: f64,
+    readout: ReadoutDirection,
+    inverse: bool,
+    camera: CameraModel,
+}
+
+#[allow(clippy::large_enum_variant)] // One lives on the stack per field call; boxing needs a heap.
+enum Source<'h, const N: usize> {
+    Patches(PatchHomographies, FieldMode),
+    PerRow(Pair<'h, N>),
+}
+
+impl<'h, const N: usize> RowHomographies<'h, N> {
+    pub(crate) fn new(
+        history: &'h GyroHistory<N>,
+        camera: &CameraModel,
+        settings: &FieldSettings,
+        a: &Frame,
+        b: &Frame,
+        level: u32,
+        direction: FieldDirection,
+    ) -> Result<Self, FieldError> {
+        let (_, rows) = level_size(camera, level)?;
+        let rows_exact = f64::from(camera.height()) / crate::camera::level_scale(level);
+        let source = match settings.mode {
+            FieldMode::PerRow => {
+                let timing = camera.row_timing();
+                let last = (rows - 1) as f64 / rows_exact;
+                let (lo, hi) = (timing.readout_fraction(0.0), timing.readout_fraction(last));
+                Source::PerRow(Pair::new(history, camera, settings.integrator, a, b, lo, hi)?)
+            }
+            mode => Source::Patches(
+                PatchHomographies::compute(history, camera, settings.integrator, settings.layout, a, b)?,
+                mode,
+            ),
+        };
+        let intrinsics = camera.intrinsics().at_level(level);
+        Ok(Self {
+            source,
+            k: intrinsics.matrix(),
+            k_inv: crate::patches::inverse_intrinsics(&intrinsics),
+            rows,
+            rows_exact,
+            readout: camera.readout_direction(),
+            inverse: direction == FieldDirection::Backward,
+            camera: *camera,
+        })
+    }
+
+    /// Calls `f(y, H_y)` for every image row `y` of the level, in readout order.
+    pub(crate) fn for_each(&mut self, mut f: impl FnMut(usize, &Matrix3<f64>)) {
+        for i in 0..self.rows {
+            let y = match self.readout {
+                ReadoutDirection::TopToBottom => i,
+                ReadoutDirection::BottomToTop => self.rows - 1 - i,
+            };
+            let g = self.rotation(i);
+            let g = if self.inverse { g.inverse() } else { g };
+            let h = self.k * rotation::to_matrix(&g) * self.k_inv;
+            f(y, &h);
+        }
+    }
+
+    /// Rotation of the row `i`-th in readout order.
+    fn rotation(&mut self, i: usize) -> Rotation {
+        let phi = i as f64 / self.rows_exact;
+        match &mut self.source {
+            Source::PerRow(pair) => {
+                let u = self.camera.row_timing().readout_fraction(phi);
+                pair.rotation(u, u)
+            }
+            Source::Patches(patches, FieldMode::Banded) => {
+                let p = patches.len();
+                let band_rows = self.rows / p;
+                // Fewer rows than patches: spread the rows over the patches instead.
+                let band = i.checked_div(band_rows).unwrap_or(i * p / self.rows);
+                patches.rotations().get(band.min(p - 1)).copied().unwrap_or_default()
+            }
+            Source::Patches(patches, _) => {
+                let g = patches.rotations();
+                let p = g.len();
+                if p < 2 {
+                    return g.first().copied().unwrap_or_default();
+                }
+                let s = phi * p as f64 - patches.layout().anchor().offset();
+                let n = (crate::math::floor(s).max(0.0) as usize).min(p - 2);
+                match (g.get(n), g.get(n + 1)) {
+                    (Some(g0), Some(g1)) => rotation::slerp(g0, g1, s - n as f64),
+                    _ => Rotation::identity(),
+                }
+            }
+        }
+    }
+}

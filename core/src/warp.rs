@@ -1,0 +1,177 @@
+//! Warping an image plane by the per-row gyro homographies: frame a resampled onto frame b's
+//! pixel grid (how a frame is aligned onto the next), bilinear, into a caller buffer.
+//!
+//! Output pixel `p` of frame b (row `y`) samples frame a at `H⁻¹_y p`, with `H⁻¹_y` the
+//! backward homography of that row in the chosen field mode. Samples are taken with pixel
+//! centres at integer coordinates; a tap outside the source reads the [`Border`] value
+//! (`Constant`) or the nearest edge pixel (`Replicate`). u8 results are rounded to nearest and
+//! saturated. Planes are interleaved with 1–4 channels (gray, RGB8, RGBA, …) and a row stride
+//! in elements.
+
+use crate::camera::CameraModel;
+use crate::field::{FieldDirection, FieldError, FieldSettings, RowHomographies, check_buffer, level_size};
+use crate::frame::Frame;
+use crate::gyro::GyroHistory;
+
+/// A sample type of an image plane.
+pub trait Pixel: Copy {
+    /// As f32 for interpolation.
+    fn to_f32(self) -> f32;
+    /// From an interpolated f32 (u8: rounded, saturated to 0..=255; NaN gives 0).
+    fn from_f32(v: f32) -> Self;
+}
+
+impl Pixel for u8 {
+    #[inline]
+    fn to_f32(self) -> f32 {
+        f32::from(self)
+    }
+    #[inline]
+    fn from_f32(v: f32) -> Self {
+        // `as` saturates and maps NaN to 0.
+        (v + 0.5) as u8
+    }
+}
+
+impl Pixel for f32 {
+    #[inline]
+    fn to_f32(self) -> f32 {
+        self
+    }
+    #[inline]
+    fn from_f32(v: f32) -> Self {
+        v
+    }
+}
+
+/// What a tap outside the source reads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Border<T> {
+    /// This value, in every channel.
+    Constant(T),
+    /// The nearest edge pixel.
+    Replicate,
+}
+
+/// A read-only interleaved image plane.
+#[derive(Clone, Copy, Debug)]
+pub struct Plane<'a, T> {
+    /// Samples; row `y` starts at `y · stride`.
+    pub data: &'a [T],
+    /// Pixels per row.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Elements from one row's start to the next.
+    pub stride: usize,
+    /// Interleaved channels per pixel, 1..=4.
+    pub channels: usize,
+}
+
+/// A writable interleaved image plane, laid out as [`Plane`].
+#[derive(Debug)]
+pub struct PlaneMut<'a, T> {
+    /// Samples; row `y` starts at `y · stride`.
+    pub data: &'a mut [T],
+    /// Pixels per row.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Elements from one row's start to the next.
+    pub stride: usize,
+    /// Interleaved channels per pixel, 1..=4.
+    pub channels: usize,
+}
+
+/// Warps `src` (frame a, at pyramid `level`) onto frame b's grid in `dst`. Both planes must be
+/// [`level_size`]`(camera, level)` with the same channel count; nothing is written on error.
+#[allow(clippy::too_many_arguments)] // Every argument is a separate input of the one operation.
+pub fn warp_plane<T: Pixel, const N: usize>(
+    history: &GyroHistory<N>,
+    camera: &CameraModel,
+    settings: &FieldSettings,
+    a: &Frame,
+    b: &Frame,
+    level: u32,
+    src: &Plane<'_, T>,
+    dst: &mut PlaneMut<'_, T>,
+    border: Border<T>,
+) -> Result<(), FieldError> {
+    let expected = level_size(camera, level)?;
+    for given in [(src.width, src.height), (dst.width, dst.height)] {
+        if given != expected {
+            return Err(FieldError::SizeMismatch { expected, given });
+        }
+    }
+    let channels = src.channels;
+    if !(1..=4).contains(&channels) || dst.channels != channels {
+        return Err(FieldError::BadChannels);
+    }
+    check_buffer(src.data.len(), src.width, src.height, channels, src.stride)?;
+    check_buffer(dst.data.len(), dst.width, dst.height, channels, dst.stride)?;
+    let mut rows = RowHomographies::new(history, camera, settings, a, b, level, FieldDirection::Backward)?;
+    let (w, h) = expected;
+    rows.for_each(|y, m| {
+        let start = y.saturating_mul(dst.stride);
+        let Some(out) = dst.data.get_mut(start..start.saturating_add(w * channels)) else { return };
+        let yf = y as f64;
+        // Per-row constants of H p, in f64, then the pixel loop in f32.
+        let row = [
+            (m.m11 as f32, (m.m12 * yf + m.m13) as f32),
+            (m.m21 as f32, (m.m22 * yf + m.m23) as f32),
+            (m.m31 as f32, (m.m32 * yf + m.m33) as f32),
+        ];
+        for (x, px) in out.chunks_exact_mut(channels).enumerate() {
+            let xf = x as f32;
+            let z = row[2].0 * xf + row[2].1;
+            let sx = (row[0].0 * xf + row[0].1) / z;
+            let sy = (row[1].0 * xf + row[1].1) / z;
+            sample_bilinear(src, w, h, sx, sy, border, px);
+        }
+    });
+    Ok(())
+}
+
+/// Bilinear sample of `src` at (`sx`, `sy`) into the channels of `out`.
+#[inline]
+fn sample_bilinear<T: Pixel>(
+    src: &Plane<'_, T>,
+    w: usize,
+    h: usize,
+    sx: f32,
+    sy: f32,
+    border: Border<T>,
+    out: &mut [T],
+) {
+    if !(sx.is_finite() && sy.is_finite()) {
+        let fill = match border {
+            Border::Constant(v) => v,
+            Border::Replicate => T::from_f32(0.0),
+        };
+        out.iter_mut().for_each(|o| *o = fill);
+        return;
+    }
+    let (x0f, y0f) = (crate::math::floorf(sx), crate::math::floorf(sy));
+    let (fx, fy) = (sx - x0f, sy - y0f);
+    // Saturating casts: far-off coordinates stay far off.
+    let (x0, y0) = (x0f as i64, y0f as i64);
+    let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
+    let taps = [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)];
+    let (wi, hi) = (w as i64, h as i64);
+    for (c, o) in out.iter_mut().enumerate() {
+        let mut acc = 0.0f32;
+        for ((tx, ty), wgt) in taps.iter().zip(weights) {
+            let inside = (0..wi).contains(tx) && (0..hi).contains(ty);
+            let value = match (inside, border) {
+                (false, Border::Constant(v)) => v.to_f32(),
+                _ => {
+                    let (cx, cy) = ((*tx).clamp(0, wi - 1) as usize, (*ty).clamp(0, hi - 1) as usize);
+                    let idx = cy * src.stride + cx * src.channels + c;
+                    src.data.get(idx).map_or(0.0, |v| v.to_f32())
+                }
+            };
+            acc += wgt * value;
+        }
+        *o = T::from_f32(acc);
+    }
+}
