@@ -1,0 +1,66 @@
+//! Shared helpers of the whole-system tests: where the real recording lives and how to load it.
+//!
+//! The recording is read from `../shared/data/xiaomi-cc9-20200109` beside the workspace, or
+//! from the folder in `GYROFUSE_DATA`; it is never copied into this repository.
+
+use std::path::PathBuf;
+
+use gyrofuse_model::hal_dump::{self, HalDump};
+use gyrofuse_model::profile::CameraProfile;
+
+/// The recording's folder.
+pub fn data_dir() -> PathBuf {
+    match std::env::var_os("GYROFUSE_DATA") {
+        Some(dir) => PathBuf::from(dir),
+        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/xiaomi-cc9-20200109"),
+    }
+}
+
+/// The HAL dump, parsed.
+pub fn hal_dump() -> HalDump {
+    let path = data_dir().join("gyro_dump.txt");
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (set GYROFUSE_DATA to the recording's folder)", path.display()));
+    hal_dump::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The shipped Mi CC9 Pro profile.
+pub fn cc9_profile() -> CameraProfile {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../model/cameras/xiaomi-mi-cc9-pro.toml");
+    CameraProfile::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The authors' homographies `gyro_homo_h33_source.npy`: (101, 10, 9) for pairs 100..=200.
+pub fn authors_homographies() -> gyrofuse_model::npy::NpyF64 {
+    let path = data_dir().join("gyro_homo_h33_source.npy");
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    gyrofuse_model::npy::read_f64(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Frame `n` of the recording as RGB8 (800×600).
+pub fn frame_rgb(n: u64) -> (usize, usize, Vec<u8>) {
+    let path = data_dir().join(format!("frames/RE_frame-{n}.jpg"));
+    let file = std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut decoder = jpeg_decoder::Decoder::new(std::io::BufReader::new(file));
+    let pixels = decoder.decode().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let info = decoder.info().unwrap_or_else(|| panic!("{}: no JPEG header", path.display()));
+    assert_eq!(info.pixel_format, jpeg_decoder::PixelFormat::RGB24, "{}", path.display());
+    (usize::from(info.width), usize::from(info.height), pixels)
+}
+
+/// Max end-point distance (px) between the fields of two homographies over the integer pixel
+/// grid of a `w × h` image, every `step` px.
+pub fn field_distance(a: &[f64; 9], b: &[f64; 9], w: usize, h: usize, step: usize) -> f64 {
+    let map = |m: &[f64; 9], x: f64, y: f64| {
+        let z = m[6] * x + m[7] * y + m[8];
+        ((m[0] * x + m[1] * y + m[2]) / z, (m[3] * x + m[4] * y + m[5]) / z)
+    };
+    let mut worst = 0.0f64;
+    for y in (0..h).step_by(step) {
+        for x in (0..w).step_by(step) {
+            let (p, q) = (map(a, x as f64, y as f64), map(b, x as f64, y as f64));
+            worst = worst.max((p.0 - q.0).hypot(p.1 - q.1));
+        }
+    }
+    worst
+}
