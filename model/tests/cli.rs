@@ -1,0 +1,169 @@
+//! The `gyrofuse` binary end to end on the real recording: parity of `homographies` with the
+//! authors' array, `field` outputs, `demo`, and a clear message plus a non-zero exit for every
+//! kind of bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn data_dir() -> PathBuf {
+    std::env::var_os("GYROFUSE_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/xiaomi-cc9-20200109"))
+}
+
+fn dump() -> PathBuf {
+    data_dir().join("gyro_dump.txt")
+}
+
+fn profile() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras/xiaomi-mi-cc9-pro.toml")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gyrofuse-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn gyrofuse(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gyrofuse")).args(args).output().unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn homographies_reproduce_the_authors_array() {
+    // Outside reference: the authors' gyro_homo_h33_source.npy (float64 seconds); tolerance
+    // 1e-6 per element, see tests/tests/real_recording.rs in gyrofuse-tests.
+    let out = scratch("h").join("h.npy");
+    let run = gyrofuse(&[
+        "homographies",
+        "--log",
+        s(&dump()),
+        "--camera",
+        s(&profile()),
+        "--pairs",
+        "100..200",
+        "--patches",
+        "10",
+        "--integrator",
+        "official",
+        "--out",
+        s(&out),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let ours = gyrofuse_model::npy::read_f64(&std::fs::read(&out).unwrap()).unwrap();
+    let theirs =
+        gyrofuse_model::npy::read_f64(&std::fs::read(data_dir().join("gyro_homo_h33_source.npy")).unwrap()).unwrap();
+    assert_eq!(ours.shape, theirs.shape);
+    let worst = ours.data.iter().zip(&theirs.data).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst <= 1e-6, "max difference {worst:e}");
+    // H[2][2] = 1 for every patch.
+    assert!(ours.data.chunks_exact(9).all(|h| h[8] == 1.0));
+}
+
+#[test]
+fn field_writes_a_flo_at_the_level_size_and_a_png() {
+    let dir = scratch("field");
+    let (flo, png) = (dir.join("f.flo"), dir.join("f.png"));
+    let run = gyrofuse(&[
+        "field",
+        "--log",
+        s(&dump()),
+        "--camera",
+        s(&profile()),
+        "--pair",
+        "120",
+        "--mode",
+        "slerp",
+        "--level",
+        "1",
+        "--out",
+        s(&flo),
+        "--png",
+        s(&png),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let (w, h, data) = gyrofuse_model::flo::read(&std::fs::read(&flo).unwrap()).unwrap();
+    assert_eq!((w, h), (400, 300));
+    assert!(data.iter().all(|v| v.is_finite()));
+    assert!(data.iter().any(|v| v.abs() > 0.1), "the phone moved between frames 120 and 121");
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+}
+
+#[test]
+fn demo_writes_its_pictures_and_report() {
+    let dir = scratch("demo");
+    let run = gyrofuse(&["demo", "--out", s(&dir)]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    for f in ["report.md", "frame_a.png", "frame_b.png", "field_slerp.png", "aligned_slerp.png", "error_slerp.png"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    // Alignment by the gyro must beat no alignment on the rendered pair.
+    let psnr = |label: &str| -> f64 {
+        let line = report.lines().find(|l| l.starts_with(label)).unwrap();
+        line.rsplit('|').nth(1).unwrap().trim().parse().unwrap()
+    };
+    assert!(psnr("| gyro field, slerp") > psnr("| none") + 10.0, "{report}");
+}
+
+/// Runs a failing command and returns its stderr.
+fn fails(args: &[&str]) -> String {
+    let run = gyrofuse(args);
+    assert!(!run.status.success(), "{args:?} should fail");
+    assert_eq!(run.status.code(), Some(1), "an error, not a crash or a usage message");
+    String::from_utf8_lossy(&run.stderr).into_owned()
+}
+
+#[test]
+fn bad_inputs_are_named_and_exit_non_zero() {
+    let out = scratch("bad").join("x.npy");
+    let base = |log: &str, camera: &str, pairs: &str| {
+        vec![
+            "homographies".to_string(),
+            "--log".into(),
+            log.into(),
+            "--camera".into(),
+            camera.into(),
+            "--pairs".into(),
+            pairs.into(),
+            "--out".into(),
+            s(&out).into(),
+        ]
+    };
+    let run = |v: Vec<String>| fails(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    let missing = run(base("/nonexistent/gyro_dump.txt", s(&profile()), "1..2"));
+    assert!(missing.contains("/nonexistent/gyro_dump.txt"), "{missing}");
+    let unknown = run(base(s(&dump()), s(&profile()), "99999..99999"));
+    assert!(unknown.contains("no frame 99999"), "{unknown}");
+    let gap = run(base(s(&dump()), s(&profile()), "2119..2119"));
+    assert!(gap.contains("gyro gap"), "{gap}");
+    let reversed = run(base(s(&dump()), s(&profile()), "5..3"));
+    assert!(reversed.contains("--pairs"), "{reversed}");
+    let bad_profile = scratch("bad").join("bad.toml");
+    std::fs::write(&bad_profile, std::fs::read_to_string(profile()).unwrap().replace("\"back\"", "\"up\"")).unwrap();
+    let profile_err = run(base(s(&dump()), s(&bad_profile), "100..100"));
+    assert!(profile_err.contains("facing"), "{profile_err}");
+    let not_a_log = run(base(s(&profile()), s(&profile()), "1..1"));
+    assert!(not_a_log.contains("not a camera-HAL gyro dump"), "{not_a_log}");
+    // The first frame has no gyro sample before it: not covered.
+    let uncovered = run(base(s(&dump()), s(&profile()), "1..1"));
+    assert!(uncovered.contains("gyro samples cover"), "{uncovered}");
+    let patches = fails(&[
+        "homographies",
+        "--log",
+        s(&dump()),
+        "--camera",
+        s(&profile()),
+        "--pairs",
+        "100..100",
+        "--patches",
+        "0",
+        "--out",
+        s(&out),
+    ]);
+    assert!(patches.contains("--patches"), "{patches}");
+}

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Runs every test of gyrofuse, installing what it needs first. This is the README's test
+# command and what CI (.ci/run) calls.
+#
+#   1. formatting and lints (rustfmt, clippy with warnings as errors)
+#   2. the whole workspace's tests on the host (unit, property, real-recording, CLI, doc tests;
+#      criterion benches run once each as tests)
+#   3. gyrofuse-core built for thumbv7em-none-eabihf: proof that it is no_std without alloc
+#   4. gyrofuse-core's tests for aarch64-unknown-linux-gnu under qemu-user (phones are ARM)
+#
+# The real recording is read from ../shared/data/xiaomi-cc9-20200109 beside the checkout, or
+# from $GYROFUSE_DATA.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+as_root() {
+    if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi
+}
+
+step "installing what the tests need"
+rustup target add thumbv7em-none-eabihf aarch64-unknown-linux-gnu
+rustup component add rustfmt clippy >/dev/null 2>&1 || true
+if ! command -v aarch64-linux-gnu-gcc >/dev/null || ! command -v qemu-aarch64-static >/dev/null; then
+    as_root apt-get update -qq
+    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+        gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user-static >/dev/null
+fi
+
+step "formatting and lints"
+cargo fmt --all -- --check
+cargo clippy --workspace --all-targets --locked -- -D warnings
+
+step "workspace tests (host)"
+cargo test --workspace --all-targets --locked
+cargo test --workspace --doc --locked
+
+step "gyrofuse-core is no_std without alloc: build for thumbv7em-none-eabihf"
+cargo build -p gyrofuse-core --target thumbv7em-none-eabihf --locked
+
+step "gyrofuse-core tests on aarch64 under qemu-user"
+export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
+export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /usr/aarch64-linux-gnu"
+cargo test -p gyrofuse-core --target aarch64-unknown-linux-gnu --lib --tests --locked
+
+step "all tests passed"
