@@ -151,9 +151,11 @@ fn sample_bilinear<T: Pixel>(
         out.iter_mut().for_each(|o| *o = fill);
         return;
     }
+    // Anything beyond one pixel outside reads the border alike; clamping keeps the integer
+    // arithmetic below far from overflow.
+    let (sx, sy) = (sx.clamp(-2.0, w as f32 + 1.0), sy.clamp(-2.0, h as f32 + 1.0));
     let (x0f, y0f) = (crate::math::floorf(sx), crate::math::floorf(sy));
     let (fx, fy) = (sx - x0f, sy - y0f);
-    // Saturating casts: far-off coordinates stay far off.
     let (x0, y0) = (x0f as i64, y0f as i64);
     let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
     let taps = [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)];
@@ -173,5 +175,26 @@ fn sample_bilinear<T: Pixel>(
             acc += wgt * value;
         }
         *o = T::from_f32(acc);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn far_off_and_non_finite_sample_points_read_the_border() {
+        let data = [10u8, 20, 30, 40];
+        let src = Plane { data: &data, width: 2, height: 2, stride: 2, channels: 1 };
+        for (sx, sy) in [(1e30, 0.0), (-1e30, 1e30), (f32::MAX, f32::MIN), (f32::NAN, 0.0), (0.0, f32::INFINITY)] {
+            let mut out = [0u8];
+            sample_bilinear(&src, 2, 2, sx, sy, Border::Constant(7), &mut out);
+            assert_eq!(out, [7], "({sx}, {sy})");
+        }
+        let mut out = [0u8];
+        sample_bilinear(&src, 2, 2, 1e30, -1e30, Border::Replicate, &mut out);
+        assert_eq!(out, [20], "top-right corner");
+        sample_bilinear(&src, 2, 2, 0.5, 0.5, Border::Replicate, &mut out);
+        assert_eq!(out, [25]);
     }
 }

@@ -157,6 +157,23 @@ proptest! {
     }
 }
 
+proptest! {
+    #[test]
+    fn warp_never_panics_even_for_violent_motion(amp in 0.0f64..60.0, freq in 0.1f64..40.0, mode_i in 0usize..3, replicate in any::<bool>()) {
+        let mode = [FieldMode::Banded, FieldMode::Slerp, FieldMode::PerRow][mode_i];
+        let hist = history(amp, freq);
+        let cam = camera(W, H, ReadoutDirection::TopToBottom);
+        let (a, b) = pair();
+        let src_data: Vec<u8> = (0..64 * 48).map(|i| (i % 251) as u8).collect();
+        let mut dst_data = vec![0u8; 64 * 48];
+        let src = Plane { data: &src_data, width: 64, height: 48, stride: 64, channels: 1 };
+        let mut dst = PlaneMut { data: &mut dst_data, width: 64, height: 48, stride: 64, channels: 1 };
+        let border = if replicate { Border::Replicate } else { Border::Constant(0) };
+        let s = FieldSettings { mode, ..FieldSettings::default() };
+        prop_assert!(gyrofuse_core::warp_plane(&hist, &cam, &s, &a, &b, 0, &src, &mut dst, border).is_ok());
+    }
+}
+
 #[test]
 fn zero_rates_give_a_zero_field_in_every_mode_and_direction() {
     let mut hist = GyroHistory::<512>::new(HistoryConfig::default()).unwrap();
