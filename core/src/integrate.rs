@@ -156,6 +156,15 @@ impl<const N: usize> Track<'_, N> {
         rotation::compose(&c.q, &step)
     }
 
+    /// `G` from the track's relative orientation `F(t_a)⁻¹ F(t_b)`: the authors use it as it is,
+    /// the physical model transposes it (`C_b C_aᵀ = (E_1 ⋯ E_n)ᵀ`).
+    fn homography_rotation(&self, relative: Rotation) -> Rotation {
+        match self.integrator {
+            Integrator::Official => relative,
+            Integrator::Exact(_) => relative.inverse(),
+        }
+    }
+
     /// Rotation over the first `tau` ns of the interval of `span` ns whose end rates are `w0`, `w1`.
     #[inline]
     fn step(&self, w0: Vector3<f64>, w1: Vector3<f64>, span: f64, tau: f64) -> Rotation {
@@ -170,6 +179,26 @@ impl<const N: usize> Track<'_, N> {
         };
         rotation::from_rotation_vector(v)
     }
+}
+
+/// The rotation `G` between the camera orientations at `t_a_ns` and `t_b_ns` (gyro clock, ns):
+/// a far point seen along ray `r_a` at `t_a` is seen along `r_b ~ G r_a` at `t_b`, so
+/// `x_b ~ K G K⁻¹ x_a`. `device_to_camera` is `M` (`ω_cam = M ω_device`). The times may come in
+/// either order; the history must cover both without a gap.
+pub fn relative_rotation<const N: usize>(
+    history: &GyroHistory<N>,
+    device_to_camera: &Matrix3<f64>,
+    integrator: Integrator,
+    t_a_ns: i64,
+    t_b_ns: i64,
+) -> Result<Rotation, CoverageError> {
+    let window = history.window(t_a_ns.min(t_b_ns), t_a_ns.max(t_b_ns))?;
+    let origin_ns = history.get(window.first).map_or(0, |s| s.t_ns);
+    let track = Track { history, first: window.first, last: window.last, origin_ns, m: *device_to_camera, integrator };
+    let (mut ca, mut cb) = (track.start(), track.start());
+    let q_a = track.orientation(&mut ca, t_a_ns.saturating_sub(origin_ns) as f64);
+    let q_b = track.orientation(&mut cb, t_b_ns.saturating_sub(origin_ns) as f64);
+    Ok(track.homography_rotation(q_a.inverse() * q_b))
 }
 
 /// Relative rotations between rows of two frames.
@@ -221,15 +250,65 @@ impl<'h, const N: usize> Pair<'h, N> {
         let t_b = self.relative_time(&self.clock_b, u_b);
         let q_a = self.track.orientation(&mut self.cursor_a, t_a);
         let q_b = self.track.orientation(&mut self.cursor_b, t_b);
-        let relative = q_a.inverse() * q_b;
-        match self.track.integrator {
-            Integrator::Official => relative,
-            Integrator::Exact(_) => relative.inverse(),
-        }
+        self.track.homography_rotation(q_a.inverse() * q_b)
     }
 
     fn relative_time(&self, clock: &FrameClock, u: f64) -> f64 {
         // Integer part first so that nothing is lost to the size of boot-time stamps.
         clock.base_ns.saturating_sub(self.track.origin_ns) as f64 + clock.skew_ns * u
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gyro::HistoryConfig;
+
+    /// Constant rate about the camera z axis (M = identity) at 1 kHz for 100 ms.
+    fn spinning(rate: f64) -> GyroHistory<256> {
+        let mut h = GyroHistory::new(HistoryConfig::default()).unwrap();
+        for i in 0..=100 {
+            h.push(GyroSample::new(i * 1_000_000, [0.0, 0.0, rate])).unwrap();
+        }
+        h
+    }
+
+    #[test]
+    fn a_constant_rate_gives_the_closed_form_rotation_for_every_integrator() {
+        // Rotating the camera by +θ about z turns world rays by −θ in camera axes: G = Rz(−θ).
+        let h = spinning(0.5);
+        let m = Matrix3::identity();
+        let expected = Rotation::from_axis_angle(&Vector3::z_axis(), -0.5 * 0.0375);
+        // The authors' order differs only in how non-commuting factors are ordered: for a
+        // rotation about one fixed axis it agrees too.
+        for integrator in
+            [Integrator::Exact(RateModel::Linear), Integrator::Exact(RateModel::ZeroOrderHold), Integrator::Official]
+        {
+            let g = relative_rotation(&h, &m, integrator, 10_250_000, 47_750_000).unwrap();
+            assert!(rotation::angle(&(g.inverse() * expected)) < 1e-14, "{integrator:?}");
+        }
+    }
+
+    #[test]
+    fn swapping_the_times_inverts_the_rotation() {
+        let mut h = GyroHistory::<256>::new(HistoryConfig::default()).unwrap();
+        for i in 0..=100i64 {
+            let t = i as f64 * 1e-3;
+            h.push(GyroSample::new(i * 1_000_000, [(9.0 * t).sin(), 0.3, (5.0 * t).cos()])).unwrap();
+        }
+        let m = Matrix3::identity();
+        let f = relative_rotation(&h, &m, Integrator::default(), 3_100_000, 71_900_000).unwrap();
+        let b = relative_rotation(&h, &m, Integrator::default(), 71_900_000, 3_100_000).unwrap();
+        assert!(rotation::angle(&(f * b)) < 1e-14);
+    }
+
+    #[test]
+    fn times_outside_the_history_are_refused() {
+        let h = spinning(0.5);
+        let m = Matrix3::identity();
+        assert!(matches!(
+            relative_rotation(&h, &m, Integrator::default(), 0, 100_000_001),
+            Err(CoverageError::NotCovered { .. })
+        ));
     }
 }

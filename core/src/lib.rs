@@ -73,6 +73,6 @@ pub use gyro::{
     CoverageError, GyroHistory, GyroRejectReason, GyroRejected, GyroSample, GyroStats, HistoryConfig,
     HistoryConfigError, PushOutcome,
 };
-pub use integrate::{Integrator, PairError, RateModel};
+pub use integrate::{Integrator, PairError, RateModel, relative_rotation};
 pub use patches::{PatchAnchor, PatchHomographies, PatchLayout};
 pub use warp::{Border, Pixel, Plane, PlaneMut, warp_plane};
