@@ -23,13 +23,14 @@
 
 use core::fmt;
 
-use nalgebra::Matrix3;
+use heapless::Vec;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::camera::{CameraModel, ReadoutDirection};
 use crate::frame::Frame;
 use crate::gyro::GyroHistory;
 use crate::integrate::{Integrator, Pair, PairError};
-use crate::patches::{PatchHomographies, PatchLayout};
+use crate::patches::{MAX_PATCHES, PatchHomographies, PatchLayout};
 use crate::rotation::{self, Rotation};
 
 /// Deepest pyramid level accepted.
@@ -59,7 +60,9 @@ pub enum FieldDirection {
     NegatedForward,
 }
 
-/// Everything that chooses how a field is computed.
+/// Everything that chooses how a field is computed. The default is the most accurate set
+/// measured against continuous motion (docs/accuracy.md): `Exact(Linear)`, 14 patches at the
+/// band centres, SLERP.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FieldSettings {
     /// Rates → rotations.
@@ -116,6 +119,18 @@ impl fmt::Display for FieldError {
 }
 
 impl core::error::Error for FieldError {}
+
+impl FieldSettings {
+    /// The authors' released pipeline: their integrator, `patches` row patches at the band
+    /// starts, banded field. For parity with their data and their network's weights.
+    pub fn authors(patches: usize) -> Result<Self, crate::patches::PatchLayoutError> {
+        Ok(Self {
+            integrator: Integrator::Official,
+            layout: PatchLayout::new(patches, crate::patches::PatchAnchor::BandStart)?,
+            mode: FieldMode::Banded,
+        })
+    }
+}
 
 impl From<PairError> for FieldError {
     fn from(e: PairError) -> Self {
@@ -206,7 +221,11 @@ pub(crate) fn fill_row(row: &mut [f32], y: f64, h: &Matrix3<f64>) {
     let r = (h.m21 - y * h.m31) as f32;
     let s = (h.m22 * y + h.m23 - y * c) as f32;
     let (a, c) = (a as f32, c as f32);
-    for (i, uv) in row.as_chunks_mut::<2>().0.iter_mut().enumerate() {
+    // The column comes from an i32 counter: i32 → f32 is one packed instruction on SSE2
+    // (`cvtdq2ps`), while usize → f32 has no packed form before AVX-512, so the vectorised loop
+    // converted lane by lane and ran at less than half the speed. Both give the same f32 for
+    // every column; rows are at most 65535 px, far below the i32::MAX where the zip stops.
+    for (uv, i) in row.as_chunks_mut::<2>().0.iter_mut().zip(0..i32::MAX) {
         let x = i as f32;
         let inv_z = 1.0 / (q * x + c);
         let u = (x * (p0 - q * x) + a) * inv_z;
@@ -230,7 +249,10 @@ pub(crate) struct RowHomographies<'h, const N: usize> {
 
 #[allow(clippy::large_enum_variant)] // One lives on the stack per field call; boxing needs a heap.
 enum Source<'h, const N: usize> {
-    Patches(PatchHomographies, FieldMode),
+    Banded(PatchHomographies),
+    /// The patches and, per neighbouring pair, `log(G_n⁻¹ G_{n+1})`, so that a row costs one
+    /// exponential instead of a full SLERP.
+    Slerp(PatchHomographies, Vec<Vector3<f64>, MAX_PATCHES>),
     PerRow(Pair<'h, N>),
 }
 
@@ -246,6 +268,7 @@ impl<'h, const N: usize> RowHomographies<'h, N> {
     ) -> Result<Self, FieldError> {
         let (_, rows) = level_size(camera, level)?;
         let rows_exact = f64::from(camera.height()) / crate::camera::level_scale(level);
+        let patches = || PatchHomographies::compute(history, camera, settings.integrator, settings.layout, a, b);
         let source = match settings.mode {
             FieldMode::PerRow => {
                 let timing = camera.row_timing();
@@ -253,10 +276,19 @@ impl<'h, const N: usize> RowHomographies<'h, N> {
                 let (lo, hi) = (timing.readout_fraction(0.0), timing.readout_fraction(last));
                 Source::PerRow(Pair::new(history, camera, settings.integrator, a, b, lo, hi)?)
             }
-            mode => Source::Patches(
-                PatchHomographies::compute(history, camera, settings.integrator, settings.layout, a, b)?,
-                mode,
-            ),
+            FieldMode::Banded => Source::Banded(patches()?),
+            FieldMode::Slerp => {
+                let patches = patches()?;
+                let steps = patches
+                    .rotations()
+                    .windows(2)
+                    .filter_map(|g| match g {
+                        [g0, g1] => Some(rotation::to_rotation_vector(&(g0.inverse() * g1))),
+                        _ => None,
+                    })
+                    .collect();
+                Source::Slerp(patches, steps)
+            }
         };
         let intrinsics = camera.intrinsics().at_level(level);
         Ok(Self {
@@ -273,44 +305,54 @@ impl<'h, const N: usize> RowHomographies<'h, N> {
 
     /// Calls `f(y, H_y)` for every image row `y` of the level, in readout order.
     pub(crate) fn for_each(&mut self, mut f: impl FnMut(usize, &Matrix3<f64>)) {
+        // A banded field changes its homography only between bands: build it once per band.
+        let mut band_h: Option<(usize, Matrix3<f64>)> = None;
         for i in 0..self.rows {
             let y = match self.readout {
                 ReadoutDirection::TopToBottom => i,
                 ReadoutDirection::BottomToTop => self.rows - 1 - i,
             };
-            let g = self.rotation(i);
-            let g = if self.inverse { g.inverse() } else { g };
-            let h = self.k * rotation::to_matrix(&g) * self.k_inv;
+            let (g, band) = self.rotation(i);
+            let h = match (band, band_h) {
+                (Some(b), Some((held, h))) if b == held => h,
+                _ => {
+                    let g = if self.inverse { g.inverse() } else { g };
+                    let h = self.k * rotation::to_matrix(&g) * self.k_inv;
+                    band_h = band.map(|b| (b, h));
+                    h
+                }
+            };
             f(y, &h);
         }
     }
 
-    /// Rotation of the row `i`-th in readout order.
-    fn rotation(&mut self, i: usize) -> Rotation {
+    /// Rotation of the row `i`-th in readout order, and its band when the mode has bands.
+    fn rotation(&mut self, i: usize) -> (Rotation, Option<usize>) {
         let phi = i as f64 / self.rows_exact;
         match &mut self.source {
             Source::PerRow(pair) => {
                 let u = self.camera.row_timing().readout_fraction(phi);
-                pair.rotation(u, u)
+                (pair.rotation(u, u), None)
             }
-            Source::Patches(patches, FieldMode::Banded) => {
+            Source::Banded(patches) => {
                 let p = patches.len();
                 let band_rows = self.rows / p;
                 // Fewer rows than patches: spread the rows over the patches instead.
-                let band = i.checked_div(band_rows).unwrap_or(i * p / self.rows);
-                patches.rotations().get(band.min(p - 1)).copied().unwrap_or_default()
+                let band = i.checked_div(band_rows).unwrap_or(i * p / self.rows).min(p - 1);
+                (patches.rotations().get(band).copied().unwrap_or_default(), Some(band))
             }
-            Source::Patches(patches, _) => {
+            Source::Slerp(patches, steps) => {
                 let g = patches.rotations();
-                let p = g.len();
-                if p < 2 {
-                    return g.first().copied().unwrap_or_default();
+                let Some(first) = g.first() else { return (Rotation::identity(), None) };
+                if steps.is_empty() {
+                    return (*first, None);
                 }
-                let s = phi * p as f64 - patches.layout().anchor().offset();
-                let n = (crate::math::floor(s).max(0.0) as usize).min(p - 2);
-                match (g.get(n), g.get(n + 1)) {
-                    (Some(g0), Some(g1)) => rotation::slerp(g0, g1, s - n as f64),
-                    _ => Rotation::identity(),
+                let s = phi * g.len() as f64 - patches.layout().anchor().offset();
+                let n = (crate::math::floor(s).max(0.0) as usize).min(steps.len() - 1);
+                match (g.get(n), steps.get(n)) {
+                    // slerp(G_n, G_{n+1}, t) = G_n exp(t log(G_n⁻¹ G_{n+1})).
+                    (Some(g0), Some(step)) => (g0 * rotation::from_rotation_vector(step * (s - n as f64)), None),
+                    _ => (*first, None),
                 }
             }
         }

@@ -173,8 +173,15 @@ impl<const N: usize> Track<'_, N> {
             Integrator::Official => -w0 * h,
             Integrator::Exact(RateModel::ZeroOrderHold) => w0 * h,
             Integrator::Exact(RateModel::Linear) => {
-                let w_end = if span > 0.0 { w0 + (w1 - w0) * (tau / span) } else { w0 };
-                (w0 + w_end) * (0.5 * h) + w0.cross(&w_end) * (h * h / 12.0)
+                // Full steps (the common case) skip the division.
+                let w_end = if tau >= span {
+                    w1
+                } else if span > 0.0 {
+                    w0 + (w1 - w0) * (tau / span)
+                } else {
+                    w0
+                };
+                (w0 + w_end) * (0.5 * h) + w0.cross(&w_end) * (h * h * (1.0 / 12.0))
             }
         };
         rotation::from_rotation_vector(v)
@@ -251,6 +258,21 @@ impl<'h, const N: usize> Pair<'h, N> {
         let q_a = self.track.orientation(&mut self.cursor_a, t_a);
         let q_b = self.track.orientation(&mut self.cursor_b, t_b);
         self.track.homography_rotation(q_a.inverse() * q_b)
+    }
+
+    /// `G` for every fraction `u` in `us` (same fraction in both frames), into `out`: frame a's
+    /// orientations first, then frame b's, so one cursor walks the window once.
+    pub fn rotations_same_fraction(&mut self, us: &[f64], out: &mut [Rotation]) {
+        let mut cursor = self.track.start();
+        for (o, &u) in out.iter_mut().zip(us) {
+            let t_a = self.relative_time(&self.clock_a, u);
+            *o = self.track.orientation(&mut cursor, t_a);
+        }
+        for (o, &u) in out.iter_mut().zip(us) {
+            let t_b = self.relative_time(&self.clock_b, u);
+            let q_b = self.track.orientation(&mut cursor, t_b);
+            *o = self.track.homography_rotation(o.inverse() * q_b);
+        }
     }
 
     fn relative_time(&self, clock: &FrameClock, u: f64) -> f64 {

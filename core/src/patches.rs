@@ -26,9 +26,10 @@ pub const DEFAULT_PATCHES: usize = 14;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PatchAnchor {
     /// The band's first row (the authors' patch times).
-    #[default]
     BandStart,
-    /// The band's middle row.
+    /// The band's middle row (the default: half the error of `BandStart` against per-row
+    /// fields, docs/accuracy.md).
+    #[default]
     BandCenter,
 }
 
@@ -91,9 +92,9 @@ impl PatchLayout {
 }
 
 impl Default for PatchLayout {
-    /// 14 patches at the band starts.
+    /// 14 patches (the paper) at the band centres.
     fn default() -> Self {
-        Self { count: DEFAULT_PATCHES, anchor: PatchAnchor::BandStart }
+        Self { count: DEFAULT_PATCHES, anchor: PatchAnchor::BandCenter }
     }
 }
 
@@ -120,12 +121,13 @@ impl PatchHomographies {
         let u_lo = rows.readout_fraction(layout.fraction(0));
         let u_hi = rows.readout_fraction(layout.fraction(count - 1));
         let mut pair = Pair::new(history, camera, integrator, a, b, u_lo, u_hi)?;
-        let mut rotations = Vec::new();
+        // `count` <= MAX_PATCHES, so every push fits.
+        let (mut fractions, mut rotations) = (Vec::<f64, MAX_PATCHES>::new(), Vec::new());
         for n in 0..count {
-            let u = rows.readout_fraction(layout.fraction(n));
-            // `count` <= MAX_PATCHES, so the push always fits.
-            let _ = rotations.push(pair.rotation(u, u));
+            let _ = fractions.push(rows.readout_fraction(layout.fraction(n)));
+            let _ = rotations.push(Rotation::identity());
         }
+        pair.rotations_same_fraction(&fractions, &mut rotations);
         Ok(Self { layout, intrinsics: *camera.intrinsics(), rotations })
     }
 

@@ -10,19 +10,26 @@ use crate::math;
 /// A rotation as a unit quaternion, f64.
 pub type Rotation = UnitQuaternion<f64>;
 
-/// Below this angle (rad) the exponential and logarithm use their Taylor series; the first
-/// omitted term is below 1e-28 there.
+/// Below this angle (rad) the logarithm uses its Taylor series; the first omitted term is below
+/// 1e-28 there.
 const SMALL_ANGLE: f64 = 1e-4;
 
 /// Unit quaternion of the rotation vector `v` (axis × angle, rad): `exp(v/2)`.
 ///
-/// Exact for θ → 0 (identity at `v = 0`, never NaN for finite `v`).
+/// Exact for θ → 0 (identity at `v = 0`, never NaN for finite `v`). Below θ = 0.1 rad, which
+/// holds for nearly every gyro interval, the series avoids `sqrt`, `sin` and `cos`.
 #[inline]
 pub fn from_rotation_vector(v: Vector3<f64>) -> Rotation {
     let theta2 = v.norm_squared();
-    let (w, k) = if theta2 < SMALL_ANGLE * SMALL_ANGLE {
-        // cos(θ/2) and sin(θ/2)/θ by their Taylor series.
-        (1.0 - theta2 / 8.0 + theta2 * theta2 / 384.0, 0.5 - theta2 / 48.0 + theta2 * theta2 / 3840.0)
+    let (w, k) = if theta2 < 0.01 {
+        // cos(θ/2) and sin(θ/2)/θ by their Taylor series to θ⁸ (first omitted term < 3e-20).
+        let x = theta2 * 0.25;
+        // Horner form with constant coefficients: multiplications only (a division by a
+        // constant is not turned into a multiplication without fast-math, and eight of them
+        // in a chain dominated the cost of an integration step).
+        let c = 1.0 + x * (-1.0 / 2.0 + x * (1.0 / 24.0 + x * (-1.0 / 720.0 + x * (1.0 / 40320.0))));
+        let sk = 0.5 * (1.0 + x * (-1.0 / 6.0 + x * (1.0 / 120.0 + x * (-1.0 / 5040.0 + x * (1.0 / 362880.0)))));
+        (c, sk)
     } else {
         let theta = math::sqrt(theta2);
         let half = 0.5 * theta;
@@ -71,12 +78,13 @@ pub fn to_matrix(q: &Rotation) -> Matrix3<f64> {
     q.to_rotation_matrix().into_inner()
 }
 
-/// Multiplies and renormalises, so that long products stay unit length.
+/// Multiplies and renormalises, so that long products stay unit length. The product of two
+/// unit quaternions is off unit length by rounding only (|q|² = 1 + δ, δ ~ 1e-16), so the
+/// first-order step `q · (3 − |q|²)/2` restores it to O(δ²) without a square root.
 #[inline]
 pub(crate) fn compose(a: &Rotation, b: &Rotation) -> Rotation {
-    let mut q = a * b;
-    q.renormalize_fast();
-    q
+    let q = (a * b).into_inner();
+    UnitQuaternion::new_unchecked(q * (1.5 - 0.5 * q.norm_squared()))
 }
 
 #[cfg(test)]
@@ -114,6 +122,16 @@ mod tests {
             let back = to_rotation_vector(&from_rotation_vector(v));
             assert!((back - v).norm() < 1e-14 * (1.0 + v.norm()), "{v:?} -> {back:?}");
         }
+    }
+
+    #[test]
+    fn long_products_stay_unit_length() {
+        let step = from_rotation_vector(Vector3::new(1e-3, -2e-3, 7e-4));
+        let mut q = Rotation::identity();
+        for _ in 0..1_000_000 {
+            q = compose(&q, &step);
+        }
+        assert!((q.norm() - 1.0).abs() < 1e-14, "{}", q.norm() - 1.0);
     }
 
     #[test]

@@ -46,8 +46,9 @@ pub struct LogArgs {
     /// Number of rolling-shutter row patches (1..=64).
     #[arg(long, default_value_t = 14)]
     pub patches: usize,
-    /// Where a patch's rotation is taken: its band's first row (the authors') or its middle.
-    #[arg(long, value_enum, default_value_t = AnchorArg::Start)]
+    /// Where a patch's rotation is taken: its band's first row (the authors'), its middle, or
+    /// auto: the first row with `--integrator official` (the authors' pipeline), else the middle.
+    #[arg(long, value_enum, default_value_t = AnchorArg::Auto)]
     pub anchor: AnchorArg,
     /// Rates → rotations: the authors' code, or the physical model (linear or zero-order-hold rates).
     #[arg(long, value_enum, default_value_t = IntegratorArg::Exact)]
@@ -111,6 +112,8 @@ pub enum IntegratorArg {
 /// `--anchor`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum AnchorArg {
+    /// `start` with the official integrator, `center` with the others.
+    Auto,
     /// The band's first row.
     Start,
     /// The band's middle row.
@@ -188,9 +191,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
 
 impl LogArgs {
     fn settings(&self, mode: FieldMode) -> Result<FieldSettings, CliError> {
-        let anchor = match self.anchor {
-            AnchorArg::Start => PatchAnchor::BandStart,
-            AnchorArg::Center => PatchAnchor::BandCenter,
+        let anchor = match (self.anchor, self.integrator) {
+            (AnchorArg::Start, _) | (AnchorArg::Auto, IntegratorArg::Official) => PatchAnchor::BandStart,
+            (AnchorArg::Center | AnchorArg::Auto, _) => PatchAnchor::BandCenter,
         };
         let layout = PatchLayout::new(self.patches, anchor).map_err(|e| CliError::Arg(format!("--patches: {e}")))?;
         let integrator = match self.integrator {

@@ -149,8 +149,10 @@ fn bad_inputs_are_named_and_exit_non_zero() {
     assert!(profile_err.contains("facing"), "{profile_err}");
     let not_a_log = run(base(s(&profile()), s(&profile()), "1..1"));
     assert!(not_a_log.contains("not a camera-HAL gyro dump"), "{not_a_log}");
-    // The first frame has no gyro sample before it: not covered.
-    let uncovered = run(base(s(&dump()), s(&profile()), "1..1"));
+    // The first frame's first row comes 0.5 ms before the first gyro sample: not covered.
+    let mut first_rows = base(s(&dump()), s(&profile()), "1..1");
+    first_rows.extend(["--anchor".to_string(), "start".to_string()]);
+    let uncovered = run(first_rows);
     assert!(uncovered.contains("gyro samples cover"), "{uncovered}");
     let patches = fails(&[
         "homographies",
