@@ -19,6 +19,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::cli::{CliError, write_file};
 use crate::flow_png;
+use crate::photometric::{error_map_rgb8, psnr_rgb8};
 use crate::profile::CameraProfile;
 
 const PROFILE: &str = include_str!("../cameras/xiaomi-mi-cc9-pro.toml");
@@ -135,33 +136,6 @@ fn render(camera: &CameraModel, traj: &Trajectory, frame: &Frame) -> Vec<u8> {
     rgb
 }
 
-/// PSNR (dB) of two RGB8 images over the pixels at least `margin` px from the border.
-fn psnr(a: &[u8], b: &[u8], w: usize, h: usize, margin: usize) -> f64 {
-    let (mut se, mut n) = (0.0f64, 0usize);
-    for y in margin..h - margin {
-        for x in margin..w - margin {
-            for c in 0..3 {
-                let i = (y * w + x) * 3 + c;
-                let d = f64::from(a[i]) - f64::from(b[i]);
-                se += d * d;
-                n += 1;
-            }
-        }
-    }
-    10.0 * (255.0f64 * 255.0 / (se / n as f64).max(1e-12)).log10()
-}
-
-/// Gray heat map of |a − b| (mean over channels, ×4).
-fn error_map(a: &[u8], b: &[u8]) -> Vec<u8> {
-    a.chunks_exact(3)
-        .zip(b.chunks_exact(3))
-        .map(|(p, q)| {
-            let d: i32 = p.iter().zip(q).map(|(x, y)| (i32::from(*x) - i32::from(*y)).abs()).sum();
-            (d * 4 / 3).min(255) as u8
-        })
-        .collect()
-}
-
 /// Runs the demo and writes its folder.
 pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     let profile = CameraProfile::parse(PROFILE).map_err(|e| CliError::Profile("embedded profile".into(), e))?;
@@ -197,7 +171,7 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     };
     png("frame_a.png", 3, &img_a)?;
     png("frame_b.png", 3, &img_b)?;
-    png("error_unaligned.png", 1, &error_map(&img_a, &img_b))?;
+    png("error_unaligned.png", 1, &error_map_rgb8(&img_a, &img_b))?;
 
     let margin = 40;
     let mut report = String::new();
@@ -213,7 +187,7 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         args.seed
     );
     let _ = writeln!(report, "| alignment | longest motion (px) | PSNR vs frame b (dB) |\n|---|---|---|");
-    let _ = writeln!(report, "| none | – | {:.2} |", psnr(&img_a, &img_b, w, h, margin));
+    let _ = writeln!(report, "| none | – | {:.2} |", psnr_rgb8(&img_a, &img_b, w, h, margin));
     let mut flow = vec![0.0f32; 2 * w * h];
     for (name, mode) in [("banded", FieldMode::Banded), ("slerp", FieldMode::Slerp), ("per-row", FieldMode::PerRow)] {
         let settings = FieldSettings { mode, ..FieldSettings::default() };
@@ -240,8 +214,12 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         gyrofuse_core::warp_plane(&history, &camera, &settings, &fa, &fb, 0, &src, &mut dst, Border::Constant(0u8))
             .map_err(CliError::Field)?;
         png(&format!("aligned_{name}.png"), 3, &aligned)?;
-        png(&format!("error_{name}.png"), 1, &error_map(&aligned, &img_b))?;
-        let _ = writeln!(report, "| gyro field, {name} | {longest:.2} | {:.2} |", psnr(&aligned, &img_b, w, h, margin));
+        png(&format!("error_{name}.png"), 1, &error_map_rgb8(&aligned, &img_b))?;
+        let _ = writeln!(
+            report,
+            "| gyro field, {name} | {longest:.2} | {:.2} |",
+            psnr_rgb8(&aligned, &img_b, w, h, margin)
+        );
     }
     let _ = writeln!(
         report,

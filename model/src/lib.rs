@@ -8,5 +8,6 @@ pub mod flo;
 pub mod flow_png;
 pub mod hal_dump;
 pub mod npy;
+pub mod photometric;
 pub mod profile;
 pub mod replay;

@@ -9,6 +9,7 @@ use gyrofuse_core::{
     Border, FieldDirection, FieldMode, FieldSettings, HistoryConfig, Integrator, PatchAnchor, PatchLayout, Plane,
     PlaneMut, RateModel, write_field,
 };
+use gyrofuse_model::photometric::psnr_rgb8;
 use gyrofuse_model::replay::Replay;
 use gyrofuse_tests::{authors_homographies, cc9_profile, field_distance, frame_rgb, hal_dump};
 
@@ -110,19 +111,7 @@ fn main() {
     // 4. Alignment of the real frames.
     println!("\n## Aligning real frame N onto N+1 (frames 99..=150, PSNR in dB over pixels 40 px from the border)\n");
     println!("| alignment | mean PSNR | pairs better than unaligned |\n|---|---|---|");
-    let psnr = |a: &[u8], b: &[u8]| {
-        let (mut se, mut n) = (0.0f64, 0usize);
-        for y in 40..h - 40 {
-            for x in 40..w - 40 {
-                for c in 0..3 {
-                    let d = f64::from(a[(y * w + x) * 3 + c]) - f64::from(b[(y * w + x) * 3 + c]);
-                    se += d * d;
-                    n += 1;
-                }
-            }
-        }
-        10.0 * (255.0f64 * 255.0 / (se / n as f64)).log10()
-    };
+    let psnr = |a: &[u8], b: &[u8]| psnr_rgb8(a, b, w, h, 40);
     let frames: Vec<Vec<u8>> = (99..=150).map(|n| frame_rgb(n).2).collect();
     let unaligned: Vec<f64> = frames.windows(2).map(|f| psnr(&f[0], &f[1])).collect();
     println!("| none | {:.2} | – |", unaligned.iter().sum::<f64>() / unaligned.len() as f64);

@@ -5,6 +5,7 @@ use gyrofuse_core::{
     Border, CoverageError, FieldMode, FieldSettings, HistoryConfig, Integrator, PairError, PatchAnchor, PatchLayout,
     Plane, PlaneMut, RateModel,
 };
+use gyrofuse_model::photometric::psnr_rgb8;
 use gyrofuse_model::replay::{Replay, ReplayError};
 use gyrofuse_tests::{authors_homographies, cc9_profile, field_distance, frame_rgb, hal_dump};
 
@@ -127,22 +128,6 @@ fn a_pair_spanning_the_real_gyro_gap_is_refused() {
     assert!(fresh.homographies(a - 5, &settings(Integrator::default(), 14)).is_ok());
 }
 
-/// PSNR of two RGB8 images over the pixels at least `margin` from the border.
-fn psnr(a: &[u8], b: &[u8], w: usize, h: usize, margin: usize) -> f64 {
-    let mut se = 0.0f64;
-    let mut n = 0usize;
-    for y in margin..h - margin {
-        for x in margin..w - margin {
-            for c in 0..3 {
-                let d = f64::from(a[(y * w + x) * 3 + c]) - f64::from(b[(y * w + x) * 3 + c]);
-                se += d * d;
-                n += 1;
-            }
-        }
-    }
-    10.0 * (255.0 * 255.0 / (se / n as f64)).log10()
-}
-
 #[test]
 fn the_gyro_field_aligns_the_real_frames() {
     // The sign conventions (device→camera map, transpose, direction) checked against the
@@ -168,8 +153,11 @@ fn the_gyro_field_aligns_the_real_frames() {
         let mut dst = PlaneMut { data: &mut wrong, width: w, height: h, stride: 3 * w, channels: 3 };
         gyrofuse_core::warp_plane(replay.history(), &camera, &settings, &fb, &fa, 0, &src, &mut dst, Border::Replicate)
             .unwrap();
-        let (before, after, inverted) =
-            (psnr(&img_a, &img_b, w, h, 40), psnr(&aligned, &img_b, w, h, 40), psnr(&wrong, &img_b, w, h, 40));
+        let (before, after, inverted) = (
+            psnr_rgb8(&img_a, &img_b, w, h, 40),
+            psnr_rgb8(&aligned, &img_b, w, h, 40),
+            psnr_rgb8(&wrong, &img_b, w, h, 40),
+        );
         eprintln!("pair {a}: unaligned {before:.2} dB, gyro {after:.2} dB, inverted {inverted:.2} dB");
         if after > before && inverted < before {
             improved += 1;
