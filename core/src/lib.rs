@@ -57,6 +57,7 @@ pub mod field;
 pub mod frame;
 pub mod gyro;
 pub mod integrate;
+pub mod log;
 mod math;
 pub mod patches;
 pub mod rotation;
