@@ -9,10 +9,11 @@ use gyrofuse_core::{
     FieldDirection, FieldMode, FieldSettings, HistoryConfig, Integrator, PatchAnchor, PatchLayout, RateModel,
 };
 
-use crate::hal_dump::{self, HalDump};
+use crate::logs::{self, LoadedLog};
 use crate::profile::CameraProfile;
 use crate::replay::Replay;
 use crate::{flo, flow_png, npy};
+use gyrofuse_core::log::{Format, FrameRecord};
 
 /// gyrofuse: gyroscope-guided homography and optical flow (GyroFlow+) for phone cameras.
 #[derive(Debug, Parser)]
@@ -30,19 +31,54 @@ pub enum Command {
     Homographies(HomographiesArgs),
     /// The dense gyro field of one frame pair as a Middlebury .flo (and a colour-wheel PNG).
     Field(FieldArgs),
+    /// Any supported log (plus a camera profile) as a gyrofuse recording.
+    Convert(ConvertArgs),
     /// The whole gyro-field pipeline on an embedded synthetic scene: fields, alignment, report.
     Demo(crate::demo::DemoArgs),
+}
+
+/// Where a log comes from and how to read it.
+#[derive(Debug, clap::Args)]
+pub struct InputArgs {
+    /// The recorded log: HAL dump, gyro.txt (+ framestamp.txt), .gcsv, OpenCamera *_gyro.csv
+    /// (+ *_timestamps.csv), binary sensor events or a gyrofuse recording.
+    #[arg(long)]
+    pub log: PathBuf,
+    /// The log's format, when detection from its first bytes is not wanted: hal-dump, gyro-txt,
+    /// framestamp-txt, gcsv, opencamera-gyro, opencamera-timestamps, sensor-events,
+    /// gyrofuse-recording.
+    #[arg(long, value_parser = parse_format)]
+    pub format: Option<Format>,
+    /// Camera profile (TOML), e.g. model/cameras/xiaomi-mi-cc9-pro.toml; needed unless the log
+    /// carries the camera's characteristics (a gyrofuse recording does).
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+}
+
+fn parse_format(s: &str) -> Result<Format, String> {
+    Format::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
+        format!("unknown format {s:?}; one of {}", names.join(", "))
+    })
+}
+
+/// `gyrofuse convert`.
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    /// Log and camera options.
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Output gyrofuse recording.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// Options shared by every command that integrates a recorded log.
 #[derive(Debug, clap::Args)]
 pub struct LogArgs {
-    /// The recorded log (the camera-HAL gyro dump `gyro_dump.txt`).
-    #[arg(long)]
-    pub log: PathBuf,
-    /// Camera profile (TOML), e.g. model/cameras/xiaomi-mi-cc9-pro.toml.
-    #[arg(long)]
-    pub camera: PathBuf,
+    /// Log and camera options.
+    #[command(flatten)]
+    pub input: InputArgs,
     /// Number of rolling-shutter row patches (1..=64).
     #[arg(long, default_value_t = 14)]
     pub patches: usize,
@@ -185,6 +221,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Homographies(args) => homographies(&args),
         Command::Field(args) => field(&args),
+        Command::Convert(args) => convert(&args),
         Command::Demo(args) => crate::demo::run(&args),
     }
 }
@@ -212,22 +249,50 @@ impl LogArgs {
         Ok(HistoryConfig { max_gap_ns: ns as i64, ..HistoryConfig::default() })
     }
 
-    fn load(&self) -> Result<(HalDump, CameraProfile), CliError> {
-        let profile = CameraProfile::load(&self.camera).map_err(|e| CliError::Profile(self.camera.clone(), e))?;
-        Ok((load_log(&self.log)?, profile))
+    fn load(&self) -> Result<(Loaded, CameraProfile), CliError> {
+        self.input.load()
     }
 }
 
-/// Reads and parses a log file.
-pub fn load_log(path: &Path) -> Result<HalDump, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::Io(path.to_path_buf(), e))?;
-    if !hal_dump::looks_like_hal_dump(&text) {
-        return Err(CliError::Log(
-            path.to_path_buf(),
-            "not a camera-HAL gyro dump (lines starting `SOF` or `frameid:`)".into(),
-        ));
+/// A log loaded with its frames in order.
+pub struct Loaded {
+    /// Everything read.
+    pub log: LoadedLog,
+    /// One record per frame number, in order.
+    pub frames: Vec<FrameRecord>,
+}
+
+impl InputArgs {
+    /// Loads the log and the camera: the profile given, else the log's own characteristics.
+    pub fn load(&self) -> Result<(Loaded, CameraProfile), CliError> {
+        let log = logs::load(&self.log, self.format).map_err(|e| CliError::Log(self.log.clone(), e.to_string()))?;
+        report_rejections(&log);
+        let frames = log.frames().map_err(|e| CliError::Log(self.log.clone(), e.to_string()))?;
+        let profile = match &self.camera {
+            Some(path) => CameraProfile::load(path).map_err(|e| CliError::Profile(path.clone(), e))?,
+            None if !log.camera.is_empty() => crate::profile::CameraSpec::from_records(&log.camera)
+                .and_then(|spec| CameraProfile::from_spec("from the log".into(), spec))
+                .map_err(|e| CliError::Profile(self.log.clone(), e))?,
+            None => {
+                return Err(CliError::Arg(format!(
+                    "{} carries no camera characteristics: pass --camera <profile.toml>",
+                    self.log.display()
+                )));
+            }
+        };
+        Ok((Loaded { log, frames }, profile))
     }
-    hal_dump::parse(&text).map_err(|e| CliError::Log(path.to_path_buf(), e.to_string()))
+}
+
+/// Prints how many lines were rejected and the first few of them.
+fn report_rejections(log: &LoadedLog) {
+    if log.errors.is_empty() {
+        return;
+    }
+    eprintln!("log: {} lines or records rejected; the first ones:", log.errors.len());
+    for (path, e) in log.errors.iter().take(5) {
+        eprintln!("  {}: {e}", path.display());
+    }
 }
 
 /// Parses `A..B` (inclusive, A <= B).
@@ -259,8 +324,8 @@ fn report_push_stats(replay: &Replay<'_>) {
 fn homographies(args: &HomographiesArgs) -> Result<(), CliError> {
     let (first, last) = parse_pairs(&args.pairs)?;
     let settings = args.log.settings(FieldMode::Banded)?;
-    let (dump, profile) = args.log.load()?;
-    let mut replay = Replay::new(&dump.gyro, &dump.frames, profile, args.log.history_config()?)
+    let (loaded, profile) = args.log.load()?;
+    let mut replay = Replay::new(&loaded.log.gyro, &loaded.frames, profile, args.log.history_config()?)
         .map_err(|e| CliError::Arg(e.to_string()))?;
     let p = settings.layout.count();
     let mut data = Vec::with_capacity(((last - first + 1) as usize) * p * 9);
@@ -287,10 +352,10 @@ fn field(args: &FieldArgs) -> Result<(), CliError> {
         DirectionArg::NegatedForward => FieldDirection::NegatedForward,
     };
     let settings = args.log.settings(mode)?;
-    let (dump, profile) = args.log.load()?;
+    let (loaded, profile) = args.log.load()?;
     let camera = profile.camera;
     let (w, h) = gyrofuse_core::level_size(&camera, args.level).map_err(CliError::Field)?;
-    let mut replay = Replay::new(&dump.gyro, &dump.frames, profile, args.log.history_config()?)
+    let mut replay = Replay::new(&loaded.log.gyro, &loaded.frames, profile, args.log.history_config()?)
         .map_err(|e| CliError::Arg(e.to_string()))?;
     let (fa, fb) = replay.prepare_pair(args.pair)?;
     let mut data = vec![0.0f32; 2 * w * h];
@@ -322,6 +387,55 @@ fn field(args: &FieldArgs) -> Result<(), CliError> {
         flow_png::write_png(png, w, h, 3, &rgb).map_err(|e| CliError::Io(png.clone(), e))?;
         eprintln!("wrote {}", png.display());
     }
+    Ok(())
+}
+
+fn convert(args: &ConvertArgs) -> Result<(), CliError> {
+    let (loaded, profile) = args.input.load()?;
+    let mut text = String::new();
+    let fmt_err = |_| CliError::Arg("formatting the recording failed".into());
+    gyrofuse_core::log::recording::write_header(&mut text).map_err(fmt_err)?;
+    for (path, format) in &loaded.log.files {
+        text.push_str(&format!(
+            "# converted from {} ({}) by gyrofuse {}\n",
+            path.display(),
+            format.name(),
+            env!("CARGO_PKG_VERSION")
+        ));
+    }
+    text.push_str(&format!("# camera: {}\n", profile.name));
+    let records = profile
+        .spec
+        .to_records()
+        .into_iter()
+        .map(gyrofuse_core::log::Record::Camera)
+        .chain(loaded.frames.iter().map(|f| gyrofuse_core::log::Record::Frame(*f)))
+        .chain(
+            loaded
+                .log
+                .gyro
+                .iter()
+                .map(|s| gyrofuse_core::log::Record::Gyro(*s, gyrofuse_core::log::GyroKind::Calibrated)),
+        )
+        .chain(
+            loaded
+                .log
+                .gyro_uncalibrated
+                .iter()
+                .map(|s| gyrofuse_core::log::Record::Gyro(*s, gyrofuse_core::log::GyroKind::Uncalibrated)),
+        );
+    for r in records {
+        gyrofuse_core::log::recording::write_record(&mut text, &r).map_err(fmt_err)?;
+    }
+    write_file(&args.out, |w| std::io::Write::write_all(w, text.as_bytes()))?;
+    eprintln!(
+        "wrote {}: {} frames, {} gyro samples ({} uncalibrated), camera {}",
+        args.out.display(),
+        loaded.frames.len(),
+        loaded.log.gyro.len(),
+        loaded.log.gyro_uncalibrated.len(),
+        profile.name
+    );
     Ok(())
 }
 

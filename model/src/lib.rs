@@ -6,7 +6,7 @@ pub mod cli;
 pub mod demo;
 pub mod flo;
 pub mod flow_png;
-pub mod hal_dump;
+pub mod logs;
 pub mod npy;
 pub mod photometric;
 pub mod profile;

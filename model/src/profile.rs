@@ -31,6 +31,7 @@
 use std::fmt;
 use std::path::Path;
 
+use gyrofuse_core::log::{CameraRecord, TimestampSource};
 use gyrofuse_core::{
     AndroidCameraMetadata, CameraError, CameraModel, DeviceToCamera, Intrinsics, LensFacing, ReadoutDirection, Rect,
     RowInstant,
@@ -42,10 +43,55 @@ use serde::Deserialize;
 pub struct CameraProfile {
     /// The profile's name.
     pub name: String,
+    /// The values the camera model is built from.
+    pub spec: CameraSpec,
     /// The camera model.
     pub camera: CameraModel,
     /// Rolling-shutter readout for frames whose log carries no skew, ns.
     pub readout_ns: i64,
+}
+
+/// Where the intrinsics come from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IntrinsicsSpec {
+    /// `[fx, fy, cx, cy, s]` at the stream size, origin at the centre of the top-left pixel.
+    Stream([f64; 5]),
+    /// Android's calibration and the arrays it refers to.
+    Android {
+        /// `android.lens.intrinsicCalibration`.
+        calibration: [f64; 5],
+        /// `android.sensor.info.preCorrectionActiveArraySize`.
+        pre_correction_active_array: Rect,
+        /// `android.sensor.info.activeArraySize`.
+        active_array: Rect,
+        /// `android.scaler.cropRegion`.
+        crop_region: Option<Rect>,
+    },
+}
+
+/// Every value of a camera profile, as given (the model is derived from it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraSpec {
+    /// Stream width, px.
+    pub width: u32,
+    /// Stream height, px.
+    pub height: u32,
+    /// The intrinsics.
+    pub intrinsics: IntrinsicsSpec,
+    /// Device→camera rotation.
+    pub orientation: DeviceToCamera,
+    /// Rolling-shutter readout, ns.
+    pub readout_ns: i64,
+    /// Gyro clock minus camera clock, ns.
+    pub gyro_time_offset_ns: i64,
+    /// Readout order.
+    pub readout_direction: ReadoutDirection,
+    /// Which instant of a row counts.
+    pub row_instant: RowInstant,
+    /// `android.lens.distortion`, carried along (the gyro field does not undistort).
+    pub distortion: Option<[f64; 5]>,
+    /// `android.sensor.info.timestampSource`, carried along.
+    pub timestamp_source: Option<TimestampSource>,
 }
 
 /// Why a profile could not be read.
@@ -67,6 +113,8 @@ pub enum ProfileError {
     Timing(String),
     /// `readout_ns` is negative or above 1 s.
     Readout(i64),
+    /// A required characteristic is missing from a log's camera records.
+    Missing(&'static str),
 }
 
 impl fmt::Display for ProfileError {
@@ -82,6 +130,7 @@ impl fmt::Display for ProfileError {
             Self::Facing(v) => write!(f, "facing must be \"back\" or \"front\", not {v:?}"),
             Self::Timing(v) => write!(f, "unknown timing value {v:?}"),
             Self::Readout(v) => write!(f, "readout_ns must be 0..=1e9, not {v}"),
+            Self::Missing(what) => write!(f, "the camera characteristics lack `{what}`"),
         }
     }
 }
@@ -180,36 +229,164 @@ impl CameraProfile {
             "mid-exposure" => RowInstant::MidExposure,
             other => return Err(ProfileError::Timing(other.into())),
         };
-        let (w, h) = (file.stream.width, file.stream.height);
-        let camera = match (&file.intrinsics, &file.android) {
-            (Some(k), None) => CameraModel::from_stream_intrinsics(
-                w,
-                h,
-                Intrinsics { fx: k.fx, fy: k.fy, cx: k.cx, cy: k.cy, skew: k.skew },
-                device_to_camera,
-                t.gyro_time_offset_ns,
-                readout_direction,
-                row_instant,
-            ),
+        let intrinsics = match (&file.intrinsics, &file.android) {
+            (Some(k), None) => IntrinsicsSpec::Stream([k.fx, k.fy, k.cx, k.cy, k.skew]),
             (None, Some(a)) => {
                 let rect = |r: [f64; 4]| Rect::new(r[0], r[1], r[2], r[3]);
-                CameraModel::from_android(&AndroidCameraMetadata {
-                    stream_width: w,
-                    stream_height: h,
-                    intrinsic_calibration: a.intrinsic_calibration,
+                IntrinsicsSpec::Android {
+                    calibration: a.intrinsic_calibration,
                     pre_correction_active_array: rect(a.pre_correction_active_array),
                     active_array: rect(a.active_array),
                     crop_region: a.crop_region.map(rect),
-                    device_to_camera,
-                    gyro_time_offset_ns: t.gyro_time_offset_ns,
-                    readout_direction,
-                    row_instant,
-                })
+                }
             }
             _ => return Err(ProfileError::IntrinsicsSource),
+        };
+        let spec = CameraSpec {
+            width: file.stream.width,
+            height: file.stream.height,
+            intrinsics,
+            orientation: device_to_camera,
+            readout_ns: t.readout_ns,
+            gyro_time_offset_ns: t.gyro_time_offset_ns,
+            readout_direction,
+            row_instant,
+            distortion: None,
+            timestamp_source: None,
+        };
+        Self::from_spec(file.name, spec)
+    }
+
+    /// A profile from its values.
+    pub fn from_spec(name: String, spec: CameraSpec) -> Result<Self, ProfileError> {
+        Ok(Self { name, camera: spec.camera()?, readout_ns: spec.readout_ns, spec })
+    }
+}
+
+impl CameraSpec {
+    /// The camera model these values describe.
+    pub fn camera(&self) -> Result<CameraModel, ProfileError> {
+        match self.intrinsics {
+            IntrinsicsSpec::Stream([fx, fy, cx, cy, skew]) => CameraModel::from_stream_intrinsics(
+                self.width,
+                self.height,
+                Intrinsics { fx, fy, cx, cy, skew },
+                self.orientation,
+                self.gyro_time_offset_ns,
+                self.readout_direction,
+                self.row_instant,
+            ),
+            IntrinsicsSpec::Android { calibration, pre_correction_active_array, active_array, crop_region } => {
+                CameraModel::from_android(&AndroidCameraMetadata {
+                    stream_width: self.width,
+                    stream_height: self.height,
+                    intrinsic_calibration: calibration,
+                    pre_correction_active_array,
+                    active_array,
+                    crop_region,
+                    device_to_camera: self.orientation,
+                    gyro_time_offset_ns: self.gyro_time_offset_ns,
+                    readout_direction: self.readout_direction,
+                    row_instant: self.row_instant,
+                })
+            }
         }
-        .map_err(ProfileError::Camera)?;
-        Ok(Self { name: file.name, camera, readout_ns: t.readout_ns })
+        .map_err(ProfileError::Camera)
+    }
+
+    /// The values as camera records of a gyrofuse recording.
+    pub fn to_records(&self) -> Vec<CameraRecord> {
+        let mut out = vec![CameraRecord::StreamSize { width: self.width, height: self.height }];
+        match self.intrinsics {
+            IntrinsicsSpec::Stream(k) => out.push(CameraRecord::StreamIntrinsics(k)),
+            IntrinsicsSpec::Android { calibration, pre_correction_active_array, active_array, crop_region } => {
+                out.push(CameraRecord::IntrinsicCalibration(calibration));
+                out.push(CameraRecord::PreCorrectionActiveArray(pre_correction_active_array));
+                out.push(CameraRecord::ActiveArray(active_array));
+                out.extend(crop_region.map(CameraRecord::CropRegion));
+            }
+        }
+        match self.orientation {
+            DeviceToCamera::SensorOrientation { degrees, facing } => {
+                out.push(CameraRecord::SensorOrientation(degrees));
+                out.push(CameraRecord::LensFacing(facing));
+            }
+            DeviceToCamera::PoseRotation(q) => out.push(CameraRecord::PoseRotation(q)),
+            DeviceToCamera::Matrix(m) => out.push(CameraRecord::AxisMap(m)),
+        }
+        out.push(CameraRecord::ReadoutTimeNs(self.readout_ns));
+        out.push(CameraRecord::GyroTimeOffsetNs(self.gyro_time_offset_ns));
+        out.push(CameraRecord::ReadoutDirection(self.readout_direction));
+        out.push(CameraRecord::RowInstant(self.row_instant));
+        out.extend(self.distortion.map(CameraRecord::Distortion));
+        out.extend(self.timestamp_source.map(CameraRecord::TimestampSource));
+        out
+    }
+
+    /// The values from camera records (a later record of a kind overrides an earlier one).
+    /// Stream size, intrinsics, orientation and readout time are required; the offset defaults
+    /// to 0, the readout to top-to-bottom, the row instant to exposure start.
+    pub fn from_records(records: &[CameraRecord]) -> Result<Self, ProfileError> {
+        let (mut size, mut stream_k, mut calibration, mut pre, mut active, mut crop) =
+            (None, None, None, None, None, None);
+        let (mut degrees, mut facing, mut pose, mut axis_map, mut readout) = (None, None, None, None, None);
+        let mut spec_rest = (0i64, ReadoutDirection::TopToBottom, RowInstant::ExposureStart, None, None);
+        for r in records {
+            match *r {
+                CameraRecord::StreamSize { width, height } => size = Some((width, height)),
+                CameraRecord::StreamIntrinsics(k) => stream_k = Some(k),
+                CameraRecord::IntrinsicCalibration(k) => calibration = Some(k),
+                CameraRecord::PreCorrectionActiveArray(a) => pre = Some(a),
+                CameraRecord::ActiveArray(a) => active = Some(a),
+                CameraRecord::CropRegion(a) => crop = Some(a),
+                CameraRecord::SensorOrientation(d) => degrees = Some(d),
+                CameraRecord::LensFacing(f) => facing = Some(f),
+                CameraRecord::PoseRotation(q) => pose = Some(q),
+                CameraRecord::AxisMap(m) => axis_map = Some(m),
+                CameraRecord::ReadoutTimeNs(v) => readout = Some(v),
+                CameraRecord::GyroTimeOffsetNs(v) => spec_rest.0 = v,
+                CameraRecord::ReadoutDirection(d) => spec_rest.1 = d,
+                CameraRecord::RowInstant(i) => spec_rest.2 = i,
+                CameraRecord::Distortion(k) => spec_rest.3 = Some(k),
+                CameraRecord::TimestampSource(t) => spec_rest.4 = Some(t),
+                _ => {}
+            }
+        }
+        let missing = |what: &'static str| ProfileError::Missing(what);
+        let (width, height) = size.ok_or(missing("stream_size"))?;
+        let intrinsics = match (stream_k, calibration) {
+            (Some(k), None) => IntrinsicsSpec::Stream(k),
+            (None, Some(calibration)) => IntrinsicsSpec::Android {
+                calibration,
+                pre_correction_active_array: pre.ok_or(missing("pre_correction_active_array"))?,
+                active_array: active.ok_or(missing("active_array"))?,
+                crop_region: crop,
+            },
+            _ => return Err(ProfileError::IntrinsicsSource),
+        };
+        let orientation = match (degrees, facing, pose, axis_map) {
+            (Some(degrees), Some(facing), None, None) => DeviceToCamera::SensorOrientation { degrees, facing },
+            (None, None, Some(q), None) => DeviceToCamera::PoseRotation(q),
+            (None, None, None, Some(m)) => DeviceToCamera::Matrix(m),
+            _ => return Err(ProfileError::OrientationSource),
+        };
+        let readout_ns = readout.ok_or(missing("readout_time_ns"))?;
+        if !(0..=1_000_000_000).contains(&readout_ns) {
+            return Err(ProfileError::Readout(readout_ns));
+        }
+        let (gyro_time_offset_ns, readout_direction, row_instant, distortion, timestamp_source) = spec_rest;
+        Ok(Self {
+            width,
+            height,
+            intrinsics,
+            orientation,
+            readout_ns,
+            gyro_time_offset_ns,
+            readout_direction,
+            row_instant,
+            distortion,
+            timestamp_source,
+        })
     }
 }
 

@@ -8,8 +8,8 @@ use gyrofuse_core::{
     FieldSettings, Frame, GyroHistory, GyroRejected, GyroSample, GyroStats, HistoryConfig, PairError, PatchHomographies,
 };
 
-use crate::hal_dump::FrameRecord;
 use crate::profile::CameraProfile;
+use gyrofuse_core::log::FrameRecord;
 
 /// History capacity used for replays: the core's default, 8192 samples (8 s at 1 kHz, 20 s at
 /// the Mi CC9's 412 Hz), far more than a pair's window.
@@ -59,7 +59,8 @@ pub struct Replay<'log> {
 }
 
 impl<'log> Replay<'log> {
-    /// Starts a replay of `samples` (file order) and `frames` (sorted by number).
+    /// Starts a replay of `samples` (file order) and `frames` (sorted by number, each with one,
+    /// as [`crate::logs::LoadedLog::frames`] gives them).
     pub fn new(
         samples: &'log [GyroSample],
         frames: &'log [FrameRecord],
@@ -75,16 +76,19 @@ impl<'log> Replay<'log> {
         })
     }
 
-    /// The frame numbered `number`, with the profile's readout as its rolling-shutter skew.
+    /// The frame numbered `number`; without a skew in the log it gets the profile's readout, without
+    /// an exposure 0.
     pub fn frame(&self, number: u64) -> Result<Frame, ReplayError> {
-        let i =
-            self.frames.binary_search_by_key(&number, |f| f.number).map_err(|_| ReplayError::UnknownFrame(number))?;
+        let i = self
+            .frames
+            .binary_search_by_key(&Some(number), |f| f.number)
+            .map_err(|_| ReplayError::UnknownFrame(number))?;
         let r = self.frames[i];
         Ok(Frame {
-            number: r.number,
+            number,
             timestamp_ns: r.timestamp_ns,
-            exposure_ns: r.exposure_ns,
-            rolling_shutter_skew_ns: self.profile.readout_ns,
+            exposure_ns: r.exposure_ns.unwrap_or(0),
+            rolling_shutter_skew_ns: r.rolling_shutter_skew_ns.unwrap_or(self.profile.readout_ns),
         })
     }
 

@@ -148,7 +148,7 @@ fn bad_inputs_are_named_and_exit_non_zero() {
     let profile_err = run(base(s(&dump()), s(&bad_profile), "100..100"));
     assert!(profile_err.contains("facing"), "{profile_err}");
     let not_a_log = run(base(s(&profile()), s(&profile()), "1..1"));
-    assert!(not_a_log.contains("not a camera-HAL gyro dump"), "{not_a_log}");
+    assert!(not_a_log.contains("not a log format gyrofuse reads"), "{not_a_log}");
     // The first frame's first row comes 0.5 ms before the first gyro sample: not covered.
     let mut first_rows = base(s(&dump()), s(&profile()), "1..1");
     first_rows.extend(["--anchor".to_string(), "start".to_string()]);
@@ -168,4 +168,79 @@ fn bad_inputs_are_named_and_exit_non_zero() {
         s(&out),
     ]);
     assert!(patches.contains("--patches"), "{patches}");
+}
+
+#[test]
+fn a_converted_recording_replays_to_bit_identical_homographies() {
+    let dir = scratch("convert");
+    let recording = dir.join("cc9.gfrec");
+    let run = gyrofuse(&["convert", "--log", s(&dump()), "--camera", s(&profile()), "--out", s(&recording)]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let text = std::fs::read_to_string(&recording).unwrap();
+    assert!(text.starts_with("gyrofuse-recording 1\n"));
+    assert_eq!(text.lines().filter(|l| l.starts_with("frame ")).count(), 2146);
+    // Same homographies from the dump + profile and from the recording alone, byte for byte,
+    // with both integrators.
+    for integrator in ["official", "exact"] {
+        let (from_dump, from_rec) =
+            (dir.join(format!("dump-{integrator}.npy")), dir.join(format!("rec-{integrator}.npy")));
+        let a = gyrofuse(&[
+            "homographies",
+            "--log",
+            s(&dump()),
+            "--camera",
+            s(&profile()),
+            "--pairs",
+            "100..300",
+            "--integrator",
+            integrator,
+            "--out",
+            s(&from_dump),
+        ]);
+        let b = gyrofuse(&[
+            "homographies",
+            "--log",
+            s(&recording),
+            "--pairs",
+            "100..300",
+            "--integrator",
+            integrator,
+            "--out",
+            s(&from_rec),
+        ]);
+        assert!(a.status.success() && b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+        assert_eq!(std::fs::read(&from_dump).unwrap(), std::fs::read(&from_rec).unwrap(), "{integrator}");
+    }
+    // The recording converted again is the same file but for the comment naming its source.
+    let again = dir.join("again.gfrec");
+    let run = gyrofuse(&["convert", "--log", s(&recording), "--out", s(&again)]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let strip = |t: String| t.lines().filter(|l| !l.starts_with('#')).map(str::to_owned).collect::<Vec<_>>();
+    assert_eq!(strip(text), strip(std::fs::read_to_string(&again).unwrap()));
+}
+
+#[test]
+fn every_format_is_read_by_the_tools() {
+    // The authors' split pair converts to the same frames and samples as the dump.
+    let dir = scratch("split");
+    let (a, b) = (dir.join("from-dump.gfrec"), dir.join("from-split.gfrec"));
+    let run = gyrofuse(&["convert", "--log", s(&dump()), "--camera", s(&profile()), "--out", s(&a)]);
+    assert!(run.status.success());
+    let run =
+        gyrofuse(&["convert", "--log", s(&data_dir().join("gyro.txt")), "--camera", s(&profile()), "--out", s(&b)]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let frames = |p: &Path| {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with("frame "))
+            .map(|l| l.split(' ').take(3).collect::<Vec<_>>().join(" "))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(frames(&a), frames(&b), "frame times and numbers");
+    let bad = gyrofuse(&["convert", "--log", s(&dump()), "--format", "jpeg", "--out", s(&a)]);
+    assert_eq!(bad.status.code(), Some(2), "a usage error");
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown format"));
+    let no_camera = fails(&["convert", "--log", s(&dump()), "--out", s(&a)]);
+    assert!(no_camera.contains("pass --camera"), "{no_camera}");
 }

@@ -5,8 +5,28 @@
 
 use std::path::PathBuf;
 
-use gyrofuse_model::hal_dump::{self, HalDump};
+use gyrofuse_core::GyroSample;
+use gyrofuse_core::log::{Format, FrameRecord};
+use gyrofuse_model::logs::{self, LoadedLog};
 use gyrofuse_model::profile::CameraProfile;
+
+/// A log with its frames, one per number, in order.
+pub struct Log {
+    /// Gyro samples in file order, repeats included.
+    pub gyro: Vec<GyroSample>,
+    /// Frames by number.
+    pub frames: Vec<FrameRecord>,
+    /// Everything the loader read.
+    pub log: LoadedLog,
+}
+
+/// Loads a file of the recording's folder in `format` (detected when `None`).
+pub fn load(name: &str, format: Option<Format>) -> Log {
+    let path = data_dir().join(name);
+    let log = logs::load(&path, format).unwrap_or_else(|e| panic!("{e} (set GYROFUSE_DATA to the recording's folder)"));
+    let frames = log.frames().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    Log { gyro: log.gyro.clone(), frames, log }
+}
 
 /// The recording's folder.
 pub fn data_dir() -> PathBuf {
@@ -17,11 +37,8 @@ pub fn data_dir() -> PathBuf {
 }
 
 /// The HAL dump, parsed.
-pub fn hal_dump() -> HalDump {
-    let path = data_dir().join("gyro_dump.txt");
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("{}: {e} (set GYROFUSE_DATA to the recording's folder)", path.display()));
-    hal_dump::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+pub fn hal_dump() -> Log {
+    load("gyro_dump.txt", Some(Format::HalDump))
 }
 
 /// The shipped Mi CC9 Pro profile.

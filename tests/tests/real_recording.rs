@@ -113,7 +113,7 @@ fn a_pair_spanning_the_real_gyro_gap_is_refused() {
         .frames
         .windows(2)
         .find(|w| w[0].timestamp_ns <= gap_start && gap_start < w[1].timestamp_ns)
-        .map(|w| w[0].number)
+        .and_then(|w| w[0].number)
         .unwrap();
     assert_eq!(a, 2119);
     match replay.homographies(a, &settings(Integrator::default(), 14)) {
