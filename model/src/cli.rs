@@ -269,7 +269,22 @@ impl InputArgs {
         report_rejections(&log);
         let frames = log.frames().map_err(|e| CliError::Log(self.log.clone(), e.to_string()))?;
         let profile = match &self.camera {
-            Some(path) => CameraProfile::load(path).map_err(|e| CliError::Profile(path.clone(), e))?,
+            // The log's own characteristics (a .gcsv's axis map and readout, say) override the
+            // profile's.
+            Some(path) => {
+                let profile = CameraProfile::load(path).map_err(|e| CliError::Profile(path.clone(), e))?;
+                if log.camera.is_empty() {
+                    profile
+                } else {
+                    let mut records = profile.spec.to_records();
+                    records.extend_from_slice(&log.camera);
+                    crate::profile::CameraSpec::from_records(&records)
+                        .and_then(|spec| {
+                            CameraProfile::from_spec(format!("{} with the log's values", profile.name), spec)
+                        })
+                        .map_err(|e| CliError::Profile(path.clone(), e))?
+                }
+            }
             None if !log.camera.is_empty() => crate::profile::CameraSpec::from_records(&log.camera)
                 .and_then(|spec| CameraProfile::from_spec("from the log".into(), spec))
                 .map_err(|e| CliError::Profile(self.log.clone(), e))?,

@@ -323,13 +323,16 @@ impl CameraSpec {
         out
     }
 
-    /// The values from camera records (a later record of a kind overrides an earlier one).
+    /// The values from camera records (a later record of a kind overrides an earlier one, and
+    /// the orientation form given last wins).
     /// Stream size, intrinsics, orientation and readout time are required; the offset defaults
     /// to 0, the readout to top-to-bottom, the row instant to exposure start.
     pub fn from_records(records: &[CameraRecord]) -> Result<Self, ProfileError> {
         let (mut size, mut stream_k, mut calibration, mut pre, mut active, mut crop) =
             (None, None, None, None, None, None);
         let (mut degrees, mut facing, mut pose, mut axis_map, mut readout) = (None, None, None, None, None);
+        // The orientation form given last wins, so a log's own axis map overrides a profile's.
+        let mut last_form = None;
         let mut spec_rest = (0i64, ReadoutDirection::TopToBottom, RowInstant::ExposureStart, None, None);
         for r in records {
             match *r {
@@ -339,10 +342,10 @@ impl CameraSpec {
                 CameraRecord::PreCorrectionActiveArray(a) => pre = Some(a),
                 CameraRecord::ActiveArray(a) => active = Some(a),
                 CameraRecord::CropRegion(a) => crop = Some(a),
-                CameraRecord::SensorOrientation(d) => degrees = Some(d),
-                CameraRecord::LensFacing(f) => facing = Some(f),
-                CameraRecord::PoseRotation(q) => pose = Some(q),
-                CameraRecord::AxisMap(m) => axis_map = Some(m),
+                CameraRecord::SensorOrientation(d) => (degrees, last_form) = (Some(d), Some(0)),
+                CameraRecord::LensFacing(f) => (facing, last_form) = (Some(f), Some(0)),
+                CameraRecord::PoseRotation(q) => (pose, last_form) = (Some(q), Some(1)),
+                CameraRecord::AxisMap(m) => (axis_map, last_form) = (Some(m), Some(2)),
                 CameraRecord::ReadoutTimeNs(v) => readout = Some(v),
                 CameraRecord::GyroTimeOffsetNs(v) => spec_rest.0 = v,
                 CameraRecord::ReadoutDirection(d) => spec_rest.1 = d,
@@ -364,10 +367,10 @@ impl CameraSpec {
             },
             _ => return Err(ProfileError::IntrinsicsSource),
         };
-        let orientation = match (degrees, facing, pose, axis_map) {
-            (Some(degrees), Some(facing), None, None) => DeviceToCamera::SensorOrientation { degrees, facing },
-            (None, None, Some(q), None) => DeviceToCamera::PoseRotation(q),
-            (None, None, None, Some(m)) => DeviceToCamera::Matrix(m),
+        let orientation = match (last_form, degrees, facing, pose, axis_map) {
+            (Some(0), Some(degrees), Some(facing), _, _) => DeviceToCamera::SensorOrientation { degrees, facing },
+            (Some(1), _, _, Some(q), _) => DeviceToCamera::PoseRotation(q),
+            (Some(2), _, _, _, Some(m)) => DeviceToCamera::Matrix(m),
             _ => return Err(ProfileError::OrientationSource),
         };
         let readout_ns = readout.ok_or(missing("readout_time_ns"))?;
@@ -435,6 +438,22 @@ mod tests {
         assert!(matches!(CameraProfile::parse(&bad_fx), Err(ProfileError::Camera(CameraError::BadIntrinsics))));
         let bad_readout = SHIPPED.replace("readout_ns = 33312000", "readout_ns = -5");
         assert!(matches!(CameraProfile::parse(&bad_readout), Err(ProfileError::Readout(-5))));
+    }
+
+    #[test]
+    fn camera_records_round_trip_and_the_last_orientation_wins() {
+        let p = CameraProfile::parse(SHIPPED).unwrap();
+        let records = p.spec.to_records();
+        assert_eq!(CameraSpec::from_records(&records).unwrap(), p.spec);
+        let mut more = records.clone();
+        let m = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]];
+        more.push(CameraRecord::AxisMap(m));
+        more.push(CameraRecord::ReadoutTimeNs(15_000_000));
+        let spec = CameraSpec::from_records(&more).unwrap();
+        assert_eq!(spec.orientation, DeviceToCamera::Matrix(m));
+        assert_eq!(spec.readout_ns, 15_000_000);
+        let missing = &records[1..];
+        assert!(matches!(CameraSpec::from_records(missing), Err(ProfileError::Missing("stream_size"))));
     }
 
     #[test]

@@ -244,3 +244,50 @@ fn every_format_is_read_by_the_tools() {
     let no_camera = fails(&["convert", "--log", s(&dump()), "--out", s(&a)]);
     assert!(no_camera.contains("pass --camera"), "{no_camera}");
 }
+
+/// Converts `log` (with the shipped profile) and returns the recording's lines.
+fn convert_lines(log: &Path, extra: &[&str]) -> Vec<String> {
+    let (out, camera) = (log.with_extension("gfrec"), profile());
+    let mut args = vec!["convert", "--log", s(log), "--camera", s(&camera), "--out", s(&out)];
+    args.extend_from_slice(extra);
+    let run = gyrofuse(&args);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    std::fs::read_to_string(&out).unwrap().lines().map(str::to_owned).collect()
+}
+
+#[test]
+fn gcsv_opencamera_and_binary_event_logs_convert() {
+    let dir = scratch("formats");
+    // Gyroflow .gcsv: t in ms (tscale), raw rates × gscale, its own readout time and axes.
+    let gcsv = dir.join("cam.gcsv");
+    std::fs::write(
+        &gcsv,
+        "GYROFLOW IMU LOG\nversion,1.3\norientation,YxZ\ntscale,0.001\ngscale,0.5\nframe_readout_time,15.5\n\
+         t,gx,gy,gz\n1000,2,4,6\n1002.5,2,4,6\n1005,bad,4,6\n",
+    )
+    .unwrap();
+    let lines = convert_lines(&gcsv, &[]);
+    let gyro: Vec<&String> = lines.iter().filter(|l| l.starts_with("gyro ")).collect();
+    // YxZ: out = (imu_y, -imu_x, imu_z), then × 0.5.
+    assert_eq!(gyro, ["gyro 1000000000 2.0 -1.0 3.0", "gyro 1002500000 2.0 -1.0 3.0"]);
+    assert!(lines.contains(&"camera readout_time_ns 15500000".to_string()), "the log's readout wins");
+    assert!(lines.iter().any(|l| l.starts_with("camera axis_map 1.0 0.0 0.0 0.0 -1.0")), "{lines:?}");
+    // OpenCamera Sensors: VID_gyro.csv brings VID_timestamps.csv.
+    std::fs::write(dir.join("VID_gyro.csv"), "0.1,0.2,0.3,1000000\n0.1,0.2,0.3,2000000\n").unwrap();
+    std::fs::write(dir.join("VID_timestamps.csv"), "1500000\n34833333\n").unwrap();
+    let lines = convert_lines(&dir.join("VID_gyro.csv"), &[]);
+    assert_eq!(lines.iter().filter(|l| l.starts_with("gyro ")).count(), 2);
+    assert!(lines.contains(&"frame 34833333 number=2".to_string()), "{lines:?}");
+    // Binary ASensorEvent records, calibrated and uncalibrated, with a truncated tail.
+    use gyrofuse_core::log::GyroKind;
+    use gyrofuse_core::log::sensor_event::encode;
+    let mut bytes = Vec::new();
+    bytes.extend_from_slice(&encode(GyroKind::Calibrated, 1, 5_000, [0.5, 0.25, -1.0], [0.0; 3]));
+    bytes.extend_from_slice(&encode(GyroKind::Uncalibrated, 2, 6_000, [0.5, 0.25, -1.0], [0.01; 3]));
+    bytes.extend_from_slice(&[104, 0, 0]);
+    let events = dir.join("events.bin");
+    std::fs::write(&events, &bytes).unwrap();
+    let lines = convert_lines(&events, &[]);
+    assert!(lines.contains(&"gyro 5000 0.5 0.25 -1.0".to_string()), "{lines:?}");
+    assert!(lines.contains(&"gyro_uncal 6000 0.5 0.25 -1.0".to_string()), "{lines:?}");
+}
