@@ -15,7 +15,7 @@ use gyrofuse_core::log::recording::RecordingParser;
 use gyrofuse_core::log::sensor_event::SensorEventReader;
 use gyrofuse_core::log::split_text::{FramestampTxtParser, GyroTxtParser};
 use gyrofuse_core::log::{
-    CameraRecord, Format, FrameRecord, GyroKind, LineParser, LogError, ReadStats, Record, TextReader, detect,
+    CameraRecord, Format, FrameRecord, GyroKind, LineParser, LogError, ReadStats, Reader, Record, TextReader, detect,
 };
 
 /// Longest line the loader accepts, bytes.
@@ -137,25 +137,17 @@ pub fn read_into(log: &mut LoadedLog, path: &Path, format: Format, bytes: &[u8])
         Format::OpenCameraGyro => read_text(GyroCsvParser::default(), bytes),
         Format::OpenCameraTimestamps => read_text(TimestampsCsvParser::default(), bytes),
         Format::Recording => read_text(RecordingParser::default(), bytes),
-        Format::SensorEvents => {
-            let mut reader = SensorEventReader::new();
-            let (mut records, mut errors) = (Vec::new(), Vec::new());
-            let mut sink = |r: Result<Record, LogError>| match r {
-                Ok(r) => records.push(r),
-                Err(e) => errors.push(e),
-            };
-            for chunk in bytes.chunks(CHUNK) {
-                reader.feed(chunk, &mut sink);
-            }
-            reader.finish(&mut sink);
-            (records, errors, *reader.stats())
-        }
+        Format::SensorEvents => read_all(SensorEventReader::new(), bytes),
     };
     log.take(path, format, records, errors, stats);
 }
 
 fn read_text<P: LineParser>(parser: P, bytes: &[u8]) -> (Vec<Record>, Vec<LogError>, ReadStats) {
-    let mut reader = Box::new(TextReader::<P, MAX_LINE>::new(parser));
+    read_all(TextReader::<P, MAX_LINE>::new(parser), bytes)
+}
+
+/// Feeds all of `bytes` to `reader` in chunks and collects what it hands out.
+fn read_all(mut reader: impl Reader, bytes: &[u8]) -> (Vec<Record>, Vec<LogError>, ReadStats) {
     let (mut records, mut errors) = (Vec::new(), Vec::new());
     let mut sink = |r: Result<Record, LogError>| match r {
         Ok(r) => records.push(r),

@@ -319,22 +319,13 @@ fn vector<'a>(fields: &mut impl Iterator<Item = &'a str>, names: [&'static str; 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::log::{LogError, Position, TextReader, TimestampError};
+    use crate::log::TimestampError;
     use std::vec::Vec;
 
     type Out = Vec<Result<Record, (u64, LogErrorKind)>>;
 
     fn read(text: &str) -> Out {
-        let mut reader: TextReader<GcsvParser> = TextReader::new(GcsvParser::new());
-        let mut out = Vec::new();
-        let mut sink = |r: Result<Record, LogError>| {
-            out.push(r.map_err(|e| match e.position {
-                Position::Line(n) | Position::Byte(n) => (n, e.kind),
-            }))
-        };
-        reader.feed(text.as_bytes(), &mut sink);
-        reader.finish(&mut sink);
-        out
+        crate::log::read_text(GcsvParser::new(), text)
     }
 
     fn gyro(t_ns: i64, rate: [f64; 3]) -> Result<Record, (u64, LogErrorKind)> {

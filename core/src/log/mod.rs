@@ -244,6 +244,42 @@ pub struct ReadStats {
     pub skipped: u64,
 }
 
+/// What every reader does: take the next bytes of a file, hand out what they hold, and be
+/// told when the file ends. Implemented by [`TextReader`] and
+/// [`sensor_event::SensorEventReader`], so code can stay generic over the format.
+pub trait Reader {
+    /// Reads `bytes`, the next part of the file, handing every record or error to `sink`.
+    fn feed(&mut self, bytes: &[u8], sink: &mut impl FnMut(Result<Record, LogError>));
+    /// Ends the file: what is still buffered is read (or reported as truncated) now.
+    fn finish(&mut self, sink: &mut impl FnMut(Result<Record, LogError>));
+    /// Counters so far.
+    fn stats(&self) -> &ReadStats;
+}
+
+impl<P: LineParser, const L: usize> Reader for TextReader<P, L> {
+    fn feed(&mut self, bytes: &[u8], sink: &mut impl FnMut(Result<Record, LogError>)) {
+        TextReader::feed(self, bytes, sink);
+    }
+    fn finish(&mut self, sink: &mut impl FnMut(Result<Record, LogError>)) {
+        TextReader::finish(self, sink);
+    }
+    fn stats(&self) -> &ReadStats {
+        TextReader::stats(self)
+    }
+}
+
+impl Reader for sensor_event::SensorEventReader {
+    fn feed(&mut self, bytes: &[u8], sink: &mut impl FnMut(Result<Record, LogError>)) {
+        sensor_event::SensorEventReader::feed(self, bytes, sink);
+    }
+    fn finish(&mut self, sink: &mut impl FnMut(Result<Record, LogError>)) {
+        sensor_event::SensorEventReader::finish(self, sink);
+    }
+    fn stats(&self) -> &ReadStats {
+        sensor_event::SensorEventReader::stats(self)
+    }
+}
+
 /// The supported formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -334,6 +370,22 @@ pub fn detect(prefix: &[u8]) -> Option<Format> {
         [_] => Some(Format::FramestampTxt),
         _ => None,
     }
+}
+
+/// Test helper of the format modules: a whole text through a [`TextReader`], positions
+/// flattened to line numbers.
+#[cfg(test)]
+pub(crate) fn read_text<P: LineParser>(parser: P, text: &str) -> std::vec::Vec<Result<Record, (u64, LogErrorKind)>> {
+    let mut reader: TextReader<P> = TextReader::new(parser);
+    let mut out = std::vec::Vec::new();
+    let mut sink = |r: Result<Record, LogError>| {
+        out.push(r.map_err(|e| match e.position {
+            Position::Line(n) | Position::Byte(n) => (n, e.kind),
+        }))
+    };
+    reader.feed(text.as_bytes(), &mut sink);
+    reader.finish(&mut sink);
+    out
 }
 
 #[cfg(test)]

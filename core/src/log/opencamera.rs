@@ -116,20 +116,11 @@ fn first_line<'a>(started: &mut bool, line: &'a str) -> Option<&'a str> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::log::{LogError, Position, TextReader, TimestampError};
+    use crate::log::TimestampError;
     use std::vec::Vec;
 
     fn read<P: LineParser>(parser: P, text: &str) -> Vec<Result<Record, (u64, LogErrorKind)>> {
-        let mut reader: TextReader<P> = TextReader::new(parser);
-        let mut out = Vec::new();
-        let mut sink = |r: Result<Record, LogError>| {
-            out.push(r.map_err(|e| match e.position {
-                Position::Line(n) | Position::Byte(n) => (n, e.kind),
-            }))
-        };
-        reader.feed(text.as_bytes(), &mut sink);
-        reader.finish(&mut sink);
-        out
+        crate::log::read_text(parser, text)
     }
 
     fn gyro(t_ns: i64, rate: [f64; 3]) -> Result<Record, (u64, LogErrorKind)> {
