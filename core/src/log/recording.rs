@@ -1,8 +1,8 @@
 //! The gyrofuse recording format: one versioned, line-oriented text file that carries all a
 //! replay needs — camera characteristics, per-frame capture results and gyro events — so that
 //! nothing is guessed. A writer sits beside the reader; write → read is lossless (floats are
-//! written in Rust's shortest round-trip form and parsed back to the same bits, NaN and
-//! infinities included). Specification with a worked example: `docs/recording-format.md`.
+//! written in Rust's shortest round-trip form and parsed back to the same bits; infinities and
+//! −0 included, a NaN keeps its sign but not its payload, which carries no value). Specification with a worked example: `docs/recording-format.md`.
 //!
 //! ```text
 //! gyrofuse-recording 1
@@ -183,6 +183,19 @@ fn camera<'a>(f: &mut impl Iterator<Item = &'a str>) -> Result<CameraRecord, Log
     })
 }
 
+/// A real as the recording writes it: Rust's shortest round-trip form (`{:?}`), and a NaN with its
+/// sign (`-NaN`), which `{:?}` drops. A NaN's payload bits carry no value and are not kept.
+struct Real(f64);
+
+impl fmt::Display for Real {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            v if v.is_nan() && v.is_sign_negative() => f.write_str("-NaN"),
+            v => write!(f, "{v:?}"),
+        }
+    }
+}
+
 /// Writes the first line, `gyrofuse-recording 1`.
 pub fn write_header(out: &mut impl Write) -> fmt::Result {
     writeln!(out, "{MAGIC} {VERSION}")
@@ -196,7 +209,8 @@ pub fn write_record(out: &mut impl Write, record: &Record) -> fmt::Result {
                 GyroKind::Calibrated => "gyro",
                 GyroKind::Uncalibrated => "gyro_uncal",
             };
-            writeln!(out, "{keyword} {} {:?} {:?} {:?}", s.t_ns, s.rate[0], s.rate[1], s.rate[2])
+            let [x, y, z] = s.rate.map(Real);
+            writeln!(out, "{keyword} {} {x} {y} {z}", s.t_ns)
         }
         Record::Frame(r) => {
             write!(out, "frame {}", r.timestamp_ns)?;
@@ -212,8 +226,9 @@ pub fn write_record(out: &mut impl Write, record: &Record) -> fmt::Result {
                     write!(out, " {key}={v}")?;
                 }
             }
-            if let Some([fx, fy, cx, cy, s]) = r.intrinsics {
-                write!(out, " intrinsics={fx:?},{fy:?},{cx:?},{cy:?},{s:?}")?;
+            if let Some(k) = r.intrinsics {
+                let [fx, fy, cx, cy, s] = k.map(Real);
+                write!(out, " intrinsics={fx},{fy},{cx},{cy},{s}")?;
             }
             writeln!(out)
         }
@@ -226,12 +241,13 @@ pub fn write_record(out: &mut impl Write, record: &Record) -> fmt::Result {
 }
 
 fn write_floats(out: &mut impl Write, values: &[f64]) -> fmt::Result {
-    values.iter().try_for_each(|v| write!(out, " {v:?}"))
+    values.iter().try_for_each(|v| write!(out, " {}", Real(*v)))
 }
 
 fn write_camera(out: &mut impl Write, c: &CameraRecord) -> fmt::Result {
     let rect = |out: &mut dyn Write, name: &str, r: &Rect| -> fmt::Result {
-        write!(out, "{name} {:?} {:?} {:?} {:?}", r.left, r.top, r.width, r.height)
+        let [l, t, w, h] = [r.left, r.top, r.width, r.height].map(Real);
+        write!(out, "{name} {l} {t} {w} {h}")
     };
     match c {
         CameraRecord::StreamSize { width, height } => write!(out, "stream_size {width} {height}"),
@@ -318,6 +334,7 @@ mod tests {
             }),
             Record::Gyro(GyroSample::new(4_328_040_426_741_000, [0.003973, -0.038338, 1e-310]), GyroKind::Calibrated),
             Record::Gyro(GyroSample::new(1, [f64::NAN, f64::INFINITY, -0.0]), GyroKind::Uncalibrated),
+            Record::Gyro(GyroSample::new(2, [-f64::NAN, f64::NEG_INFINITY, f64::MIN_POSITIVE]), GyroKind::Calibrated),
         ]
     }
 
@@ -356,8 +373,10 @@ mod tests {
         assert!(errors.is_empty(), "{errors:?}");
         assert!(same(&records, &back), "{text}");
         // And exactly so: the gyro sample's rates keep their bits.
-        let (Record::Gyro(a, _), Record::Gyro(b, _)) = (records[23], back[23]) else { panic!() };
-        assert!(a.rate.iter().zip(b.rate).all(|(x, y)| x.to_bits() == y.to_bits()));
+        for i in [23, 24] {
+            let (Record::Gyro(a, _), Record::Gyro(b, _)) = (records[i], back[i]) else { panic!() };
+            assert!(a.rate.iter().zip(b.rate).all(|(x, y)| x.to_bits() == y.to_bits()), "{a:?} {b:?}");
+        }
     }
 
     #[test]
