@@ -7,6 +7,7 @@
 #      criterion benches run once each as tests)
 #   3. gyrofuse-core built for thumbv7em-none-eabihf: proof that it is no_std without alloc
 #   4. gyrofuse-core's tests for aarch64-unknown-linux-gnu under qemu-user (phones are ARM)
+#   5. the fuzz targets of fuzz/: each entry on its seeds (stable), then 20 s of libFuzzer each
 #
 # The real recording is read from ../shared/data/xiaomi-cc9-20200109 beside the checkout, or
 # from $GYROFUSE_DATA.
@@ -43,5 +44,11 @@ step "gyrofuse-core tests on aarch64 under qemu-user"
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /usr/aarch64-linux-gnu"
 cargo test -p gyrofuse-core --target aarch64-unknown-linux-gnu --lib --tests --locked
+
+step "fuzz entries on every seed (stable)"
+cargo test --manifest-path fuzz/Cargo.toml --locked
+
+step "fuzz smoke run (20 s per target)"
+./scripts/fuzz.sh 20
 
 step "all tests passed"
