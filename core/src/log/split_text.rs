@@ -28,17 +28,19 @@ impl LineParser for GyroTxtParser {
     }
 }
 
-/// Parser of `framestamp.txt` lines: frame numbers count the lines that hold a time, from 1.
+/// Parser of `framestamp.txt` lines: frame N is the N-th non-blank line, counted from 1, a
+/// rejected line included (so one damaged line does not renumber the frames after it; the
+/// OpenCamera reader counts the same way).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FramestampTxtParser {
-    frames: u64,
+    lines: u64,
 }
 
 impl LineParser for FramestampTxtParser {
     fn parse_line(&mut self, line: &str) -> Result<Option<Record>, LogErrorKind> {
+        self.lines += 1;
         let t_ns = timestamp::parse(line, TimeUnit::Seconds).map_err(|e| LogErrorKind::BadTimestamp("t", e))?;
-        self.frames += 1;
-        Ok(Some(Record::Frame(FrameRecord { number: Some(self.frames), ..FrameRecord::at(t_ns) })))
+        Ok(Some(Record::Frame(FrameRecord { number: Some(self.lines), ..FrameRecord::at(t_ns) })))
     }
 }
 
@@ -65,6 +67,9 @@ mod tests {
         assert_eq!(GyroTxtParser.parse_line("1,2,3,4,5"), Err(LogErrorKind::ExtraField));
         assert_eq!(GyroTxtParser.parse_line("1,x,3,4"), Err(LogErrorKind::BadNumber("wy")));
         assert!(matches!(GyroTxtParser.parse_line("1,2,3,-4"), Err(LogErrorKind::BadTimestamp("t", _))));
-        assert!(FramestampTxtParser::default().parse_line("abc").is_err());
+        let mut frames = FramestampTxtParser::default();
+        assert!(frames.parse_line("abc").is_err());
+        let Ok(Some(Record::Frame(f))) = frames.parse_line("1.5") else { panic!() };
+        assert_eq!(f.number, Some(2), "the damaged line keeps its number");
     }
 }
