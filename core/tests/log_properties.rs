@@ -7,11 +7,11 @@ use gyrofuse_core::log::hal_dump::HalDumpParser;
 use gyrofuse_core::log::recording::{RecordingParser, write_header, write_record};
 use gyrofuse_core::log::sensor_event::{SensorEventReader, encode};
 use gyrofuse_core::log::timestamp::{self, TimeUnit};
-use gyrofuse_core::log::{FrameRecord, GyroKind, LineParser, LogError, Record, TextReader};
+use gyrofuse_core::log::{FrameRecord, GyroKind, LineParser, LogError, ReadStats, Reader, Record, TextReader};
 use proptest::prelude::*;
 
-fn read_text<P: LineParser>(parser: P, bytes: &[u8], cuts: &[usize]) -> Vec<Result<Record, LogError>> {
-    let mut reader = TextReader::<P, 256>::new(parser);
+/// Everything `reader` hands out for `bytes` fed in pieces cut at `cuts`, and its counters.
+fn read_chunked(mut reader: impl Reader, bytes: &[u8], cuts: &[usize]) -> (Vec<Result<Record, LogError>>, ReadStats) {
     let mut out = Vec::new();
     let mut sink = |r| out.push(r);
     let mut rest = bytes;
@@ -22,7 +22,11 @@ fn read_text<P: LineParser>(parser: P, bytes: &[u8], cuts: &[usize]) -> Vec<Resu
     }
     reader.feed(rest, &mut sink);
     reader.finish(&mut sink);
-    out
+    (out, *reader.stats())
+}
+
+fn read_text<P: LineParser>(parser: P, bytes: &[u8], cuts: &[usize]) -> Vec<Result<Record, LogError>> {
+    read_chunked(TextReader::<P, 256>::new(parser), bytes, cuts).0
 }
 
 /// The same records in writer text (bit-exact for floats).
@@ -130,20 +134,7 @@ proptest! {
             bytes.extend_from_slice(&encode(kind, 3, *t, *rate, [0.0; 3]));
         }
         bytes.extend_from_slice(&junk);
-        let read = |cuts: &[usize]| {
-            let mut reader = SensorEventReader::new();
-            let mut out = Vec::new();
-            let mut sink = |r| out.push(r);
-            let mut rest = &bytes[..];
-            for &c in cuts {
-                let (head, tail) = rest.split_at(c.min(rest.len()));
-                reader.feed(head, &mut sink);
-                rest = tail;
-            }
-            reader.feed(rest, &mut sink);
-            reader.finish(&mut sink);
-            (out, *reader.stats())
-        };
+        let read = |cuts: &[usize]| read_chunked(SensorEventReader::new(), &bytes, cuts);
         let (whole, stats) = read(&[]);
         let (cut, cut_stats) = read(&cuts);
         prop_assert_eq!(text(&whole), text(&cut));
