@@ -43,11 +43,11 @@ fn text(records: &[Result<Record, LogError>]) -> String {
 
 fn any_record() -> impl Strategy<Value = Record> {
     let rate = prop_oneof![any::<f64>(), -50.0f64..50.0];
-    let gyro = (0i64..i64::MAX, rate.clone(), rate.clone(), rate, any::<bool>()).prop_map(|(t, x, y, z, uncal)| {
+    let gyro = (any::<i64>(), rate.clone(), rate.clone(), rate, any::<bool>()).prop_map(|(t, x, y, z, uncal)| {
         Record::Gyro(GyroSample::new(t, [x, y, z]), if uncal { GyroKind::Uncalibrated } else { GyroKind::Calibrated })
     });
     let frame = (
-        0i64..i64::MAX,
+        any::<i64>(),
         proptest::option::of(any::<u64>()),
         proptest::option::of(0i64..i64::MAX),
         proptest::option::of(0i64..1_000_000_000),

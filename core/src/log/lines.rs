@@ -9,6 +9,10 @@ pub trait LineParser {
     /// Parses one line: UTF-8 without NUL, its newline and a trailing `\r` removed, not blank.
     /// `Ok(None)` for lines that carry no record (comments, headers already applied).
     fn parse_line(&mut self, line: &str) -> Result<Option<Record>, LogErrorKind>;
+
+    /// Told of a line the reader refused before parsing (too long, NUL, not UTF-8), so that
+    /// parsers that number records by line keep counting.
+    fn rejected_line(&mut self) {}
 }
 
 /// A streaming reader of a line-oriented format with lines of at most `L` bytes.
@@ -85,6 +89,7 @@ impl<P: LineParser, const L: usize> TextReader<P, L> {
         let n = self.next_line_number();
         if self.overflow {
             self.stats.rejected += 1;
+            self.parser.rejected_line();
             sink(Err(LogError { position: Position::Line(n), kind: LogErrorKind::LineTooLong { limit: L } }));
         } else {
             let Self { parser, buf, len, stats, .. } = self;
@@ -98,6 +103,7 @@ impl<P: LineParser, const L: usize> TextReader<P, L> {
     fn handle(&mut self, line: &[u8], n: u64, sink: &mut impl FnMut(Result<Record, LogError>)) {
         if line.len() > L {
             self.stats.rejected += 1;
+            self.parser.rejected_line();
             sink(Err(LogError { position: Position::Line(n), kind: LogErrorKind::LineTooLong { limit: L } }));
             return;
         }
@@ -120,14 +126,16 @@ fn handle_line<P: LineParser>(
     sink: &mut impl FnMut(Result<Record, LogError>),
 ) {
     let line = line.strip_suffix(b"\r").unwrap_or(line);
-    let result = if line.contains(&0) {
-        Err(LogErrorKind::NotText)
-    } else {
-        match core::str::from_utf8(line) {
-            Err(_) => Err(LogErrorKind::NotText),
-            Ok(text) if text.trim().is_empty() => Ok(None),
-            Ok(text) => parser.parse_line(text),
+    // A byte-order mark may open the file; it is not part of the first line.
+    let line = if n == 1 { line.strip_prefix("\u{feff}".as_bytes()).unwrap_or(line) } else { line };
+    let text = if line.contains(&0) { None } else { core::str::from_utf8(line).ok() };
+    let result = match text {
+        None => {
+            parser.rejected_line();
+            Err(LogErrorKind::NotText)
         }
+        Some(text) if text.trim().is_empty() => Ok(None),
+        Some(text) => parser.parse_line(text),
     };
     match result {
         Ok(Some(record)) => {
@@ -220,6 +228,12 @@ mod tests {
         let chunks: Vec<&[u8]> = bytes.chunks(1).collect();
         let (out, _) = read::<8>(&chunks);
         assert_eq!(out, [Err((1, LogErrorKind::LineTooLong { limit: 8 })), Ok(6)]);
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_dropped_from_the_first_line_only() {
+        let (out, _) = read::<16>(&["\u{feff}1\n\u{feff}2\n".as_bytes()]);
+        assert_eq!(out, [Ok(1), Err((2, LogErrorKind::BadNumber("t")))]);
     }
 
     #[test]

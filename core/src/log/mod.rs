@@ -345,7 +345,8 @@ pub fn detect(prefix: &[u8]) -> Option<Format> {
         Err(e) => core::str::from_utf8(prefix.get(..e.valid_up_to())?).ok()?,
     };
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    // No format gyrofuse reads starts a data line with `#`: those are a recording's comments.
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#'));
     let mut first = lines.next()?;
     if first.starts_with(recording::MAGIC) {
         return Some(Format::Recording);
@@ -357,17 +358,19 @@ pub fn detect(prefix: &[u8]) -> Option<Format> {
         return Some(Format::HalDump);
     }
     let is_name = |f: &str| f.trim().chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_');
-    if first.contains(',') && first.split(',').all(is_name) {
-        // A CSV column header (`x,y,z,timestamp`): the data row below tells the format.
+    if first.split(',').all(is_name) {
+        // A CSV column header (`x,y,z,timestamp`, `timestamp`): the data row below tells.
         first = lines.next()?;
     }
     let fields: heapless::Vec<&str, 8> = first.split(',').map(str::trim).take(8).collect();
     let integer = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    let time = |s: &str| timestamp::Decimal::parse(s).is_ok();
+    let rates = |r: &[&str]| r.iter().all(|v| v.parse::<f64>().is_ok());
     match fields.as_slice() {
-        [_, _, _, t] if integer(t) => Some(Format::OpenCameraGyro),
-        [_, _, _, _] => Some(Format::GyroTxt),
+        [x, y, z, t] if rates(&[x, y, z]) && integer(t) => Some(Format::OpenCameraGyro),
+        [x, y, z, t] if rates(&[x, y, z]) && time(t) => Some(Format::GyroTxt),
         [t] if integer(t) => Some(Format::OpenCameraTimestamps),
-        [_] => Some(Format::FramestampTxt),
+        [t] if time(t) => Some(Format::FramestampTxt),
         _ => None,
     }
 }
@@ -394,7 +397,7 @@ mod tests {
 
     #[test]
     fn every_format_is_detected_from_its_first_bytes() {
-        let cases: [(&[u8], Format); 9] = [
+        let cases: [(&[u8], Format); 11] = [
             (b"gyrofuse-recording 1\ngyro 1 0 0 0\n", Format::Recording),
             (b"GYROFLOW IMU LOG\nversion,1.3\n", Format::Gcsv),
             ("\u{feff}CAMERA IMU LOG\n".as_bytes(), Format::Gcsv),
@@ -404,6 +407,8 @@ mod tests {
             (b"4.328040426246000454e+06\n4.3e6\n", Format::FramestampTxt),
             (b"x,y,z,timestamp\n0.1,0.2,0.3,4328040426741000\n", Format::OpenCameraGyro),
             (b"4328040426246000\n", Format::OpenCameraTimestamps),
+            (b"timestamp (ns)\n132408620000000\n", Format::OpenCameraTimestamps),
+            (b"# converted\ngyrofuse-recording 1\n", Format::Recording),
         ];
         for (bytes, format) in cases {
             assert_eq!(detect(bytes), Some(format), "{:?}", core::str::from_utf8(bytes));
@@ -413,6 +418,8 @@ mod tests {
         assert_eq!(detect(b""), None);
         assert_eq!(detect(b"a,b\n"), None);
         assert_eq!(detect(b"1,2\n"), None);
+        assert_eq!(detect(b"# a profile\nname = \"cam\"\n"), None);
+        assert_eq!(detect(b"a,b,c,1\n"), None);
     }
 
     #[test]

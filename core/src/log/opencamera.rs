@@ -89,6 +89,12 @@ impl TimestampsCsvParser {
 }
 
 impl LineParser for TimestampsCsvParser {
+    fn rejected_line(&mut self) {
+        // A refused line is a data row that keeps its number (and is no header).
+        self.started = true;
+        self.rows = self.rows.saturating_add(1);
+    }
+
     fn parse_line(&mut self, line: &str) -> Result<Option<Record>, LogErrorKind> {
         let Some(line) = first_line(&mut self.started, line) else { return Ok(None) };
         self.rows = self.rows.saturating_add(1);

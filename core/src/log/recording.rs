@@ -87,21 +87,28 @@ fn floats<'a, const K: usize>(
     Ok(out)
 }
 
-/// A time or duration field: plain non-negative integer ns.
+/// A time field: a plain integer of ns, negative ones included (the writer writes whatever a
+/// source delivered; the history judges it).
+fn time(s: &str, name: &'static str) -> Result<i64, LogErrorKind> {
+    let digits = s.strip_prefix('-').unwrap_or(s);
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return Err(LogErrorKind::BadNumber(name));
+    }
+    s.parse().map_err(|_| LogErrorKind::BadNumber(name))
+}
+
+/// A duration field: a plain non-negative integer of ns.
 fn ns(s: &str, name: &'static str) -> Result<i64, LogErrorKind> {
-    super::timestamp::parse(s, super::timestamp::TimeUnit::Nanos)
-        .ok()
-        .filter(|_| s.bytes().all(|b| b.is_ascii_digit()))
-        .ok_or(LogErrorKind::BadNumber(name))
+    time(s, name).ok().filter(|v| *v >= 0 && !s.starts_with('-')).ok_or(LogErrorKind::BadNumber(name))
 }
 
 fn gyro<'a>(f: &mut impl Iterator<Item = &'a str>) -> Result<GyroSample, LogErrorKind> {
-    let t = ns(f.next().ok_or(LogErrorKind::MissingField("t_ns"))?, "t_ns")?;
+    let t = time(f.next().ok_or(LogErrorKind::MissingField("t_ns"))?, "t_ns")?;
     Ok(GyroSample::new(t, floats::<3>(f, "rate")?))
 }
 
 fn frame<'a>(f: &mut impl Iterator<Item = &'a str>) -> Result<FrameRecord, LogErrorKind> {
-    let t = ns(f.next().ok_or(LogErrorKind::MissingField("timestamp_ns"))?, "timestamp_ns")?;
+    let t = time(f.next().ok_or(LogErrorKind::MissingField("timestamp_ns"))?, "timestamp_ns")?;
     let mut r = FrameRecord::at(t);
     for field in f {
         let (key, value) = field.split_once('=').ok_or(LogErrorKind::BadValue("frame field"))?;
@@ -324,6 +331,8 @@ mod tests {
             Record::Camera(CameraRecord::GyroTimeOffsetNs(-1_250_000)),
             Record::Camera(CameraRecord::AxisMap([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])),
             Record::Frame(FrameRecord::at(0)),
+            Record::Frame(FrameRecord::at(i64::MIN)),
+            Record::Gyro(GyroSample::new(-5, [0.0; 3]), GyroKind::Calibrated),
             Record::Frame(FrameRecord {
                 number: Some(7),
                 timestamp_ns: i64::MAX,
@@ -373,7 +382,7 @@ mod tests {
         assert!(errors.is_empty(), "{errors:?}");
         assert!(same(&records, &back), "{text}");
         // And exactly so: the gyro sample's rates keep their bits.
-        for i in [23, 24] {
+        for i in [25, 26] {
             let (Record::Gyro(a, _), Record::Gyro(b, _)) = (records[i], back[i]) else { panic!() };
             assert!(a.rate.iter().zip(b.rate).all(|(x, y)| x.to_bits() == y.to_bits()), "{a:?} {b:?}");
         }
@@ -394,7 +403,7 @@ mod tests {
     fn malformed_lines_are_refused_and_reading_goes_on() {
         let text = "gyrofuse-recording 1\n\
                     gyro 1 0 0\n\
-                    gyro -1 0 0 0\n\
+                    gyro --1 0 0 0\n\
                     gyro 1e3 0 0 0\n\
                     gyro 5 0 0 0 0\n\
                     frame 10 number=1 number=2\n\

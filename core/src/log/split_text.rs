@@ -1,6 +1,6 @@
 //! The split text pair of the authors' recordings: `gyro.txt` (`wx,wy,wz,t` per line, rad/s and
 //! seconds, written as `%.18e`) and `framestamp.txt` (one frame start time per line, seconds;
-//! line N is frame N, counting from 1). Times are parsed exactly ([`super::timestamp`]), so the
+//! the N-th non-blank line is frame N, counting from 1). Times are parsed exactly ([`super::timestamp`]), so the
 //! pair agrees with the HAL dump it was made from to the nanosecond.
 
 use super::timestamp::{self, TimeUnit};
@@ -37,6 +37,10 @@ pub struct FramestampTxtParser {
 }
 
 impl LineParser for FramestampTxtParser {
+    fn rejected_line(&mut self) {
+        self.lines += 1;
+    }
+
     fn parse_line(&mut self, line: &str) -> Result<Option<Record>, LogErrorKind> {
         self.lines += 1;
         let t_ns = timestamp::parse(line, TimeUnit::Seconds).map_err(|e| LogErrorKind::BadTimestamp("t", e))?;
@@ -59,6 +63,21 @@ mod tests {
         assert_eq!((f.number, f.timestamp_ns), (Some(1), 4_328_040_426_246_000));
         let Ok(Some(Record::Frame(f))) = frames.parse_line("4.328040459559000097e+06") else { panic!() };
         assert_eq!(f.number, Some(2));
+    }
+
+    #[test]
+    fn lines_the_reader_refuses_keep_their_frame_number() {
+        use crate::log::{LogError, TextReader};
+        let mut reader = TextReader::<_, 64>::new(FramestampTxtParser::default());
+        let mut numbers = std::vec::Vec::new();
+        let mut sink = |r: Result<Record, LogError>| {
+            if let Ok(Record::Frame(f)) = r {
+                numbers.push(f.number);
+            }
+        };
+        reader.feed(b"1.0\n2\xff.0\n3\x00\n4.0\n", &mut sink);
+        reader.finish(&mut sink);
+        assert_eq!(numbers, [Some(1), Some(4)]);
     }
 
     #[test]

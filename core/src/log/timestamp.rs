@@ -70,8 +70,19 @@ impl TimeUnit {
 
 /// Significant digits kept exactly; further digits only count for rounding.
 const KEPT_DIGITS: u32 = 36;
-/// Digits each factor keeps in [`Decimal::times`], so that the product fits a u128.
-const PRODUCT_DIGITS: u32 = 19;
+/// Significant digits the two factors of [`Decimal::times`] may hold together, so that the
+/// product fits a u128 (< 3.4e38).
+const PRODUCT_DIGITS: u32 = 38;
+
+/// Decimal digits of `m` (0 has none).
+fn digits(mut m: u128) -> u32 {
+    let mut n = 0;
+    while m > 0 {
+        m /= 10;
+        n += 1;
+    }
+    n
+}
 
 /// An unsigned decimal number `mantissa · 10^exponent`, exact to [`KEPT_DIGITS`] significant
 /// digits, with a flag for a dropped non-zero tail (which only ever matters for rounding).
@@ -163,9 +174,15 @@ impl Decimal {
         self.mantissa == 0 && !self.sticky
     }
 
-    /// The product, exact to 19 significant digits of each factor (the rest rounds as a tail).
+    /// The product, exact when the two factors have at most 38 significant digits together
+    /// (any time with a scale); beyond that the longer factor is cut and its tail rounds as a
+    /// sticky digit, which is only exact where the tail falls below 1 ns.
     pub fn times(&self, other: &Decimal) -> Decimal {
-        let (a, b) = (self.truncated(PRODUCT_DIGITS), other.truncated(PRODUCT_DIGITS));
+        let (mut a, mut b) = (*self, *other);
+        while digits(a.mantissa) + digits(b.mantissa) > PRODUCT_DIGITS {
+            let longer = if digits(a.mantissa) >= digits(b.mantissa) { &mut a } else { &mut b };
+            *longer = longer.truncated(digits(longer.mantissa) - 1);
+        }
         Decimal {
             mantissa: a.mantissa * b.mantissa,
             exponent: a.exponent + b.exponent,
@@ -272,6 +289,9 @@ mod tests {
         let t = Decimal::parse("3.3333333333333333333333").unwrap().times(&Decimal::parse("3").unwrap());
         assert_eq!(t.to_ns(Seconds), Ok(10_000_000_000));
         assert!(Decimal::parse("0.000").unwrap().is_zero());
+        // 21 significant digits times a one-digit scale: nothing is cut, the tail rounds.
+        let t = Decimal::parse("1234567890.12345678951").unwrap().times(&Decimal::parse("1").unwrap());
+        assert_eq!(t.to_ns(Seconds), Ok(1_234_567_890_123_456_790));
     }
 
     #[test]
