@@ -1,0 +1,338 @@
+//! The `extern "C"` functions. Each body runs inside [`boundary`], which catches any panic and
+//! turns it into `GYROFUSE_PANIC`; pointer checks return early through [`try_ref!`] and
+//! [`try_slice!`]; outputs are written only once everything has succeeded. The logic lives in
+//! [`crate::engine`]; this module only turns pointers into references and slices.
+//!
+//! Threads: `gyrofuse_engine_push_gyro` and `gyrofuse_engine_push_sensor_events` are wait-free
+//! and must be called from one producer thread at a time (the sensor thread). Every other
+//! engine call may come from any number of threads: they are serialized by the engine's lock,
+//! which the push calls never take. `gyrofuse_engine_free` must not race with any other call.
+#![allow(unsafe_code)] // Reason: the C ABI must dereference the pointers C passes in.
+
+use core::ffi::{c_char, c_int, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use crate::config::gyrofuse_config;
+use crate::engine::{Engine, gyrofuse_stats};
+use crate::result::gyrofuse_result::{self, *};
+
+/// An engine: gyro history, camera model, field settings and the last 64 frames. Opaque; made by
+/// `gyrofuse_engine_new`, freed by `gyrofuse_engine_free`.
+///
+/// Threads: `gyrofuse_engine_push_gyro` and `gyrofuse_engine_push_sensor_events` are wait-free
+/// (no lock, no allocation, no system call) and must be called from ONE producer thread at a
+/// time, typically the sensor thread; they never block on the compute calls. Every other call
+/// on the engine may come from any number of threads at once: they are serialized by a lock
+/// inside the engine that the push calls never take, and each first moves the queued samples
+/// into the history. `gyrofuse_engine_free` must not race with any other call. No call
+/// allocates after `gyrofuse_engine_new`, and none lets a panic escape: a bug is reported as
+/// `GYROFUSE_PANIC`.
+#[allow(non_camel_case_types)] // The C name.
+pub struct gyrofuse_engine {
+    _private: [u8; 0],
+}
+
+/// Runs `f`, turning a panic into `on_panic`: no unwinding crosses into C.
+fn boundary<T>(on_panic: T, f: impl FnOnce() -> T) -> T {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or(on_panic)
+}
+
+/// `&T` from a pointer, or return `GYROFUSE_NULL_POINTER`.
+macro_rules! try_ref {
+    ($p:expr) => {{
+        let p = $p;
+        if p.is_null() {
+            return GYROFUSE_NULL_POINTER;
+        }
+        // SAFETY: non-NULL; the caller promises it points to a live, aligned value.
+        unsafe { &*p }
+    }};
+}
+
+/// A slice of `$len` elements from a pointer, or return `GYROFUSE_NULL_POINTER`.
+macro_rules! try_slice {
+    ($p:expr, $len:expr) => {{
+        let p = $p;
+        if p.is_null() {
+            return GYROFUSE_NULL_POINTER;
+        }
+        // SAFETY: non-NULL; the caller promises `$len` readable, aligned elements.
+        unsafe { core::slice::from_raw_parts(p, $len) }
+    }};
+    (mut $p:expr, $len:expr) => {{
+        let p = $p;
+        if p.is_null() {
+            return GYROFUSE_NULL_POINTER;
+        }
+        // SAFETY: non-NULL; the caller promises `$len` writable, aligned elements not aliased
+        // during the call.
+        unsafe { core::slice::from_raw_parts_mut(p, $len) }
+    }};
+}
+
+fn engine<'a>(e: *const gyrofuse_engine) -> Option<&'a Engine> {
+    // SAFETY: a non-NULL handle came from gyrofuse_engine_new and is not yet freed (caller's
+    // promise); it is a `Box<Engine>` cast to the opaque type.
+    (!e.is_null()).then(|| unsafe { &*e.cast::<Engine>() })
+}
+
+macro_rules! try_engine {
+    ($e:expr) => {
+        match engine($e) {
+            Some(e) => e,
+            None => return GYROFUSE_NULL_POINTER,
+        }
+    };
+}
+
+/// The version of the library, "MAJOR.MINOR.PATCH", a static NUL-terminated string.
+#[unsafe(no_mangle)]
+pub extern "C" fn gyrofuse_version() -> *const c_char {
+    const VERSION: &core::ffi::CStr =
+        match core::ffi::CStr::from_bytes_with_nul(concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes()) {
+            Ok(v) => v,
+            Err(_) => panic!("the version has a NUL"),
+        };
+    boundary(VERSION.as_ptr(), || VERSION.as_ptr())
+}
+
+/// The message of result code `result`, a static NUL-terminated English string; never NULL
+/// ("unknown result code" for a number that is no `gyrofuse_result`). Takes an `int` so that any
+/// value C holds is safe to pass.
+#[unsafe(no_mangle)]
+pub extern "C" fn gyrofuse_result_message(result: c_int) -> *const c_char {
+    const UNKNOWN: &core::ffi::CStr = c"unknown result code";
+    boundary(UNKNOWN.as_ptr(), || {
+        gyrofuse_result::from_number(i64::from(result)).map_or(UNKNOWN, gyrofuse_result::message).as_ptr()
+    })
+}
+
+/// The default configuration (see `gyrofuse_config`): set at least the stream size, the
+/// intrinsics and `readout_ns` before `gyrofuse_engine_new`.
+#[unsafe(no_mangle)]
+pub extern "C" fn gyrofuse_config_default() -> gyrofuse_config {
+    boundary(gyrofuse_config::DEFAULT, || gyrofuse_config::DEFAULT)
+}
+
+/// Creates an engine for `*config` into `*out`. Allocates about 355 KiB, once, and builds the
+/// engine on a short-lived helper thread (8 MiB stack) so that the caller's stack needs little;
+/// no later call allocates. On error `*out` is untouched.
+///
+/// # Safety
+/// `config` and `out` are NULL or valid for reading / writing.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyrofuse_engine_new(
+    config: *const gyrofuse_config,
+    out: *mut *mut gyrofuse_engine,
+) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        let config = try_ref!(config);
+        if out.is_null() {
+            return GYROFUSE_NULL_POINTER;
+        }
+        match Engine::new(config) {
+            Ok(e) => {
+                // SAFETY: `out` is non-NULL and writable (caller's promise).
+                unsafe { out.write(Box::into_raw(e).cast()) };
+                GYROFUSE_OK
+            }
+            Err(code) => code,
+        }
+    })
+}
+
+/// Frees an engine; NULL is a no-op. No other call on it may run or follow.
+///
+/// # Safety
+/// `engine` is NULL or came from `gyrofuse_engine_new` and was not freed.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyrofuse_engine_free(engine: *mut gyrofuse_engine) {
+    boundary((), || {
+        if !engine.is_null() {
+            // SAFETY: it is the box gyrofuse_engine_new leaked (caller's promise).
+            drop(unsafe { Box::from_raw(engine.cast::<Engine>()) });
+        }
+    })
+}
+
+/// Sensor thread: queues `count` gyro samples, `t_ns[i]` (ns, CLOCK_BOOTTIME) with rates
+/// `rates_xyz[3i..3i+3]` (rad/s, Android device axes). Wait-free, takes no lock, allocates
+/// nothing; one producer thread at a time. Samples with a negative time or a non-finite or
+/// absurd rate are refused and counted; when the queue (4096 samples) is full the rest are
+/// dropped and counted. Every other sample is queued, whatever the result, which is the code
+/// of the first sample not queued (`GYROFUSE_GYRO_*`) or `GYROFUSE_OK`. Ordering and
+/// duplicates are checked when a compute-side call drains the queue (see the statistics).
+/// Pointers must be non-NULL even when `count` is 0 (then nothing happens).
+///
+/// # Safety
+/// `engine` is NULL or live; `t_ns` holds `count` values and `rates_xyz` `3 * count`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyrofuse_engine_push_gyro(
+    engine: *const gyrofuse_engine,
+    t_ns: *const i64,
+    rates_xyz: *const f32,
+    count: usize,
+) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        let e = try_engine!(engine);
+        let Some(n3) = count.checked_mul(3) else { return GYROFUSE_BAD_LENGTH };
+        let t = try_slice!(t_ns, count);
+        let r = try_slice!(rates_xyz, n3);
+        e.push_gyro(t, r)
+    })
+}
+
+/// Sensor thread: queues the gyroscope events among `bytes / 104` back-to-back `ASensorEvent`
+/// records (for example straight from `ASensorEventQueue_getEvents`). Takes events of the
+/// configured `gyro_sensor_type`, skips every other sensor type. Same guarantees and result
+/// rules as `gyrofuse_engine_push_gyro`; a record whose `version` is not 104 is
+/// `GYROFUSE_GYRO_BAD_EVENT`; `bytes` not a multiple of 104 is `GYROFUSE_BAD_LENGTH` and queues
+/// nothing.
+///
+/// # Safety
+/// `engine` is NULL or live; `events` holds `bytes` readable bytes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyrofuse_engine_push_sensor_events(
+    engine: *const gyrofuse_engine,
+    events: *const c_void,
+    bytes: usize,
+) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        let e = try_engine!(engine);
+        let b = try_slice!(events.cast::<u8>(), bytes);
+        e.push_sensor_events(b)
+    })
+}
+
+/// Camera thread: remembers frame `frame_number`'s capture result: `android.sensor.timestamp`
+/// (ns, start of exposure of the first row), exposure time and rolling-shutter skew (ns;
+/// negative: the configured `readout_ns`). The last 64 frames are kept. Also drains the gyro
+/// queue into the history.
+///
+/// # Safety
+/// `engine` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyrofuse_engine_push_frame(
+    engine: *const gyrofuse_engine,
+    frame_number: i64,
+    timestamp_ns: i64,
+    exposure_ns: i64,
+    rolling_shutter_skew_ns: i64,
+) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        let e = try_engine!(engine);
+        e.push_frame(frame_number, timestamp_ns, exposure_ns, rolling_shutter_skew_ns)
+    })
+}
+
+/// Per-patch homographies of frame `frame_a` → `frame_b` (pixels of a to pixels of b): for each
+/// of the configured patches, top to bottom, 9 doubles row-major with `H[2][2] = 1`, into
+/// `out` (`out_len` doubles, at least `9 * patches`); `*written` = values written. On error
+/// neither `out` nor `*written` is touched.
+///
+/// # Safety
+/// `engine` is NULL or live; `out` holds `out_len` writable doubles; `written` is writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyrofuse_engine_homographies(
+    engine: *const gyrofuse_engine,
+    frame_a: i64,
+    frame_b: i64,
+    out: *mut f64,
+    out_len: usize,
+    written: *mut usize,
+) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        let e = try_engine!(engine);
+        let out = try_slice!(mut out, out_len);
+        if written.is_null() {
+            return GYROFUSE_NULL_POINTER;
+        }
+        match e.homographies(frame_a, frame_b, out) {
+            Ok(n) => {
+                // SAFETY: non-NULL and writable (caller's promise).
+                unsafe { written.write(n) };
+                GYROFUSE_OK
+            }
+            Err(code) => code,
+        }
+    })
+}
+
+/// Dense field of frame `frame_a` → `frame_b` at pyramid `level` (0 = stream size, each level
+/// halves it) in `direction` (`GYROFUSE_DIRECTION_*`): interleaved (u, v) float displacements,
+/// px of that level, `width × height` = the level's size, `stride_floats` floats per row (at
+/// least `2 * width`), into `out` of `out_len` floats. `out` is untouched on error.
+///
+/// # Safety
+/// `engine` is NULL or live; `out` holds `out_len` writable floats.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)] // The C call's arguments, one each.
+pub unsafe extern "C" fn gyrofuse_engine_field(
+    engine: *const gyrofuse_engine,
+    frame_a: i64,
+    frame_b: i64,
+    level: u32,
+    direction: i32,
+    out: *mut f32,
+    out_len: usize,
+    width: u32,
+    height: u32,
+    stride_floats: usize,
+) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        let e = try_engine!(engine);
+        let out = try_slice!(mut out, out_len);
+        match e.field(frame_a, frame_b, level, direction, out, width, height, stride_floats) {
+            Ok(()) => GYROFUSE_OK,
+            Err(code) => code,
+        }
+    })
+}
+
+/// The push and history counters into `*out`, after draining the gyro queue.
+///
+/// # Safety
+/// `engine` is NULL or live; `out` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyrofuse_engine_stats(
+    engine: *const gyrofuse_engine,
+    out: *mut gyrofuse_stats,
+) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        let e = try_engine!(engine);
+        if out.is_null() {
+            return GYROFUSE_NULL_POINTER;
+        }
+        let s = e.stats();
+        // SAFETY: non-NULL and writable (caller's promise).
+        unsafe { out.write(s) };
+        GYROFUSE_OK
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::ffi::CStr;
+
+    #[test]
+    fn version_is_cargo_version() {
+        // SAFETY: gyrofuse_version returns a static C string.
+        let v = unsafe { CStr::from_ptr(gyrofuse_version()) };
+        assert_eq!(v.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
+    }
+
+    #[test]
+    fn messages_never_null() {
+        for n in [-1, 0, 100, 205, 900, 12345] {
+            // SAFETY: static C strings.
+            let m = unsafe { CStr::from_ptr(gyrofuse_result_message(n)) };
+            assert!(!m.to_bytes().is_empty());
+        }
+    }
+
+    #[test]
+    fn boundary_catches_panics() {
+        assert_eq!(boundary(GYROFUSE_PANIC, || panic!("a bug")), GYROFUSE_PANIC);
+    }
+}

@@ -1,0 +1,389 @@
+//! The engine behind the C API, as safe Rust: a gyro queue the sensor thread fills without
+//! waiting, and the core engine plus the last [`FRAME_HISTORY`] frames behind a mutex that only
+//! compute-side calls take. Every compute-side call first drains the queue into the core
+//! history, so samples reach the history in push order.
+//!
+//! Memory: allocations at creation only (the engine, the core engine, the queue, and a helper
+//! thread that builds them; see [`Engine::new`]), none after. The footprint per engine, whatever the
+//! configuration (the capacities are fixed): the core history of
+//! [`gyrofuse_core::gyro::DEFAULT_CAPACITY`] (8192) samples × 32 bytes = 256 KiB, the queue of
+//! [`QUEUE_CAPACITY`] (4096) × 24 bytes = 96 KiB, 64 frames × 40 bytes, and a few hundred
+//! bytes of camera model and counters: about 355 KiB ([`Engine::FOOTPRINT_BYTES`]).
+//!
+//! Checks that need no history (negative time, non-finite or absurd rate) happen at push time
+//! and are reported to the pusher; ordering and duplicate checks need the history and happen
+//! at drain time: they appear in the statistics only.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, MutexGuard, PoisonError};
+
+use gyrofuse_core::log::{GyroKind, sensor_event};
+use gyrofuse_core::{FieldDirection, Frame, GyroRejectReason, GyroSample, PatchHomographies};
+
+use crate::config::gyrofuse_config;
+use crate::queue::{GyroQueue, QUEUE_CAPACITY, RawSample};
+use crate::result::gyrofuse_result::{self, *};
+
+/// Frames remembered for pairs: the last 64 pushed (2 s at 30 fps).
+pub const FRAME_HISTORY: usize = 64;
+
+/// `direction`: the field maps frame a's pixels to where they are in frame b.
+pub const GYROFUSE_DIRECTION_FORWARD: i32 = 0;
+/// `direction`: the field maps frame b's pixels back to frame a.
+pub const GYROFUSE_DIRECTION_BACKWARD: i32 = 1;
+/// `direction`: the forward field negated (the authors' convention).
+pub const GYROFUSE_DIRECTION_NEGATED_FORWARD: i32 = 2;
+
+/// Push and history counters, as `gyrofuse_engine_stats` gives them.
+#[allow(non_camel_case_types)] // The C name.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct gyrofuse_stats {
+    /// Samples stored in the history.
+    pub accepted: u64,
+    /// Exact repeats of a held sample, ignored.
+    pub duplicates: u64,
+    /// Samples refused: at push (negative time, non-finite or absurd rate, bad event record)
+    /// or at drain (out of order, conflicting duplicate).
+    pub rejected: u64,
+    /// Oldest samples overwritten by the full history.
+    pub dropped_oldest: u64,
+    /// Samples dropped because the sensor queue was full.
+    pub queue_dropped: u64,
+    /// Accepted samples that followed a gap above `max_gap_ns`.
+    pub gaps: u64,
+    /// Longest spacing between consecutive accepted samples, ns.
+    pub longest_spacing_ns: i64,
+    /// Samples in the history now.
+    pub held: u64,
+    /// Frames remembered now (at most 64).
+    pub frames_held: u64,
+}
+
+/// The engine. `Sync`: push calls from one producer thread, compute calls from any threads.
+#[derive(Debug)]
+pub struct Engine {
+    queue: GyroQueue,
+    max_abs_rate: f64,
+    uncalibrated: bool,
+    push_rejected: AtomicU64,
+    queue_dropped: AtomicU64,
+    compute: Mutex<Compute>,
+}
+
+#[derive(Debug)]
+struct Compute {
+    core: Box<gyrofuse_core::Engine>,
+    frames: [Option<Frame>; FRAME_HISTORY],
+    next_frame: usize,
+    readout_ns: i64,
+    patches: usize,
+}
+
+impl Engine {
+    /// Heap bytes of one engine: its box, the core engine's box and the queue.
+    pub const FOOTPRINT_BYTES: usize =
+        size_of::<Self>() + size_of::<gyrofuse_core::Engine>() + QUEUE_CAPACITY * size_of::<(i64, [u32; 3])>();
+
+    /// Stack of the helper thread that builds an engine (see [`Engine::new`]).
+    const BUILD_STACK_BYTES: usize = 8 << 20;
+
+    /// A new engine for `config`, on the heap.
+    ///
+    /// The core engine (256 KiB) has no in-place constructor: it is built by value and moved,
+    /// which on x86-64 fitted a 1 MiB thread stack in a release build and needed between 1.5
+    /// and 2 MiB in a debug build (measured with threads of given stack sizes). A camera HAL thread may have less, so the engine is built on a short-lived
+    /// helper thread with an 8 MiB stack, at the cost of one thread start per creation; only if
+    /// no thread can be started is it built on the caller's stack.
+    pub fn new(config: &gyrofuse_config) -> Result<Box<Self>, gyrofuse_result> {
+        let config = *config;
+        let built = std::thread::Builder::new()
+            .name("gyrofuse-new".into())
+            .stack_size(Self::BUILD_STACK_BYTES)
+            .spawn(move || Self::build(&config));
+        match built {
+            Ok(handle) => handle.join().unwrap_or(Err(GYROFUSE_PANIC)),
+            Err(_) => Self::build(&config),
+        }
+    }
+
+    fn build(config: &gyrofuse_config) -> Result<Box<Self>, gyrofuse_result> {
+        let c = config.check()?;
+        // Boxed at once, so the moves below are small.
+        let core =
+            Box::new(gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(|_| GYROFUSE_BAD_CONFIG)?);
+        Ok(Box::new(Self {
+            queue: GyroQueue::new(),
+            max_abs_rate: c.history.max_abs_rate,
+            uncalibrated: c.uncalibrated,
+            push_rejected: AtomicU64::new(0),
+            queue_dropped: AtomicU64::new(0),
+            compute: Mutex::new(Compute {
+                core,
+                frames: [None; FRAME_HISTORY],
+                next_frame: 0,
+                readout_ns: c.readout_ns,
+                patches: c.settings.layout.count(),
+            }),
+        }))
+    }
+
+    /// Producer side: queues gyro samples `t_ns[i]` (ns, CLOCK_BOOTTIME) with rates
+    /// `rates_xyz[3i..3i+3]` (rad/s, device axes). Wait-free. Every acceptable sample is
+    /// queued; the result is the code of the first sample that was not (or OK).
+    pub fn push_gyro(&self, t_ns: &[i64], rates_xyz: &[f32]) -> gyrofuse_result {
+        if rates_xyz.len() != t_ns.len().saturating_mul(3) {
+            return GYROFUSE_BAD_LENGTH;
+        }
+        let mut first = GYROFUSE_OK;
+        for (t, r) in t_ns.iter().zip(rates_xyz.chunks_exact(3)) {
+            let rate = [r.first(), r.get(1), r.get(2)].map(|v| v.copied().unwrap_or(f32::NAN));
+            let code = self.push_one(RawSample { t_ns: *t, rate });
+            if first.is_ok() {
+                first = code;
+            }
+        }
+        first
+    }
+
+    /// Producer side: queues the gyroscope events among back-to-back 104-byte `ASensorEvent`
+    /// records (the configured sensor type; others are skipped). Wait-free.
+    pub fn push_sensor_events(&self, bytes: &[u8]) -> gyrofuse_result {
+        if !bytes.len().is_multiple_of(sensor_event::RECORD_LEN) {
+            return GYROFUSE_BAD_LENGTH;
+        }
+        let wanted = if self.uncalibrated { GyroKind::Uncalibrated } else { GyroKind::Calibrated };
+        let mut first = GYROFUSE_OK;
+        for chunk in bytes.chunks_exact(sensor_event::RECORD_LEN) {
+            let code = match chunk.first_chunk::<{ sensor_event::RECORD_LEN }>().map(sensor_event::decode) {
+                Some(Ok(Some((s, kind)))) if kind == wanted => {
+                    // The rates were f32 in the record; the cast back is exact.
+                    self.push_one(RawSample { t_ns: s.t_ns, rate: s.rate.map(|v| v as f32) })
+                }
+                Some(Ok(_)) => GYROFUSE_OK,
+                Some(Err(_)) | None => {
+                    self.push_rejected.fetch_add(1, Ordering::Relaxed);
+                    GYROFUSE_GYRO_BAD_EVENT
+                }
+            };
+            if first.is_ok() {
+                first = code;
+            }
+        }
+        first
+    }
+
+    /// Compute side: remembers frame `number`'s capture result (ns); a negative skew means the
+    /// configured `readout_ns`. Drains the gyro queue.
+    pub fn push_frame(&self, number: i64, timestamp_ns: i64, exposure_ns: i64, skew_ns: i64) -> gyrofuse_result {
+        let mut c = self.lock();
+        let skew = if skew_ns < 0 { c.readout_ns } else { skew_ns };
+        let Ok(number) = u64::try_from(number) else { return GYROFUSE_BAD_FRAME };
+        let frame = Frame { number, timestamp_ns, exposure_ns, rolling_shutter_skew_ns: skew };
+        if frame.validate().is_err() {
+            return GYROFUSE_BAD_FRAME;
+        }
+        let at = c.next_frame % FRAME_HISTORY;
+        if let Some(slot) = c.frames.get_mut(at) {
+            *slot = Some(frame);
+        }
+        c.next_frame = (at + 1) % FRAME_HISTORY;
+        self.drain(&mut c);
+        GYROFUSE_OK
+    }
+
+    /// Compute side: the per-patch homographies of frames `a` → `b` into `out`, 9 per patch,
+    /// row-major, `H[2][2] = 1`; returns how many values were written. `out` is untouched on error.
+    pub fn homographies(&self, a: i64, b: i64, out: &mut [f64]) -> Result<usize, gyrofuse_result> {
+        let mut c = self.lock();
+        self.drain(&mut c);
+        let needed = c.patches * 9;
+        if out.len() < needed {
+            return Err(GYROFUSE_BUFFER_TOO_SMALL);
+        }
+        let (fa, fb) = (c.frame(a)?, c.frame(b)?);
+        let h: PatchHomographies = c.core.patch_homographies(&fa, &fb)?;
+        let mut written = 0;
+        for (dst, m) in out.chunks_exact_mut(9).zip(h.homographies()) {
+            dst.copy_from_slice(&m);
+            written += 9;
+        }
+        Ok(written)
+    }
+
+    /// Compute side: the dense field of frames `a` → `b` at pyramid `level` into `out`
+    /// (interleaved u, v floats; `stride` floats per row).
+    #[allow(clippy::too_many_arguments)] // The C call's arguments, one each.
+    pub fn field(
+        &self,
+        a: i64,
+        b: i64,
+        level: u32,
+        direction: i32,
+        out: &mut [f32],
+        width: u32,
+        height: u32,
+        stride: usize,
+    ) -> Result<(), gyrofuse_result> {
+        let direction = match direction {
+            GYROFUSE_DIRECTION_FORWARD => FieldDirection::Forward,
+            GYROFUSE_DIRECTION_BACKWARD => FieldDirection::Backward,
+            GYROFUSE_DIRECTION_NEGATED_FORWARD => FieldDirection::NegatedForward,
+            _ => return Err(GYROFUSE_BAD_DIRECTION),
+        };
+        let mut c = self.lock();
+        self.drain(&mut c);
+        let (fa, fb) = (c.frame(a)?, c.frame(b)?);
+        let (w, h) = (width as usize, height as usize);
+        c.core.write_field(&fa, &fb, level, direction, out, w, h, stride)?;
+        Ok(())
+    }
+
+    /// Compute side: the counters, after draining the queue.
+    pub fn stats(&self) -> gyrofuse_stats {
+        let mut c = self.lock();
+        self.drain(&mut c);
+        let s = c.core.stats();
+        gyrofuse_stats {
+            accepted: s.accepted,
+            duplicates: s.duplicates,
+            rejected: s.rejected.saturating_add(self.push_rejected.load(Ordering::Relaxed)),
+            dropped_oldest: s.dropped_oldest,
+            queue_dropped: self.queue_dropped.load(Ordering::Relaxed),
+            gaps: s.gaps,
+            longest_spacing_ns: s.longest_spacing_ns,
+            held: c.core.history().len() as u64,
+            frames_held: c.frames.iter().flatten().count() as u64,
+        }
+    }
+
+    fn push_one(&self, s: RawSample) -> gyrofuse_result {
+        let reason = if s.t_ns < 0 {
+            Some(GyroRejectReason::NegativeTimestamp)
+        } else if !s.rate.iter().all(|r| r.is_finite()) {
+            Some(GyroRejectReason::NonFiniteRate)
+        } else if s.rate.iter().any(|r| f64::from(r.abs()) > self.max_abs_rate) {
+            Some(GyroRejectReason::AbsurdRate)
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            self.push_rejected.fetch_add(1, Ordering::Relaxed);
+            return reason.into();
+        }
+        match self.queue.push(s) {
+            Ok(()) => GYROFUSE_OK,
+            Err(_) => {
+                self.queue_dropped.fetch_add(1, Ordering::Relaxed);
+                GYROFUSE_GYRO_QUEUE_FULL
+            }
+        }
+    }
+
+    /// The compute state. A panic while it was held (a bug, caught at the C boundary) leaves
+    /// it consistent: the core never panics and every update here is a plain store.
+    fn lock(&self) -> MutexGuard<'_, Compute> {
+        self.compute.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Moves every queued sample into the history (the queue's one consumer: under the lock).
+    fn drain(&self, c: &mut Compute) {
+        while let Some(s) = self.queue.pop() {
+            // Rejections are counted by the history's statistics.
+            let _ = c.core.push_gyro(GyroSample::new(s.t_ns, s.rate.map(f64::from)));
+        }
+    }
+}
+
+impl Compute {
+    fn frame(&self, number: i64) -> Result<Frame, gyrofuse_result> {
+        let number = u64::try_from(number).map_err(|_| GYROFUSE_UNKNOWN_FRAME)?;
+        // Newest first, so a number pushed twice means its latest capture result.
+        (1..=FRAME_HISTORY)
+            .filter_map(|back| self.frames.get((self.next_frame + FRAME_HISTORY - back) % FRAME_HISTORY))
+            .flatten()
+            .find(|f| f.number == number)
+            .copied()
+            .ok_or(GYROFUSE_UNKNOWN_FRAME)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config() -> gyrofuse_config {
+        gyrofuse_config {
+            stream_width: 800,
+            stream_height: 600,
+            intrinsics_at_stream_size: 1,
+            stream_intrinsics: [573.8534, 575.0448, 406.0101, 309.0112, -0.6974],
+            sensor_orientation: 90,
+            readout_ns: 33_312_000,
+            ..gyrofuse_config::DEFAULT
+        }
+    }
+
+    #[test]
+    fn push_checks_then_drain_counts() {
+        let e = Engine::new(&config()).unwrap();
+        assert_eq!(e.push_gyro(&[0, 1_000_000], &[0.0; 5]), GYROFUSE_BAD_LENGTH);
+        assert_eq!(e.push_gyro(&[0, 1_000_000, -5], &[0.0; 9]), GYROFUSE_GYRO_NEGATIVE_TIMESTAMP);
+        assert_eq!(e.push_gyro(&[2_000_000], &[f32::NAN, 0.0, 0.0]), GYROFUSE_GYRO_NON_FINITE_RATE);
+        assert_eq!(e.push_gyro(&[2_000_000], &[100.0, 0.0, 0.0]), GYROFUSE_GYRO_ABSURD_RATE);
+        assert_eq!(e.push_gyro(&[500_000], &[0.0; 3]), GYROFUSE_OK, "order is checked at drain");
+        let s = e.stats();
+        assert_eq!((s.accepted, s.rejected, s.held), (2, 4, 2));
+    }
+
+    #[test]
+    fn queue_full_is_counted_and_keeps_what_fit() {
+        let e = Engine::new(&config()).unwrap();
+        let n = QUEUE_CAPACITY + 10;
+        let t: Vec<i64> = (0..n as i64).map(|i| i * 1_000_000).collect();
+        assert_eq!(e.push_gyro(&t, &vec![0.0; 3 * n]), GYROFUSE_GYRO_QUEUE_FULL);
+        let s = e.stats();
+        assert_eq!((s.accepted, s.queue_dropped), (QUEUE_CAPACITY as u64, 10));
+    }
+
+    #[test]
+    fn frames_and_pairs() {
+        let e = Engine::new(&config()).unwrap();
+        let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
+        let r: Vec<f32> = t.iter().flat_map(|_| [0.0, 0.2, 0.0]).collect();
+        assert_eq!(e.push_gyro(&t, &r), GYROFUSE_OK);
+        assert_eq!(e.push_frame(1, 10_000_000, 5_000_000, -1), GYROFUSE_OK);
+        assert_eq!(e.push_frame(2, 43_333_333, 5_000_000, -1), GYROFUSE_OK);
+        assert_eq!(e.push_frame(3, -1, 5_000_000, -1), GYROFUSE_BAD_FRAME);
+        let mut h = [7.0; 14 * 9];
+        assert_eq!(e.homographies(1, 9, &mut h), Err(GYROFUSE_UNKNOWN_FRAME));
+        assert_eq!(e.homographies(1, 2, &mut h[..10]), Err(GYROFUSE_BUFFER_TOO_SMALL));
+        assert!(h.iter().all(|v| *v == 7.0), "untouched on error");
+        assert_eq!(e.homographies(1, 2, &mut h), Ok(14 * 9));
+        assert_eq!(h[8], 1.0);
+        let mut f = vec![0.0f32; 400 * 300 * 2];
+        assert_eq!(e.field(1, 2, 1, 5, &mut f, 400, 300, 800), Err(GYROFUSE_BAD_DIRECTION));
+        assert_eq!(e.field(1, 2, 1, 0, &mut f, 400, 300, 800), Ok(()));
+        for i in 3..100 {
+            assert_eq!(e.push_frame(i, 50_000_000 + i, 0, 0), GYROFUSE_OK);
+        }
+        assert_eq!(e.homographies(1, 2, &mut h), Err(GYROFUSE_UNKNOWN_FRAME), "only the last 64");
+        assert_eq!(e.stats().frames_held, 64);
+    }
+
+    #[test]
+    fn sensor_events() {
+        let e = Engine::new(&config()).unwrap();
+        let mut b = Vec::new();
+        b.extend(sensor_event::encode(GyroKind::Calibrated, 1, 1_000, [0.1, 0.2, 0.3], [0.0; 3]));
+        b.extend(sensor_event::encode(GyroKind::Uncalibrated, 1, 2_000, [0.1, 0.2, 0.3], [0.0; 3]));
+        b.extend(sensor_event::encode(GyroKind::Calibrated, 1, 3_000, [0.1, 0.2, 0.3], [0.0; 3]));
+        assert_eq!(e.push_sensor_events(&b[..100]), GYROFUSE_BAD_LENGTH);
+        assert_eq!(e.push_sensor_events(&b), GYROFUSE_OK);
+        let mut bad = b[..104].to_vec();
+        bad[0] = 1;
+        assert_eq!(e.push_sensor_events(&bad), GYROFUSE_GYRO_BAD_EVENT);
+        let s = e.stats();
+        assert_eq!((s.accepted, s.rejected), (2, 1));
+    }
+}

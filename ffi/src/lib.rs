@@ -1,0 +1,20 @@
+//! gyrofuse-ffi: the C ABI of gyrofuse (`libgyrofuse.a`, `libgyrofuse.so`, header
+//! `include/gyrofuse.h`), a thin shell over safe, host-tested Rust.
+//!
+//! - [`engine`]: the engine behind the handle: a wait-free sensor queue, the core engine and
+//!   the last 64 frames behind a compute-side mutex;
+//! - [`config`]: `gyrofuse_config` and its checks; [`result`]: result codes and messages;
+//! - [`capi`]: the `extern "C"` functions, each a few lines inside one panic-catching
+//!   boundary. It is the only module with `unsafe`.
+//!
+//! Not here yet: image warping, JNI, benchmarks (issue 4).
+
+pub mod capi;
+pub mod config;
+pub mod engine;
+pub mod queue;
+pub mod result;
+
+pub use config::gyrofuse_config;
+pub use engine::{Engine, gyrofuse_stats};
+pub use result::gyrofuse_result;

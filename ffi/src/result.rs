@@ -1,0 +1,184 @@
+//! Result codes of the C API and their messages. Numbers are stable and grouped by area:
+//! 0 success, 1xx arguments, 2xx gyro samples, 3xx frames and frame pairs, 9xx internal.
+//! A retired number is never reused. This module maps core errors to codes; it does not
+//! decide when an error happens.
+
+use core::ffi::CStr;
+
+use gyrofuse_core::{CoverageError, FieldError, GyroRejectReason, PairError};
+
+/// Outcome of a gyrofuse call. `GYROFUSE_OK` (0) is success; every other value is an error
+/// whose message `gyrofuse_result_message` gives.
+#[allow(non_camel_case_types)] // The C name: cbindgen copies it into the header.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum gyrofuse_result {
+    /// Success.
+    GYROFUSE_OK = 0,
+    /// A required pointer argument is NULL.
+    GYROFUSE_NULL_POINTER = 100,
+    /// A length is not a whole number of elements or records, or overflows.
+    GYROFUSE_BAD_LENGTH = 101,
+    /// The output buffer is too small for the result.
+    GYROFUSE_BUFFER_TOO_SMALL = 102,
+    /// The configuration is invalid (stream size, intrinsics, orientation, patches, ...).
+    GYROFUSE_BAD_CONFIG = 103,
+    /// The pyramid level is above 12 or leaves no pixel.
+    GYROFUSE_BAD_LEVEL = 104,
+    /// The width and height given are not the level's size.
+    GYROFUSE_SIZE_MISMATCH = 105,
+    /// The row stride is shorter than a row.
+    GYROFUSE_STRIDE_TOO_SMALL = 106,
+    /// The field direction is not one of `GYROFUSE_DIRECTION_*`.
+    GYROFUSE_BAD_DIRECTION = 107,
+    /// A gyro sample has a negative timestamp.
+    GYROFUSE_GYRO_NEGATIVE_TIMESTAMP = 200,
+    /// A gyro sample has a NaN or infinite rate.
+    GYROFUSE_GYRO_NON_FINITE_RATE = 201,
+    /// A gyro sample's rate is beyond the configured `max_abs_rate`.
+    GYROFUSE_GYRO_ABSURD_RATE = 202,
+    /// A gyro sample is older than the newest held sample (found when the queue is drained).
+    GYROFUSE_GYRO_OUT_OF_ORDER = 203,
+    /// A gyro sample repeats a held time with other rates (found when the queue is drained).
+    GYROFUSE_GYRO_CONFLICTING_DUPLICATE = 204,
+    /// The sensor queue was full: the samples that did not fit were dropped and counted.
+    GYROFUSE_GYRO_QUEUE_FULL = 205,
+    /// A sensor event record's `version` field is not 104.
+    GYROFUSE_GYRO_BAD_EVENT = 206,
+    /// A frame number of the pair is not among the last 64 frames pushed.
+    GYROFUSE_UNKNOWN_FRAME = 300,
+    /// The gyro samples held do not cover the pair's exposure window (yet, or any more).
+    GYROFUSE_NOT_COVERED = 301,
+    /// The gyro samples inside the pair's window have a gap above `max_gap_ns`.
+    GYROFUSE_GAP = 302,
+    /// A frame's timestamp, exposure or skew is impossible, or overflows with the offsets.
+    GYROFUSE_BAD_FRAME = 303,
+    /// A bug in gyrofuse was caught (a panic); the engine is still usable.
+    GYROFUSE_PANIC = 900,
+    /// An error gyrofuse does not know how to classify (a bug).
+    GYROFUSE_INTERNAL = 901,
+}
+
+use gyrofuse_result::*;
+
+impl gyrofuse_result {
+    /// Every code, in numeric order.
+    pub(crate) const ALL: [Self; 22] = [
+        GYROFUSE_OK,
+        GYROFUSE_NULL_POINTER,
+        GYROFUSE_BAD_LENGTH,
+        GYROFUSE_BUFFER_TOO_SMALL,
+        GYROFUSE_BAD_CONFIG,
+        GYROFUSE_BAD_LEVEL,
+        GYROFUSE_SIZE_MISMATCH,
+        GYROFUSE_STRIDE_TOO_SMALL,
+        GYROFUSE_BAD_DIRECTION,
+        GYROFUSE_GYRO_NEGATIVE_TIMESTAMP,
+        GYROFUSE_GYRO_NON_FINITE_RATE,
+        GYROFUSE_GYRO_ABSURD_RATE,
+        GYROFUSE_GYRO_OUT_OF_ORDER,
+        GYROFUSE_GYRO_CONFLICTING_DUPLICATE,
+        GYROFUSE_GYRO_QUEUE_FULL,
+        GYROFUSE_GYRO_BAD_EVENT,
+        GYROFUSE_UNKNOWN_FRAME,
+        GYROFUSE_NOT_COVERED,
+        GYROFUSE_GAP,
+        GYROFUSE_BAD_FRAME,
+        GYROFUSE_PANIC,
+        GYROFUSE_INTERNAL,
+    ];
+
+    /// The code with number `n`, if there is one (C may pass any int).
+    pub fn from_number(n: i64) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| *c as i64 == n)
+    }
+
+    /// The static, NUL-terminated English message of this code.
+    pub fn message(self) -> &'static CStr {
+        match self {
+            GYROFUSE_OK => c"success",
+            GYROFUSE_NULL_POINTER => c"a required pointer argument is NULL",
+            GYROFUSE_BAD_LENGTH => c"a length is not a whole number of elements or records",
+            GYROFUSE_BUFFER_TOO_SMALL => c"the output buffer is too small",
+            GYROFUSE_BAD_CONFIG => c"the engine configuration is invalid",
+            GYROFUSE_BAD_LEVEL => c"pyramid level must be 0..=12 and leave at least one pixel",
+            GYROFUSE_SIZE_MISMATCH => c"width and height are not the size of the pyramid level",
+            GYROFUSE_STRIDE_TOO_SMALL => c"row stride is shorter than a row",
+            GYROFUSE_BAD_DIRECTION => c"field direction is not a GYROFUSE_DIRECTION_* value",
+            GYROFUSE_GYRO_NEGATIVE_TIMESTAMP => c"gyro sample has a negative timestamp",
+            GYROFUSE_GYRO_NON_FINITE_RATE => c"gyro sample has a non-finite rate",
+            GYROFUSE_GYRO_ABSURD_RATE => c"gyro rate beyond the configured limit",
+            GYROFUSE_GYRO_OUT_OF_ORDER => c"gyro sample older than the newest held sample",
+            GYROFUSE_GYRO_CONFLICTING_DUPLICATE => c"gyro sample repeats a held time with other rates",
+            GYROFUSE_GYRO_QUEUE_FULL => c"sensor queue full: samples dropped and counted",
+            GYROFUSE_GYRO_BAD_EVENT => c"sensor event record version is not 104",
+            GYROFUSE_UNKNOWN_FRAME => c"frame number not among the last 64 frames pushed",
+            GYROFUSE_NOT_COVERED => c"gyro samples do not cover the frame pair's window",
+            GYROFUSE_GAP => c"gyro gap inside the frame pair's window",
+            GYROFUSE_BAD_FRAME => c"frame timestamp, exposure or skew is impossible",
+            GYROFUSE_PANIC => c"internal error: a panic was caught",
+            GYROFUSE_INTERNAL => c"internal error: unclassified failure",
+        }
+    }
+
+    /// Whether this is `GYROFUSE_OK`.
+    pub fn is_ok(self) -> bool {
+        self == GYROFUSE_OK
+    }
+}
+
+impl From<GyroRejectReason> for gyrofuse_result {
+    fn from(r: GyroRejectReason) -> Self {
+        match r {
+            GyroRejectReason::NegativeTimestamp => GYROFUSE_GYRO_NEGATIVE_TIMESTAMP,
+            GyroRejectReason::NonFiniteRate => GYROFUSE_GYRO_NON_FINITE_RATE,
+            GyroRejectReason::AbsurdRate => GYROFUSE_GYRO_ABSURD_RATE,
+            GyroRejectReason::OutOfOrder { .. } => GYROFUSE_GYRO_OUT_OF_ORDER,
+            GyroRejectReason::ConflictingDuplicate => GYROFUSE_GYRO_CONFLICTING_DUPLICATE,
+            _ => GYROFUSE_INTERNAL,
+        }
+    }
+}
+
+impl From<PairError> for gyrofuse_result {
+    fn from(e: PairError) -> Self {
+        match e {
+            PairError::FrameA(_) | PairError::FrameB(_) => GYROFUSE_BAD_FRAME,
+            PairError::Coverage(CoverageError::Gap { .. }) => GYROFUSE_GAP,
+            PairError::Coverage(_) => GYROFUSE_NOT_COVERED,
+            _ => GYROFUSE_INTERNAL,
+        }
+    }
+}
+
+impl From<FieldError> for gyrofuse_result {
+    fn from(e: FieldError) -> Self {
+        match e {
+            FieldError::Pair(p) => p.into(),
+            FieldError::BadLevel => GYROFUSE_BAD_LEVEL,
+            FieldError::SizeMismatch { .. } => GYROFUSE_SIZE_MISMATCH,
+            FieldError::StrideTooSmall => GYROFUSE_STRIDE_TOO_SMALL,
+            FieldError::BufferTooSmall { .. } => GYROFUSE_BUFFER_TOO_SMALL,
+            _ => GYROFUSE_INTERNAL,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_stable_and_round_trip() {
+        assert_eq!(GYROFUSE_OK as i32, 0);
+        assert_eq!(GYROFUSE_NULL_POINTER as i32, 100);
+        assert_eq!(GYROFUSE_GYRO_QUEUE_FULL as i32, 205);
+        assert_eq!(GYROFUSE_UNKNOWN_FRAME as i32, 300);
+        assert_eq!(GYROFUSE_PANIC as i32, 900);
+        for c in gyrofuse_result::ALL {
+            assert_eq!(gyrofuse_result::from_number(c as i64), Some(c));
+            assert!(!c.message().to_bytes().is_empty());
+        }
+        assert_eq!(gyrofuse_result::from_number(42), None);
+    }
+}

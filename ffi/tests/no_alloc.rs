@@ -1,0 +1,108 @@
+//! No call after `gyrofuse_engine_new` allocates: a counting global allocator counts this
+//! thread's allocations around pushes, frames, homographies, fields and statistics made through
+//! the C API.
+#![allow(unsafe_code)] // Reason: a global allocator is an `unsafe impl` by definition.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use gyrofuse::capi::*;
+use gyrofuse::config::gyrofuse_config;
+use gyrofuse::engine::gyrofuse_stats;
+use gyrofuse::gyrofuse_result::GYROFUSE_OK;
+use gyrofuse_core::log::{GyroKind, sensor_event};
+
+struct Counting;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note() {
+    // `try_with`: the thread-locals may be gone while the thread exits.
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+// SAFETY: forwards to the system allocator unchanged.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn allocations<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    COUNT.with(|c| c.set(0));
+    COUNTING.with(|on| on.set(true));
+    let r = f();
+    COUNTING.with(|on| on.set(false));
+    (r, COUNT.with(Cell::get))
+}
+
+#[test]
+fn nothing_allocates_after_creation() {
+    let config = gyrofuse_config {
+        stream_width: 800,
+        stream_height: 600,
+        intrinsics_at_stream_size: 1,
+        stream_intrinsics: [573.8534, 575.0448, 406.0101, 309.0112, -0.6974],
+        sensor_orientation: 90,
+        readout_ns: 33_312_000,
+        ..gyrofuse_config_default()
+    };
+    let mut engine = std::ptr::null_mut();
+    // SAFETY: valid pointers.
+    assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut engine) }, GYROFUSE_OK);
+    let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
+    let r: Vec<f32> = t.iter().flat_map(|_| [0.01, 0.2, -0.05]).collect();
+    let events: Vec<u8> = (201..=300)
+        .flat_map(|i| sensor_event::encode(GyroKind::Calibrated, 1, i * 1_000_000, [0.01, 0.2, -0.05], [0.0; 3]))
+        .collect();
+    let mut h = vec![0.0f64; 14 * 9];
+    let mut f = vec![0.0f32; 800 * 600 * 2];
+    let mut stats = gyrofuse_stats::default();
+    let mut written = 0usize;
+
+    let (codes, n) = allocations(|| {
+        // SAFETY: every pointer is valid for the length passed.
+        unsafe {
+            [
+                gyrofuse_engine_push_gyro(engine, t.as_ptr(), r.as_ptr(), t.len()),
+                gyrofuse_engine_push_sensor_events(engine, events.as_ptr().cast(), events.len()),
+                gyrofuse_engine_push_frame(engine, 1, 10_000_000, 5_000_000, -1),
+                gyrofuse_engine_push_frame(engine, 2, 43_333_333, 5_000_000, -1),
+                gyrofuse_engine_homographies(engine, 1, 2, h.as_mut_ptr(), h.len(), &mut written),
+                gyrofuse_engine_field(engine, 1, 2, 0, 0, f.as_mut_ptr(), f.len(), 800, 600, 1600),
+                gyrofuse_engine_field(engine, 2, 1, 2, 1, f.as_mut_ptr(), f.len(), 200, 150, 400),
+                gyrofuse_engine_homographies(engine, 1, 99, h.as_mut_ptr(), h.len(), &mut written),
+                gyrofuse_engine_stats(engine, &mut stats),
+            ]
+        }
+    });
+    assert_eq!(n, 0, "allocations after creation: {n}");
+    assert_eq!(allocations(|| drop(std::hint::black_box(vec![1u8]))).1, 1, "the counter counts");
+    assert_eq!(&codes[..7], &[GYROFUSE_OK; 7]);
+    assert_eq!(codes[7], gyrofuse::gyrofuse_result::GYROFUSE_UNKNOWN_FRAME);
+    assert_eq!(codes[8], GYROFUSE_OK);
+    assert_eq!((written, stats.accepted), (14 * 9, 301));
+    // SAFETY: from gyrofuse_engine_new.
+    unsafe { gyrofuse_engine_free(engine) };
+}
