@@ -121,14 +121,20 @@ fn reference_text<P: LineParser>(mut parser: P, data: &[u8]) -> (Vec<Item>, Read
         stats.units += 1;
         let position = Position::Line(i as u64 + 1);
         let result = if line.len() > LINE {
+            parser.rejected_line();
             Err(LogErrorKind::LineTooLong { limit: LINE })
         } else {
             let line = line.strip_suffix(b"\r").unwrap_or(line);
+            // A byte-order mark opening the file is not part of the first line.
+            let line = if i == 0 { line.strip_prefix("\u{feff}".as_bytes()).unwrap_or(line) } else { line };
             match std::str::from_utf8(line) {
-                _ if line.contains(&0) => Err(LogErrorKind::NotText),
-                Err(_) => Err(LogErrorKind::NotText),
-                Ok(t) if t.trim().is_empty() => Ok(None),
-                Ok(t) => parser.parse_line(t),
+                Ok(t) if !line.contains(&0) && t.trim().is_empty() => Ok(None),
+                Ok(t) if !line.contains(&0) => parser.parse_line(t),
+                _ => {
+                    // Refused before parsing: the parser is told, so line numbering holds.
+                    parser.rejected_line();
+                    Err(LogErrorKind::NotText)
+                }
             }
         };
         match result {
