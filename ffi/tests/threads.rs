@@ -89,8 +89,11 @@ fn producer_and_consumer_threads_count_every_sample() {
                             150,
                             400,
                         );
-                        assert!(matches!(a, GYROFUSE_OK | GYROFUSE_NOT_COVERED), "{a:?}");
-                        assert!(matches!(b, GYROFUSE_OK | GYROFUSE_NOT_COVERED), "{b:?}");
+                        // Samples the full ring dropped (counted below) leave a gap in the
+                        // history, and a pair across it is refused as a gap: also correct.
+                        let fine = |r| matches!(r, GYROFUSE_OK | GYROFUSE_NOT_COVERED | GYROFUSE_GAP);
+                        assert!(fine(a), "{a:?}");
+                        assert!(fine(b), "{b:?}");
                         ok += u64::from(a == GYROFUSE_OK);
                     }
                 }
