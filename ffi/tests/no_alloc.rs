@@ -3,11 +3,12 @@
 //! the C API.
 #![allow(unsafe_code)] // Reason: a global allocator is an `unsafe impl` by definition.
 
+mod common;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use gyrofuse::capi::*;
-use gyrofuse::config::gyrofuse_config;
 use gyrofuse::engine::gyrofuse_stats;
 use gyrofuse::gyrofuse_result::GYROFUSE_OK;
 use gyrofuse_core::log::{GyroKind, sensor_event};
@@ -59,15 +60,7 @@ fn allocations<R>(f: impl FnOnce() -> R) -> (R, u64) {
 
 #[test]
 fn nothing_allocates_after_creation() {
-    let config = gyrofuse_config {
-        stream_width: 800,
-        stream_height: 600,
-        intrinsics_at_stream_size: 1,
-        stream_intrinsics: [573.8534, 575.0448, 406.0101, 309.0112, -0.6974],
-        sensor_orientation: 90,
-        readout_ns: 33_312_000,
-        ..gyrofuse_config_default()
-    };
+    let config = common::mi_cc9_config();
     let mut engine = std::ptr::null_mut();
     // SAFETY: valid pointers.
     assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut engine) }, GYROFUSE_OK);

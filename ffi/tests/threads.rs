@@ -3,10 +3,11 @@
 //! queue-full count, never silently lost.
 #![allow(unsafe_code)] // Reason: calls the C API, whose functions are `unsafe extern "C"`.
 
+mod common;
+
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 
 use gyrofuse::capi::*;
-use gyrofuse::config::gyrofuse_config;
 use gyrofuse::engine::gyrofuse_stats;
 use gyrofuse::gyrofuse_result::*;
 
@@ -22,15 +23,7 @@ impl Handle {
 
 #[test]
 fn producer_and_consumer_threads_count_every_sample() {
-    let config = gyrofuse_config {
-        stream_width: 800,
-        stream_height: 600,
-        intrinsics_at_stream_size: 1,
-        stream_intrinsics: [573.8534, 575.0448, 406.0101, 309.0112, -0.6974],
-        sensor_orientation: 90,
-        readout_ns: 33_312_000,
-        ..gyrofuse_config_default()
-    };
+    let config = common::mi_cc9_config();
     let mut e = std::ptr::null_mut();
     // SAFETY: valid pointers.
     assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut e) }, GYROFUSE_OK);

@@ -12,7 +12,9 @@ use gyrofuse_core::log::hal_dump::HalDumpParser;
 use gyrofuse_core::log::opencamera::{GyroCsvParser, TimestampsCsvParser};
 use gyrofuse_core::log::split_text::{FramestampTxtParser, GyroTxtParser};
 use gyrofuse_core::log::timestamp::{self, TimeUnit};
-use gyrofuse_core::log::{CameraRecord, LineParser, LogError, LogErrorKind, Position, ReadStats, Record, TextReader};
+use gyrofuse_core::log::{
+    CameraRecord, LineParser, LogError, LogErrorKind, Position, ReadStats, Reader, Record, TextReader,
+};
 
 pub mod timestamp_ref;
 
@@ -95,9 +97,8 @@ pub fn chunks(data: &[u8]) -> Vec<&[u8]> {
     out
 }
 
-/// Reads `parts` in order with a fresh reader: every record or error, and the stats.
-pub fn read_text<P: LineParser>(parser: P, parts: &[&[u8]]) -> (Vec<Item>, ReadStats) {
-    let mut reader = TextReader::<P, LINE>::new(parser);
+/// Reads `parts` in order with `reader`: every record or error, and the stats.
+pub fn read_parts(mut reader: impl Reader, parts: &[&[u8]]) -> (Vec<Item>, ReadStats) {
     let mut out = Vec::new();
     let mut sink = |r| out.push(item(r));
     for part in parts {
@@ -105,6 +106,11 @@ pub fn read_text<P: LineParser>(parser: P, parts: &[&[u8]]) -> (Vec<Item>, ReadS
     }
     reader.finish(&mut sink);
     (out, *reader.stats())
+}
+
+/// Reads `parts` in order with a fresh text reader.
+pub fn read_text<P: LineParser>(parser: P, parts: &[&[u8]]) -> (Vec<Item>, ReadStats) {
+    read_parts(TextReader::<P, LINE>::new(parser), parts)
 }
 
 /// What the reader must give, from its documented rules, line by line: a line is the bytes up

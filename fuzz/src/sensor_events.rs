@@ -7,18 +7,11 @@ use gyrofuse_core::GyroSample;
 use gyrofuse_core::log::sensor_event::{self, RECORD_LEN, SensorEventReader};
 use gyrofuse_core::log::{GyroKind, LogError, LogErrorKind, Position, ReadStats, Record};
 
-use crate::{Item, check_consistent, chunks, item, key};
+use crate::{Item, check_consistent, chunks, key};
 
 /// Reads `parts` in order with a fresh reader.
 pub fn read_events(parts: &[&[u8]]) -> (Vec<Item>, ReadStats) {
-    let mut reader = SensorEventReader::new();
-    let mut out = Vec::new();
-    let mut sink = |r| out.push(item(r));
-    for part in parts {
-        reader.feed(part, &mut sink);
-    }
-    reader.finish(&mut sink);
-    (out, *reader.stats())
+    crate::read_parts(SensorEventReader::new(), parts)
 }
 
 /// The layout of the module's documentation, read field by field: `version` (i32 at 0) must be
