@@ -74,6 +74,12 @@
 // `direction`: the forward field negated (the authors' convention).
 #define GYROFUSE_DIRECTION_NEGATED_FORWARD 2
 
+// `border`: a tap outside the source reads `border_value` in every channel.
+#define GYROFUSE_BORDER_CONSTANT 0
+
+// `border`: a tap outside the source reads the nearest edge pixel.
+#define GYROFUSE_BORDER_REPLICATE 1
+
 // Samples the ring holds: 4 s of a 1 kHz gyroscope between two compute-side calls.
 #define GYROFUSE_QUEUE_CAPACITY 4096
 
@@ -98,6 +104,10 @@ typedef enum {
   GYROFUSE_STRIDE_TOO_SMALL = 106,
   // The field direction is not one of `GYROFUSE_DIRECTION_*`.
   GYROFUSE_BAD_DIRECTION = 107,
+  // An image plane's channel count is not 1..=4.
+  GYROFUSE_BAD_CHANNELS = 108,
+  // The warp border mode is not one of `GYROFUSE_BORDER_*`.
+  GYROFUSE_BAD_BORDER = 109,
   // A gyro sample has a negative timestamp.
   GYROFUSE_GYRO_NEGATIVE_TIMESTAMP = 200,
   // A gyro sample has a NaN or infinite rate.
@@ -323,6 +333,54 @@ gyrofuse_result gyrofuse_engine_field(const gyrofuse_engine *engine,
                                       uint32_t width,
                                       uint32_t height,
                                       size_t stride_floats);
+
+// Warps frame `frame_a`'s 8-bit image plane `src` onto frame `frame_b`'s pixel grid in `dst`
+// (how a frame is aligned onto the next): output pixel `p` samples `src` bilinearly at
+// `H_y⁻¹ p`, `H_y` the field's homography of row `y`, rounded to nearest. Both planes are
+// `width × height` (the size of pyramid `level`), `channels` (1..=4) interleaved samples per
+// pixel, rows `src_stride` / `dst_stride` bytes apart, in buffers of `src_len` / `dst_len`
+// bytes. A tap outside `src` reads `border_value` (`GYROFUSE_BORDER_CONSTANT`) or the nearest
+// edge pixel (`GYROFUSE_BORDER_REPLICATE`). `dst` is untouched on error; `src` and `dst` must
+// not overlap.
+//
+// # Safety
+// `engine` is NULL or live; `src` holds `src_len` readable bytes, `dst` `dst_len` writable ones.
+gyrofuse_result gyrofuse_engine_warp_u8(const gyrofuse_engine *engine,
+                                        int64_t frame_a,
+                                        int64_t frame_b,
+                                        uint32_t level,
+                                        const uint8_t *src,
+                                        size_t src_len,
+                                        size_t src_stride,
+                                        uint8_t *dst,
+                                        size_t dst_len,
+                                        size_t dst_stride,
+                                        uint32_t width,
+                                        uint32_t height,
+                                        uint32_t channels,
+                                        int32_t border,
+                                        uint8_t border_value);
+
+// As `gyrofuse_engine_warp_u8` for float planes: strides and lengths count floats, values
+// are not rounded.
+//
+// # Safety
+// `engine` is NULL or live; `src` holds `src_len` readable floats, `dst` `dst_len` writable ones.
+gyrofuse_result gyrofuse_engine_warp_f32(const gyrofuse_engine *engine,
+                                         int64_t frame_a,
+                                         int64_t frame_b,
+                                         uint32_t level,
+                                         const float *src,
+                                         size_t src_len,
+                                         size_t src_stride,
+                                         float *dst,
+                                         size_t dst_len,
+                                         size_t dst_stride,
+                                         uint32_t width,
+                                         uint32_t height,
+                                         uint32_t channels,
+                                         int32_t border,
+                                         float border_value);
 
 // The push and history counters into `*out`, after draining the gyro queue.
 //

@@ -15,6 +15,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use crate::config::gyrofuse_config;
 use crate::engine::{Engine, gyrofuse_stats};
 use crate::result::gyrofuse_result::{self, *};
+use gyrofuse_core::warp::{Pixel, Plane, PlaneMut};
 
 /// An engine: gyro history, camera model, field settings and the last 64 frames. Opaque; made by
 /// `gyrofuse_engine_new`, freed by `gyrofuse_engine_free`.
@@ -285,6 +286,143 @@ pub unsafe extern "C" fn gyrofuse_engine_field(
         match e.field(frame_a, frame_b, level, direction, out, width, height, stride_floats) {
             Ok(()) => GYROFUSE_OK,
             Err(code) => code,
+        }
+    })
+}
+
+/// The warp behind both `gyrofuse_engine_warp_*` calls: checks the pointers and lengths, then
+/// [`Engine::warp`].
+///
+/// # Safety
+/// As `gyrofuse_engine_warp_u8`, for samples of type `T`.
+#[allow(clippy::too_many_arguments)] // The C call's arguments, one each.
+unsafe fn warp<T: Pixel>(
+    engine: *const gyrofuse_engine,
+    frame_a: i64,
+    frame_b: i64,
+    level: u32,
+    src: *const T,
+    src_len: usize,
+    src_stride: usize,
+    dst: *mut T,
+    dst_len: usize,
+    dst_stride: usize,
+    width: u32,
+    height: u32,
+    channels: u32,
+    border: i32,
+    border_value: T,
+) -> gyrofuse_result {
+    let e = try_engine!(engine);
+    let src = try_slice!(src, src_len);
+    let dst = try_slice!(mut dst, dst_len);
+    let (width, height, channels) = (width as usize, height as usize, channels as usize);
+    let src = Plane { data: src, width, height, stride: src_stride, channels };
+    let mut dst = PlaneMut { data: dst, width, height, stride: dst_stride, channels };
+    match e.warp(frame_a, frame_b, level, &src, &mut dst, border, border_value) {
+        Ok(()) => GYROFUSE_OK,
+        Err(code) => code,
+    }
+}
+
+/// Warps frame `frame_a`'s 8-bit image plane `src` onto frame `frame_b`'s pixel grid in `dst`
+/// (how a frame is aligned onto the next): output pixel `p` samples `src` bilinearly at
+/// `H_y⁻¹ p`, `H_y` the field's homography of row `y`, rounded to nearest. Both planes are
+/// `width × height` (the size of pyramid `level`), `channels` (1..=4) interleaved samples per
+/// pixel, rows `src_stride` / `dst_stride` bytes apart, in buffers of `src_len` / `dst_len`
+/// bytes. A tap outside `src` reads `border_value` (`GYROFUSE_BORDER_CONSTANT`) or the nearest
+/// edge pixel (`GYROFUSE_BORDER_REPLICATE`). `dst` is untouched on error; `src` and `dst` must
+/// not overlap.
+///
+/// # Safety
+/// `engine` is NULL or live; `src` holds `src_len` readable bytes, `dst` `dst_len` writable ones.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)] // The C call's arguments, one each.
+pub unsafe extern "C" fn gyrofuse_engine_warp_u8(
+    engine: *const gyrofuse_engine,
+    frame_a: i64,
+    frame_b: i64,
+    level: u32,
+    src: *const u8,
+    src_len: usize,
+    src_stride: usize,
+    dst: *mut u8,
+    dst_len: usize,
+    dst_stride: usize,
+    width: u32,
+    height: u32,
+    channels: u32,
+    border: i32,
+    border_value: u8,
+) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        // SAFETY: the caller's promises, passed on.
+        unsafe {
+            warp(
+                engine,
+                frame_a,
+                frame_b,
+                level,
+                src,
+                src_len,
+                src_stride,
+                dst,
+                dst_len,
+                dst_stride,
+                width,
+                height,
+                channels,
+                border,
+                border_value,
+            )
+        }
+    })
+}
+
+/// As `gyrofuse_engine_warp_u8` for float planes: strides and lengths count floats, values
+/// are not rounded.
+///
+/// # Safety
+/// `engine` is NULL or live; `src` holds `src_len` readable floats, `dst` `dst_len` writable ones.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)] // The C call's arguments, one each.
+pub unsafe extern "C" fn gyrofuse_engine_warp_f32(
+    engine: *const gyrofuse_engine,
+    frame_a: i64,
+    frame_b: i64,
+    level: u32,
+    src: *const f32,
+    src_len: usize,
+    src_stride: usize,
+    dst: *mut f32,
+    dst_len: usize,
+    dst_stride: usize,
+    width: u32,
+    height: u32,
+    channels: u32,
+    border: i32,
+    border_value: f32,
+) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        // SAFETY: the caller's promises, passed on.
+        unsafe {
+            warp(
+                engine,
+                frame_a,
+                frame_b,
+                level,
+                src,
+                src_len,
+                src_stride,
+                dst,
+                dst_len,
+                dst_stride,
+                width,
+                height,
+                channels,
+                border,
+                border_value,
+            )
         }
     })
 }

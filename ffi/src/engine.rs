@@ -18,6 +18,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use gyrofuse_core::log::{GyroKind, sensor_event};
+use gyrofuse_core::warp::{Border, Pixel, Plane, PlaneMut};
 use gyrofuse_core::{FieldDirection, Frame, GyroRejectReason, GyroSample, PatchHomographies};
 
 use crate::config::gyrofuse_config;
@@ -33,6 +34,11 @@ pub const GYROFUSE_DIRECTION_FORWARD: i32 = 0;
 pub const GYROFUSE_DIRECTION_BACKWARD: i32 = 1;
 /// `direction`: the forward field negated (the authors' convention).
 pub const GYROFUSE_DIRECTION_NEGATED_FORWARD: i32 = 2;
+
+/// `border`: a tap outside the source reads `border_value` in every channel.
+pub const GYROFUSE_BORDER_CONSTANT: i32 = 0;
+/// `border`: a tap outside the source reads the nearest edge pixel.
+pub const GYROFUSE_BORDER_REPLICATE: i32 = 1;
 
 /// Push and history counters, as `gyrofuse_engine_stats` gives them.
 #[allow(non_camel_case_types)] // The C name.
@@ -239,6 +245,32 @@ impl Engine {
         Ok(())
     }
 
+    /// Compute side: frame `a`'s image plane `src` (at pyramid `level`) resampled onto frame
+    /// `b`'s pixel grid in `dst`, bilinear (see [`gyrofuse_core::warp::warp_plane`]): how a
+    /// frame is aligned onto the next. `border` is a `GYROFUSE_BORDER_*` value. `dst` is
+    /// untouched on error.
+    pub fn warp<T: Pixel>(
+        &self,
+        a: i64,
+        b: i64,
+        level: u32,
+        src: &Plane<'_, T>,
+        dst: &mut PlaneMut<'_, T>,
+        border: i32,
+        border_value: T,
+    ) -> Result<(), gyrofuse_result> {
+        let border = match border {
+            GYROFUSE_BORDER_CONSTANT => Border::Constant(border_value),
+            GYROFUSE_BORDER_REPLICATE => Border::Replicate,
+            _ => return Err(GYROFUSE_BAD_BORDER),
+        };
+        let mut c = self.lock();
+        self.drain(&mut c);
+        let (fa, fb) = (c.frame(a)?, c.frame(b)?);
+        c.core.warp(&fa, &fb, level, src, dst, border)?;
+        Ok(())
+    }
+
     /// Compute side: the counters, after draining the queue.
     pub fn stats(&self) -> gyrofuse_stats {
         let mut c = self.lock();
@@ -369,6 +401,37 @@ mod tests {
         }
         assert_eq!(e.homographies(1, 2, &mut h), Err(GYROFUSE_UNKNOWN_FRAME), "only the last 64");
         assert_eq!(e.stats().frames_held, 64);
+    }
+
+    #[test]
+    fn warp_checks_then_matches_the_core() {
+        let e = Engine::new(&config()).unwrap();
+        let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
+        let r: Vec<f32> = t.iter().flat_map(|_| [0.05, 0.2, -0.1]).collect();
+        assert_eq!(e.push_gyro(&t, &r), GYROFUSE_OK);
+        assert_eq!(e.push_frame(1, 10_000_000, 5_000_000, -1), GYROFUSE_OK);
+        assert_eq!(e.push_frame(2, 43_333_333, 5_000_000, -1), GYROFUSE_OK);
+        let (w, h) = (200, 150);
+        let src: Vec<u8> = (0..w * h).map(|i| ((i % w) * 255 / w) as u8 ^ ((i / w) as u8)).collect();
+        let plane = Plane { data: &src, width: w, height: h, stride: w, channels: 1 };
+        let mut dst = vec![9u8; w * h];
+        let mut out = PlaneMut { data: &mut dst, width: w, height: h, stride: w, channels: 1 };
+        assert_eq!(e.warp(1, 2, 2, &plane, &mut out, 7, 0), Err(GYROFUSE_BAD_BORDER));
+        assert_eq!(e.warp(1, 3, 2, &plane, &mut out, GYROFUSE_BORDER_CONSTANT, 0), Err(GYROFUSE_UNKNOWN_FRAME));
+        assert_eq!(e.warp(1, 2, 1, &plane, &mut out, GYROFUSE_BORDER_CONSTANT, 0), Err(GYROFUSE_SIZE_MISMATCH));
+        let bad = Plane { channels: 5, ..plane };
+        assert_eq!(e.warp(1, 2, 2, &bad, &mut out, GYROFUSE_BORDER_CONSTANT, 0), Err(GYROFUSE_BAD_CHANNELS));
+        assert!(out.data.iter().all(|v| *v == 9), "untouched on error");
+        assert_eq!(e.warp(1, 2, 2, &plane, &mut out, GYROFUSE_BORDER_REPLICATE, 0), Ok(()));
+
+        // The same through the core engine directly.
+        let c = e.lock();
+        let (fa, fb) = (c.frame(1).unwrap(), c.frame(2).unwrap());
+        let mut want = vec![0u8; w * h];
+        let mut want_plane = PlaneMut { data: &mut want, width: w, height: h, stride: w, channels: 1 };
+        c.core.warp(&fa, &fb, 2, &plane, &mut want_plane, Border::Replicate).unwrap();
+        assert_eq!(dst, want);
+        assert!(dst != src, "the camera turned: the warp moves pixels");
     }
 
     #[test]

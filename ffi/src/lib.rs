@@ -7,7 +7,7 @@
 //! - [`capi`]: the `extern "C"` functions, each a few lines inside one panic-catching
 //!   boundary. It is the only module with `unsafe`.
 //!
-//! Not here yet: image warping, JNI, benchmarks (issue 4).
+//! Image warping (`gyrofuse_engine_warp_u8` / `_f32`) goes through [`engine::Engine::warp`].
 
 pub mod capi;
 pub mod config;

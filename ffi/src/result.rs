@@ -31,6 +31,10 @@ pub enum gyrofuse_result {
     GYROFUSE_STRIDE_TOO_SMALL = 106,
     /// The field direction is not one of `GYROFUSE_DIRECTION_*`.
     GYROFUSE_BAD_DIRECTION = 107,
+    /// An image plane's channel count is not 1..=4.
+    GYROFUSE_BAD_CHANNELS = 108,
+    /// The warp border mode is not one of `GYROFUSE_BORDER_*`.
+    GYROFUSE_BAD_BORDER = 109,
     /// A gyro sample has a negative timestamp.
     GYROFUSE_GYRO_NEGATIVE_TIMESTAMP = 200,
     /// A gyro sample has a NaN or infinite rate.
@@ -63,7 +67,7 @@ use gyrofuse_result::*;
 
 impl gyrofuse_result {
     /// Every code, in numeric order.
-    pub(crate) const ALL: [Self; 22] = [
+    pub(crate) const ALL: [Self; 24] = [
         GYROFUSE_OK,
         GYROFUSE_NULL_POINTER,
         GYROFUSE_BAD_LENGTH,
@@ -73,6 +77,8 @@ impl gyrofuse_result {
         GYROFUSE_SIZE_MISMATCH,
         GYROFUSE_STRIDE_TOO_SMALL,
         GYROFUSE_BAD_DIRECTION,
+        GYROFUSE_BAD_CHANNELS,
+        GYROFUSE_BAD_BORDER,
         GYROFUSE_GYRO_NEGATIVE_TIMESTAMP,
         GYROFUSE_GYRO_NON_FINITE_RATE,
         GYROFUSE_GYRO_ABSURD_RATE,
@@ -105,6 +111,8 @@ impl gyrofuse_result {
             GYROFUSE_SIZE_MISMATCH => c"width and height are not the size of the pyramid level",
             GYROFUSE_STRIDE_TOO_SMALL => c"row stride is shorter than a row",
             GYROFUSE_BAD_DIRECTION => c"field direction is not a GYROFUSE_DIRECTION_* value",
+            GYROFUSE_BAD_CHANNELS => c"image planes need 1..=4 channels",
+            GYROFUSE_BAD_BORDER => c"warp border is not a GYROFUSE_BORDER_* value",
             GYROFUSE_GYRO_NEGATIVE_TIMESTAMP => c"gyro sample has a negative timestamp",
             GYROFUSE_GYRO_NON_FINITE_RATE => c"gyro sample has a non-finite rate",
             GYROFUSE_GYRO_ABSURD_RATE => c"gyro rate beyond the configured limit",
@@ -159,6 +167,7 @@ impl From<FieldError> for gyrofuse_result {
             FieldError::SizeMismatch { .. } => GYROFUSE_SIZE_MISMATCH,
             FieldError::StrideTooSmall => GYROFUSE_STRIDE_TOO_SMALL,
             FieldError::BufferTooSmall { .. } => GYROFUSE_BUFFER_TOO_SMALL,
+            FieldError::BadChannels => GYROFUSE_BAD_CHANNELS,
             _ => GYROFUSE_INTERNAL,
         }
     }
