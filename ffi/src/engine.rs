@@ -249,6 +249,7 @@ impl Engine {
     /// `b`'s pixel grid in `dst`, bilinear (see [`gyrofuse_core::warp::warp_plane`]): how a
     /// frame is aligned onto the next. `border` is a `GYROFUSE_BORDER_*` value. `dst` is
     /// untouched on error.
+    #[allow(clippy::too_many_arguments)] // The C call's arguments, one each.
     pub fn warp<T: Pixel>(
         &self,
         a: i64,
