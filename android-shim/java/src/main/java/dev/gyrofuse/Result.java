@@ -1,0 +1,89 @@
+package dev.gyrofuse;
+
+/**
+ * Every result code of the native library, with its stable number: 0 success, 1xx arguments,
+ * 2xx gyro samples, 3xx frames and frame pairs, 9xx internal. An error code reaches Java as a
+ * {@link GyroFuseException} subclass chosen by its area.
+ *
+ * <p>Keep in sync with {@code ffi/src/result.rs} (the {@code gyrofuse_result} enum); the JVM
+ * test checks that every code here has a native message and that no native code is missing.
+ */
+public enum Result {
+    /** Success. */
+    OK(0),
+    /** A required argument (array, buffer, configuration) is null. */
+    NULL_POINTER(100),
+    /**
+     * A length is not a whole number of elements or records, or overflows; also a buffer that
+     * is not direct, is read-only where it is written, is not in native byte order or not
+     * aligned.
+     */
+    BAD_LENGTH(101),
+    /** The output buffer is too small for the result. */
+    BUFFER_TOO_SMALL(102),
+    /** The configuration is invalid (stream size, intrinsics, orientation, patches, ...). */
+    BAD_CONFIG(103),
+    /** The pyramid level is above 12 or leaves no pixel. */
+    BAD_LEVEL(104),
+    /** The width and height given are not the level's size. */
+    SIZE_MISMATCH(105),
+    /** The row stride is shorter than a row. */
+    STRIDE_TOO_SMALL(106),
+    /** The field direction is not one of {@code GyroFuse.DIRECTION_*}. */
+    BAD_DIRECTION(107),
+    /** An image plane's channel count is not 1..=4. */
+    BAD_CHANNELS(108),
+    /** The warp border mode is not one of {@code GyroFuse.BORDER_*}. */
+    BAD_BORDER(109),
+    /** A gyro sample has a negative timestamp. */
+    GYRO_NEGATIVE_TIMESTAMP(200),
+    /** A gyro sample has a NaN or infinite rate. */
+    GYRO_NON_FINITE_RATE(201),
+    /** A gyro sample's rate is beyond the configured {@code maxAbsRate}. */
+    GYRO_ABSURD_RATE(202),
+    /** A gyro sample is older than the newest held sample (found when the queue is drained). */
+    GYRO_OUT_OF_ORDER(203),
+    /** A gyro sample repeats a held time with other rates (found when the queue is drained). */
+    GYRO_CONFLICTING_DUPLICATE(204),
+    /** The sensor queue was full: the samples that did not fit were dropped and counted. */
+    GYRO_QUEUE_FULL(205),
+    /** A sensor event record's {@code version} field is not 104. */
+    GYRO_BAD_EVENT(206),
+    /** A frame number of the pair is not among the last 64 frames pushed. */
+    UNKNOWN_FRAME(300),
+    /** The gyro samples held do not cover the pair's exposure window (yet, or any more). */
+    NOT_COVERED(301),
+    /** The gyro samples inside the pair's window have a gap above {@code maxGapNs}. */
+    GAP(302),
+    /** A frame's timestamp, exposure or skew is impossible, or overflows with the offsets. */
+    BAD_FRAME(303),
+    /** A bug in gyrofuse was caught (a Rust panic); the engine is still usable. */
+    PANIC(900),
+    /** An error gyrofuse does not know how to classify (a bug), or a failed JNI call. */
+    INTERNAL(901);
+
+    private final int code;
+
+    Result(int code) {
+        this.code = code;
+    }
+
+    /** The stable number of this code, as the C API returns it. */
+    public int code() {
+        return code;
+    }
+
+    /**
+     * The result with number {@code code}.
+     *
+     * @throws IllegalArgumentException if no result has that number
+     */
+    public static Result of(int code) {
+        for (Result r : values()) {
+            if (r.code == code) {
+                return r;
+            }
+        }
+        throw new IllegalArgumentException("no gyrofuse result has code " + code);
+    }
+}
