@@ -1,5 +1,5 @@
 //! No call after `gyrofuse_engine_new` allocates: a counting global allocator counts this
-//! thread's allocations around pushes, frames, homographies, fields and statistics made through
+//! thread's allocations around pushes, frames, homographies, fields, warps and statistics made through
 //! the C API.
 #![allow(unsafe_code)] // Reason: a global allocator is an `unsafe impl` by definition.
 
@@ -71,6 +71,10 @@ fn nothing_allocates_after_creation() {
         .collect();
     let mut h = vec![0.0f64; 14 * 9];
     let mut f = vec![0.0f32; 800 * 600 * 2];
+    let src: Vec<u8> = (0..800 * 600 * 3).map(|i| (i % 251) as u8).collect();
+    let mut dst = vec![0u8; src.len()];
+    let src_f: Vec<f32> = (0..200 * 150).map(|i| i as f32).collect();
+    let mut dst_f = vec![0.0f32; src_f.len()];
     let mut stats = gyrofuse_stats::default();
     let mut written = 0usize;
 
@@ -85,6 +89,40 @@ fn nothing_allocates_after_creation() {
                 gyrofuse_engine_homographies(engine, 1, 2, h.as_mut_ptr(), h.len(), &mut written),
                 gyrofuse_engine_field(engine, 1, 2, 0, 0, f.as_mut_ptr(), f.len(), 800, 600, 1600),
                 gyrofuse_engine_field(engine, 2, 1, 2, 1, f.as_mut_ptr(), f.len(), 200, 150, 400),
+                gyrofuse_engine_warp_u8(
+                    engine,
+                    1,
+                    2,
+                    0,
+                    src.as_ptr(),
+                    src.len(),
+                    2400,
+                    dst.as_mut_ptr(),
+                    dst.len(),
+                    2400,
+                    800,
+                    600,
+                    3,
+                    1,
+                    0,
+                ),
+                gyrofuse_engine_warp_f32(
+                    engine,
+                    1,
+                    2,
+                    2,
+                    src_f.as_ptr(),
+                    src_f.len(),
+                    200,
+                    dst_f.as_mut_ptr(),
+                    dst_f.len(),
+                    200,
+                    200,
+                    150,
+                    1,
+                    0,
+                    -1.0,
+                ),
                 gyrofuse_engine_homographies(engine, 1, 99, h.as_mut_ptr(), h.len(), &mut written),
                 gyrofuse_engine_stats(engine, &mut stats),
             ]
@@ -92,9 +130,10 @@ fn nothing_allocates_after_creation() {
     });
     assert_eq!(n, 0, "allocations after creation: {n}");
     assert_eq!(allocations(|| drop(std::hint::black_box(vec![1u8]))).1, 1, "the counter counts");
-    assert_eq!(&codes[..7], &[GYROFUSE_OK; 7]);
-    assert_eq!(codes[7], gyrofuse::gyrofuse_result::GYROFUSE_UNKNOWN_FRAME);
-    assert_eq!(codes[8], GYROFUSE_OK);
+    assert_eq!(&codes[..9], &[GYROFUSE_OK; 9]);
+    assert_eq!(codes[9], gyrofuse::gyrofuse_result::GYROFUSE_UNKNOWN_FRAME);
+    assert_eq!(codes[10], GYROFUSE_OK);
+    assert!(dst.iter().any(|v| *v != 0) && dst_f.iter().any(|v| *v != 0.0), "the warps wrote");
     assert_eq!((written, stats.accepted), (14 * 9, 301));
     // SAFETY: from gyrofuse_engine_new.
     unsafe { gyrofuse_engine_free(engine) };
