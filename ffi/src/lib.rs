@@ -5,13 +5,18 @@
 //!   the last 64 frames behind a compute-side mutex;
 //! - [`config`]: `gyrofuse_config` and its checks; [`result`]: result codes and messages;
 //! - [`capi`]: the `extern "C"` functions, each a few lines inside one panic-catching
-//!   boundary. It is the only module with `unsafe`.
+//!   boundary. It is the only module with `unsafe`, apart from:
+//! - `jni` (feature `jni`): the natives of the Java class `dev.gyrofuse.GyroFuse` over the same
+//!   engine, one error policy turning every error into a typed Java exception, zero-copy
+//!   direct buffers (its entry points and its buffer module allow `unsafe`).
 //!
 //! Image warping (`gyrofuse_engine_warp_u8` / `_f32`) goes through [`engine::Engine::warp`].
 
 pub mod capi;
 pub mod config;
 pub mod engine;
+#[cfg(feature = "jni")]
+pub mod jni;
 pub mod queue;
 pub mod result;
 

@@ -125,8 +125,7 @@ public final class Config {
 
     private static int put(double[] out, int at, double[] values, int len, String name) {
         if (values == null || values.length != len) {
-            throw new InvalidArgumentException(
-                    Result.BAD_CONFIG, "the engine configuration is invalid: " + name + " must hold " + len + " values");
+            throw GyroFuse.invalid(Result.BAD_CONFIG, name + " must hold " + len + " values");
         }
         System.arraycopy(values, 0, out, at, len);
         return at + len;

@@ -92,7 +92,7 @@ public final class GyroFuse implements AutoCloseable {
      */
     public GyroFuse(Config config) {
         if (config == null) {
-            throw new InvalidArgumentException(Result.NULL_POINTER, "config is null");
+            throw invalid(Result.NULL_POINTER, "config is null");
         }
         long[] scalars = config.packScalars();
         double[] reals = config.packReals();
@@ -144,7 +144,7 @@ public final class GyroFuse implements AutoCloseable {
     public void pushSensorEvents(ByteBuffer events) {
         long h = live();
         if (events == null) {
-            throw new InvalidArgumentException(Result.NULL_POINTER, "events is null");
+            throw invalid(Result.NULL_POINTER, "events is null");
         }
         nativePushSensorEvents(h, events, events.position(), events.remaining());
     }
@@ -192,7 +192,7 @@ public final class GyroFuse implements AutoCloseable {
             int strideFloats) {
         long h = live();
         if (out != null && out.order() != ByteOrder.nativeOrder()) {
-            throw new InvalidArgumentException(Result.BAD_LENGTH, "out is not in native byte order");
+            throw invalid(Result.BAD_LENGTH, "out is not in native byte order");
         }
         checkWritable(out, "out");
         nativeField(h, frameA, frameB, level, direction, out, width, height, strideFloats);
@@ -242,9 +242,17 @@ public final class GyroFuse implements AutoCloseable {
         return h;
     }
 
+    /**
+     * The exception of a check made on the Java side, worded as the native ones: the C message
+     * of {@code result}, then {@code detail}.
+     */
+    static InvalidArgumentException invalid(Result result, String detail) {
+        return new InvalidArgumentException(result.code(), nativeResultMessage(result.code()) + ": " + detail);
+    }
+
     private static void checkWritable(Buffer b, String name) {
         if (b != null && b.isReadOnly()) {
-            throw new InvalidArgumentException(Result.BAD_LENGTH, name + " is a read-only buffer");
+            throw invalid(Result.BAD_LENGTH, name + " is a read-only buffer");
         }
     }
 
