@@ -91,12 +91,15 @@ public final class GyroSensorListener implements SensorEventListener, AutoClosea
      * @return the sensor registered for
      * @throws SensorUnavailableException no such sensor, or the framework refused
      * @throws IllegalStateException already started
-     * @throws IllegalArgumentException a null manager or handler
+     * @throws IllegalArgumentException a null manager or handler, a negative period or latency
      */
     public synchronized Sensor start(SensorManager sensorManager, Handler sensorHandler, int samplingPeriodUs,
             int maxReportLatencyUs) {
         if (sensorManager == null || sensorHandler == null) {
             throw new IllegalArgumentException("the sensor manager and the handler must not be null");
+        }
+        if (samplingPeriodUs < 0 || maxReportLatencyUs < 0) {
+            throw new IllegalArgumentException("the sampling period and report latency must not be negative");
         }
         if (manager != null) {
             throw new IllegalStateException("GyroSensorListener is already started");
