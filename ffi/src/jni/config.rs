@@ -7,10 +7,10 @@
 use crate::config::gyrofuse_config;
 use crate::result::gyrofuse_result::{self, GYROFUSE_BAD_CONFIG};
 
-/// Values in `Config.packScalars()`.
-pub const SCALARS: usize = 17;
+/// Values in `Config.packScalars()` (crate-private: cbindgen would put a public one in the C header).
+pub(crate) const SCALARS: usize = 17;
 /// Values in `Config.packReals()`.
-pub const REALS: usize = 27;
+pub(crate) const REALS: usize = 27;
 
 /// The configuration of the packed arrays.
 pub fn unpack(s: &[i64; SCALARS], r: &[f64; REALS]) -> Result<gyrofuse_config, gyrofuse_result> {

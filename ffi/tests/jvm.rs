@@ -1,0 +1,179 @@
+//! The Java client `android-shim/java/src/test/java/dev/gyrofuse/ReplayTest.java`, compiled with
+//! `javac -Xlint:all -Werror` together with the `dev.gyrofuse` API classes and run with
+//! `java -Xcheck:jni` against `libgyrofuse.so` built here with the `jni` feature (and the
+//! `jni-test-hooks` panic probe). It replays the real recording through `dev.gyrofuse.GyroFuse`
+//! (both `pushGyro` forms, frames, homographies, a field into a direct `FloatBuffer`, a warp
+//! between direct `ByteBuffer`s) and checks every documented exception; its homographies, field
+//! and warp must equal, bit for bit, gyrofuse_core's computed here from the same samples
+//! (reference: gyrofuse_core's `Engine`; tolerance: none). CheckJNI must print no warning.
+//!
+//! Needs a JDK (`javac`, `java` on the PATH or under `$JAVA_HOME/bin`).
+
+#[path = "common/recording.rs"]
+mod recording;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use gyrofuse_core::{Border, Engine, FieldDirection, FieldSettings, HistoryConfig, Plane, PlaneMut};
+use recording::{PAIR_FROM, PAIR_TO};
+
+/// ReplayTest.java's level of the field and warp, warp channels, row padding and border value.
+const LEVEL: u32 = 2;
+const CHANNELS: usize = 2;
+const PAD: usize = 3;
+const BORDER_VALUE: u8 = 17;
+
+/// ReplayTest.pattern: keep in sync.
+fn pattern(x: usize, y: usize, ch: usize) -> u8 {
+    (((x * 7 + y * 13 + ch * 50) ^ (x * y)) & 0xff) as u8
+}
+
+fn jdk_tool(name: &str) -> PathBuf {
+    std::env::var_os("JAVA_HOME")
+        .map(|h| Path::new(&h).join("bin").join(name))
+        .filter(|p| p.exists())
+        .unwrap_or_else(|| name.into())
+}
+
+fn run(cmd: &mut Command) -> Output {
+    let out = cmd.output().unwrap_or_else(|e| panic!("{cmd:?}: {e} (is a JDK installed?)"));
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed ({}):\n{}{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// The `.java` files directly in `dir`.
+fn java_sources(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "java"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn java_client_replays_the_recording_bit_identically() {
+    // The core engine (256 KiB) is built on the stack, several copies deep in a debug build.
+    std::thread::Builder::new().stack_size(64 << 20).spawn(replay).unwrap().join().unwrap();
+}
+
+fn replay() {
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("jvm");
+    std::fs::create_dir_all(&tmp).unwrap();
+    let rec_path = tmp.join("recording.txt");
+    recording::convert(&rec_path);
+
+    // The cdylib from the current sources with the JNI natives, in a target folder of its own
+    // (the outer cargo holds the main one's lock, and the features would spoil its cache).
+    let ffi = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let target = tmp.join("target");
+    let mut cargo = Command::new(env!("CARGO"));
+    for var in ["CARGO_TARGET_DIR", "CARGO_BUILD_TARGET", "RUSTFLAGS", "CARGO_ENCODED_RUSTFLAGS"] {
+        cargo.env_remove(var);
+    }
+    run(cargo
+        .args(["build", "--quiet", "-p", "gyrofuse-ffi", "--lib", "--features", "jni-test-hooks", "--target-dir"])
+        .arg(&target)
+        .current_dir(ffi));
+    let lib_dir = target.join("debug");
+    assert!(lib_dir.join("libgyrofuse.so").exists(), "no libgyrofuse.so in {}", lib_dir.display());
+
+    let java = ffi.join("../android-shim/java/src");
+    let classes = tmp.join("classes");
+    let _ = std::fs::remove_dir_all(&classes);
+    // -Xlint:-options: a newer JDK's note that release 8 is old is not a warning about the code.
+    run(Command::new(jdk_tool("javac"))
+        .args(["--release", "8", "-Xlint:all", "-Xlint:-options", "-Werror", "-d"])
+        .arg(&classes)
+        .args(java_sources(&java.join("main/java/dev/gyrofuse")))
+        .args(java_sources(&java.join("test/java/dev/gyrofuse"))));
+
+    let out_path = tmp.join("replay-out.txt");
+    let ran = run(Command::new(jdk_tool("java"))
+        .arg("-Xcheck:jni")
+        .arg(format!("-Djava.library.path={}", lib_dir.display()))
+        .arg("-cp")
+        .arg(&classes)
+        .arg("dev.gyrofuse.ReplayTest")
+        .arg(&rec_path)
+        .arg(&out_path)
+        .arg(env!("CARGO_PKG_VERSION")));
+    let printed = [String::from_utf8_lossy(&ran.stdout), String::from_utf8_lossy(&ran.stderr)].concat();
+    let warnings: Vec<&str> = printed.lines().filter(|l| l.contains("WARNING")).collect();
+    assert!(warnings.is_empty(), "-Xcheck:jni warned:\n{}", warnings.join("\n"));
+    assert!(printed.contains("ReplayTest: every check passed"), "{printed}");
+
+    check_output(&rec_path, &std::fs::read_to_string(&out_path).unwrap());
+}
+
+/// ReplayTest's output against gyrofuse_core fed the same samples and frames, bit for bit.
+fn check_output(rec_path: &Path, out: &str) {
+    let rec = recording::parse(&std::fs::read_to_string(rec_path).unwrap());
+    assert_eq!(rec.readout_ns, 33_312_000);
+    let mut engine: Engine = Engine::new(rec.camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
+    for s in &rec.gyro {
+        let _ = engine.push_gyro(*s);
+    }
+    let (a, b) = (rec.frame(PAIR_FROM), rec.frame(PAIR_FROM + 1));
+    let mut lines = out.lines();
+    let mut next = |what: &str| lines.next().unwrap_or_else(|| panic!("the output ends before {what}"));
+
+    assert_eq!(next("accepted"), format!("accepted {}", engine.stats().accepted));
+    for n in PAIR_FROM..=PAIR_TO {
+        let h = engine.patch_homographies(&rec.frame(n), &rec.frame(n + 1)).unwrap();
+        let want: String = std::iter::once(format!("pair {n}"))
+            .chain(h.homographies().flatten().map(|v| format!("{:016x}", v.to_bits())))
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert_eq!(next("a pair"), want, "homographies of pair {n}");
+    }
+
+    let (w, h) = (rec.camera.width() as usize >> LEVEL, rec.camera.height() as usize >> LEVEL);
+    assert_eq!(next("the field"), format!("field {w} {h}"));
+    let mut field = vec![0.0f32; 2 * w * h];
+    engine.write_field(&a, &b, LEVEL, FieldDirection::Forward, &mut field, w, h, 2 * w).unwrap();
+    let got: Vec<u32> = (0..field.len()).map(|_| u32::from_str_radix(next("a field value"), 16).unwrap()).collect();
+    same_bits("level-2 field", &field.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), &got);
+
+    let stride = CHANNELS * w + PAD;
+    let mut src = vec![0u8; stride * h];
+    for y in 0..h {
+        for x in 0..w {
+            for ch in 0..CHANNELS {
+                src[y * stride + CHANNELS * x + ch] = pattern(x, y, ch);
+            }
+        }
+    }
+    let mut warped = vec![0u8; stride * h];
+    let plane = Plane { data: &src, width: w, height: h, stride, channels: CHANNELS };
+    let mut dst = PlaneMut { data: &mut warped, width: w, height: h, stride, channels: CHANNELS };
+    engine.warp(&a, &b, LEVEL, &plane, &mut dst, Border::Constant(BORDER_VALUE)).unwrap();
+    assert_eq!(next("the warp"), format!("warp {w} {h} {stride} {CHANNELS} {BORDER_VALUE}"));
+    let row = next("the warp's bytes");
+    assert_eq!(row.len(), 2 * warped.len(), "warp bytes");
+    let got: Vec<u32> = (0..warped.len()).map(|i| u32::from_str_radix(&row[2 * i..2 * i + 2], 16).unwrap()).collect();
+    same_bits("level-2 u8 warp", &warped.iter().map(|v| u32::from(*v)).collect::<Vec<_>>(), &got);
+    assert_ne!(src, warped, "the camera turned: the warp moves pixels");
+    assert_eq!(lines.next(), None, "the output goes on after the warp");
+}
+
+/// Every value the same bits; on failure, how many differ and the first few.
+fn same_bits(what: &str, want: &[u32], got: &[u32]) {
+    assert_eq!(got.len(), want.len(), "{what}: value count");
+    let differ: Vec<_> = want.iter().zip(got).enumerate().filter(|(_, (a, b))| a != b).collect();
+    assert!(
+        differ.is_empty(),
+        "{what}: {} of {} values differ from gyrofuse_core's; first (index, (core, Java)): {:x?}",
+        differ.len(),
+        want.len(),
+        &differ[..differ.len().min(5)]
+    );
+}
