@@ -71,6 +71,7 @@ public final class CameraMetadataConversion {
         double[] streamIntrinsics;
         double[] intrinsicCalibration;
         int[] cropRegion;
+        float zoomRatio = 1f;
         boolean hasGyroTimeOffset;
         long gyroTimeOffsetNs;
         long readoutNs;
@@ -106,6 +107,18 @@ public final class CameraMetadataConversion {
          */
         public Options cropRegion(int left, int top, int right, int bottom) {
             cropRegion = new int[] {left, top, right, bottom};
+            return this;
+        }
+
+        /**
+         * The {@code CONTROL_ZOOM_RATIO} the app requests (API 30; default 1). The crop region
+         * is then in post-zoom coordinates: the configuration takes the centred
+         * {@code 1/zoomRatio} part of it ({@link CameraMetadataConversion#effectiveCrop}). A
+         * ratio that makes a logical camera switch lenses changes the intrinsics too: open the
+         * physical camera instead.
+         */
+        public Options zoomRatio(float ratio) {
+            zoomRatio = ratio;
             return this;
         }
 
@@ -341,14 +354,20 @@ public final class CameraMetadataConversion {
         c.activeArray = space.clone();
         double[] cropSpace = {space[2], space[3]};
         double[] expectedCrop = {0.0, 0.0, space[2], space[3]};
-        if (o.cropRegion != null) {
-            double[] crop = rectToLtwh(o.cropRegion, null);
+        if (!(o.zoomRatio >= 1f) || Float.isInfinite(o.zoomRatio)) {
+            throw option("zoomRatio must be finite and at least 1 (below 1 a logical camera changes lenses), not "
+                    + o.zoomRatio);
+        }
+        if (o.cropRegion != null || o.zoomRatio != 1f) {
+            int[] requested = o.cropRegion != null ? o.cropRegion : new int[] {0, 0, (int) space[2], (int) space[3]};
+            double[] crop = rectToLtwh(requested, null);
             if (crop[0] < 0 || crop[1] < 0 || crop[0] + crop[2] > space[2] || crop[1] + crop[3] > space[3]) {
-                throw option("the crop region {" + o.cropRegion[0] + ", " + o.cropRegion[1] + ", " + o.cropRegion[2]
-                        + ", " + o.cropRegion[3] + "} (left, top, right, bottom) is not inside the "
+                throw option("the crop region {" + requested[0] + ", " + requested[1] + ", " + requested[2]
+                        + ", " + requested[3] + "} (left, top, right, bottom) is not inside the "
                         + (o.distortionCorrectionOff ? "pre-correction" : "active") + " array of " + (long) space[2]
                         + "x" + (long) space[3]);
             }
+            crop = effectiveCrop(requested, o.zoomRatio, space[2], space[3]);
             c.hasCropRegion = true;
             c.cropRegion = crop;
             expectedCrop = crop.clone();

@@ -148,6 +148,19 @@ public final class ForwardersTest {
             isTrue(f.onFrame(1, 100L, 1L, 1L, new int[] {0, 0, 4000, 3000}, 2.0f, null), "2x full = centre half");
             isTrue(!f.onFrame(2, 200L, 1L, 1L, new int[] {0, 0, 4000, 3000}, 1.0f, null), "1x full is not");
             isTrue(!f.onFrame(3, 300L, 1L, 1L, new int[] {0, 0, 4000, 3000}, Float.NaN, null), "NaN zoom is not");
+            // The same geometry configured through Options.zoomRatio: the core gets the centre half.
+            CameraSetup zoomed = setup(null, 2.0f);
+            near(new double[] {1000, 750, 2000, 1500}, zoomed.config().cropRegion, 0, "config crop at 2x");
+            isTrue(zoomed.config().hasCropRegion, "hasCropRegion at 2x");
+            FrameForwarder g = new FrameForwarder(r, zoomed);
+            isTrue(g.onFrame(4, 400L, 1L, 1L, new int[] {0, 0, 4000, 3000}, 2.0f, null), "2x result matches 2x config");
+            boolean threw = false;
+            try {
+                setup(null, 0.5f);
+            } catch (CameraMetadataException e) {
+                threw = e.reason() == CameraMetadataException.Reason.BAD_OPTION;
+            }
+            isTrue(threw, "zoom below 1 is refused");
         });
 
         test("PUSH_ALL pushes other crops but counts them; engine refusals are counted", () -> {
@@ -171,13 +184,17 @@ public final class ForwardersTest {
     }
 
     private static CameraSetup setup(int[] crop) {
+        return setup(crop, 1f);
+    }
+
+    private static CameraSetup setup(int[] crop, float zoom) {
         CameraDescription d = new CameraDescription();
         d.lensFacing = CameraDescription.LENS_FACING_BACK;
         d.sensorOrientation = 90;
         d.activeArray = new int[] {0, 0, 4000, 3000};
         d.timestampSource = CameraDescription.TIMESTAMP_SOURCE_REALTIME;
         d.intrinsicCalibration = new float[] {3000f, 3000f, 2000f, 1500f, 0f};
-        Options o = new Options();
+        Options o = new Options().zoomRatio(zoom);
         if (crop != null) {
             o.cropRegion(crop[0], crop[1], crop[2], crop[3]);
         }
