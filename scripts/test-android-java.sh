@@ -11,6 +11,9 @@
 #      compiled for the host (--release 8, -Xlint:all -Werror); a plain class that reaches for an
 #      Android type fails here
 #   5. each *Test main of dev.gyrofuse.android run with java (they load no native library)
+#   6. EngineParityCheck: the Camera2-path configuration against the Mi CC9 profile's, through
+#      libgyrofuse (gyrofuse-ffi with the jni feature, built into target/android-java-cargo/ so
+#      the main target folder's cache is not spoiled); GYROFUSE_SKIP_NATIVE=1 skips it
 #
 # Needs a JDK (javac 11 or later; Debian bookworm's 17) and, the first time, apt-get access to a
 # Debian mirror. Outputs go to target/android-java/.
@@ -29,7 +32,8 @@ step "android.jar (API 23)"
 jar="$(./scripts/android-jar.sh)"
 echo "$jar"
 
-android_javac=(javac -source 8 -target 8 -bootclasspath "$jar" -encoding UTF-8 -Xlint:all -Werror)
+# -Xlint:-options: a JDK newer than 17 notes that source 8 is old; that is not about the code.
+android_javac=(javac -source 8 -target 8 -bootclasspath "$jar" -encoding UTF-8 -Xlint:all -Xlint:-options -Werror)
 
 step "the compile check is against API 23: an API 28 key must be refused"
 cat >"$out/probe/src/Probe.java" <<'EOF'
@@ -52,7 +56,7 @@ echo "${#all_main[@]} classes"
 step "host build of the plain classes and their tests"
 mapfile -t plain_main < <(grep -L -E '^import android\.' "${all_main[@]}")
 mapfile -t test_src < <(find "$tests" -name '*.java' | sort)
-javac --release 8 -encoding UTF-8 -Xlint:all -Werror -d "$out/host-classes" "${plain_main[@]}" "${test_src[@]}"
+javac --release 8 -encoding UTF-8 -Xlint:all -Xlint:-options -Werror -d "$out/host-classes" "${plain_main[@]}" "${test_src[@]}"
 echo "${#plain_main[@]} plain classes, ${#test_src[@]} test sources"
 
 step "host tests"
@@ -66,5 +70,12 @@ done
 if [ "$status" != 0 ]; then
     echo "FAIL: a host test failed" >&2
     exit 1
+fi
+
+if [ "${GYROFUSE_SKIP_NATIVE:-0}" != 1 ]; then
+    step "EngineParityCheck through libgyrofuse (jni feature)"
+    cargo build --quiet --locked -p gyrofuse-ffi --lib --features jni --target-dir target/android-java-cargo
+    java -Xcheck:jni -Djava.library.path=target/android-java-cargo/debug -cp "$out/host-classes" \
+        dev.gyrofuse.android.EngineParityCheck
 fi
 step "android-shim Java: all checks passed"
