@@ -14,7 +14,7 @@
 # Which libgyrofuse.a: GYROFUSE_LIBRARY if set (cache variable), else the first that exists of
 #   Android (ANDROID_ABI from the NDK's toolchain file, or CMAKE_ANDROID_ARCH_ABI):
 #     android-shim/prebuilt/<abi>/libgyrofuse.a   (staged by scripts/build-android.sh)
-#     target/<rust triple>/release/libgyrofuse.a
+#     target/android/<rust triple>/release/libgyrofuse.a
 #   host:
 #     target/release/libgyrofuse.a, target/debug/libgyrofuse.a   (cargo build -p gyrofuse-ffi)
 # Not found: find_package fails with a message saying how to build it.
@@ -44,7 +44,7 @@ if(NOT TARGET gyrofuse::gyrofuse)
         endif()
         list(APPEND _gyrofuse_candidates
             "${_gyrofuse_root}/android-shim/prebuilt/${_gyrofuse_abi}/libgyrofuse.a"
-            "${_gyrofuse_root}/target/${_gyrofuse_triple}/release/libgyrofuse.a")
+            "${_gyrofuse_root}/target/android/${_gyrofuse_triple}/release/libgyrofuse.a")
         # What rustc reports for aarch64-linux-android (--print native-static-libs), less libc
         # and libunwind, which the NDK's clang driver links by itself.
         set(_gyrofuse_system_libs log dl m)

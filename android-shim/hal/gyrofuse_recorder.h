@@ -17,7 +17,7 @@
  *   - gyrofuse_recorder_new / _free: no other call on the recorder may race with them.
  *
  * Memory: `gyrofuse_recorder_new` allocates once (the two rings and the text buffer, about
- * 24 * event_capacity + 48 * frame_capacity + 64 KiB bytes); nothing else allocates. Reals are
+ * 24 * event_capacity + 40 * frame_capacity + 64 KiB bytes); nothing else allocates. Reals are
  * written with snprintf("%.17g") of their double value (for a float rate, its exact double), so
  * that they read back to the same bits; integers plain.
  *
