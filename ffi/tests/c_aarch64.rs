@@ -35,7 +35,7 @@ const NEEDS: &str = "needs aarch64-linux-gnu-gcc, qemu-aarch64-static and the ru
                      (scripts/test-all.sh installs them and runs this)";
 
 #[test]
-#[ignore = "needs aarch64-linux-gnu-gcc, qemu-aarch64-static and the aarch64-unknown-linux-gnu target (scripts/test-all.sh)"]
+#[ignore = "needs aarch64-linux-gnu-gcc, qemu-aarch64-static, the aarch64 rustup target (test-all.sh)"]
 fn c_client_on_aarch64_is_bit_identical_to_the_host_core() {
     let tmp = scratch("c_aarch64");
     let recording = tmp.join("recording.txt");
@@ -61,7 +61,7 @@ fn c_client_on_aarch64_is_bit_identical_to_the_host_core() {
 }
 
 #[test]
-#[ignore = "needs aarch64-linux-gnu-gcc, qemu-aarch64-static and the aarch64-unknown-linux-gnu target (scripts/test-all.sh)"]
+#[ignore = "needs aarch64-linux-gnu-gcc, qemu-aarch64-static, the aarch64 rustup target (test-all.sh)"]
 fn stress_on_aarch64_counts_every_sample() {
     let tmp = scratch("c_aarch64");
     let exe = tmp.join("stress");

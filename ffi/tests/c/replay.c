@@ -79,7 +79,8 @@ static int read_config(FILE *f, gyrofuse_config *c) {
             c->stream_width = w;
             c->stream_height = h;
             have_size = 1;
-        } else if (sscanf(line, "camera stream_intrinsics %lf %lf %lf %lf %lf", &k[0], &k[1], &k[2], &k[3], &k[4]) == 5) {
+        } else if (sscanf(line, "camera stream_intrinsics %lf %lf %lf %lf %lf", &k[0], &k[1], &k[2], &k[3],
+                          &k[4]) == 5) {
             c->intrinsics_at_stream_size = 1;
             memcpy(c->stream_intrinsics, k, sizeof k);
             have_k = 1;
@@ -294,7 +295,8 @@ static void bad_input(const gyrofuse_engine *e, const gyrofuse_config *good, lon
     EXPECT(gyrofuse_engine_homographies(NULL, PAIR_FROM, PAIR_FROM + 1, h, 9 * 14, &written), GYROFUSE_NULL_POINTER);
     EXPECT(gyrofuse_engine_homographies(e, PAIR_FROM, PAIR_FROM + 1, NULL, 9 * 14, &written), GYROFUSE_NULL_POINTER);
     EXPECT(gyrofuse_engine_homographies(e, PAIR_FROM, PAIR_FROM + 1, h, 9 * 14, NULL), GYROFUSE_NULL_POINTER);
-    EXPECT(gyrofuse_engine_homographies(e, PAIR_FROM, PAIR_FROM + 1, h, 9 * 14 - 1, &written), GYROFUSE_BUFFER_TOO_SMALL);
+    EXPECT(gyrofuse_engine_homographies(e, PAIR_FROM, PAIR_FROM + 1, h, 9 * 14 - 1, &written),
+           GYROFUSE_BUFFER_TOO_SMALL);
     EXPECT(gyrofuse_engine_homographies(e, PAIR_FROM, PAIR_FROM + 1, h, 0, &written), GYROFUSE_BUFFER_TOO_SMALL);
     EXPECT(gyrofuse_engine_homographies(e, NEVER, NEVER + 1, h, 9 * 14, &written), GYROFUSE_UNKNOWN_FRAME);
     EXPECT(gyrofuse_engine_homographies(e, PAIR_FROM, NEVER, h, 9 * 14, &written), GYROFUSE_UNKNOWN_FRAME);

@@ -443,7 +443,8 @@ int main(int argc, char **argv) {
     s.e = e;
     s.last_ok_a = -1;
     clock_gettime(CLOCK_MONOTONIC, &s.start);
-    if (pthread_create(&sensor, NULL, sensor_thread, &s) != 0 || pthread_create(&camera, NULL, camera_thread, &s) != 0) {
+    if (pthread_create(&sensor, NULL, sensor_thread, &s) != 0 ||
+        pthread_create(&camera, NULL, camera_thread, &s) != 0) {
         perror("pthread_create");
         return 2;
     }
