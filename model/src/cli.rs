@@ -35,6 +35,8 @@ pub enum Command {
     Convert(ConvertArgs),
     /// The whole gyro-field pipeline on an embedded synthetic scene: fields, alignment, report.
     Demo(crate::demo::DemoArgs),
+    /// Renders a GHOF-like benchmark with exact ground truth (frames, gyro recording, flow).
+    Synth(crate::synth::command::SynthArgs),
 }
 
 /// Where a log comes from and how to read it.
@@ -223,6 +225,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Field(args) => field(&args),
         Command::Convert(args) => convert(&args),
         Command::Demo(args) => crate::demo::run(&args),
+        Command::Synth(args) => crate::synth::command::run(&args),
     }
 }
 

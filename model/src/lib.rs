@@ -11,3 +11,4 @@ pub mod npy;
 pub mod photometric;
 pub mod profile;
 pub mod replay;
+pub mod synth;
