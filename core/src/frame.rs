@@ -50,8 +50,16 @@ impl fmt::Display for FrameError {
 impl core::error::Error for FrameError {}
 
 impl Frame {
-    /// Checks the values are physically possible.
+    /// Checks the values are physically possible and that the end of the frame's exposure
+    /// window (timestamp + skew + exposure) is a representable time.
     pub fn validate(&self) -> Result<(), FrameError> {
+        self.validate_with_offset(0)
+    }
+
+    /// As [`Frame::validate`], with the window moved onto the gyro clock by `offset_ns` (gyro
+    /// clock minus camera clock): a frame whose window leaves the i64 range there is refused
+    /// with [`FrameError::TimeOverflow`].
+    pub fn validate_with_offset(&self, offset_ns: i64) -> Result<(), FrameError> {
         if self.timestamp_ns < 0 {
             return Err(FrameError::NegativeTimestamp);
         }
@@ -61,6 +69,29 @@ impl Frame {
         if !(0..=MAX_SKEW_NS).contains(&self.rolling_shutter_skew_ns) {
             return Err(FrameError::BadSkew);
         }
+        let start = self.timestamp_ns.checked_add(offset_ns).ok_or(FrameError::TimeOverflow)?;
+        start
+            .checked_add(self.exposure_ns)
+            .and_then(|t| t.checked_add(self.rolling_shutter_skew_ns))
+            .ok_or(FrameError::TimeOverflow)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn windows_that_leave_the_time_range_are_refused() {
+        let f = Frame { number: 1, timestamp_ns: i64::MAX, exposure_ns: 0, rolling_shutter_skew_ns: 0 };
+        assert_eq!(f.validate(), Ok(()), "the window is one instant");
+        assert_eq!(Frame { exposure_ns: 1, ..f }.validate(), Err(FrameError::TimeOverflow));
+        assert_eq!(Frame { rolling_shutter_skew_ns: 1, ..f }.validate(), Err(FrameError::TimeOverflow));
+        let g = Frame { timestamp_ns: i64::MAX - 100, exposure_ns: 50, rolling_shutter_skew_ns: 50, ..f };
+        assert_eq!(g.validate(), Ok(()));
+        assert_eq!(g.validate_with_offset(1), Err(FrameError::TimeOverflow));
+        assert_eq!(g.validate_with_offset(-1_000), Ok(()));
+        assert_eq!(Frame { timestamp_ns: 5, ..f }.validate_with_offset(i64::MIN), Ok(()), "far negative is still a time");
     }
 }

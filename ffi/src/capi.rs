@@ -50,24 +50,40 @@ macro_rules! try_ref {
     }};
 }
 
-/// A slice of `$len` elements from a pointer, or return `GYROFUSE_NULL_POINTER`.
+/// Whether `len` elements of `T` stay within `isize::MAX` bytes, as a Rust slice must (a
+/// larger length is a caller's error, reported as `GYROFUSE_BAD_LENGTH`).
+fn fits_a_slice<T>(_: *const T, len: usize) -> bool {
+    len.checked_mul(size_of::<T>()).is_some_and(|bytes| bytes <= isize::MAX as usize)
+}
+
+/// A slice of `$len` elements from a pointer, or return `GYROFUSE_NULL_POINTER` (NULL) or
+/// `GYROFUSE_BAD_LENGTH` (more than `isize::MAX` bytes).
 macro_rules! try_slice {
     ($p:expr, $len:expr) => {{
         let p = $p;
         if p.is_null() {
             return GYROFUSE_NULL_POINTER;
         }
-        // SAFETY: non-NULL; the caller promises `$len` readable, aligned elements.
-        unsafe { core::slice::from_raw_parts(p, $len) }
+        let len = $len;
+        if !fits_a_slice(p, len) {
+            return GYROFUSE_BAD_LENGTH;
+        }
+        // SAFETY: non-NULL; the caller promises `len` readable, aligned elements; their size
+        // fits `isize` (checked).
+        unsafe { core::slice::from_raw_parts(p, len) }
     }};
     (mut $p:expr, $len:expr) => {{
         let p = $p;
         if p.is_null() {
             return GYROFUSE_NULL_POINTER;
         }
-        // SAFETY: non-NULL; the caller promises `$len` writable, aligned elements not aliased
-        // during the call.
-        unsafe { core::slice::from_raw_parts_mut(p, $len) }
+        let len = $len;
+        if !fits_a_slice(p.cast_const(), len) {
+            return GYROFUSE_BAD_LENGTH;
+        }
+        // SAFETY: non-NULL; the caller promises `len` writable, aligned elements not aliased
+        // during the call; their size fits `isize` (checked).
+        unsafe { core::slice::from_raw_parts_mut(p, len) }
     }};
 }
 
@@ -466,6 +482,31 @@ mod tests {
             // SAFETY: static C strings.
             let m = unsafe { CStr::from_ptr(gyrofuse_result_message(n)) };
             assert!(!m.to_bytes().is_empty());
+        }
+    }
+
+    #[test]
+    fn lengths_beyond_isize_are_bad_lengths() {
+        let config = crate::config::gyrofuse_config {
+            stream_width: 80,
+            stream_height: 60,
+            intrinsics_at_stream_size: 1,
+            stream_intrinsics: [57.0, 57.0, 40.0, 30.0, 0.0],
+            readout_ns: 30_000_000,
+            ..gyrofuse_config::DEFAULT
+        };
+        let mut e = core::ptr::null_mut();
+        // SAFETY: valid pointers.
+        assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut e) }, GYROFUSE_OK);
+        let (t, r) = ([0i64; 1], [0f32; 3]);
+        let mut f = [0f32; 4];
+        // SAFETY: the lengths are refused before any slice is made.
+        unsafe {
+            assert_eq!(gyrofuse_engine_push_gyro(e, t.as_ptr(), r.as_ptr(), usize::MAX / 8), GYROFUSE_BAD_LENGTH);
+            assert_eq!(gyrofuse_engine_push_sensor_events(e, r.as_ptr().cast(), usize::MAX), GYROFUSE_BAD_LENGTH);
+            let code = gyrofuse_engine_field(e, 1, 2, 0, 0, f.as_mut_ptr(), usize::MAX / 2, 80, 60, 160);
+            assert_eq!(code, GYROFUSE_BAD_LENGTH);
+            gyrofuse_engine_free(e);
         }
     }
 

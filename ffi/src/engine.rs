@@ -186,7 +186,7 @@ impl Engine {
         let skew = if skew_ns < 0 { c.readout_ns } else { skew_ns };
         let Ok(number) = u64::try_from(number) else { return GYROFUSE_BAD_FRAME };
         let frame = Frame { number, timestamp_ns, exposure_ns, rolling_shutter_skew_ns: skew };
-        if frame.validate().is_err() {
+        if frame.validate_with_offset(c.core.camera().gyro_time_offset_ns()).is_err() {
             return GYROFUSE_BAD_FRAME;
         }
         let at = c.next_frame % FRAME_HISTORY;

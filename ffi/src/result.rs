@@ -1,6 +1,7 @@
 //! Result codes of the C API and their messages. Numbers are stable and grouped by area:
 //! 0 success, 1xx arguments, 2xx gyro samples, 3xx frames and frame pairs, 9xx internal.
-//! A retired number is never reused. This module maps core errors to codes; it does not
+//! A retired number is never reused. 1000–1099 are reserved for the `GYROFUSE_HAL_*` codes of
+//! the HAL glue (`android-shim/hal/`), which shares this numbering. This module maps core errors to codes; it does not
 //! decide when an error happens.
 
 use core::ffi::CStr;

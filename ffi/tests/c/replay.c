@@ -289,6 +289,9 @@ static void bad_input(const gyrofuse_engine *e, const gyrofuse_config *good, lon
     EXPECT(gyrofuse_engine_push_frame(e, NEVER, -5, 0, -1), GYROFUSE_BAD_FRAME);
     EXPECT(gyrofuse_engine_push_frame(e, -3, last_ns, 0, -1), GYROFUSE_BAD_FRAME);
     EXPECT(gyrofuse_engine_push_frame(e, NEVER, last_ns, -1, -1), GYROFUSE_BAD_FRAME);
+    /* The exposure window (timestamp + exposure + skew) leaves the int64 range. */
+    EXPECT(gyrofuse_engine_push_frame(e, NEVER, INT64_MAX, 0, -1), GYROFUSE_BAD_FRAME);
+    EXPECT(gyrofuse_engine_push_frame(e, NEVER, INT64_MAX - 1000, 1001, 0), GYROFUSE_BAD_FRAME);
     check_intact(e, &before, 8, 0, __LINE__);
 
     for (i = 0; i < sizeof h / sizeof h[0]; i++) h[i] = 7.0;
