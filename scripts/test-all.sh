@@ -2,12 +2,19 @@
 # Runs every test of gyrofuse, installing what it needs first. This is the README's test
 # command and what CI (.ci/run) calls.
 #
-#   1. formatting and lints (rustfmt, clippy with warnings as errors)
+#   1. formatting and lints (rustfmt, clippy with warnings as errors, also with the JNI feature)
 #   2. the whole workspace's tests on the host (unit, property, real-recording, CLI, doc tests;
-#      criterion benches run once each as tests)
+#      criterion benches run once each as tests; the C clients of the C ABI under ASan+UBSan,
+#      the HAL glue, the JVM test of the JNI binding under -Xcheck:jni)
 #   3. gyrofuse-core built for thumbv7em-none-eabihf: proof that it is no_std without alloc
-#   4. gyrofuse-core's tests for aarch64-unknown-linux-gnu under qemu-user (phones are ARM)
-#   5. the fuzz targets of fuzz/: each entry on its seeds (stable), then 20 s of libFuzzer each
+#   4. gyrofuse-core's tests, and the C clients of the C ABI, for aarch64-unknown-linux-gnu under
+#      qemu-user (phones are ARM)
+#   5. the C two-thread stress client under ThreadSanitizer, library and std instrumented
+#      (scripts/test-c-tsan.sh, nightly)
+#   6. android-shim: the Java side compile-checked against android.jar API 23 and its host
+#      tests (scripts/test-android-java.sh); libgyrofuse.a for aarch64-linux-android and the HAL
+#      glue for aarch64 (scripts/build-android.sh); the CMake package used by a consumer
+#   7. the fuzz targets of fuzz/: each entry on its seeds (stable), then 20 s of libFuzzer each
 #
 # The real recording is read from ../shared/data/xiaomi-cc9-20200109 beside the checkout, or
 # from $GYROFUSE_DATA.
@@ -21,7 +28,7 @@ as_root() {
 }
 
 step "installing what the tests need"
-rustup target add thumbv7em-none-eabihf aarch64-unknown-linux-gnu
+rustup target add thumbv7em-none-eabihf aarch64-unknown-linux-gnu aarch64-linux-android
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
 if ! command -v aarch64-linux-gnu-gcc >/dev/null || ! command -v qemu-aarch64-static >/dev/null; then
     as_root apt-get update -qq
@@ -32,6 +39,7 @@ fi
 step "formatting and lints"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
+cargo clippy -p gyrofuse-ffi --features jni-test-hooks --all-targets --locked -- -D warnings
 
 step "workspace tests (host)"
 cargo test --workspace --all-targets --locked
@@ -44,6 +52,21 @@ step "gyrofuse-core tests on aarch64 under qemu-user"
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /usr/aarch64-linux-gnu"
 cargo test -p gyrofuse-core --target aarch64-unknown-linux-gnu --lib --tests --locked
+
+step "the C clients (replay, stress) cross-built for aarch64 and run under qemu-user"
+cargo test -p gyrofuse-ffi --test c_aarch64 --locked -- --ignored
+
+step "the C stress client under ThreadSanitizer (library and std instrumented)"
+./scripts/test-c-tsan.sh
+
+step "android-shim Java: compile check against android.jar API 23, host tests"
+./scripts/test-android-java.sh
+
+step "Android: libgyrofuse.a for aarch64-linux-android, its symbols, the HAL glue for aarch64"
+./scripts/build-android.sh
+
+step "the gyrofuse CMake package, built and run by a consumer"
+./android-shim/cmake/test-consumer.sh
 
 step "fuzz entries on every seed (stable)"
 cargo test --manifest-path fuzz/Cargo.toml --locked
