@@ -92,6 +92,10 @@ mod tests {
         assert_eq!(g.validate(), Ok(()));
         assert_eq!(g.validate_with_offset(1), Err(FrameError::TimeOverflow));
         assert_eq!(g.validate_with_offset(-1_000), Ok(()));
-        assert_eq!(Frame { timestamp_ns: 5, ..f }.validate_with_offset(i64::MIN), Ok(()), "far negative is still a time");
+        assert_eq!(
+            Frame { timestamp_ns: 5, ..f }.validate_with_offset(i64::MIN),
+            Ok(()),
+            "far negative is still a time"
+        );
     }
 }
