@@ -272,8 +272,15 @@ fn every_bad_request_gets_its_own_error() {
         write_field(&hist, &mid, &s, &a, &late, 0, FieldDirection::Forward, &mut out2, 64, 48, 128),
         Err(FieldError::Pair(PairError::FrameB(FrameError::TimeOverflow)))
     );
-    assert!(matches!(
+    // Its exposure window ends beyond i64 even at exposure start.
+    assert_eq!(
         write_field(&hist, &cam, &s, &a, &late, 0, FieldDirection::Forward, &mut out2, 64, 48, 128),
+        Err(FieldError::Pair(PairError::FrameB(FrameError::TimeOverflow)))
+    );
+    // A late frame whose window is representable is simply not covered.
+    let later = Frame { timestamp_ns: i64::MAX - 2_000_000_000, ..b };
+    assert!(matches!(
+        write_field(&hist, &cam, &s, &a, &later, 0, FieldDirection::Forward, &mut out2, 64, 48, 128),
         Err(FieldError::Pair(PairError::Coverage(CoverageError::NotCovered { .. })))
     ));
     assert!(PatchLayout::new(0, PatchAnchor::BandStart).is_err());
