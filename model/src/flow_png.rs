@@ -72,6 +72,9 @@ pub fn write_png(path: &Path, width: usize, height: usize, channels: usize, data
     let mut encoder = png::Encoder::new(io::BufWriter::new(file), w, h);
     encoder.set_color(colour);
     encoder.set_depth(png::BitDepth::Eight);
+    // fdeflate's fast mode: several times faster than the default, files a little larger
+    // (the synthetic benchmark writes four PNGs per sample).
+    encoder.set_compression(png::Compression::Fast);
     let mut writer = encoder.write_header().map_err(io::Error::other)?;
     writer.write_image_data(data).map_err(io::Error::other)?;
     writer.finish().map_err(io::Error::other)

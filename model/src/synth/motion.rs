@@ -194,6 +194,9 @@ impl ObjectMotion {
 
     /// Local → world rotation and origin at `t`.
     pub fn pose(&self, t: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        if !self.is_moving() {
+            return (self.rotation, self.origin);
+        }
         (exp_so3(&(self.angular_velocity * t)) * self.rotation, self.origin + self.velocity * t)
     }
 }

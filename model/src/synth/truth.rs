@@ -14,13 +14,14 @@
 
 use super::motion::CameraMotion;
 use super::rng::Rng;
-use super::scene::{Hit, Scene, ScenePoint};
+use super::scene::{Hit, Posed, Scene, ScenePoint};
 use super::view::{Capture, Pinhole, Pose};
 
 /// Iterations of the landing-row solve before giving up.
 const MAX_ITERATIONS: usize = 50;
-/// The landing row is solved to this, px.
-const ROW_TOLERANCE: f64 = 1e-9;
+/// The landing row is solved to this, px (the solve contracts by about 100× per step, so the
+/// flow's error is far below it, and far below f32's resolution of the stored flow).
+const ROW_TOLERANCE: f64 = 1e-7;
 /// Local-coordinate agreement for "the same surface point", m.
 const SAME_POINT_M: f64 = 1e-6;
 /// Rounding allowance at the frame's edge, px (an edge pixel that stays put is in view).
@@ -82,11 +83,25 @@ impl Pair<'_> {
     /// Where the point seen at frame a's pixel (`x`, `y`) is seen in frame b; `moving` false
     /// uses the static scene only. Also returns what frame a's ray hit.
     pub fn land(&self, x: f64, y: f64, moving: bool) -> (Landing, Hit) {
-        let h = self.camera.height;
-        let t_a = self.a.row_time(y, h);
-        let pose_a = Pose::at(self.motion, t_a);
-        let hit = self.scene.at(t_a).cast(&pose_a.centre, &(pose_a.rotation * self.camera.ray(x, y)), moving);
-        (self.land_hit(&hit, y, moving), hit)
+        let t_a = self.a.row_time(y, self.camera.height);
+        let (pose_a, posed_a) = (Pose::at(self.motion, t_a), self.scene.at(t_a));
+        self.land_from(&pose_a, &posed_a, x, y, y, moving)
+    }
+
+    /// As [`Pair::land`] with frame a's pose and posed scene at row `y`'s instant given, and the
+    /// landing solve started from row `y_guess` of frame b (any start converges; a neighbour's
+    /// landing row converges fastest).
+    fn land_from(
+        &self,
+        pose_a: &Pose,
+        posed_a: &Posed<'_>,
+        x: f64,
+        y: f64,
+        y_guess: f64,
+        moving: bool,
+    ) -> (Landing, Hit) {
+        let hit = posed_a.cast(&pose_a.centre, &(pose_a.rotation * self.camera.ray(x, y)), moving);
+        (self.land_hit(&hit, y_guess, moving), hit)
     }
 
     fn land_hit(&self, hit: &Hit, y_start: f64, moving: bool) -> Landing {
@@ -135,10 +150,17 @@ impl Pair<'_> {
         let mut camera_valid = vec![false; w * h];
         let mut moving_pixels = 0usize;
         for y in 0..h {
+            let yf = y as f64;
+            let t_a = self.a.row_time(yf, h);
+            let (pose_a, posed_a) = (Pose::at(self.motion, t_a), self.scene.at(t_a));
+            let mut guess = yf;
             for x in 0..w {
                 let i = y * w + x;
-                let (xf, yf) = (x as f64, y as f64);
-                let (landing, hit) = self.land(xf, yf, true);
+                let xf = x as f64;
+                let (landing, hit) = self.land_from(&pose_a, &posed_a, xf, yf, guess, true);
+                if let Landing::Visible(_, py) | Landing::Hidden(_, py) = landing {
+                    guess = py;
+                }
                 if let Landing::Visible(px, py) = landing {
                     flow[2 * i] = (px - xf) as f32;
                     flow[2 * i + 1] = (py - yf) as f32;
@@ -147,7 +169,8 @@ impl Pair<'_> {
                 let moving = matches!(hit, Hit::Surface { index, .. } if self.scene.is_moving(index));
                 moving_pixels += usize::from(moving);
                 // The static scene's landing is the same as above wherever a static point is seen.
-                let static_landing = if moving { self.land(xf, yf, false).0 } else { landing };
+                let static_landing =
+                    if moving { self.land_from(&pose_a, &posed_a, xf, yf, guess, false).0 } else { landing };
                 let in_view = match static_landing {
                     Landing::Visible(px, py) => Some((px, py)),
                     // Hidden by a mover in b is still the camera's motion.
