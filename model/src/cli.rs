@@ -37,6 +37,9 @@ pub enum Command {
     Demo(crate::demo::DemoArgs),
     /// Renders a GHOF-like benchmark with exact ground truth (frames, gyro recording, flow).
     Synth(crate::synth::command::SynthArgs),
+    /// Scores methods on a benchmark folder (AEPE, PCK, PME, camera-field error) or on a real
+    /// recording (masked photometric error of frame a warped onto b); compares reports.
+    Eval(crate::eval::command::EvalArgs),
 }
 
 /// Where a log comes from and how to read it.
@@ -226,6 +229,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Convert(args) => convert(&args),
         Command::Demo(args) => crate::demo::run(&args),
         Command::Synth(args) => crate::synth::command::run(&args),
+        Command::Eval(args) => crate::eval::command::run(&args),
     }
 }
 

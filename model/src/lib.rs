@@ -4,6 +4,7 @@
 
 pub mod cli;
 pub mod demo;
+pub mod eval;
 pub mod flo;
 pub mod flow_png;
 pub mod logs;

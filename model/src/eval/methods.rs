@@ -1,0 +1,245 @@
+//! The methods `gyrofuse eval` scores and how each one's prediction for a sample is obtained:
+//! identity (zero flow), the gyro field of `gyrofuse-core` (banded, SLERP, per-row; from the
+//! sample's `recording.txt`, or for banded from `gyro_homo.npy` when present), and external
+//! predictions read from a folder (`flow.flo` or `homography.json` per sample). Nothing here
+//! computes a gyro field itself: the core does, with `FieldSettings::default()` and the mode
+//! changed, forward field, level 0, of the recording's first frame into the next.
+
+use std::path::{Path, PathBuf};
+
+use gyrofuse_core::{FieldDirection, FieldMode, FieldSettings, HistoryConfig};
+
+use super::dataset::{malformed, read_flo_sized, read_gyro_homo};
+use super::metrics::{banded_field, homography_field};
+use crate::cli::CliError;
+use crate::profile::{CameraProfile, CameraSpec};
+use crate::replay::Replay;
+
+/// A method to score.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Method {
+    /// Zero flow everywhere, the identity homography.
+    Identity,
+    /// The gyro field in this mode.
+    Gyro(FieldMode),
+    /// An external method's predictions folder.
+    Predictions {
+        /// Its name in the report.
+        name: String,
+        /// The folder.
+        dir: PathBuf,
+        /// `flow` or `homography`, from `method.json` (`flow` without one).
+        kind: String,
+        /// `details` from `method.json`.
+        details: Option<String>,
+    },
+}
+
+/// A method's answer for one sample.
+#[derive(Clone, Debug)]
+pub enum Prediction {
+    /// A dense forward flow a → b at the frame size.
+    Flow(Vec<f32>),
+    /// A homography a → b (row-major) and its field.
+    Homography([f64; 9], Vec<f32>),
+}
+
+/// What a method gives for a sample: its prediction, or why it has none (a failure: the
+/// sample is then scored as identity and counted).
+#[derive(Clone, Debug)]
+pub enum Outcome {
+    /// The method predicted.
+    Predicted(Prediction),
+    /// The method has no prediction for this sample, and why.
+    Missing(String),
+}
+
+/// The built-in method names, as `--method` takes them.
+pub const BUILT_IN: [&str; 4] = ["identity", "gyro-banded", "gyro-slerp", "gyro-per-row"];
+
+impl Method {
+    /// Parses a `--method` name.
+    pub fn built_in(name: &str) -> Result<Self, CliError> {
+        match name {
+            "identity" => Ok(Self::Identity),
+            "gyro-banded" => Ok(Self::Gyro(FieldMode::Banded)),
+            "gyro-slerp" => Ok(Self::Gyro(FieldMode::Slerp)),
+            "gyro-per-row" => Ok(Self::Gyro(FieldMode::PerRow)),
+            other => Err(CliError::Arg(format!(
+                "unknown method {other:?}: built in are {}; external ones come with --predictions NAME=DIR",
+                BUILT_IN.join(", ")
+            ))),
+        }
+    }
+
+    /// Parses `--predictions NAME=DIR`, reading `DIR/method.json` when there is one.
+    pub fn predictions(spec: &str) -> Result<Self, CliError> {
+        let (name, dir) = spec
+            .split_once('=')
+            .filter(|(n, d)| !n.is_empty() && !d.is_empty())
+            .ok_or_else(|| CliError::Arg(format!("--predictions must be NAME=DIR, not {spec:?}")))?;
+        let dir = PathBuf::from(dir);
+        if !dir.is_dir() {
+            return Err(CliError::Arg(format!("--predictions {name}: {} is not a folder", dir.display())));
+        }
+        let (mut kind, mut details) = ("flow".to_string(), None);
+        let meta = dir.join("method.json");
+        if meta.exists() {
+            let bytes = std::fs::read(&meta).map_err(|e| CliError::Io(meta.clone(), e))?;
+            let json: serde_json::Value =
+                serde_json::from_slice(&bytes).map_err(|e| malformed(&meta, format!("not JSON: {e}")))?;
+            if let Some(k) = json.get("kind") {
+                match k.as_str() {
+                    Some(k @ ("flow" | "homography")) => kind = k.to_string(),
+                    _ => return Err(malformed(&meta, "\"kind\" must be \"flow\" or \"homography\"")),
+                }
+            }
+            details = json.get("details").and_then(|d| d.as_str()).map(str::to_string);
+        }
+        Ok(Self::Predictions { name: name.to_string(), dir, kind, details })
+    }
+
+    /// The method's name in reports.
+    pub fn name(&self) -> String {
+        match self {
+            Self::Identity => "identity".into(),
+            Self::Gyro(FieldMode::Banded) => "gyro-banded".into(),
+            Self::Gyro(FieldMode::Slerp) => "gyro-slerp".into(),
+            Self::Gyro(FieldMode::PerRow) => "gyro-per-row".into(),
+            Self::Predictions { name, .. } => name.clone(),
+        }
+    }
+
+    /// `identity`, `gyro` or the predictions' kind.
+    pub fn kind(&self) -> String {
+        match self {
+            Self::Identity => "identity".into(),
+            Self::Gyro(_) => "gyro".into(),
+            Self::Predictions { kind, .. } => kind.clone(),
+        }
+    }
+
+    /// A line on where the predictions come from.
+    pub fn details(&self) -> Option<String> {
+        match self {
+            Self::Identity => None,
+            Self::Gyro(_) => Some(
+                "gyrofuse-core forward field, level 0, FieldSettings::default() with this mode \
+                 (gyro-banded: gyro_homo.npy's bands when present)"
+                    .into(),
+            ),
+            Self::Predictions { dir, details, .. } => {
+                Some(details.clone().unwrap_or_else(|| format!("predictions from {}", dir.display())))
+            }
+        }
+    }
+
+    /// The method's prediction for the sample folder `dir` (named `sample`) of `width ×
+    /// height`. Hard errors (a malformed or mis-sized file) are `Err`.
+    pub fn predict(&self, dir: &Path, sample: &str, width: usize, height: usize) -> Result<Outcome, CliError> {
+        match self {
+            Self::Identity => Ok(Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * width * height]))),
+            Self::Gyro(mode) => {
+                let npy = dir.join("gyro_homo.npy");
+                if *mode == FieldMode::Banded && npy.exists() {
+                    let hs = read_gyro_homo(&npy)?;
+                    return Ok(Outcome::Predicted(Prediction::Flow(banded_field(&hs, width, height))));
+                }
+                let recording = dir.join("recording.txt");
+                if !recording.exists() {
+                    return Ok(Outcome::Missing(format!(
+                        "{}: no recording.txt{}",
+                        dir.display(),
+                        if *mode == FieldMode::Banded { " or gyro_homo.npy" } else { "" }
+                    )));
+                }
+                gyro_field(&recording, *mode, width, height).map(|f| Outcome::Predicted(Prediction::Flow(f)))
+            }
+            Self::Predictions { dir: pred, .. } => read_prediction(&pred.join(sample), width, height),
+        }
+    }
+}
+
+/// An external prediction in `dir` (`flow.flo`, else `homography.json`) for a `width × height`
+/// frame; neither file is a [`Outcome::Missing`].
+pub fn read_prediction(dir: &Path, width: usize, height: usize) -> Result<Outcome, CliError> {
+    let flo = dir.join("flow.flo");
+    let homography = dir.join("homography.json");
+    if flo.exists() {
+        return read_flo_sized(&flo, width, height).map(|f| Outcome::Predicted(Prediction::Flow(f)));
+    }
+    if homography.exists() {
+        let h = read_homography(&homography)?;
+        return Ok(Outcome::Predicted(Prediction::Homography(h, homography_field(&h, width, height))));
+    }
+    Ok(Outcome::Missing(format!("{}: no flow.flo or homography.json", dir.display())))
+}
+
+/// Reads `{"h": [9 numbers]}`.
+pub fn read_homography(path: &Path) -> Result<[f64; 9], CliError> {
+    let bytes = std::fs::read(path).map_err(|e| CliError::Io(path.to_path_buf(), e))?;
+    let json: serde_json::Value =
+        serde_json::from_slice(&bytes).map_err(|e| malformed(path, format!("not JSON: {e}")))?;
+    let h: [f64; 9] = json
+        .get("h")
+        .and_then(|h| serde_json::from_value(h.clone()).ok())
+        .ok_or_else(|| malformed(path, "needs {\"h\": [9 numbers, row-major]}"))?;
+    if h.iter().any(|v| !v.is_finite()) {
+        return Err(malformed(path, "the homography is not finite"));
+    }
+    Ok(h)
+}
+
+/// The core's forward gyro field (level 0, default settings in `mode`) of the recording's first
+/// frame into the next; the recording's camera must be `width × height`.
+pub fn gyro_field(recording: &Path, mode: FieldMode, width: usize, height: usize) -> Result<Vec<f32>, CliError> {
+    let log = crate::logs::load(recording, None).map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))?;
+    let frames = log.frames().map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))?;
+    let profile = CameraSpec::from_records(&log.camera)
+        .and_then(|spec| CameraProfile::from_spec("from the recording".into(), spec))
+        .map_err(|e| CliError::Profile(recording.to_path_buf(), e))?;
+    let first = frames
+        .first()
+        .and_then(|f| f.number)
+        .ok_or_else(|| CliError::Log(recording.to_path_buf(), "no frames".into()))?;
+    let mut replay =
+        Replay::new(&log.gyro, &frames, profile, HistoryConfig::default()).map_err(|e| CliError::Arg(e.to_string()))?;
+    field_of_pair(&mut replay, first, mode, width, height)
+        .map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))
+}
+
+/// The core's forward gyro field of pair `a` → `a + 1` of a replay, `width × height`.
+pub fn field_of_pair(
+    replay: &mut Replay<'_>,
+    a: u64,
+    mode: FieldMode,
+    width: usize,
+    height: usize,
+) -> Result<Vec<f32>, CliError> {
+    let settings = FieldSettings { mode, ..FieldSettings::default() };
+    let (fa, fb) = replay.prepare_pair(a)?;
+    let camera = replay.profile().camera;
+    let mut out = vec![0.0f32; 2 * width * height];
+    gyrofuse_core::write_field(
+        replay.history(),
+        &camera,
+        &settings,
+        &fa,
+        &fb,
+        0,
+        FieldDirection::Forward,
+        &mut out,
+        width,
+        height,
+        2 * width,
+    )
+    .map_err(|e| match e {
+        gyrofuse_core::FieldError::Pair(error) => CliError::Replay(crate::replay::ReplayError::Pair { a, error }),
+        gyrofuse_core::FieldError::SizeMismatch { expected, given } => CliError::Arg(format!(
+            "the camera's stream is {}×{} but the frames are {}×{}",
+            expected.0, expected.1, given.0, given.1
+        )),
+        other => CliError::Field(other),
+    })?;
+    Ok(out)
+}
