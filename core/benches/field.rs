@@ -3,8 +3,9 @@
 //! Measured:
 //! - `field/800x600` and `field/1920x1080`: the dense forward field at level 0 in
 //!   [`FieldMode::Banded`] and [`FieldMode::Slerp`] (and [`FieldMode::PerRow`] at 1920×1080, for
-//!   reference), each beside `fill`, a plain `fill(0.0)` of the same buffer (2·W·H f32). A
-//!   field's time over `fill`'s is the cost of the field relative to just writing its output.
+//!   reference), and SLERP with the landing row solved per pixel ([`LandingRow::Solved`]), each
+//!   beside `fill`, a plain `fill(0.0)` of the same buffer (2·W·H f32). A field's time over
+//!   `fill`'s is the cost of the field relative to just writing its output.
 //!   Each field time includes the frame pair's integration, which is small beside the pixels.
 //! - `homographies/14`: [`PatchHomographies::compute`] for one frame pair plus collecting all 14
 //!   homographies, with the default integrator `Exact(Linear)` and with `Official`.
@@ -23,8 +24,8 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gyrofuse_core::patches::DEFAULT_PATCHES;
 use gyrofuse_core::{
     CameraModel, DeviceToCamera, FieldDirection, FieldMode, FieldSettings, Frame, GyroHistory, GyroSample,
-    HistoryConfig, Integrator, Intrinsics, LensFacing, PatchHomographies, PatchLayout, ReadoutDirection, RowInstant,
-    write_field,
+    HistoryConfig, Integrator, Intrinsics, LandingRow, LensFacing, PatchHomographies, PatchLayout, ReadoutDirection,
+    RowInstant, write_field,
 };
 
 /// History capacity: 2 s at 1 kHz.
@@ -91,12 +92,14 @@ fn bench_fields(c: &mut Criterion) {
                 black_box(&buf);
             })
         });
-        let mut modes = vec![("banded", FieldMode::Banded), ("slerp", FieldMode::Slerp)];
+        let same = LandingRow::SameRow;
+        let mut modes = vec![("banded", FieldMode::Banded, same), ("slerp", FieldMode::Slerp, same)];
         if width == 1920 {
-            modes.push(("per_row", FieldMode::PerRow));
+            modes.push(("per_row", FieldMode::PerRow, same));
         }
-        for (name, mode) in modes {
-            let settings = FieldSettings { mode, ..FieldSettings::default() };
+        modes.push(("slerp_landing_solved", FieldMode::Slerp, LandingRow::Solved));
+        for (name, mode, landing) in modes {
+            let settings = FieldSettings { mode, landing, ..FieldSettings::default() };
             group.bench_function(name, |bench| {
                 bench.iter(|| {
                     write_field(

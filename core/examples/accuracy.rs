@@ -148,6 +148,7 @@ fn main() {
         integrator,
         layout: PatchLayout::new(14, anchor).expect("14 patches are allowed"),
         mode,
+        ..FieldSettings::default()
     };
     let forward = FieldDirection::Forward;
     // [rate][integrator][mode]: against the reference's per-row field, and against `PerRow` of

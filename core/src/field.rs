@@ -71,6 +71,28 @@ pub struct FieldSettings {
     pub layout: PatchLayout,
     /// Rows between patches.
     pub mode: FieldMode,
+    /// Which row of the other frame a pixel is read at.
+    pub landing: LandingRow,
+}
+
+/// Which row's instant of the other frame a pixel's homography uses.
+///
+/// A point seen on row `y` of frame a that lands on row `y_b` of frame b is exposed there at
+/// `t_b(y_b)`, not at `t_b(y)`: pairing row `y` with row `y` (the paper, the authors' code) is
+/// off by the camera's rotation during `skew · (y_b − y) / H`, a few hundredths of a pixel at
+/// hand-shake rates and more with fast motion. [`LandingRow::Solved`] corrects it per pixel:
+/// `q' = (I − K [ω Δ + ω̇ Δ²/2]× K⁻¹) H_y p` with `Δ = dt/dy · (y_b − y)`, `ω` the camera-axis
+/// rate at `t_b(y)` (linear between samples), `ω̇` its slope there, and `y_b` found by two
+/// fixed-point steps. The neglected terms (second order in `ω Δ`, the rate's curvature over
+/// `Δ`) stay far below 1e-3 px at hand-shake rates. The backward field solves the landing row in frame a the same way; the negated forward
+/// field, an approximation already, does not.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LandingRow {
+    /// Row `y` of one frame with row `y` of the other (the paper's and authors' field).
+    #[default]
+    SameRow,
+    /// The row where the pixel lands, solved per pixel.
+    Solved,
 }
 
 /// Why a field could not be written.
@@ -128,6 +150,7 @@ impl FieldSettings {
             integrator: Integrator::Official,
             layout: PatchLayout::new(patches, crate::patches::PatchAnchor::BandStart)?,
             mode: FieldMode::Banded,
+            landing: LandingRow::SameRow,
         })
     }
 }
@@ -195,10 +218,18 @@ pub fn write_field<const N: usize>(
     check_buffer(out.len(), width, height, 2, stride)?;
     let mut rows = RowHomographies::new(history, camera, settings, a, b, level, direction)?;
     let negate = direction == FieldDirection::NegatedForward;
+    let landing = match (settings.landing, direction) {
+        (LandingRow::Solved, FieldDirection::Forward) => Some(Landing::new(history, camera, b, level, &rows)),
+        (LandingRow::Solved, FieldDirection::Backward) => Some(Landing::new(history, camera, a, level, &rows)),
+        _ => None,
+    };
     rows.for_each(|y, h| {
         let start = y.saturating_mul(stride);
         if let Some(row) = out.get_mut(start..start.saturating_add(2 * width)) {
-            fill_row(row, y as f64, h);
+            match &landing {
+                Some(l) => l.fill_row(row, y, h),
+                None => fill_row(row, y as f64, h),
+            }
             if negate {
                 row.iter_mut().for_each(|v| *v = -*v);
             }
@@ -232,6 +263,84 @@ pub(crate) fn fill_row(row: &mut [f32], y: f64, h: &Matrix3<f64>) {
         let v = (x * r + s) * inv_z;
         uv[0] = u;
         uv[1] = v;
+    }
+}
+
+/// What [`LandingRow::Solved`] needs: the frame the pixels land in, its row timing at the level
+/// and the intrinsics.
+struct Landing<'h, const N: usize> {
+    history: &'h GyroHistory<N>,
+    camera: CameraModel,
+    frame: Frame,
+    k: Matrix3<f64>,
+    k_inv: Matrix3<f64>,
+    rows: usize,
+    rows_exact: f64,
+    /// Seconds per image row of the level (negative when the last row is read first).
+    dt_dy: f64,
+}
+
+impl<'h, const N: usize> Landing<'h, N> {
+    fn new(
+        history: &'h GyroHistory<N>,
+        camera: &CameraModel,
+        frame: &Frame,
+        _level: u32,
+        rows: &RowHomographies<'_, N>,
+    ) -> Self {
+        let timing = camera.row_timing();
+        let du_dphi = timing.readout_fraction(1.0) - timing.readout_fraction(0.0);
+        let sign = match camera.readout_direction() {
+            ReadoutDirection::TopToBottom => 1.0,
+            ReadoutDirection::BottomToTop => -1.0,
+        };
+        let dt_dy = sign * frame.rolling_shutter_skew_ns as f64 * 1e-9 * du_dphi / rows.rows_exact;
+        Self {
+            history,
+            camera: *camera,
+            frame: *frame,
+            k: rows.k,
+            k_inv: rows.k_inv,
+            rows: rows.rows,
+            rows_exact: rows.rows_exact,
+            dt_dy,
+        }
+    }
+
+    /// Row `y` of homography `h` with the landing row solved per pixel (see [`LandingRow`]).
+    fn fill_row(&self, row: &mut [f32], y: usize, h: &Matrix3<f64>) {
+        let i = match self.camera.readout_direction() {
+            ReadoutDirection::TopToBottom => y,
+            ReadoutDirection::BottomToTop => self.rows.saturating_sub(1 + y),
+        };
+        let u = self.camera.row_timing().readout_fraction(i as f64 / self.rows_exact);
+        let Some((w, dw)) = crate::integrate::camera_rate_at(self.history, &self.camera, &self.frame, u) else {
+            return fill_row(row, y as f64, h);
+        };
+        let cross = |v: Vector3<f64>| Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0);
+        // The rotation over Δ is θ = ω Δ + ω̇ Δ²/2: q' = q − Δ (B₀ + Δ/2 · B₁) p.
+        let b0 = self.k * cross(w) * self.k_inv * h;
+        let b1 = self.k * cross(dw * 0.5) * self.k_inv * h;
+        let yf = y as f64;
+        // M (x, y, 1) = (column 0) x + (a per-row constant), for H, B₀ and B₁.
+        let at = |m: Matrix3<f64>| {
+            let c = [m.m12 * yf + m.m13, m.m22 * yf + m.m23, m.m32 * yf + m.m33];
+            move |x: f64| [m.m11 * x + c[0], m.m21 * x + c[1], m.m31 * x + c[2]]
+        };
+        let (hq, b0q, b1q) = (at(*h), at(b0), at(b1));
+        for (uv, i) in row.as_chunks_mut::<2>().0.iter_mut().zip(0..i32::MAX) {
+            let x = f64::from(i);
+            let ([qx, qy, qz], [ax, ay, az], [bx, by, bz]) = (hq(x), b0q(x), b1q(x));
+            let (mut px, mut py, mut pz) = (qx, qy, qz);
+            for _ in 0..2 {
+                let delta = self.dt_dy * (py / pz - yf);
+                px = qx - delta * (ax + delta * bx);
+                py = qy - delta * (ay + delta * by);
+                pz = qz - delta * (az + delta * bz);
+            }
+            uv[0] = (px / pz - x) as f32;
+            uv[1] = (py / pz - yf) as f32;
+        }
     }
 }
 

@@ -103,6 +103,32 @@ impl FrameClock {
     }
 }
 
+/// The camera-axis body rate (rad/s) at readout fraction `u` of `frame` and its time
+/// derivative (rad/s²): the history's rate interpolated linearly between the samples around that
+/// instant (gyro clock), `ω_cam = M ω`, and the slope of that interval. `None` when the frame is
+/// impossible or the history does not hold samples on both sides.
+pub(crate) fn camera_rate_at<const N: usize>(
+    history: &GyroHistory<N>,
+    camera: &CameraModel,
+    frame: &Frame,
+    u: f64,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let clock = FrameClock::new(camera, frame).ok()?;
+    let offset = clock.skew_ns * u;
+    let whole = crate::math::floor(offset);
+    let t_ns = clock.base_ns.checked_add(whole as i64)?;
+    let window = history.window(t_ns, t_ns.checked_add(1)?).ok()?;
+    let (s0, s1) = (history.get(window.first)?, history.get(window.last)?);
+    let span_ns = s1.t_ns.saturating_sub(s0.t_ns) as f64;
+    let m = camera.device_to_camera();
+    let (r0, r1) = (m * Vector3::from(s0.rate), m * Vector3::from(s1.rate));
+    if span_ns <= 0.0 {
+        return Some((r0, Vector3::zeros()));
+    }
+    let w = ((t_ns.saturating_sub(s0.t_ns)) as f64 + (offset - whole)) / span_ns;
+    Some((r0 + (r1 - r0) * w.clamp(0.0, 1.0), (r1 - r0) / (span_ns * 1e-9)))
+}
+
 /// The orientation track of one window of samples.
 struct Track<'h, const N: usize> {
     history: &'h GyroHistory<N>,

@@ -68,7 +68,7 @@ pub use camera::{
     RowInstant,
 };
 pub use engine::Engine;
-pub use field::{FieldDirection, FieldError, FieldMode, FieldSettings, level_size, write_field};
+pub use field::{FieldDirection, FieldError, FieldMode, FieldSettings, LandingRow, level_size, write_field};
 pub use frame::{Frame, FrameError};
 pub use gyro::{
     CoverageError, GyroHistory, GyroRejectReason, GyroRejected, GyroSample, GyroStats, HistoryConfig,

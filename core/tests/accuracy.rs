@@ -583,7 +583,7 @@ mod tests {
     }
 
     fn settings(integrator: Integrator, mode: FieldMode, anchor: PatchAnchor) -> FieldSettings {
-        FieldSettings { integrator, layout: layout(anchor), mode }
+        FieldSettings { integrator, layout: layout(anchor), mode, ..FieldSettings::default() }
     }
 
     #[test]

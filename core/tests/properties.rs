@@ -4,8 +4,8 @@
 use gyrofuse_core::rotation::{self, Rotation};
 use gyrofuse_core::{
     Border, CameraModel, CoverageError, DeviceToCamera, FieldDirection, FieldError, FieldMode, FieldSettings, Frame,
-    FrameError, GyroHistory, GyroSample, HistoryConfig, Integrator, Intrinsics, LensFacing, PairError, PatchAnchor,
-    PatchHomographies, PatchLayout, Plane, PlaneMut, RateModel, ReadoutDirection, RowInstant, write_field,
+    FrameError, GyroHistory, GyroSample, HistoryConfig, Integrator, Intrinsics, LandingRow, LensFacing, PairError,
+    PatchAnchor, PatchHomographies, PatchLayout, Plane, PlaneMut, RateModel, ReadoutDirection, RowInstant, write_field,
 };
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -144,13 +144,17 @@ proptest! {
     fn write_field_never_panics_and_writes_nothing_on_error(
         level in 0u32..16, w in 0usize..80, h in 0usize..60, stride in 0usize..200, len in 0usize..20_000,
         ta in prop_oneof![Just(50_000_000i64), any::<i64>()], skew in prop_oneof![Just(30_000_000i64), any::<i64>()],
+        solved in any::<bool>(), backward in any::<bool>(),
     ) {
         let hist = history(1.0, 2.0);
         let cam = camera(W, H, ReadoutDirection::TopToBottom);
         let a = Frame { number: 1, timestamp_ns: ta, exposure_ns: 0, rolling_shutter_skew_ns: skew };
         let b = frame(2, 83_333_333);
         let mut out = vec![7.0f32; len];
-        let r = write_field(&hist, &cam, &FieldSettings::default(), &a, &b, level, FieldDirection::Forward, &mut out, w, h, stride);
+        let landing = if solved { LandingRow::Solved } else { LandingRow::SameRow };
+        let settings = FieldSettings { landing, ..FieldSettings::default() };
+        let dir = if backward { FieldDirection::Backward } else { FieldDirection::Forward };
+        let r = write_field(&hist, &cam, &settings, &a, &b, level, dir, &mut out, w, h, stride);
         if r.is_err() {
             prop_assert!(out.iter().all(|v| *v == 7.0));
         }
@@ -183,9 +187,11 @@ fn zero_rates_give_a_zero_field_in_every_mode_and_direction() {
     let cam = camera(W, H, ReadoutDirection::TopToBottom);
     for mode in [FieldMode::Banded, FieldMode::Slerp, FieldMode::PerRow] {
         for dir in [FieldDirection::Forward, FieldDirection::Backward, FieldDirection::NegatedForward] {
-            let settings = FieldSettings { mode, ..FieldSettings::default() };
-            let (_, _, f) = field(&hist, &cam, &settings, 0, dir);
-            assert!(f.iter().all(|v| v.abs() < 1e-4), "{mode:?} {dir:?}");
+            for landing in [LandingRow::SameRow, LandingRow::Solved] {
+                let settings = FieldSettings { mode, landing, ..FieldSettings::default() };
+                let (_, _, f) = field(&hist, &cam, &settings, 0, dir);
+                assert!(f.iter().all(|v| v.abs() < 1e-4), "{mode:?} {dir:?} {landing:?}");
+            }
         }
     }
 }
@@ -221,6 +227,52 @@ fn forward_then_backward_returns_to_the_start() {
         }
     }
     assert!(worst < 0.05, "round trip error {worst} px");
+}
+
+/// Largest distance, over the inner pixels, between a pixel and where the backward field
+/// (sampled bilinearly) brings back the point the forward field sends it to.
+fn round_trip_error(fwd: &[f32], bwd: &[f32], w: usize, h: usize) -> f32 {
+    let mut worst = 0.0f32;
+    for y in 6..h - 6 {
+        for x in 6..w - 6 {
+            let i = 2 * (y * w + x);
+            let (px, py) = (x as f32 + fwd[i], y as f32 + fwd[i + 1]);
+            if !(px >= 0.0 && py >= 0.0 && px < (w - 1) as f32 && py < (h - 1) as f32) {
+                continue; // lands outside frame b
+            }
+            let (x0, y0) = (px.floor() as usize, py.floor() as usize);
+            let (fx, fy) = (px - x0 as f32, py - y0 as f32);
+            let at = |xx: usize, yy: usize, c: usize| bwd[2 * (yy * w + xx) + c];
+            let lerp = |c| {
+                (1.0 - fy) * ((1.0 - fx) * at(x0, y0, c) + fx * at(x0 + 1, y0, c))
+                    + fy * ((1.0 - fx) * at(x0, y0 + 1, c) + fx * at(x0 + 1, y0 + 1, c))
+            };
+            worst = worst.max((px + lerp(0) - x as f32).hypot(py + lerp(1) - y as f32));
+        }
+    }
+    worst
+}
+
+#[test]
+fn solving_the_landing_row_makes_forward_and_backward_inverse() {
+    // With the landing row solved in both directions, the forward and backward per-row fields
+    // describe the same correspondence (a's row y_a at t_a(y_a) with b's row y_b at t_b(y_b)),
+    // so a round trip returns to the start up to the bilinear sampling of the backward field;
+    // pairing equal rows does not, by the rotation during the landing row's offset. A fast
+    // shake (up to 1.5 rad/s), a 640 × 480 camera; both readout directions.
+    let hist = history(1.5, 2.0);
+    for readout in [ReadoutDirection::TopToBottom, ReadoutDirection::BottomToTop] {
+        let cam = camera(640, 480, readout);
+        let err = |landing| {
+            let settings = FieldSettings { mode: FieldMode::PerRow, landing, ..FieldSettings::default() };
+            let (w, h, fwd) = field(&hist, &cam, &settings, 0, FieldDirection::Forward);
+            let (_, _, bwd) = field(&hist, &cam, &settings, 0, FieldDirection::Backward);
+            round_trip_error(&fwd, &bwd, w, h)
+        };
+        let (same, solved) = (err(LandingRow::SameRow), err(LandingRow::Solved));
+        eprintln!("{readout:?}: round trip, same row {same} px, solved {solved} px");
+        assert!(solved < 0.01 && solved < same / 20.0, "{readout:?}: same row {same} px, solved {solved} px");
+    }
 }
 
 #[test]

@@ -237,7 +237,7 @@ impl gyrofuse_config {
         }
         Ok(Checked {
             camera,
-            settings: FieldSettings { integrator, layout, mode },
+            settings: FieldSettings { integrator, layout, mode, landing: gyrofuse_core::LandingRow::SameRow },
             history,
             readout_ns: self.readout_ns,
             uncalibrated,

@@ -82,7 +82,7 @@ fn settings(flags: u8) -> FieldSettings {
     };
     let anchor = if flags & 0x10 != 0 { PatchAnchor::BandStart } else { PatchAnchor::BandCenter };
     let count = [1, 2, 14, 64][usize::from((flags >> 5) & 3)];
-    FieldSettings { integrator, layout: PatchLayout::new(count, anchor).unwrap(), mode }
+    FieldSettings { integrator, layout: PatchLayout::new(count, anchor).unwrap(), mode, ..FieldSettings::default() }
 }
 
 /// Asserts the history's invariants.

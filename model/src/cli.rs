@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand, ValueEnum};
 use gyrofuse_core::{
-    FieldDirection, FieldMode, FieldSettings, HistoryConfig, Integrator, PatchAnchor, PatchLayout, RateModel,
+    FieldDirection, FieldMode, FieldSettings, HistoryConfig, Integrator, LandingRow, PatchAnchor, PatchLayout,
+    RateModel,
 };
 
 use crate::logs::{self, LoadedLog};
@@ -131,12 +132,25 @@ pub struct FieldArgs {
     /// Forward (frame N into N+1), backward (from the inverse rotations) or the negated forward field.
     #[arg(long, value_enum, default_value_t = DirectionArg::Forward)]
     pub direction: DirectionArg,
+    /// Which row of the other frame a pixel is read at: the same row (the paper's field) or the
+    /// row where it lands, solved per pixel (more accurate with a rolling shutter).
+    #[arg(long, value_enum, default_value_t = LandingArg::SameRow)]
+    pub landing: LandingArg,
     /// Output .flo.
     #[arg(long)]
     pub out: PathBuf,
     /// Also write a colour-wheel picture of the field.
     #[arg(long)]
     pub png: Option<PathBuf>,
+}
+
+/// `--landing`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LandingArg {
+    /// Row y of frame a with row y of frame b (the paper).
+    SameRow,
+    /// The row where each pixel lands in the other frame.
+    Solved,
 }
 
 /// `--integrator`.
@@ -245,7 +259,7 @@ impl LogArgs {
             IntegratorArg::Exact => Integrator::Exact(RateModel::Linear),
             IntegratorArg::ExactZoh => Integrator::Exact(RateModel::ZeroOrderHold),
         };
-        Ok(FieldSettings { integrator, layout, mode })
+        Ok(FieldSettings { integrator, layout, mode, landing: LandingRow::SameRow })
     }
 
     fn history_config(&self) -> Result<HistoryConfig, CliError> {
@@ -373,7 +387,11 @@ fn field(args: &FieldArgs) -> Result<(), CliError> {
         DirectionArg::Backward => FieldDirection::Backward,
         DirectionArg::NegatedForward => FieldDirection::NegatedForward,
     };
-    let settings = args.log.settings(mode)?;
+    let landing = match args.landing {
+        LandingArg::SameRow => LandingRow::SameRow,
+        LandingArg::Solved => LandingRow::Solved,
+    };
+    let settings = FieldSettings { landing, ..args.log.settings(mode)? };
     let (loaded, profile) = args.log.load()?;
     let camera = profile.camera;
     let (w, h) = gyrofuse_core::level_size(&camera, args.level).map_err(CliError::Field)?;

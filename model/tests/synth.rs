@@ -1,11 +1,11 @@
 //! Checks of the synthetic benchmark's ground truth against outside references:
 //!
 //! - Static scene, rotation only, a perfect 1 kHz gyroscope: the ground-truth flow (from the
-//!   scene geometry, with frame b's rolling shutter solved) equals the flow that gyrofuse-core's
-//!   integrated rotations give when the landing row in frame b is solved the same way, within
-//!   0.02 px (the issue's tolerance). The core's standard per-row field pairs row y of frame a
-//!   with row y of frame b; its distance to the ground truth is reported, not asserted (it is
-//!   the rolling-shutter landing term, see docs/synth.md).
+//!   scene geometry, with frame b's rolling shutter solved) equals gyrofuse-core's per-row field
+//!   with the landing row solved (`LandingRow::Solved`) within 0.02 px (the issue's tolerance),
+//!   and the flow of the core's integrated rotations with the landing row solved here by fixed
+//!   point. The paper's pairing of row y with row y (`LandingRow::SameRow`) is reported, not
+//!   asserted: its distance is the rolling-shutter landing term (docs/synth.md).
 //! - Warping frame b by the ground-truth flow reproduces frame a in the valid region of RE
 //!   samples: PSNR ≥ 35 dB (the issue's bar).
 //! - The same seed gives the same sample.
@@ -13,7 +13,8 @@
 use gyrofuse_core::integrate::relative_rotation;
 use gyrofuse_core::{
     CameraModel, DeviceToCamera, FieldDirection, FieldMode, FieldSettings, Frame, GyroHistory, GyroSample,
-    HistoryConfig, Integrator, Intrinsics, LensFacing, RateModel, ReadoutDirection, RowInstant, write_field,
+    HistoryConfig, Integrator, Intrinsics, LandingRow, LensFacing, RateModel, ReadoutDirection, RowInstant,
+    write_field,
 };
 use gyrofuse_model::profile::CameraProfile;
 use gyrofuse_model::synth::imu::{self, GyroModel};
@@ -44,7 +45,8 @@ fn pure_rotation_truth_equals_the_core_rotations_with_the_landing_row_solved() {
     )
     .unwrap();
     let m = imu::device_to_camera(90, true);
-    let (mut worst_landing, mut worst_per_row) = (0.0f64, 0.0f64);
+    let (mut worst_landing, mut worst_per_row, mut worst_solved, mut worst_slerp_solved) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for seed in 0..3 {
         let motion = CameraMotion::shake(&mut Rng::new(seed, 1), &ShakeRanges::HANDHELD, false);
         let scene = Scene::random(&mut Rng::new(seed, 2), &SceneRanges::STATIC, K[0], cam.half_fov(), &[]);
@@ -74,22 +76,28 @@ fn pure_rotation_truth_equals_the_core_rotations_with_the_landing_row_solved() {
         let (fa, fb) = [a_ns, b_ns]
             .map(|t| Frame { number: 0, timestamp_ns: t, exposure_ns: 5_000_000, rolling_shutter_skew_ns: SKEW_NS })
             .into();
-        let settings = FieldSettings { mode: FieldMode::PerRow, ..FieldSettings::default() };
-        let mut per_row = vec![0.0f32; 2 * 800 * 600];
-        write_field(
-            &history,
-            &core_camera,
-            &settings,
-            &fa,
-            &fb,
-            0,
-            FieldDirection::Forward,
-            &mut per_row,
-            800,
-            600,
-            1600,
-        )
-        .unwrap();
+        let field = |settings: FieldSettings| {
+            let mut out = vec![0.0f32; 2 * 800 * 600];
+            write_field(
+                &history,
+                &core_camera,
+                &settings,
+                &fa,
+                &fb,
+                0,
+                FieldDirection::Forward,
+                &mut out,
+                800,
+                600,
+                1600,
+            )
+            .unwrap();
+            out
+        };
+        let per_row_mode = FieldSettings { mode: FieldMode::PerRow, ..FieldSettings::default() };
+        let per_row = field(per_row_mode);
+        let solved = field(FieldSettings { landing: LandingRow::Solved, ..per_row_mode });
+        let slerp_solved = field(FieldSettings { landing: LandingRow::Solved, ..FieldSettings::default() });
         let k = cam.k;
         let integrator = Integrator::Exact(RateModel::Linear);
         for y in (0..600).step_by(23) {
@@ -109,16 +117,20 @@ fn pure_rotation_truth_equals_the_core_rotations_with_the_landing_row_solved() {
                 }
                 worst_landing = worst_landing.max((p.0 - gx).hypot(p.1 - gy));
                 let i = 2 * (y * 800 + x);
-                let (u, v) = (f64::from(per_row[i]), f64::from(per_row[i + 1]));
-                worst_per_row = worst_per_row.max((xf + u - gx).hypot(yf + v - gy));
+                let off = |f: &[f32]| (xf + f64::from(f[i]) - gx).hypot(yf + f64::from(f[i + 1]) - gy);
+                worst_per_row = worst_per_row.max(off(&per_row));
+                worst_solved = worst_solved.max(off(&solved));
+                worst_slerp_solved = worst_slerp_solved.max(off(&slerp_solved));
             }
         }
     }
     eprintln!(
-        "ground truth vs core rotations, landing row solved: {worst_landing:.4} px max; \
-         vs the core's per-row field (same row in both frames): {worst_per_row:.4} px max"
+        "ground truth vs: core rotations with the landing row solved here {worst_landing:.4} px max; \
+         core per-row field, landing solved {worst_solved:.4} px; SLERP field, landing solved \
+         {worst_slerp_solved:.4} px; per-row field, same row (the paper's pairing) {worst_per_row:.4} px"
     );
     assert!(worst_landing < 0.02, "{worst_landing} px");
+    assert!(worst_solved < 0.02, "{worst_solved} px");
 }
 
 #[test]

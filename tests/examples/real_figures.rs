@@ -14,7 +14,7 @@ use gyrofuse_model::replay::Replay;
 use gyrofuse_tests::{authors_homographies, cc9_profile, field_distance, frame_rgb, hal_dump};
 
 fn settings(integrator: Integrator, patches: usize, anchor: PatchAnchor, mode: FieldMode) -> FieldSettings {
-    FieldSettings { integrator, layout: PatchLayout::new(patches, anchor).unwrap(), mode }
+    FieldSettings { integrator, layout: PatchLayout::new(patches, anchor).unwrap(), mode, ..FieldSettings::default() }
 }
 
 fn main() {

@@ -14,6 +14,7 @@ fn settings(integrator: Integrator, patches: usize) -> FieldSettings {
         integrator,
         layout: PatchLayout::new(patches, PatchAnchor::BandStart).unwrap(),
         mode: FieldMode::Banded,
+        ..FieldSettings::default()
     }
 }
 
