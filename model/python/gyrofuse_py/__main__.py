@@ -1,0 +1,29 @@
+"""``python -m gyrofuse_py {baselines,ghof} ...``: the two commands of this package."""
+
+from __future__ import annotations
+
+import sys
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Dispatches to the subcommand named by the first argument; returns the exit status."""
+    args = sys.argv[1:] if argv is None else argv
+    usage = "usage: python -m gyrofuse_py {baselines,ghof} [options]  (-h after a command for help)"
+    if not args or args[0] in ("-h", "--help"):
+        print(usage)
+        return 0 if args else 2
+    command, rest = args[0], args[1:]
+    if command == "baselines":
+        from . import baselines
+
+        return baselines.main(rest)
+    if command == "ghof":
+        from . import ghof
+
+        return ghof.main(rest)
+    print(f"unknown command {command!r}\n{usage}", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
