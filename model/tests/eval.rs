@@ -1,0 +1,457 @@
+//! `gyrofuse eval` checked against answers computed here, independently of the harness:
+//!
+//! - the metrics on hand-made fields and points whose scores are worked out by hand;
+//! - end to end on a tiny synthetic dataset (200×150, rendered by `gyrofuse synth` with a
+//!   quarter-size Mi CC9 profile, no movers): identity's AEPE is the mean ground-truth flow
+//!   magnitude over valid pixels; a predictions folder holding the ground truth scores AEPE 0
+//!   and a PME equal to the bilinear-sampling error computed here (bounded by 1e-3 px); the gyro
+//!   fields beat identity on RE; a missing prediction is a failure scored as identity; Avg is
+//!   the mean of the category means; the JSON round-trips and `--compare` shows every method;
+//! - every kind of bad input exits non-zero with its cause named;
+//! - on 3 pairs of the real recording, the SLERP gyro field raises the masked PSNR of frame a
+//!   warped onto b above identity's, whose PSNR equals `photometric::psnr_rgb8` of the raw
+//!   frames (the known figures on pairs 99..=149: 18.96 → 22.02 dB, docs/real-recording.md).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use gyrofuse_model::eval::metrics::{
+    apply_homography, banded_field, flow_scores, homography_field, point_scores, sample_flow,
+};
+use gyrofuse_model::eval::report::Report;
+
+fn gyrofuse(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gyrofuse")).args(args).output().unwrap()
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = gyrofuse(args);
+    assert!(out.status.success(), "gyrofuse {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let out = gyrofuse(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "gyrofuse {args:?} succeeded");
+    assert!(stderr.contains(needle), "gyrofuse {args:?}: {stderr:?} does not name {needle:?}");
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gyrofuse-eval-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+// ---------------------------------------------------------------- metrics by hand
+
+#[test]
+fn flow_metrics_of_a_constant_error_field() {
+    let (w, h) = (8usize, 6usize);
+    // Ground truth: some field of exactly representable values.
+    let gt: Vec<f32> = (0..w * h).flat_map(|i| [(i % w) as f32 * 0.25, -((i / w) as f32) * 0.5]).collect();
+    // Every error is 1.5 px long, in directions whose components are exact in f32 (±1.5, 0)
+    // and (0, ±1.5); the invalid pixels carry a 100 px error that must not count.
+    let dirs = [(1.5f32, 0.0f32), (0.0, 1.5), (-1.5, 0.0), (0.0, -1.5)];
+    let valid: Vec<bool> = (0..w * h).map(|i| i % 5 != 0).collect();
+    let pred: Vec<f32> = (0..w * h)
+        .flat_map(|i| {
+            let (du, dv) = if valid[i] { dirs[i % 4] } else { (100.0, 0.0) };
+            [gt[2 * i] + du, gt[2 * i + 1] + dv]
+        })
+        .collect();
+    let scores = flow_scores(&pred, &gt, &valid).unwrap();
+    assert_eq!((scores.aepe, scores.pck1, scores.pck5), (1.5, 0.0, 1.0));
+
+    // Half the valid pixels off by 0.5 px, half by 3 px: AEPE 1.75, PCK-1 0.5, PCK-5 1; and a
+    // pixel at exactly 5 px would not count under PCK-5 (strict).
+    let valid = vec![true; 4];
+    let gt = vec![0.0f32; 8];
+    let pred = [0.5, 0.0, 0.0, 3.0, -0.5, 0.0, 0.0, -3.0];
+    let s = flow_scores(&pred, &gt, &valid).unwrap();
+    assert_eq!((s.aepe, s.pck1, s.pck5), (1.75, 0.5, 1.0));
+    let s = flow_scores(&[5.0, 0.0], &[0.0, 0.0], &[true]).unwrap();
+    assert_eq!((s.aepe, s.pck1, s.pck5), (5.0, 0.0, 0.0));
+    // No valid pixel: absent, not 0.
+    assert!(flow_scores(&[1.0, 1.0], &[0.0, 0.0], &[false]).is_none());
+}
+
+#[test]
+fn point_metrics_of_known_homographies() {
+    // A translation by (3, 4) against points that did not move: every error is 5 px.
+    let t = [1.0, 0.0, 3.0, 0.0, 1.0, 4.0, 0.0, 0.0, 1.0];
+    let still = [[10.0, 20.0, 10.0, 20.0], [55.5, 7.25, 55.5, 7.25]];
+    let s = point_scores(&still, |x, y| apply_homography(&t, x, y)).unwrap();
+    assert_eq!((s.pme, s.pck1), (5.0, 0.0));
+    // Half the points moved by exactly the translation: PME 2.5, PCK-1 0.5.
+    let half = [[10.0, 20.0, 13.0, 24.0], [55.5, 7.25, 55.5, 7.25]];
+    let s = point_scores(&half, |x, y| apply_homography(&t, x, y)).unwrap();
+    assert_eq!((s.pme, s.pck1), (2.5, 0.5));
+
+    // A projective homography: (100, 50) ↦ (100, 50) / (0.001·100 + 1) = (100/1.1, 50/1.1);
+    // against (90, 45) the error is |(100/1.1 − 90, 50/1.1 − 45)|.
+    let p = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.001, 0.0, 1.0];
+    let by_hand = (100.0f64 / 1.1 - 90.0).hypot(50.0 / 1.1 - 45.0);
+    let s = point_scores(&[[100.0, 50.0, 90.0, 45.0]], |x, y| apply_homography(&p, x, y)).unwrap();
+    assert!((s.pme - by_hand).abs() < 1e-12, "{} vs {by_hand}", s.pme);
+    // |(0.909…, 0.454…)| = 1.016… px: just over 1 px.
+    assert!(by_hand > 1.0);
+    assert_eq!(s.pck1, 0.0);
+
+    // The same translation as a flow field, sampled bilinearly at sub-pixel points, is exact
+    // (an affine field): the flow method scores like the homography.
+    let (w, h) = (64, 32);
+    let field = homography_field(&t, w, h);
+    let s_flow = point_scores(&still, |x, y| {
+        let (u, v) = sample_flow(&field, w, h, x, y);
+        (x + u, y + v)
+    })
+    .unwrap();
+    assert!((s_flow.pme - 5.0).abs() < 1e-6);
+    // The authors' bands: 3 bands of 32 rows → 10 rows each, the last 12.
+    let bands = banded_field(&[t, p, t], w, h);
+    assert_eq!(bands[2 * (31 * w)], 3.0);
+    assert_eq!(bands[2 * (15 * w)], 0.0);
+}
+
+// ---------------------------------------------------------------- end to end on synth
+
+/// A quarter-size Mi CC9 Pro: K scaled by 1/4 about the pixel-centre convention,
+/// c' = (c + ½)/4 − ½.
+const SMALL_PROFILE: &str = r#"
+name = "mi-cc9-quarter"
+[stream]
+width = 200
+height = 150
+[intrinsics]
+fx = 143.46335
+fy = 143.7612
+cx = 101.127525
+cy = 76.8778
+skew = -0.17435
+[orientation]
+sensor_orientation = 90
+facing = "back"
+[timing]
+readout_ns = 33312000
+gyro_time_offset_ns = 0
+readout_direction = "top-to-bottom"
+row_instant = "exposure-start"
+"#;
+
+/// Samples in the tiny dataset: two per category.
+const COUNT: usize = 10;
+
+/// The tiny dataset, rendered once for every test of this file.
+fn dataset() -> &'static Path {
+    static DATA: OnceLock<PathBuf> = OnceLock::new();
+    DATA.get_or_init(|| {
+        let dir = scratch("data");
+        let profile = dir.join("small.toml");
+        std::fs::write(&profile, SMALL_PROFILE).unwrap();
+        let data = dir.join("synth");
+        let count = COUNT.to_string();
+        ok(&["synth", "--out", s(&data), "--count", &count, "--camera", s(&profile), "--no-movers", "--seed", "5"]);
+        data
+    })
+}
+
+fn read_mask(path: &Path) -> Vec<bool> {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Grayscale);
+    buf[..info.buffer_size()].iter().map(|v| *v == 255).collect()
+}
+
+fn read_flo(path: &Path) -> (usize, usize, Vec<f32>) {
+    gyrofuse_model::flo::read(&std::fs::read(path).unwrap()).unwrap()
+}
+
+fn samples(data: &Path) -> Vec<(String, String)> {
+    let index: serde_json::Value = serde_json::from_slice(&std::fs::read(data.join("index.json")).unwrap()).unwrap();
+    index["samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| (e["sample"].as_str().unwrap().to_string(), e["category"].as_str().unwrap().to_string()))
+        .collect()
+}
+
+fn value(report: &Report, method: &str, sample: &str, key: &str) -> Option<f64> {
+    let m = report.methods.iter().find(|m| m.name == method).unwrap();
+    let s = m.per_sample.iter().find(|s| s.sample == sample).unwrap();
+    s.values[key]
+}
+
+/// Bilinear sample of an interleaved field at a sub-pixel point, written here independently.
+fn bilinear(flow: &[f32], w: usize, x: f64, y: f64) -> (f64, f64) {
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let at = |xi: f64, yi: f64, c: usize| f64::from(flow[2 * (yi as usize * w + xi as usize) + c]);
+    let c = |c| {
+        (1.0 - fy) * ((1.0 - fx) * at(x0, y0, c) + fx * at(x0 + 1.0, y0, c))
+            + fy * ((1.0 - fx) * at(x0, y0 + 1.0, c) + fx * at(x0 + 1.0, y0 + 1.0, c))
+    };
+    (c(0), c(1))
+}
+
+#[test]
+fn end_to_end_on_a_tiny_synthetic_dataset() {
+    let data = dataset();
+    let work = scratch("e2e");
+    let list = samples(data);
+    assert_eq!(list.len(), COUNT);
+
+    // A predictions folder holding the ground truth itself, and one missing two samples.
+    let gt_pred = work.join("gt");
+    let partial = work.join("partial");
+    for (i, (name, _)) in list.iter().enumerate() {
+        std::fs::create_dir_all(gt_pred.join(name)).unwrap();
+        std::fs::copy(data.join(name).join("flow.flo"), gt_pred.join(name).join("flow.flo")).unwrap();
+        if i >= 2 {
+            std::fs::create_dir_all(partial.join(name)).unwrap();
+            std::fs::write(partial.join(name).join("homography.json"), r#"{"h": [1,0,0, 0,1,0, 0,0,1]}"#).unwrap();
+        }
+    }
+    std::fs::write(partial.join("method.json"), r#"{"name": "I", "kind": "homography", "details": "identity H"}"#)
+        .unwrap();
+    let (json, md) = (work.join("report.json"), work.join("report.md"));
+    let gt_arg = format!("truth={}", s(&gt_pred));
+    let partial_arg = format!("partial={}", s(&partial));
+    let stdout = ok(&[
+        "eval",
+        "--data",
+        s(data),
+        "--method",
+        "identity",
+        "--method",
+        "gyro-banded",
+        "--method",
+        "gyro-slerp",
+        "--method",
+        "gyro-per-row",
+        "--predictions",
+        &gt_arg,
+        "--predictions",
+        &partial_arg,
+        "--threads",
+        "2",
+        "--out",
+        s(&json),
+        "--markdown",
+        s(&md),
+    ]);
+    let report = Report::load(&json).unwrap();
+    assert_eq!(report.categories, ["RE", "Dark", "Fog", "Rain", "Snow"]);
+    assert_eq!(std::fs::read_to_string(&md).unwrap(), stdout);
+
+    let mut worst_pme_gt = 0.0f64;
+    for (name, category) in &list {
+        let dir = data.join(name);
+        let (w, _, gt) = read_flo(&dir.join("flow.flo"));
+        let valid = read_mask(&dir.join("valid.png"));
+        // Identity's AEPE: the mean ground-truth magnitude over valid pixels.
+        let (sum, n) = gt
+            .chunks_exact(2)
+            .zip(&valid)
+            .filter(|(_, v)| **v)
+            .fold((0.0f64, 0usize), |(s, n), (uv, _)| (s + f64::from(uv[0]).hypot(f64::from(uv[1])), n + 1));
+        let expected = sum / n as f64;
+        let got = value(&report, "identity", name, "aepe").unwrap();
+        assert!((got - expected).abs() <= 1e-9 * expected, "{name}: identity AEPE {got} vs {expected}");
+
+        // The ground truth as a prediction: AEPE 0, and PME the bilinear-sampling error of the
+        // flow at the sub-pixel points, computed here.
+        assert_eq!(value(&report, "truth", name, "aepe"), Some(0.0));
+        assert_eq!(value(&report, "truth", name, "pck1"), Some(1.0));
+        let points: Vec<[f64; 4]> = serde_json::from_slice(&std::fs::read(dir.join("points.json")).unwrap()).unwrap();
+        let pme: f64 = points
+            .iter()
+            .map(|p| {
+                let (u, v) = bilinear(&gt, w, p[0], p[1]);
+                (p[0] + u - p[2]).hypot(p[1] + v - p[3])
+            })
+            .sum::<f64>()
+            / points.len() as f64;
+        let got = value(&report, "truth", name, "pme").unwrap();
+        assert!((got - pme).abs() < 1e-9, "{name}: PME of the truth {got} vs {pme} computed here");
+        worst_pme_gt = worst_pme_gt.max(got);
+
+        // The gyro fields beat identity on RE (no movers in this dataset).
+        if category == "RE" {
+            for m in ["gyro-banded", "gyro-slerp", "gyro-per-row"] {
+                for key in ["aepe", "pme", "camera_epe"] {
+                    let (g, i) =
+                        (value(&report, m, name, key).unwrap(), value(&report, "identity", name, key).unwrap());
+                    assert!(g < i, "{name}: {m} {key} {g} is not below identity's {i}");
+                }
+            }
+        }
+    }
+    eprintln!("largest PME of the ground truth sampled bilinearly: {worst_pme_gt:.2e} px");
+    assert!(worst_pme_gt < 1e-3, "bilinear sampling of the truth at the points: {worst_pme_gt} px");
+
+    // The partial homography method: two failures, scored as identity; the others equal
+    // identity too (identity H).
+    let partial = report.methods.iter().find(|m| m.name == "partial").unwrap();
+    assert_eq!((partial.failures, partial.kind.as_str()), (2, "homography"));
+    assert!(partial.per_sample[0].failure.as_ref().unwrap().contains("no flow.flo or homography.json"));
+    for (name, _) in &list {
+        for key in ["aepe", "pme", "camera_epe"] {
+            let (p, i) =
+                (value(&report, "partial", name, key).unwrap(), value(&report, "identity", name, key).unwrap());
+            assert!((p - i).abs() < 1e-9, "{name} {key}: {p} vs identity {i}");
+        }
+    }
+
+    // Avg is the mean of the category means, each the mean over that category's samples.
+    for m in &report.methods {
+        let mut means = Vec::new();
+        for c in &report.categories {
+            let v: Vec<f64> =
+                m.per_sample.iter().filter(|s| &s.category == c).map(|s| s.values["aepe"].unwrap()).collect();
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            assert!((m.scores["aepe"][c].unwrap() - mean).abs() < 1e-12);
+            means.push(mean);
+        }
+        let avg = means.iter().sum::<f64>() / means.len() as f64;
+        assert!((m.scores["aepe"]["Avg"].unwrap() - avg).abs() < 1e-12);
+    }
+
+    // JSON round trip, and --compare shows every method of both reports.
+    let again = work.join("again.json");
+    report.save(&again).unwrap();
+    assert_eq!(Report::load(&again).unwrap(), report);
+    let original: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let rewritten: serde_json::Value = serde_json::from_slice(&std::fs::read(&again).unwrap()).unwrap();
+    assert_eq!(original, rewritten);
+    let re_only = work.join("re.json");
+    let renamed = format!("truth-again={}", s(&gt_pred));
+    ok(&["eval", "--data", s(data), "--categories", "re", "--predictions", &renamed, "--out", s(&re_only)]);
+    let second = Report::load(&re_only).unwrap();
+    assert_eq!(second.categories, ["RE"]);
+    assert_eq!(second.methods[0].samples, 2);
+    let compare = ok(&["eval", "--compare", s(&json), s(&re_only)]);
+    for m in report.methods.iter().chain(&second.methods) {
+        assert!(compare.contains(&format!("| {} |", m.name)), "--compare lacks {}", m.name);
+    }
+    for title in ["AEPE", "PCK-1px", "PCK-5px", "PME", "Camera-motion"] {
+        assert!(compare.contains(title), "--compare lacks the {title} table");
+    }
+    assert!(compare.contains("| method | RE | Dark | Fog | Rain | Snow | Avg |"));
+}
+
+// ---------------------------------------------------------------- bad input
+
+#[test]
+fn every_bad_input_names_its_cause() {
+    let data = dataset();
+    let work = scratch("bad");
+    let d = s(data);
+    let sample = &samples(data)[0].0;
+    fails_with(&["eval", "--data", d, "--method", "raft"], "unknown method \"raft\"");
+    fails_with(&["eval", "--data", s(&work.join("nowhere")), "--method", "identity"], "index.json");
+    fails_with(&["eval", "--data", d, "--predictions", "x"], "NAME=DIR");
+    fails_with(&["eval", "--data", d, "--predictions", "x=/nonexistent/folder"], "is not a folder");
+    fails_with(&["eval", "--data", d, "--split", "train"], "no samples of split \"train\"");
+
+    // A malformed .flo, and a .flo of the wrong size, in a predictions folder.
+    let bad = work.join("bad");
+    std::fs::create_dir_all(bad.join(sample)).unwrap();
+    std::fs::write(bad.join(sample).join("flow.flo"), b"PIEH0000").unwrap();
+    let arg = format!("bad={}", s(&bad));
+    fails_with(&["eval", "--data", d, "--predictions", &arg], "malformed .flo");
+    let mut small = Vec::new();
+    gyrofuse_model::flo::write(&mut small, 10, 10, &[0.0; 200]).unwrap();
+    std::fs::write(bad.join(sample).join("flow.flo"), small).unwrap();
+    fails_with(&["eval", "--data", d, "--predictions", &arg], "the flow is 10×10 but the sample is 200×150");
+    std::fs::remove_file(bad.join(sample).join("flow.flo")).unwrap();
+    std::fs::write(bad.join(sample).join("homography.json"), r#"{"h": [1, 2]}"#).unwrap();
+    fails_with(&["eval", "--data", d, "--predictions", &arg], "needs {\"h\": [9 numbers");
+
+    // --compare on something that is not a report; a bad --pairs in real mode.
+    let junk = work.join("junk.json");
+    std::fs::write(&junk, "{\"format\": 3}").unwrap();
+    fails_with(&["eval", "--compare", s(&junk)], "not a gyrofuse eval report");
+    fails_with(&["eval", "--compare", s(&work.join("missing.json"))], "missing.json");
+    fails_with(&["eval", "--real", "--log", s(&junk), "--frames", s(&work), "--pairs", "5..2"], "--pairs must be A..B");
+}
+
+// ---------------------------------------------------------------- the real recording
+
+fn data_dir() -> PathBuf {
+    std::env::var_os("GYROFUSE_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/xiaomi-cc9-20200109"))
+}
+
+fn frame_rgb(n: u64) -> (usize, usize, Vec<u8>) {
+    let path = data_dir().join(format!("frames/RE_frame-{n}.jpg"));
+    let mut decoder = jpeg_decoder::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+    let rgb = decoder.decode().unwrap();
+    let info = decoder.info().unwrap();
+    (usize::from(info.width), usize::from(info.height), rgb)
+}
+
+#[test]
+fn the_gyro_field_improves_the_photometric_score_on_real_pairs() {
+    let work = scratch("real");
+    let json = work.join("real.json");
+    let profile = Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras/xiaomi-mi-cc9-pro.toml");
+    let (log, frames) = (data_dir().join("gyro_dump.txt"), data_dir().join("frames"));
+    // An external method with one pair predicted (the identity flow) and two missing.
+    let pred = work.join("pred");
+    std::fs::create_dir_all(pred.join("pair_100")).unwrap();
+    let mut zero = Vec::new();
+    gyrofuse_model::flo::write(&mut zero, 800, 600, &vec![0.0; 2 * 800 * 600]).unwrap();
+    std::fs::write(pred.join("pair_100/flow.flo"), zero).unwrap();
+    let arg = format!("zero={}", s(&pred));
+    ok(&[
+        "eval",
+        "--real",
+        "--log",
+        s(&log),
+        "--camera",
+        s(&profile),
+        "--frames",
+        s(&frames),
+        "--pairs",
+        "99..101",
+        "--method",
+        "identity",
+        "--method",
+        "gyro-slerp",
+        "--predictions",
+        &arg,
+        "--out",
+        s(&json),
+    ]);
+    let report = Report::load(&json).unwrap();
+    let mut gain = 0.0;
+    for a in 99..=101u64 {
+        let pair = format!("pair_{a}");
+        let (identity, slerp) =
+            (value(&report, "identity", &pair, "psnr").unwrap(), value(&report, "gyro-slerp", &pair, "psnr").unwrap());
+        eprintln!("{pair}: identity {identity:.2} dB, gyro-slerp {slerp:.2} dB");
+        assert!(slerp > identity + 0.5, "{pair}: gyro-slerp {slerp} dB vs identity {identity} dB");
+        gain += (slerp - identity) / 3.0;
+        assert!(value(&report, "gyro-slerp", &pair, "l1").unwrap() < value(&report, "identity", &pair, "l1").unwrap());
+        // Identity's mask is the 40 px margin alone: its PSNR is psnr_rgb8's of the raw frames.
+        let ((w, h, fa), (_, _, fb)) = (frame_rgb(a), frame_rgb(a + 1));
+        let reference = gyrofuse_model::photometric::psnr_rgb8(&fa, &fb, w, h, 40);
+        assert!((identity - reference).abs() < 1e-9, "{pair}: {identity} vs psnr_rgb8 {reference}");
+        assert_eq!(value(&report, "zero", &pair, "psnr").unwrap(), identity);
+    }
+    // Over pairs 99..=149 the mean gain is 3.06 dB (docs/real-recording.md); these three gain less.
+    assert!(gain > 1.5, "mean gain {gain} dB");
+    let zero = report.methods.iter().find(|m| m.name == "zero").unwrap();
+    assert_eq!(zero.failures, 2);
+}
