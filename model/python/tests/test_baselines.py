@@ -31,6 +31,14 @@ off by ≥ 0.5 px. The borders are left out because there the content of b comes
 BORDER = 16
 
 
+def cv_field(h: np.ndarray, width: int, height: int) -> np.ndarray:
+    """The field of ``h`` by ``cv2.perspectiveTransform`` of every pixel centre (the outside
+    reference for :func:`baselines.homography_flow`)."""
+    x, y = np.meshgrid(np.arange(width, dtype=np.float64), np.arange(height, dtype=np.float64))
+    grid = np.stack([x, y], axis=-1).reshape(-1, 1, 2)
+    return (cv2.perspectiveTransform(grid, h).reshape(height, width, 2) - grid.reshape(height, width, 2)).astype(np.float32)
+
+
 def epe(flow: np.ndarray, truth: np.ndarray) -> np.ndarray:
     return np.hypot(flow[..., 0] - truth[..., 0], flow[..., 1] - truth[..., 1])
 
@@ -57,14 +65,16 @@ class KnownMotionTest(unittest.TestCase):
         c, s = 1.01 * np.cos(np.radians(1.0)), 1.01 * np.sin(np.radians(1.0))
         true_h = np.array([[c, -s, 4.0], [s, c, -3.0], [2e-5, -1e-5, 1.0]])
         b = cv2.warpPerspective(a, true_h, (W, H), flags=cv2.INTER_LINEAR)
-        truth = baselines.homography_flow(true_h, W, H)
+        truth = cv_field(true_h, W, H)
         # Measured max field error over the interior: SIFT 0.023 px, ORB 0.18 px (its keypoints
         # sit on its pyramid grid, at most 1.0 px seen on other motions); ~10x margins.
         for key, tolerance in (("sift", 0.3), ("orb", 1.5)):
             h, info = baselines.feature_homography(a, b, key)
             self.assertGreaterEqual(info["inliers"], baselines.MIN_MATCHES, key)
-            err = epe(baselines.homography_flow(h, W, H), truth)[BORDER:-BORDER, BORDER:-BORDER]
+            err = epe(cv_field(h, W, H), truth)[BORDER:-BORDER, BORDER:-BORDER]
             self.assertLess(err.max(), tolerance, key)
+            # The module's own field of H agrees with OpenCV's mapping of the same H.
+            np.testing.assert_allclose(baselines.homography_flow(h, W, H), cv_field(h, W, H), atol=1e-3)
 
     def test_homography_field_by_hand(self) -> None:
         h = np.array([[1.0, 0.0, 2.0], [0.0, 2.0, -1.0], [0.0, 0.0, 1.0]])
@@ -72,6 +82,9 @@ class KnownMotionTest(unittest.TestCase):
         # pixel (x=3, y=2) → (5, 3): flow (2, 1); (0, 0) → (2, −1).
         np.testing.assert_allclose(f[2, 3], (2.0, 1.0))
         np.testing.assert_allclose(f[0, 0], (2.0, -1.0))
+        # A perspective term: (10, 0) → (10, 0) / 1.01, so u = 10 / 1.01 − 10.
+        g = baselines.homography_flow(np.array([[1.0, 0, 0], [0, 1, 0], [0.001, 0, 1]]), 11, 1)
+        np.testing.assert_allclose(g[0, 10], (10 / 1.01 - 10, 0.0), rtol=1e-6)
         with self.assertRaises(baselines.MethodFailure):
             baselines.homography_flow(np.array([[1, 0, 0], [0, 1, 0], [-0.01, 0, 1.0]]), 200, 10)
 
