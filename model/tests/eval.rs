@@ -455,3 +455,49 @@ fn the_gyro_field_improves_the_photometric_score_on_real_pairs() {
     let zero = report.methods.iter().find(|m| m.name == "zero").unwrap();
     assert_eq!(zero.failures, 2);
 }
+
+#[test]
+fn gyro_homo_npy_gives_the_banded_field_and_slerp_needs_the_recording() {
+    // One sample in GHOF's shape: the truth files and gyro_homo.npy, no recording.txt. Its
+    // homographies are translations by (0.5 + i, 0) per band: the banded field's AEPE against
+    // the truth is computed here.
+    let data = dataset();
+    let (name, _) = &samples(data)[0];
+    let ghof = scratch("ghof");
+    let dir = ghof.join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    for f in ["flow.flo", "valid.png", "camera_flow.flo", "camera_valid.png", "points.json"] {
+        std::fs::copy(data.join(name).join(f), dir.join(f)).unwrap();
+    }
+    let index = serde_json::json!({"format": "gyrofuse-synth", "version": 1,
+        "samples": [{"sample": name, "category": "RE", "split": "test", "seed": 0}]});
+    std::fs::write(ghof.join("index.json"), index.to_string()).unwrap();
+    let p = 4;
+    let hs: Vec<f64> = (0..p).flat_map(|i| [1.0, 0.0, 0.5 + i as f64, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]).collect();
+    let mut npy = Vec::new();
+    gyrofuse_model::npy::write_f64(&mut npy, &[p, 3, 3], &hs).unwrap();
+    std::fs::write(dir.join("gyro_homo.npy"), npy).unwrap();
+    let json = ghof.join("r.json");
+    ok(&["eval", "--data", s(&ghof), "--method", "gyro-banded", "--method", "gyro-slerp", "--out", s(&json)]);
+    let report = Report::load(&json).unwrap();
+
+    let (w, h, gt) = read_flo(&dir.join("flow.flo"));
+    let valid = read_mask(&dir.join("valid.png"));
+    let band = h / p; // 150 / 4 = 37 rows, the last band 39.
+    let (mut sum, mut n) = (0.0, 0);
+    for y in 0..h {
+        let u = 0.5 + (y / band).min(p - 1) as f64;
+        for x in 0..w {
+            let i = y * w + x;
+            if valid[i] {
+                sum += (u - f64::from(gt[2 * i])).hypot(f64::from(gt[2 * i + 1]));
+                n += 1;
+            }
+        }
+    }
+    let got = value(&report, "gyro-banded", name, "aepe").unwrap();
+    assert!((got - sum / n as f64).abs() < 1e-9, "{got} vs {}", sum / n as f64);
+    let slerp = report.methods.iter().find(|m| m.name == "gyro-slerp").unwrap();
+    assert_eq!(slerp.failures, 1);
+    assert!(slerp.per_sample[0].failure.as_ref().unwrap().contains("no recording.txt"));
+}
