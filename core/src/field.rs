@@ -309,40 +309,65 @@ impl<'h, const N: usize> Landing<'h, N> {
 
     /// Row `y` of homography `h` with the landing row solved per pixel (see [`LandingRow`]).
     fn fill_row(&self, row: &mut [f32], y: usize, h: &Matrix3<f64>) {
+        fill_row(row, y as f64, h);
+        let Some(correction) = self.correction(y, h) else { return };
+        // The same-row field at full speed, then the correction, which is smooth along the row
+        // (hundredths of a pixel at hand-shake rates, varying slowly over the width), exact every
+        // KNOT columns and linear between: the interpolation error is about 2e-4 of the
+        // correction (4e-4 px on a 2.1 px correction at 1.5 rad/s; tested).
+        let (mut x0, mut c0) = (0usize, correction(0.0));
+        for (chunk_index, chunk) in row.as_chunks_mut::<2>().0.chunks_mut(KNOT).enumerate() {
+            let x1 = (chunk_index + 1) * KNOT;
+            let c1 = correction(x1 as f64);
+            let span = (x1 - x0) as f64;
+            let (u0, v0) = (c0.0 as f32, c0.1 as f32);
+            let (du, dv) = (((c1.0 - c0.0) / span) as f32, ((c1.1 - c0.1) / span) as f32);
+            for (uv, j) in chunk.iter_mut().zip(0..i32::MAX) {
+                let t = j as f32;
+                uv[0] += u0 + du * t;
+                uv[1] += v0 + dv * t;
+            }
+            (x0, c0) = (x1, c1);
+        }
+    }
+
+    /// The exact correction of row `y` at column `x`: the solved position minus the same-row
+    /// one, px; `None` when the history holds no rate there (the row stays same-row).
+    fn correction(&self, y: usize, h: &Matrix3<f64>) -> Option<impl Fn(f64) -> (f64, f64)> {
         let i = match self.camera.readout_direction() {
             ReadoutDirection::TopToBottom => y,
             ReadoutDirection::BottomToTop => self.rows.saturating_sub(1 + y),
         };
         let u = self.camera.row_timing().readout_fraction(i as f64 / self.rows_exact);
-        let Some((w, dw)) = crate::integrate::camera_rate_at(self.history, &self.camera, &self.frame, u) else {
-            return fill_row(row, y as f64, h);
-        };
+        let (w, dw) = crate::integrate::camera_rate_at(self.history, &self.camera, &self.frame, u)?;
         let cross = |v: Vector3<f64>| Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0);
         // The rotation over Δ is θ = ω Δ + ω̇ Δ²/2: q' = q − Δ (B₀ + Δ/2 · B₁) p.
         let b0 = self.k * cross(w) * self.k_inv * h;
         let b1 = self.k * cross(dw * 0.5) * self.k_inv * h;
         let yf = y as f64;
         // M (x, y, 1) = (column 0) x + (a per-row constant), for H, B₀ and B₁.
-        let at = |m: Matrix3<f64>| {
+        let at = move |m: Matrix3<f64>| {
             let c = [m.m12 * yf + m.m13, m.m22 * yf + m.m23, m.m32 * yf + m.m33];
             move |x: f64| [m.m11 * x + c[0], m.m21 * x + c[1], m.m31 * x + c[2]]
         };
         let (hq, b0q, b1q) = (at(*h), at(b0), at(b1));
-        for (uv, i) in row.as_chunks_mut::<2>().0.iter_mut().zip(0..i32::MAX) {
-            let x = f64::from(i);
+        let dt_dy = self.dt_dy;
+        Some(move |x: f64| {
             let ([qx, qy, qz], [ax, ay, az], [bx, by, bz]) = (hq(x), b0q(x), b1q(x));
             let (mut px, mut py, mut pz) = (qx, qy, qz);
             for _ in 0..2 {
-                let delta = self.dt_dy * (py / pz - yf);
+                let delta = dt_dy * (py / pz - yf);
                 px = qx - delta * (ax + delta * bx);
                 py = qy - delta * (ay + delta * by);
                 pz = qz - delta * (az + delta * bz);
             }
-            uv[0] = (px / pz - x) as f32;
-            uv[1] = (py / pz - yf) as f32;
-        }
+            (px / pz - qx / qz, py / pz - qy / qz)
+        })
     }
 }
+
+/// Columns between exact evaluations of the landing-row correction.
+const KNOT: usize = 16;
 
 /// The homography of every row of one level, in readout order.
 pub(crate) struct RowHomographies<'h, const N: usize> {
@@ -465,5 +490,62 @@ impl<'h, const N: usize> RowHomographies<'h, N> {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::{DeviceToCamera, Intrinsics, LensFacing, RowInstant};
+    use crate::gyro::{GyroSample, HistoryConfig};
+
+    #[test]
+    fn the_interpolated_landing_correction_is_the_exact_one() {
+        let mut history = GyroHistory::<512>::new(HistoryConfig::default()).unwrap();
+        for i in 0..=200i64 {
+            let t = i as f64 * 1e-3;
+            let w = [1.5 * (12.0 * t).sin(), 1.2 * (8.0 * t).cos(), 0.4 * (18.0 * t).sin()];
+            history.push(GyroSample::new(10_000_000 + i * 1_000_000, w)).unwrap();
+        }
+        let k = Intrinsics { fx: 500.0, fy: 505.0, cx: 321.0, cy: 238.0, skew: 0.3 };
+        let facing = DeviceToCamera::SensorOrientation { degrees: 90, facing: LensFacing::Back };
+        let cam = CameraModel::from_stream_intrinsics(
+            640,
+            480,
+            k,
+            facing,
+            0,
+            ReadoutDirection::TopToBottom,
+            RowInstant::ExposureStart,
+        )
+        .unwrap();
+        let frame = |t| Frame { number: 0, timestamp_ns: t, exposure_ns: 0, rolling_shutter_skew_ns: 30_000_000 };
+        let (a, b) = (frame(50_000_000), frame(83_333_333));
+        let settings =
+            FieldSettings { mode: FieldMode::PerRow, landing: LandingRow::Solved, ..FieldSettings::default() };
+        let mut rows = RowHomographies::new(&history, &cam, &settings, &a, &b, 0, FieldDirection::Forward).unwrap();
+        let landing = Landing::new(&history, &cam, &b, 0, &rows);
+        let (mut worst, mut largest) = (0.0f64, 0.0f64);
+        rows.for_each(|y, h| {
+            let mut same = [0.0f32; 2 * 640];
+            let mut solved = [0.0f32; 2 * 640];
+            fill_row(&mut same, y as f64, h);
+            landing.fill_row(&mut solved, y, h);
+            let exact = landing.correction(y, h).unwrap();
+            for x in 0..640 {
+                let (cu, cv) = exact(x as f64);
+                largest = largest.max(cu.hypot(cv));
+                let du = f64::from(solved[2 * x] - same[2 * x]) - cu;
+                let dv = f64::from(solved[2 * x + 1] - same[2 * x + 1]) - cv;
+                worst = worst.max(du.hypot(dv));
+            }
+        });
+        assert!(largest > 0.05, "the motion makes a correction worth testing ({largest} px)");
+        // Linear interpolation between knots 16 columns apart: measured 2.1e-4 of the largest
+        // correction on this violent motion.
+        assert!(
+            worst < 1e-3 * largest,
+            "interpolated vs exact correction: {worst} px (largest correction {largest} px)"
+        );
     }
 }

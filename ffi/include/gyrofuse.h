@@ -56,6 +56,13 @@
 // `gyro_sensor_type`: take `ASENSOR_TYPE_GYROSCOPE_UNCALIBRATED` (16) events (raw rate).
 #define GYROFUSE_GYRO_UNCALIBRATED 1
 
+// `landing_row`: row y of one frame is paired with row y of the other (the paper's field).
+#define GYROFUSE_LANDING_ROW_SAME 0
+
+// `landing_row`: the row where each pixel lands in the other frame is solved per pixel (more
+// accurate with a rolling shutter, at a few times the cost of the field: docs/benchmarks.md).
+#define GYROFUSE_LANDING_ROW_SOLVED 1
+
 // The number of patches of `gyrofuse_config_default`: 14, the core's default.
 #define GYROFUSE_DEFAULT_PATCHES 14
 
@@ -203,6 +210,9 @@ typedef struct {
   double max_abs_rate;
   // `GYROFUSE_GYRO_*`: which sensor type `gyrofuse_engine_push_sensor_events` takes.
   uint32_t gyro_sensor_type;
+  // `GYROFUSE_LANDING_ROW_*`: which row of the other frame a pixel's field uses (default
+  // `GYROFUSE_LANDING_ROW_SAME`). Applies to fields; warps and homographies are unchanged.
+  uint32_t landing_row;
 } gyrofuse_config;
 
 // Push and history counters, as `gyrofuse_engine_stats` gives them.

@@ -6,7 +6,7 @@
 use gyrofuse_core::patches::PatchLayoutError;
 use gyrofuse_core::{
     AndroidCameraMetadata, CameraModel, DeviceToCamera, FieldMode, FieldSettings, HistoryConfig, Integrator,
-    Intrinsics, LensFacing, PatchAnchor, PatchLayout, RateModel, ReadoutDirection, Rect, RowInstant,
+    Intrinsics, LandingRow, LensFacing, PatchAnchor, PatchLayout, RateModel, ReadoutDirection, Rect, RowInstant,
 };
 
 use crate::result::gyrofuse_result::{self, GYROFUSE_BAD_CONFIG};
@@ -43,6 +43,11 @@ pub const GYROFUSE_INTEGRATOR_OFFICIAL: u32 = 2;
 pub const GYROFUSE_GYRO_CALIBRATED: u32 = 0;
 /// `gyro_sensor_type`: take `ASENSOR_TYPE_GYROSCOPE_UNCALIBRATED` (16) events (raw rate).
 pub const GYROFUSE_GYRO_UNCALIBRATED: u32 = 1;
+/// `landing_row`: row y of one frame is paired with row y of the other (the paper's field).
+pub const GYROFUSE_LANDING_ROW_SAME: u32 = 0;
+/// `landing_row`: the row where each pixel lands in the other frame is solved per pixel (more
+/// accurate with a rolling shutter, at a few times the cost of the field: docs/benchmarks.md).
+pub const GYROFUSE_LANDING_ROW_SOLVED: u32 = 1;
 /// The number of patches of `gyrofuse_config_default`: 14, the core's default.
 pub const GYROFUSE_DEFAULT_PATCHES: u32 = 14;
 /// The most patches a configuration may ask for.
@@ -105,6 +110,9 @@ pub struct gyrofuse_config {
     pub max_abs_rate: f64,
     /// `GYROFUSE_GYRO_*`: which sensor type `gyrofuse_engine_push_sensor_events` takes.
     pub gyro_sensor_type: u32,
+    /// `GYROFUSE_LANDING_ROW_*`: which row of the other frame a pixel's field uses (default
+    /// `GYROFUSE_LANDING_ROW_SAME`). Applies to fields; warps and homographies are unchanged.
+    pub landing_row: u32,
 }
 
 /// What a valid configuration turns into.
@@ -151,6 +159,7 @@ impl gyrofuse_config {
         max_gap_ns: 20_000_000,
         max_abs_rate: 70.0,
         gyro_sensor_type: GYROFUSE_GYRO_CALIBRATED,
+        landing_row: GYROFUSE_LANDING_ROW_SAME,
     };
 
     /// Checks every field and builds the core objects.
@@ -225,6 +234,11 @@ impl gyrofuse_config {
         if !(0..=gyrofuse_core::frame::MAX_SKEW_NS).contains(&self.readout_ns) {
             return Err(GYROFUSE_BAD_CONFIG);
         }
+        let landing = match self.landing_row {
+            GYROFUSE_LANDING_ROW_SAME => LandingRow::SameRow,
+            GYROFUSE_LANDING_ROW_SOLVED => LandingRow::Solved,
+            _ => return Err(GYROFUSE_BAD_CONFIG),
+        };
         let uncalibrated = match self.gyro_sensor_type {
             GYROFUSE_GYRO_CALIBRATED => false,
             GYROFUSE_GYRO_UNCALIBRATED => true,
@@ -237,7 +251,7 @@ impl gyrofuse_config {
         }
         Ok(Checked {
             camera,
-            settings: FieldSettings { integrator, layout, mode, landing: gyrofuse_core::LandingRow::SameRow },
+            settings: FieldSettings { integrator, layout, mode, landing },
             history,
             readout_ns: self.readout_ns,
             uncalibrated,
@@ -266,6 +280,11 @@ mod tests {
         let k = c.check().unwrap();
         assert_eq!(k.settings, FieldSettings::default());
         assert_eq!(k.history, HistoryConfig::default());
+        c.landing_row = GYROFUSE_LANDING_ROW_SOLVED;
+        assert_eq!(c.check().unwrap().settings.landing, LandingRow::Solved);
+        c.landing_row = 2;
+        assert_eq!(c.check().unwrap_err(), GYROFUSE_BAD_CONFIG);
+        c.landing_row = 0;
         c.field_mode = 7;
         assert_eq!(c.check().unwrap_err(), GYROFUSE_BAD_CONFIG);
     }

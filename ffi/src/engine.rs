@@ -436,6 +436,29 @@ mod tests {
     }
 
     #[test]
+    fn the_landing_row_setting_reaches_the_field() {
+        let solved = gyrofuse_config { landing_row: crate::config::GYROFUSE_LANDING_ROW_SOLVED, ..config() };
+        let fields = [config(), solved].map(|c| {
+            let e = Engine::new(&c).unwrap();
+            let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
+            let r: Vec<f32> = t.iter().flat_map(|_| [0.4, -0.3, 0.1]).collect();
+            assert_eq!(e.push_gyro(&t, &r), GYROFUSE_OK);
+            assert_eq!(e.push_frame(1, 10_000_000, 5_000_000, -1), GYROFUSE_OK);
+            assert_eq!(e.push_frame(2, 43_333_333, 5_000_000, -1), GYROFUSE_OK);
+            let mut f = vec![0.0f32; 200 * 150 * 2];
+            assert_eq!(e.field(1, 2, 2, 0, &mut f, 200, 150, 400), Ok(()));
+            let c = e.lock();
+            let (fa, fb) = (c.frame(1).unwrap(), c.frame(2).unwrap());
+            let mut want = vec![0.0f32; f.len()];
+            c.core.write_field(&fa, &fb, 2, FieldDirection::Forward, &mut want, 200, 150, 400).unwrap();
+            assert_eq!(f, want, "the C call is the core's field with the configured landing row");
+            f
+        });
+        let moved = fields[0].iter().zip(&fields[1]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        assert!(moved > 1e-4, "solving the landing row changes the field ({moved} px)");
+    }
+
+    #[test]
     fn sensor_events() {
         let e = Engine::new(&config()).unwrap();
         let mut b = Vec::new();

@@ -57,6 +57,12 @@ public final class Config {
     public double maxAbsRate;
     /** {@code GyroFuse.GYRO_*}: which sensor type {@link GyroFuse#pushSensorEvents} takes. */
     public int gyroSensorType;
+    /**
+     * {@code GyroFuse.LANDING_ROW_*}: which row of the other frame a pixel's field uses (default
+     * {@code LANDING_ROW_SAME}, the paper's; {@code LANDING_ROW_SOLVED} is more accurate with a
+     * rolling shutter). Applies to fields; warps and homographies are unchanged.
+     */
+    public int landingRow;
 
     /**
      * The defaults, the same values as the native {@code gyrofuse_config_default()} (the JVM
@@ -77,11 +83,12 @@ public final class Config {
         c.maxGapNs = 20_000_000L;
         c.maxAbsRate = 70.0;
         c.gyroSensorType = GyroFuse.GYRO_CALIBRATED;
+        c.landingRow = GyroFuse.LANDING_ROW_SAME;
         return c;
     }
 
     /** Number of values of {@link #packScalars()}. */
-    static final int SCALARS = 17;
+    static final int SCALARS = 18;
     /** Number of values of {@link #packReals()}. */
     static final int REALS = 27;
 
@@ -89,13 +96,13 @@ public final class Config {
      * The integer fields in the order ffi/src/jni/config.rs reads them (keep in sync): width,
      * height, intrinsicsAtStreamSize, hasCropRegion, sensorOrientation, lensFacing,
      * hasPoseRotation, readoutNs, gyroTimeOffsetNs, readoutDirection, rowInstant, patches,
-     * patchAnchor, fieldMode, integrator, maxGapNs, gyroSensorType; flags as 0 or 1.
+     * patchAnchor, fieldMode, integrator, maxGapNs, gyroSensorType, landingRow; flags as 0 or 1.
      */
     long[] packScalars() {
         return new long[] {
             streamWidth, streamHeight, flag(intrinsicsAtStreamSize), flag(hasCropRegion), sensorOrientation,
             lensFacing, flag(hasPoseRotation), readoutNs, gyroTimeOffsetNs, readoutDirection, rowInstant,
-            patches, patchAnchor, fieldMode, integrator, maxGapNs, gyroSensorType,
+            patches, patchAnchor, fieldMode, integrator, maxGapNs, gyroSensorType, landingRow,
         };
     }
 

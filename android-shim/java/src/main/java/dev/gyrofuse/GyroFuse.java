@@ -60,7 +60,11 @@ public final class GyroFuse implements AutoCloseable {
     public static final int INTEGRATOR_EXACT_HOLD = 1;
     /** {@code integrator}: the authors' released integrator, for parity with their data. */
     public static final int INTEGRATOR_OFFICIAL = 2;
-    /** {@code gyroSensorType}: take {@code TYPE_GYROSCOPE} (4) events. */
+    /** {@code landingRow}: row y of one frame with row y of the other (the paper's field). */
+    public static final int LANDING_ROW_SAME = 0;
+    /** {@code landingRow}: the row where each pixel lands in the other frame, solved per pixel. */
+    public static final int LANDING_ROW_SOLVED = 1;
+        /** {@code gyroSensorType}: take {@code TYPE_GYROSCOPE} (4) events. */
     public static final int GYRO_CALIBRATED = 0;
     /** {@code gyroSensorType}: take {@code TYPE_GYROSCOPE_UNCALIBRATED} (16) events. */
     public static final int GYRO_UNCALIBRATED = 1;
