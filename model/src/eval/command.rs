@@ -7,7 +7,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use gyrofuse_core::HistoryConfig;
+use gyrofuse_core::{FieldSettings, HistoryConfig};
 
 use super::dataset::{Entry, Truth, category_order, read_flo_sized, read_index, sample_dir};
 use super::methods::{Method, Outcome, Prediction, field_of_pair, read_prediction};
@@ -31,7 +31,7 @@ pub struct EvalArgs {
     #[arg(long, value_delimiter = ',')]
     pub categories: Vec<String>,
     /// A built-in method: identity, gyro-banded, gyro-slerp, gyro-per-row (repeatable; default:
-    /// all four unless --predictions is given).
+    /// all seven unless --predictions is given).
     #[arg(long = "method")]
     pub methods: Vec<String>,
     /// An external method's predictions: NAME=DIR with DIR/sample_*/flow.flo or
@@ -349,8 +349,15 @@ fn real_pair(
         .map(|m| {
             let outcome = match m {
                 Method::Identity => Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * w * h])),
-                Method::Gyro(mode) => Outcome::Predicted(Prediction::Flow(
-                    field_of_pair(replay, a, *mode, w, h).map_err(|e| pair_error(a, e))?,
+                Method::Gyro(mode, landing) => Outcome::Predicted(Prediction::Flow(
+                    field_of_pair(
+                        replay,
+                        a,
+                        FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() },
+                        w,
+                        h,
+                    )
+                    .map_err(|e| pair_error(a, e))?,
                 )),
                 Method::Predictions { dir, .. } => {
                     let pred = dir.join(&name);

@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gyrofuse_core::{FieldDirection, FieldMode, FieldSettings, HistoryConfig};
+use gyrofuse_core::{FieldDirection, FieldMode, FieldSettings, HistoryConfig, LandingRow};
 
 use super::dataset::{malformed, read_flo_sized, read_gyro_homo};
 use super::metrics::{banded_field, homography_field};
@@ -20,8 +20,9 @@ use crate::replay::Replay;
 pub enum Method {
     /// Zero flow everywhere, the identity homography.
     Identity,
-    /// The gyro field in this mode.
-    Gyro(FieldMode),
+    /// The gyro field in this mode, with this landing row (`-solved` names: the rolling-shutter
+    /// landing row solved per pixel, `LandingRow::Solved`).
+    Gyro(FieldMode, LandingRow),
     /// An external method's predictions folder.
     Predictions {
         /// Its name in the report.
@@ -55,16 +56,27 @@ pub enum Outcome {
 }
 
 /// The built-in method names, as `--method` takes them.
-pub const BUILT_IN: [&str; 4] = ["identity", "gyro-banded", "gyro-slerp", "gyro-per-row"];
+pub const BUILT_IN: [&str; 7] = [
+    "identity",
+    "gyro-banded",
+    "gyro-slerp",
+    "gyro-per-row",
+    "gyro-banded-solved",
+    "gyro-slerp-solved",
+    "gyro-per-row-solved",
+];
 
 impl Method {
     /// Parses a `--method` name.
     pub fn built_in(name: &str) -> Result<Self, CliError> {
         match name {
             "identity" => Ok(Self::Identity),
-            "gyro-banded" => Ok(Self::Gyro(FieldMode::Banded)),
-            "gyro-slerp" => Ok(Self::Gyro(FieldMode::Slerp)),
-            "gyro-per-row" => Ok(Self::Gyro(FieldMode::PerRow)),
+            "gyro-banded" => Ok(Self::Gyro(FieldMode::Banded, LandingRow::SameRow)),
+            "gyro-slerp" => Ok(Self::Gyro(FieldMode::Slerp, LandingRow::SameRow)),
+            "gyro-per-row" => Ok(Self::Gyro(FieldMode::PerRow, LandingRow::SameRow)),
+            "gyro-banded-solved" => Ok(Self::Gyro(FieldMode::Banded, LandingRow::Solved)),
+            "gyro-slerp-solved" => Ok(Self::Gyro(FieldMode::Slerp, LandingRow::Solved)),
+            "gyro-per-row-solved" => Ok(Self::Gyro(FieldMode::PerRow, LandingRow::Solved)),
             other => Err(CliError::Arg(format!(
                 "unknown method {other:?}: built in are {}; external ones come with --predictions NAME=DIR",
                 BUILT_IN.join(", ")
@@ -103,9 +115,15 @@ impl Method {
     pub fn name(&self) -> String {
         match self {
             Self::Identity => "identity".into(),
-            Self::Gyro(FieldMode::Banded) => "gyro-banded".into(),
-            Self::Gyro(FieldMode::Slerp) => "gyro-slerp".into(),
-            Self::Gyro(FieldMode::PerRow) => "gyro-per-row".into(),
+            Self::Gyro(mode, landing) => {
+                let mode = match mode {
+                    FieldMode::Banded => "banded",
+                    FieldMode::Slerp => "slerp",
+                    _ => "per-row",
+                };
+                let solved = if *landing == LandingRow::Solved { "-solved" } else { "" };
+                format!("gyro-{mode}{solved}")
+            }
             Self::Predictions { name, .. } => name.clone(),
         }
     }
@@ -114,7 +132,7 @@ impl Method {
     pub fn kind(&self) -> String {
         match self {
             Self::Identity => "identity".into(),
-            Self::Gyro(_) => "gyro".into(),
+            Self::Gyro(..) => "gyro".into(),
             Self::Predictions { kind, .. } => kind.clone(),
         }
     }
@@ -123,9 +141,9 @@ impl Method {
     pub fn details(&self) -> Option<String> {
         match self {
             Self::Identity => None,
-            Self::Gyro(_) => Some(
-                "gyrofuse-core forward field, level 0, FieldSettings::default() with this mode \
-                 (gyro-banded: gyro_homo.npy's bands when present)"
+            Self::Gyro(..) => Some(
+                "gyrofuse-core forward field, level 0, FieldSettings::default() with this mode and \
+                 landing row (gyro-banded: gyro_homo.npy's bands when present)"
                     .into(),
             ),
             Self::Predictions { dir, details, .. } => {
@@ -139,9 +157,9 @@ impl Method {
     pub fn predict(&self, dir: &Path, sample: &str, width: usize, height: usize) -> Result<Outcome, CliError> {
         match self {
             Self::Identity => Ok(Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * width * height]))),
-            Self::Gyro(mode) => {
+            Self::Gyro(mode, landing) => {
                 let npy = dir.join("gyro_homo.npy");
-                if *mode == FieldMode::Banded && npy.exists() {
+                if *mode == FieldMode::Banded && *landing == LandingRow::SameRow && npy.exists() {
                     let hs = read_gyro_homo(&npy)?;
                     return Ok(Outcome::Predicted(Prediction::Flow(banded_field(&hs, width, height))));
                 }
@@ -153,7 +171,8 @@ impl Method {
                         if *mode == FieldMode::Banded { " or gyro_homo.npy" } else { "" }
                     )));
                 }
-                gyro_field(&recording, *mode, width, height).map(|f| Outcome::Predicted(Prediction::Flow(f)))
+                let settings = FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
+                gyro_field(&recording, settings, width, height).map(|f| Outcome::Predicted(Prediction::Flow(f)))
             }
             Self::Predictions { dir: pred, .. } => read_prediction(&pred.join(sample), width, height),
         }
@@ -190,9 +209,14 @@ pub fn read_homography(path: &Path) -> Result<[f64; 9], CliError> {
     Ok(h)
 }
 
-/// The core's forward gyro field (level 0, default settings in `mode`) of the recording's first
-/// frame into the next; the recording's camera must be `width × height`.
-pub fn gyro_field(recording: &Path, mode: FieldMode, width: usize, height: usize) -> Result<Vec<f32>, CliError> {
+/// The core's forward gyro field (level 0, `settings`) of the recording's first frame into the
+/// next; the recording's camera must be `width × height`.
+pub fn gyro_field(
+    recording: &Path,
+    settings: FieldSettings,
+    width: usize,
+    height: usize,
+) -> Result<Vec<f32>, CliError> {
     let log = crate::logs::load(recording, None).map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))?;
     let frames = log.frames().map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))?;
     let profile = CameraSpec::from_records(&log.camera)
@@ -204,7 +228,7 @@ pub fn gyro_field(recording: &Path, mode: FieldMode, width: usize, height: usize
         .ok_or_else(|| CliError::Log(recording.to_path_buf(), "no frames".into()))?;
     let mut replay =
         Replay::new(&log.gyro, &frames, profile, HistoryConfig::default()).map_err(|e| CliError::Arg(e.to_string()))?;
-    field_of_pair(&mut replay, first, mode, width, height)
+    field_of_pair(&mut replay, first, settings, width, height)
         .map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))
 }
 
@@ -212,11 +236,10 @@ pub fn gyro_field(recording: &Path, mode: FieldMode, width: usize, height: usize
 pub fn field_of_pair(
     replay: &mut Replay<'_>,
     a: u64,
-    mode: FieldMode,
+    settings: FieldSettings,
     width: usize,
     height: usize,
 ) -> Result<Vec<f32>, CliError> {
-    let settings = FieldSettings { mode, ..FieldSettings::default() };
     let (fa, fb) = replay.prepare_pair(a)?;
     let camera = replay.profile().camera;
     let mut out = vec![0.0f32; 2 * width * height];
