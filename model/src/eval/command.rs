@@ -30,7 +30,8 @@ pub struct EvalArgs {
     /// Categories to score, comma-separated (default: every category in the index).
     #[arg(long, value_delimiter = ',')]
     pub categories: Vec<String>,
-    /// A built-in method: identity, gyro-banded, gyro-slerp, gyro-per-row (repeatable; default:
+    /// A built-in method: identity, gyro-banded, gyro-slerp, gyro-per-row, or one of those three
+    /// with -solved (the landing row solved per pixel) (repeatable; default:
     /// all seven unless --predictions is given).
     #[arg(long = "method")]
     pub methods: Vec<String>,
