@@ -167,6 +167,70 @@ impl CameraMotion {
     }
 }
 
+/// The trajectory tabulated at regular instants, for many exact evaluations near them (the
+/// ground truth's landing-row solve evaluates the pose at every pixel): the sine and cosine of
+/// every sinusoid's phase at each knot, then `sin(φ + x) = sin φ cos x + cos φ sin x` with the
+/// Taylor series of the small phase offset `x`, exact to f64 rounding (|x| ≤ 0.05 rad, the
+/// series to x⁹). Times far from every knot fall back to the direct evaluation.
+#[derive(Clone, Debug)]
+pub struct MotionTable<'a> {
+    motion: &'a CameraMotion,
+    t0: f64,
+    dt: f64,
+    /// Every sinusoid, rotation axes then position axes: (signal index 0..6, 2πf, amplitude).
+    terms: Vec<(usize, f64, f64)>,
+    /// Per knot, (sin, cos) of every term's phase.
+    knots: Vec<Vec<(f64, f64)>>,
+}
+
+/// Largest phase offset from a knot the table serves, rad.
+const TABLE_MAX_PHASE: f64 = 0.05;
+
+impl<'a> MotionTable<'a> {
+    /// Knots at `t0 + k·dt`, `k = 0..count`.
+    pub fn new(motion: &'a CameraMotion, t0: f64, dt: f64, count: usize) -> Self {
+        let signals = motion.rotation.iter().chain(&motion.position);
+        let terms: Vec<(usize, f64, f64)> = signals
+            .enumerate()
+            .flat_map(|(i, s)| s.terms.iter().map(move |t| (i, TAU * t.frequency_hz, t.amplitude)))
+            .collect();
+        let phases: Vec<f64> =
+            motion.rotation.iter().chain(&motion.position).flat_map(|s| s.terms.iter().map(|t| t.phase)).collect();
+        let knots = (0..count)
+            .map(|k| {
+                let t = t0 + k as f64 * dt;
+                terms.iter().zip(&phases).map(|((_, w, _), p)| (w * t + p).sin_cos()).collect()
+            })
+            .collect();
+        Self { motion, t0, dt, terms, knots }
+    }
+
+    /// The camera-to-world rotation and centre at `t` s, as [`CameraMotion::camera_to_world`]
+    /// and [`CameraMotion::centre`] give them.
+    pub fn pose(&self, t: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        let k = ((t - self.t0) / self.dt).round();
+        let fastest = self.terms.iter().map(|(_, w, _)| *w).fold(0.0, f64::max);
+        let knot = (k >= 0.0).then(|| self.knots.get(k as usize)).flatten();
+        let delta = t - (self.t0 + k * self.dt);
+        let Some(knot) = knot.filter(|_| (fastest * delta).abs() <= TABLE_MAX_PHASE) else {
+            return (self.motion.camera_to_world(t), self.motion.centre(t));
+        };
+        let m = self.motion;
+        let mut v = [0.0; 6];
+        for (i, s) in m.rotation.iter().chain(&m.position).enumerate() {
+            v[i] = s.offset + s.rate * t;
+        }
+        for ((i, w, a), (sin_p, cos_p)) in self.terms.iter().zip(knot) {
+            let x = w * delta;
+            let x2 = x * x;
+            let sin_x = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
+            let cos_x = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+            v[*i] += a * (sin_p * cos_x + cos_p * sin_x);
+        }
+        (exp_so3(&Vector3::new(v[0], v[1], v[2])), Vector3::new(v[3], v[4], v[5]))
+    }
+}
+
 /// A rigid object's own motion: `X(t) = exp([ω t]×) R₀ x + T₀ + v t` for a point `x` of its
 /// local frame (constant angular and linear velocity, world axes).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -262,6 +326,17 @@ mod tests {
         let (a, b) = (exp_so3(&near), exp_so3(&(near * 1.0202)));
         assert!((a - b).norm() < 3e-6);
         assert!((right_jacobian(&near) - right_jacobian(&(near * 1.0202))).norm() < 3e-6);
+    }
+
+    #[test]
+    fn the_table_gives_the_direct_pose() {
+        let m = CameraMotion::shake(&mut Rng::new(8, 0), &ShakeRanges::HANDHELD, true);
+        let table = MotionTable::new(&m, 0.2, 5.5e-5, 1200);
+        for t in [0.2, 0.2 + 2.6e-5, 0.21234567, 0.2659, 0.19, 0.5] {
+            let (r, c) = table.pose(t);
+            assert!((r - m.camera_to_world(t)).norm() < 1e-14, "t={t}");
+            assert!((c - m.centre(t)).norm() < 1e-14, "t={t}");
+        }
     }
 
     #[test]

@@ -12,16 +12,18 @@
 //! removed): the motion the camera alone causes, parallax included. Matched point pairs are
 //! taken on static scene points spread over a 3 × 3 grid of the image.
 
-use super::motion::CameraMotion;
+use super::motion::{CameraMotion, MotionTable};
 use super::rng::Rng;
 use super::scene::{Hit, Posed, Scene, ScenePoint};
 use super::view::{Capture, Pinhole, Pose};
 
 /// Iterations of the landing-row solve before giving up.
 const MAX_ITERATIONS: usize = 50;
-/// The landing row is solved to this, px (the solve contracts by about 100× per step, so the
-/// flow's error is far below it, and far below f32's resolution of the stored flow).
-const ROW_TOLERANCE: f64 = 1e-7;
+/// The landing row's solve stops when a step moves it less than this, px. The iteration
+/// contracts by c ≈ 0.01 per step (the image moves far less than a row per row of readout), so
+/// the solution is then within c/(1 − c) · 1e-5 ≈ 1e-7 px, far below f32's resolution of the
+/// stored flow.
+const ROW_TOLERANCE: f64 = 1e-5;
 /// Local-coordinate agreement for "the same surface point", m.
 const SAME_POINT_M: f64 = 1e-6;
 /// Rounding allowance at the frame's edge, px (an edge pixel that stays put is in view).
@@ -85,32 +87,41 @@ impl Pair<'_> {
     pub fn land(&self, x: f64, y: f64, moving: bool) -> (Landing, Hit) {
         let t_a = self.a.row_time(y, self.camera.height);
         let (pose_a, posed_a) = (Pose::at(self.motion, t_a), self.scene.at(t_a));
-        self.land_from(&pose_a, &posed_a, x, y, y, moving)
+        self.land_from(&pose_a, &posed_a, (x, y), y, moving, None)
     }
 
     /// As [`Pair::land`] with frame a's pose and posed scene at row `y`'s instant given, and the
     /// landing solve started from row `y_guess` of frame b (any start converges; a neighbour's
     /// landing row converges fastest).
+    /// `table_b`, when given, evaluates frame b's poses (exactly, faster).
     fn land_from(
         &self,
         pose_a: &Pose,
         posed_a: &Posed<'_>,
-        x: f64,
-        y: f64,
+        (x, y): (f64, f64),
         y_guess: f64,
         moving: bool,
+        table_b: Option<&MotionTable<'_>>,
     ) -> (Landing, Hit) {
         let hit = posed_a.cast(&pose_a.centre, &(pose_a.rotation * self.camera.ray(x, y)), moving);
-        (self.land_hit(&hit, y_guess, moving), hit)
+        (self.land_hit(&hit, y_guess, moving, table_b), hit)
     }
 
-    fn land_hit(&self, hit: &Hit, y_start: f64, moving: bool) -> Landing {
+    /// Frame b's tabulated trajectory: a knot per row from half a frame before it to half after.
+    fn table_b(&self) -> MotionTable<'_> {
+        let h = self.camera.height;
+        let row = self.b.skew / h as f64;
+        let t0 = self.b.row_time(-(h as f64) / 2.0, h);
+        MotionTable::new(self.motion, t0, row.max(1e-9), 2 * h + 1)
+    }
+
+    fn land_hit(&self, hit: &Hit, y_start: f64, moving: bool, table_b: Option<&MotionTable<'_>>) -> Landing {
         let (w, h) = (self.camera.width, self.camera.height);
         let mut y_b = y_start;
         let mut found = None;
         for _ in 0..MAX_ITERATIONS {
             let t = self.b.row_time(y_b, h);
-            let pose = Pose::at(self.motion, t);
+            let pose = table_b.map_or_else(|| Pose::at(self.motion, t), |table| Pose::from_table(table, t));
             let in_camera = match self.scene.point_at(hit, t) {
                 ScenePoint::Point(p) => pose.to_camera(&p),
                 ScenePoint::Direction(d) => pose.direction_to_camera(&d),
@@ -149,6 +160,7 @@ impl Pair<'_> {
         let mut camera_flow = vec![0.0f32; 2 * w * h];
         let mut camera_valid = vec![false; w * h];
         let mut moving_pixels = 0usize;
+        let table_b = self.table_b();
         for y in 0..h {
             let yf = y as f64;
             let t_a = self.a.row_time(yf, h);
@@ -157,7 +169,7 @@ impl Pair<'_> {
             for x in 0..w {
                 let i = y * w + x;
                 let xf = x as f64;
-                let (landing, hit) = self.land_from(&pose_a, &posed_a, xf, yf, guess, true);
+                let (landing, hit) = self.land_from(&pose_a, &posed_a, (xf, yf), guess, true, Some(&table_b));
                 if let Landing::Visible(_, py) | Landing::Hidden(_, py) = landing {
                     guess = py;
                 }
@@ -169,8 +181,11 @@ impl Pair<'_> {
                 let moving = matches!(hit, Hit::Surface { index, .. } if self.scene.is_moving(index));
                 moving_pixels += usize::from(moving);
                 // The static scene's landing is the same as above wherever a static point is seen.
-                let static_landing =
-                    if moving { self.land_from(&pose_a, &posed_a, xf, yf, guess, false).0 } else { landing };
+                let static_landing = if moving {
+                    self.land_from(&pose_a, &posed_a, (xf, yf), guess, false, Some(&table_b)).0
+                } else {
+                    landing
+                };
                 let in_view = match static_landing {
                     Landing::Visible(px, py) => Some((px, py)),
                     // Hidden by a mover in b is still the camera's motion.

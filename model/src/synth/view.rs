@@ -91,6 +91,12 @@ impl Pose {
         Self { rotation: motion.camera_to_world(t), centre: motion.centre(t) }
     }
 
+    /// The pose from a table of the trajectory (see [`super::motion::MotionTable`]).
+    pub fn from_table(table: &super::motion::MotionTable<'_>, t: f64) -> Self {
+        let (rotation, centre) = table.pose(t);
+        Self { rotation, centre }
+    }
+
     /// A world point in camera axes.
     pub fn to_camera(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.rotation.transpose() * (p - self.centre)
