@@ -180,3 +180,31 @@ fn the_same_seed_gives_the_same_sample() {
     let c = generate(&config, 3, Category::Fog).unwrap();
     assert_ne!(a.frames, c.frames);
 }
+
+#[test]
+fn photographs_texture_the_surfaces() {
+    // The real recording's JPEG frames as textures (../shared/data, or $GYROFUSE_DATA).
+    let data = std::env::var_os("GYROFUSE_DATA").map_or_else(
+        || std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/xiaomi-cc9-20200109"),
+        std::path::PathBuf::from,
+    );
+    let photos = gyrofuse_model::synth::texture::Photo::load_dir(&data.join("frames")).unwrap();
+    assert!(photos.len() >= 50, "{} photos", photos.len());
+    // About half of the surfaces of scenes made with photographs show one.
+    let (mut photo_surfaces, mut surfaces) = (0, 0);
+    for seed in 0..20 {
+        let scene = Scene::random(&mut Rng::new(seed, 2), &SceneRanges::DEFAULT, K[0], (0.7, 0.52), &photos);
+        surfaces += scene.surfaces.len();
+        photo_surfaces += scene
+            .surfaces
+            .iter()
+            .filter(|s| matches!(s.texture, gyrofuse_model::synth::texture::Texture::Photo { .. }))
+            .count();
+    }
+    assert!(photo_surfaces * 5 > surfaces && photo_surfaces * 5 < surfaces * 4, "{photo_surfaces} of {surfaces}");
+    let profile = CameraProfile::parse(PROFILE).unwrap();
+    let mut config = SynthConfig::new(profile, 4);
+    config.photos = photos;
+    let with = generate(&config, 0, Category::Re).unwrap();
+    assert!(with.truth.points.len() >= 6 && with.truth.valid.iter().filter(|v| **v).count() > 400 * 300);
+}
