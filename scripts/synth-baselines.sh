@@ -6,7 +6,8 @@
 #      (RE, Dark, Fog, Rain, Snow), seed 20240705;
 #   2. the image-only OpenCV baselines of model/python/ (DIS, Farneback, SIFT+RANSAC,
 #      ORB+RANSAC) into prediction folders, one OpenCV thread per worker process;
-#   3. `gyrofuse eval` of identity, the three gyro fields of the core and the four baselines.
+#   3. `gyrofuse eval` of identity, the three gyro fields of the core (and SLERP and per-row with
+#      the rolling-shutter landing row solved) and the four baselines.
 #
 #   ./scripts/synth-baselines.sh
 #
@@ -55,6 +56,7 @@ step "scoring"
 mkdir -p "$(dirname "$REPORT")"
 "$GYROFUSE" eval --data "$DATA" --split test \
     --method identity --method gyro-banded --method gyro-slerp --method gyro-per-row \
+    --method gyro-slerp-solved --method gyro-per-row-solved \
     "${PREDICTIONS[@]}" --out "$REPORT.json" --markdown "$REPORT.md"
 
 step "time per pair, one core (from each method.json)"

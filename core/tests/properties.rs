@@ -209,23 +209,9 @@ fn forward_then_backward_returns_to_the_start() {
     };
     let (w, _, fwd) = field(&hist, &cam, &settings, 0, FieldDirection::Forward);
     let (_, _, bwd) = field(&hist, &cam, &settings, 0, FieldDirection::Backward);
-    // One patch: one homography, so H⁻¹(H p) = p exactly; sample the backward field bilinearly.
-    let mut worst = 0.0f32;
-    for y in 10..38usize {
-        for x in 10..54usize {
-            let i = 2 * (y * w + x);
-            let (px, py) = (x as f32 + fwd[i], y as f32 + fwd[i + 1]);
-            let (x0, y0) = (px.floor() as usize, py.floor() as usize);
-            let (fx, fy) = (px - x0 as f32, py - y0 as f32);
-            let at = |xx: usize, yy: usize, c: usize| bwd[2 * (yy * w + xx) + c];
-            let lerp = |c| {
-                (1.0 - fy) * ((1.0 - fx) * at(x0, y0, c) + fx * at(x0 + 1, y0, c))
-                    + fy * ((1.0 - fx) * at(x0, y0 + 1, c) + fx * at(x0 + 1, y0 + 1, c))
-            };
-            let (bx, by) = (px + lerp(0), py + lerp(1));
-            worst = worst.max((bx - x as f32).hypot(by - y as f32));
-        }
-    }
+    // One patch: one homography, so H⁻¹(H p) = p exactly; the backward field is sampled
+    // bilinearly.
+    let worst = round_trip_error(&fwd, &bwd, w, H as usize);
     assert!(worst < 0.05, "round trip error {worst} px");
 }
 

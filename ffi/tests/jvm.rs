@@ -9,7 +9,7 @@
 //!
 //! Needs a JDK (`javac`, `java` on the PATH or under `$JAVA_HOME/bin`).
 
-#[path = "common/recording.rs"]
+#[path = "common/replay.rs"]
 mod recording;
 
 use std::path::{Path, PathBuf};
@@ -69,7 +69,7 @@ fn replay() {
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("jvm");
     std::fs::create_dir_all(&tmp).unwrap();
     let rec_path = tmp.join("recording.txt");
-    recording::convert(&rec_path);
+    recording::convert_recording(&rec_path);
 
     // The cdylib from the current sources with the JNI natives, in a target folder of its own
     // (the outer cargo holds the main one's lock, and the features would spoil its cache).

@@ -501,3 +501,24 @@ fn gyro_homo_npy_gives_the_banded_field_and_slerp_needs_the_recording() {
     assert_eq!(slerp.failures, 1);
     assert!(slerp.per_sample[0].failure.as_ref().unwrap().contains("no recording.txt"));
 }
+
+#[test]
+fn a_homography_method_is_read_by_its_homography() {
+    use gyrofuse_model::eval::methods::{Outcome, Prediction, read_prediction};
+    let dir = std::env::temp_dir().join(format!("gyrofuse-eval-prefer-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (w, h) = (8usize, 6usize);
+    let zeros = vec![0.0f32; 2 * w * h];
+    let mut f = std::fs::File::create(dir.join("flow.flo")).unwrap();
+    gyrofuse_model::flo::write(&mut f, w, h, &zeros).unwrap();
+    std::fs::write(dir.join("homography.json"), r#"{"h": [1, 0, 2, 0, 1, -1, 0, 0, 1]}"#).unwrap();
+    match read_prediction(&dir, true, w, h).unwrap() {
+        Outcome::Predicted(Prediction::Homography(m, field)) => {
+            assert_eq!(m[2], 2.0);
+            assert!(field.chunks_exact(2).all(|uv| uv == [2.0, -1.0]), "the field of a translation");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(read_prediction(&dir, false, w, h).unwrap(), Outcome::Predicted(Prediction::Flow(_))));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -92,15 +92,28 @@ impl SourcePlane {
 }
 
 /// The recording's gyro samples up to `LAST_FRAME`'s timestamp, frames
-/// `FIRST_FRAME..=LAST_FRAME` and camera.
-struct Recording {
-    camera: CameraModel,
-    readout_ns: i64,
-    gyro: Vec<GyroSample>,
-    frames: Vec<Frame>,
+/// `FIRST_FRAME..=LAST_FRAME` and camera: what a replay feeds the engine (replay.c and
+/// ReplayTest.java parse it the same way).
+pub struct Recording {
+    /// The camera of the recording's camera records.
+    pub camera: CameraModel,
+    /// `readout_time_ns`.
+    pub readout_ns: i64,
+    /// Gyro samples, rates rounded to f32 as the C and Java APIs take them.
+    pub gyro: Vec<GyroSample>,
+    /// Frames `FIRST_FRAME..=LAST_FRAME`.
+    pub frames: Vec<Frame>,
 }
 
-fn parse(text: &str) -> Recording {
+impl Recording {
+    /// Frame `n` of the recording.
+    pub fn frame(&self, n: u64) -> Frame {
+        *self.frames.iter().find(|f| f.number == n).unwrap_or_else(|| panic!("frame {n}"))
+    }
+}
+
+/// Parses a gyrofuse recording's text.
+pub fn parse(text: &str) -> Recording {
     let field = |line: &str, key: &str| {
         line.split_ascii_whitespace().find_map(|t| t.strip_prefix(key)).map(|v| v.parse::<i64>().unwrap())
     };

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use gyrofuse_core::{FieldSettings, HistoryConfig};
 
-use super::dataset::{Entry, Truth, category_order, read_flo_sized, read_index, sample_dir};
+use super::dataset::{Entry, Truth, category_order, read_index, sample_dir};
 use super::methods::{Method, Outcome, Prediction, field_of_pair, read_prediction};
 use super::metrics::{apply_homography, flow_scores, mean_epe, point_scores, sample_flow};
 use super::real;
@@ -360,15 +360,7 @@ fn real_pair(
                     )
                     .map_err(|e| pair_error(a, e))?,
                 )),
-                Method::Predictions { dir, .. } => {
-                    let pred = dir.join(&name);
-                    let flo = pred.join("flow.flo");
-                    if flo.exists() {
-                        Outcome::Predicted(Prediction::Flow(read_flo_sized(&flo, w, h)?))
-                    } else {
-                        read_prediction(&pred, w, h)?
-                    }
-                }
+                Method::Predictions { dir, kind, .. } => read_prediction(&dir.join(&name), kind == "homography", w, h)?,
             };
             let (failure, flow) = match outcome {
                 Outcome::Predicted(Prediction::Flow(f) | Prediction::Homography(_, f)) => (None, f),

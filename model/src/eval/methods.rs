@@ -174,22 +174,32 @@ impl Method {
                 let settings = FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
                 gyro_field(&recording, settings, width, height).map(|f| Outcome::Predicted(Prediction::Flow(f)))
             }
-            Self::Predictions { dir: pred, .. } => read_prediction(&pred.join(sample), width, height),
+            Self::Predictions { dir: pred, kind, .. } => {
+                read_prediction(&pred.join(sample), kind == "homography", width, height)
+            }
         }
     }
 }
 
-/// An external prediction in `dir` (`flow.flo`, else `homography.json`) for a `width × height`
-/// frame; neither file is a [`Outcome::Missing`].
-pub fn read_prediction(dir: &Path, width: usize, height: usize) -> Result<Outcome, CliError> {
+/// An external prediction in `dir` for a `width × height` frame: `flow.flo`, else
+/// `homography.json` — or the other way round for a homography method (`prefer_homography`),
+/// whose points are then mapped by H itself rather than by its sampled field. Neither file is a
+/// [`Outcome::Missing`].
+pub fn read_prediction(dir: &Path, prefer_homography: bool, width: usize, height: usize) -> Result<Outcome, CliError> {
     let flo = dir.join("flow.flo");
     let homography = dir.join("homography.json");
+    let read_h = || -> Result<Outcome, CliError> {
+        let h = read_homography(&homography)?;
+        Ok(Outcome::Predicted(Prediction::Homography(h, homography_field(&h, width, height))))
+    };
+    if prefer_homography && homography.exists() {
+        return read_h();
+    }
     if flo.exists() {
         return read_flo_sized(&flo, width, height).map(|f| Outcome::Predicted(Prediction::Flow(f)));
     }
     if homography.exists() {
-        let h = read_homography(&homography)?;
-        return Ok(Outcome::Predicted(Prediction::Homography(h, homography_field(&h, width, height))));
+        return read_h();
     }
     Ok(Outcome::Missing(format!("{}: no flow.flo or homography.json", dir.display())))
 }
