@@ -122,11 +122,13 @@ proptest! {
     #[test]
     fn a_pyramid_level_equals_the_field_of_the_smaller_camera(
         amp in 0.1f64..4.0, freq in 0.5f64..10.0, level in 1u32..=3, mode_i in 0usize..3, bottom_up in any::<bool>(),
+        solved in any::<bool>(),
     ) {
         let mode = [FieldMode::Banded, FieldMode::Slerp, FieldMode::PerRow][mode_i];
         let readout = if bottom_up { ReadoutDirection::BottomToTop } else { ReadoutDirection::TopToBottom };
         let hist = history(amp, freq);
-        let settings = FieldSettings { mode, layout: PatchLayout::new(6, PatchAnchor::BandStart).unwrap(), ..FieldSettings::default() };
+        let landing = if solved { LandingRow::Solved } else { LandingRow::SameRow };
+        let settings = FieldSettings { mode, landing, layout: PatchLayout::new(6, PatchAnchor::BandStart).unwrap(), ..FieldSettings::default() };
         let big = camera(W, H, readout);
         let s = 1u32 << level;
         let k = big.intrinsics().at_level(level);
@@ -137,7 +139,7 @@ proptest! {
         let (_, _, at_level) = field(&hist, &big, &settings, level, FieldDirection::Forward);
         let (_, _, direct) = field(&hist, &small, &settings, 0, FieldDirection::Forward);
         let worst = at_level.iter().zip(&direct).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
-        prop_assert!(worst < 1e-4, "level {} {:?}: {}", level, mode, worst);
+        prop_assert!(worst < 1e-4, "level {} {:?} {:?}: {}", level, mode, landing, worst);
     }
 
     #[test]
