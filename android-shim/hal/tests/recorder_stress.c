@@ -296,6 +296,35 @@ static void overflow(void) {
     free(m);
 }
 
+/* ---- 2b. gyrofuse_recorder_add_gyro: the lines it writes ----------------------------------- */
+
+static void add_gyro_lines(void) {
+    gyrofuse_recorder_options o = gyrofuse_recorder_options_default();
+    gyrofuse_recorder *r = NULL;
+    gyrofuse_recorder_stats_t st;
+    memory_sink *m = (memory_sink *)calloc(1, sizeof *m);
+    const float calibrated[3] = {0.5f, -0.25f, 1e-3f};
+    const float raw[3] = {-2.0f, 0.0f, 3.0f};
+
+    if (!m) return;
+    o.write = memory_write;
+    o.write_context = m;
+    EXPECT(gyrofuse_recorder_new(camera(), &o, &r), GYROFUSE_OK);
+    if (!r) return;
+    EXPECT(gyrofuse_recorder_add_gyro(r, 4, 1000, calibrated), GYROFUSE_OK);
+    EXPECT(gyrofuse_recorder_add_gyro(r, 16, -2000, raw), GYROFUSE_OK);
+    EXPECT(gyrofuse_recorder_flush(r), GYROFUSE_OK);
+    EXPECT(gyrofuse_recorder_stats(r, &st), GYROFUSE_OK);
+    CHECK(st.events_queued == 2 && st.events_dropped == 0);
+    m->text[m->len < sizeof m->text ? m->len : sizeof m->text - 1] = 0;
+    /* The float 1e-3f is 0.001000000047497451305389404296875 exactly; %.17g of that double
+     * reads back to the same bits. A negative time is written as given (the format allows it). */
+    CHECK(strstr(m->text, "\ngyro 1000 0.5 -0.25 0.0010000000474974513\n") != NULL);
+    CHECK(strstr(m->text, "\ngyro_uncal -2000 -2 0 3\n") != NULL);
+    gyrofuse_recorder_free(r);
+    free(m);
+}
+
 /* ---- 3. threads ------------------------------------------------------------------------- */
 
 typedef struct {
@@ -425,6 +454,7 @@ int main(int argc, char **argv) {
     }
     bad_input();
     overflow();
+    add_gyro_lines();
     threads(argv[1], results);
     fclose(results);
     if (failures) fprintf(stderr, "%d checks failed\n", failures);
