@@ -115,6 +115,9 @@ typedef enum {
   GYROFUSE_BAD_CHANNELS = 108,
   // The warp border mode is not one of `GYROFUSE_BORDER_*`.
   GYROFUSE_BAD_BORDER = 109,
+  // A buffer is unusable: misaligned for its element type, or overlapping another buffer of
+  // the same call (JNI: also not direct, read-only, or not in native byte order).
+  GYROFUSE_BAD_BUFFER = 110,
   // A gyro sample has a negative timestamp.
   GYROFUSE_GYRO_NEGATIVE_TIMESTAMP = 200,
   // A gyro sample has a NaN or infinite rate.

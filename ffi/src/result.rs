@@ -36,6 +36,9 @@ pub enum gyrofuse_result {
     GYROFUSE_BAD_CHANNELS = 108,
     /// The warp border mode is not one of `GYROFUSE_BORDER_*`.
     GYROFUSE_BAD_BORDER = 109,
+    /// A buffer is unusable: misaligned for its element type, or overlapping another buffer of
+    /// the same call (JNI: also not direct, read-only, or not in native byte order).
+    GYROFUSE_BAD_BUFFER = 110,
     /// A gyro sample has a negative timestamp.
     GYROFUSE_GYRO_NEGATIVE_TIMESTAMP = 200,
     /// A gyro sample has a NaN or infinite rate.
@@ -68,7 +71,7 @@ use gyrofuse_result::*;
 
 impl gyrofuse_result {
     /// Every code, in numeric order.
-    pub(crate) const ALL: [Self; 24] = [
+    pub(crate) const ALL: [Self; 25] = [
         GYROFUSE_OK,
         GYROFUSE_NULL_POINTER,
         GYROFUSE_BAD_LENGTH,
@@ -80,6 +83,7 @@ impl gyrofuse_result {
         GYROFUSE_BAD_DIRECTION,
         GYROFUSE_BAD_CHANNELS,
         GYROFUSE_BAD_BORDER,
+        GYROFUSE_BAD_BUFFER,
         GYROFUSE_GYRO_NEGATIVE_TIMESTAMP,
         GYROFUSE_GYRO_NON_FINITE_RATE,
         GYROFUSE_GYRO_ABSURD_RATE,
@@ -114,6 +118,7 @@ impl gyrofuse_result {
             GYROFUSE_BAD_DIRECTION => c"field direction is not a GYROFUSE_DIRECTION_* value",
             GYROFUSE_BAD_CHANNELS => c"image planes need 1..=4 channels",
             GYROFUSE_BAD_BORDER => c"warp border is not a GYROFUSE_BORDER_* value",
+            GYROFUSE_BAD_BUFFER => c"a buffer is misaligned, overlaps another, or is not a usable direct buffer",
             GYROFUSE_GYRO_NEGATIVE_TIMESTAMP => c"gyro sample has a negative timestamp",
             GYROFUSE_GYRO_NON_FINITE_RATE => c"gyro sample has a non-finite rate",
             GYROFUSE_GYRO_ABSURD_RATE => c"gyro rate beyond the configured limit",
