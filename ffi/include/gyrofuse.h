@@ -353,8 +353,8 @@ gyrofuse_result gyrofuse_engine_field(const gyrofuse_engine *engine,
 // `width × height` (the size of pyramid `level`), `channels` (1..=4) interleaved samples per
 // pixel, rows `src_stride` / `dst_stride` bytes apart, in buffers of `src_len` / `dst_len`
 // bytes. A tap outside `src` reads `border_value` (`GYROFUSE_BORDER_CONSTANT`) or the nearest
-// edge pixel (`GYROFUSE_BORDER_REPLICATE`). `dst` is untouched on error; `src` and `dst` must
-// not overlap.
+// edge pixel (`GYROFUSE_BORDER_REPLICATE`). `dst` is untouched on error; overlapping `src`
+// and `dst` are `GYROFUSE_BAD_BUFFER`.
 //
 // # Safety
 // `engine` is NULL or live; `src` holds `src_len` readable bytes, `dst` `dst_len` writable ones.

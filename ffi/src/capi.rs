@@ -38,15 +38,33 @@ fn boundary<T>(on_panic: T, f: impl FnOnce() -> T) -> T {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(on_panic)
 }
 
-/// `&T` from a pointer, or return `GYROFUSE_NULL_POINTER`.
+/// `&T` from a pointer, or return `GYROFUSE_NULL_POINTER` (NULL) or `GYROFUSE_BAD_BUFFER`
+/// (misaligned for `T`).
 macro_rules! try_ref {
     ($p:expr) => {{
         let p = $p;
         if p.is_null() {
             return GYROFUSE_NULL_POINTER;
         }
-        // SAFETY: non-NULL; the caller promises it points to a live, aligned value.
+        if !p.is_aligned() {
+            return GYROFUSE_BAD_BUFFER;
+        }
+        // SAFETY: non-NULL and aligned (checked); the caller promises it points to a live value.
         unsafe { &*p }
+    }};
+}
+
+/// Return `GYROFUSE_NULL_POINTER` or `GYROFUSE_BAD_BUFFER` unless `$p` is a non-NULL pointer
+/// aligned for its type (an output the call will write through).
+macro_rules! check_out {
+    ($p:expr) => {{
+        let p = $p;
+        if p.is_null() {
+            return GYROFUSE_NULL_POINTER;
+        }
+        if !p.is_aligned() {
+            return GYROFUSE_BAD_BUFFER;
+        }
     }};
 }
 
@@ -56,20 +74,24 @@ fn fits_a_slice<T>(_: *const T, len: usize) -> bool {
     len.checked_mul(size_of::<T>()).is_some_and(|bytes| bytes <= isize::MAX as usize)
 }
 
-/// A slice of `$len` elements from a pointer, or return `GYROFUSE_NULL_POINTER` (NULL) or
-/// `GYROFUSE_BAD_LENGTH` (more than `isize::MAX` bytes).
+/// A slice of `$len` elements from a pointer, or return `GYROFUSE_NULL_POINTER` (NULL),
+/// `GYROFUSE_BAD_BUFFER` (misaligned for the element type) or `GYROFUSE_BAD_LENGTH` (more than
+/// `isize::MAX` bytes).
 macro_rules! try_slice {
     ($p:expr, $len:expr) => {{
         let p = $p;
         if p.is_null() {
             return GYROFUSE_NULL_POINTER;
         }
+        if !p.is_aligned() {
+            return GYROFUSE_BAD_BUFFER;
+        }
         let len = $len;
         if !fits_a_slice(p, len) {
             return GYROFUSE_BAD_LENGTH;
         }
-        // SAFETY: non-NULL; the caller promises `len` readable, aligned elements; their size
-        // fits `isize` (checked).
+        // SAFETY: non-NULL, aligned, its size fits `isize` (checked); the caller promises `len`
+        // readable elements.
         unsafe { core::slice::from_raw_parts(p, len) }
     }};
     (mut $p:expr, $len:expr) => {{
@@ -77,14 +99,28 @@ macro_rules! try_slice {
         if p.is_null() {
             return GYROFUSE_NULL_POINTER;
         }
+        if !p.is_aligned() {
+            return GYROFUSE_BAD_BUFFER;
+        }
         let len = $len;
         if !fits_a_slice(p.cast_const(), len) {
             return GYROFUSE_BAD_LENGTH;
         }
-        // SAFETY: non-NULL; the caller promises `len` writable, aligned elements not aliased
-        // during the call; their size fits `isize` (checked).
+        // SAFETY: non-NULL, aligned, its size fits `isize` (checked); the caller promises `len`
+        // writable elements not aliased by anything else during the call.
         unsafe { core::slice::from_raw_parts_mut(p, len) }
     }};
+}
+
+/// Whether `a_len` elements at `a` and `b_len` at `b` share any byte (a read-only and a
+/// writable slice of the same memory would be undefined behaviour in Rust).
+fn overlap<T>(a: *const T, a_len: usize, b: *const T, b_len: usize) -> bool {
+    let range = |p: *const T, len: usize| {
+        let start = p as usize;
+        (start, start.saturating_add(len.saturating_mul(size_of::<T>())))
+    };
+    let ((a0, a1), (b0, b1)) = (range(a, a_len), range(b, b_len));
+    a0 < b1 && b0 < a1
 }
 
 fn engine<'a>(e: *const gyrofuse_engine) -> Option<&'a Engine> {
@@ -144,9 +180,7 @@ pub unsafe extern "C" fn gyrofuse_engine_new(
 ) -> gyrofuse_result {
     boundary(GYROFUSE_PANIC, || {
         let config = try_ref!(config);
-        if out.is_null() {
-            return GYROFUSE_NULL_POINTER;
-        }
+        check_out!(out);
         match Engine::new(config) {
             Ok(e) => {
                 // SAFETY: `out` is non-NULL and writable (caller's promise).
@@ -260,10 +294,8 @@ pub unsafe extern "C" fn gyrofuse_engine_homographies(
 ) -> gyrofuse_result {
     boundary(GYROFUSE_PANIC, || {
         let e = try_engine!(engine);
+        check_out!(written);
         let out = try_slice!(mut out, out_len);
-        if written.is_null() {
-            return GYROFUSE_NULL_POINTER;
-        }
         match e.homographies(frame_a, frame_b, out) {
             Ok(n) => {
                 // SAFETY: non-NULL and writable (caller's promise).
@@ -330,6 +362,12 @@ unsafe fn warp<T: Pixel>(
     border_value: T,
 ) -> gyrofuse_result {
     let e = try_engine!(engine);
+    if src.is_null() || dst.is_null() {
+        return GYROFUSE_NULL_POINTER;
+    }
+    if overlap(src, src_len, dst.cast_const(), dst_len) {
+        return GYROFUSE_BAD_BUFFER;
+    }
     let src = try_slice!(src, src_len);
     let dst = try_slice!(mut dst, dst_len);
     let (width, height, channels) = (width as usize, height as usize, channels as usize);
@@ -347,8 +385,8 @@ unsafe fn warp<T: Pixel>(
 /// `width × height` (the size of pyramid `level`), `channels` (1..=4) interleaved samples per
 /// pixel, rows `src_stride` / `dst_stride` bytes apart, in buffers of `src_len` / `dst_len`
 /// bytes. A tap outside `src` reads `border_value` (`GYROFUSE_BORDER_CONSTANT`) or the nearest
-/// edge pixel (`GYROFUSE_BORDER_REPLICATE`). `dst` is untouched on error; `src` and `dst` must
-/// not overlap.
+/// edge pixel (`GYROFUSE_BORDER_REPLICATE`). `dst` is untouched on error; overlapping `src`
+/// and `dst` are `GYROFUSE_BAD_BUFFER`.
 ///
 /// # Safety
 /// `engine` is NULL or live; `src` holds `src_len` readable bytes, `dst` `dst_len` writable ones.
@@ -454,9 +492,7 @@ pub unsafe extern "C" fn gyrofuse_engine_stats(
 ) -> gyrofuse_result {
     boundary(GYROFUSE_PANIC, || {
         let e = try_engine!(engine);
-        if out.is_null() {
-            return GYROFUSE_NULL_POINTER;
-        }
+        check_out!(out);
         let s = e.stats();
         // SAFETY: non-NULL and writable (caller's promise).
         unsafe { out.write(s) };
@@ -506,6 +542,44 @@ mod tests {
             assert_eq!(gyrofuse_engine_push_sensor_events(e, r.as_ptr().cast(), usize::MAX), GYROFUSE_BAD_LENGTH);
             let code = gyrofuse_engine_field(e, 1, 2, 0, 0, f.as_mut_ptr(), usize::MAX / 2, 80, 60, 160);
             assert_eq!(code, GYROFUSE_BAD_LENGTH);
+            gyrofuse_engine_free(e);
+        }
+    }
+
+    #[test]
+    fn misaligned_and_overlapping_buffers_are_bad_buffers() {
+        let config = crate::config::gyrofuse_config {
+            stream_width: 80,
+            stream_height: 60,
+            intrinsics_at_stream_size: 1,
+            stream_intrinsics: [57.0, 57.0, 40.0, 30.0, 0.0],
+            readout_ns: 30_000_000,
+            ..gyrofuse_config::DEFAULT
+        };
+        let mut e = core::ptr::null_mut();
+        // SAFETY: valid pointers.
+        assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut e) }, GYROFUSE_OK);
+        let t = [0i64; 3];
+        let r = [0f32; 12];
+        let misaligned_t = t.as_ptr().cast::<u8>().wrapping_add(1).cast::<i64>();
+        let misaligned_r = r.as_ptr().cast::<u8>().wrapping_add(2).cast::<f32>();
+        let mut plane = [0u8; 80 * 60 * 2];
+        let mut stats = crate::engine::gyrofuse_stats::default();
+        let stats_misaligned = (&raw mut stats).cast::<u8>().wrapping_add(1).cast::<crate::engine::gyrofuse_stats>();
+        // SAFETY: every pointer is valid or refused before it is dereferenced.
+        unsafe {
+            assert_eq!(gyrofuse_engine_push_gyro(e, misaligned_t, r.as_ptr(), 1), GYROFUSE_BAD_BUFFER);
+            assert_eq!(gyrofuse_engine_push_gyro(e, t.as_ptr(), misaligned_r, 1), GYROFUSE_BAD_BUFFER);
+            assert_eq!(gyrofuse_engine_stats(e, stats_misaligned), GYROFUSE_BAD_BUFFER);
+            let p = plane.as_mut_ptr();
+            // dst starts inside src: overlapping.
+            let code = gyrofuse_engine_warp_u8(e, 1, 2, 0, p, 4800, 80, p.add(100), 4800, 80, 80, 60, 1, 0, 0);
+            assert_eq!(code, GYROFUSE_BAD_BUFFER);
+            // Adjacent halves do not overlap: the call goes on (and finds no frames).
+            let code = gyrofuse_engine_warp_u8(e, 1, 2, 0, p, 4800, 80, p.add(4800), 4800, 80, 80, 60, 1, 0, 0);
+            assert_eq!(code, GYROFUSE_UNKNOWN_FRAME);
+            assert_eq!(gyrofuse_engine_stats(e, &mut stats), GYROFUSE_OK);
+            assert_eq!(stats.accepted, 0, "nothing refused was pushed");
             gyrofuse_engine_free(e);
         }
     }

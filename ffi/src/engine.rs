@@ -99,8 +99,9 @@ impl Engine {
     /// The core engine (256 KiB) has no in-place constructor: it is built by value and moved,
     /// which on x86-64 fitted a 1 MiB thread stack in a release build and needed between 1.5
     /// and 2 MiB in a debug build (measured with threads of given stack sizes). A camera HAL thread may have less, so the engine is built on a short-lived
-    /// helper thread with an 8 MiB stack, at the cost of one thread start per creation; only if
-    /// no thread can be started is it built on the caller's stack.
+    /// helper thread with an 8 MiB stack, at the cost of one thread start per creation. If no
+    /// thread can be started the creation fails with `GYROFUSE_INTERNAL` rather than risk the
+    /// caller's stack (an overflow there could not be caught).
     pub fn new(config: &gyrofuse_config) -> Result<Box<Self>, gyrofuse_result> {
         let config = *config;
         let built = std::thread::Builder::new()
@@ -109,7 +110,7 @@ impl Engine {
             .spawn(move || Self::build(&config));
         match built {
             Ok(handle) => handle.join().unwrap_or(Err(GYROFUSE_PANIC)),
-            Err(_) => Self::build(&config),
+            Err(_) => Err(GYROFUSE_INTERNAL),
         }
     }
 

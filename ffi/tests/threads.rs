@@ -5,7 +5,7 @@
 
 mod common;
 
-use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 
 use gyrofuse::capi::*;
 use gyrofuse::engine::gyrofuse_stats;
@@ -31,10 +31,20 @@ fn producer_and_consumer_threads_count_every_sample() {
     let samples: i64 = 100_000; // 100 s at 1 kHz
     let done = AtomicBool::new(false);
     let pushed_until = AtomicI64::new(0);
+    // Consumer iterations: every 1024 batches the producer waits for one more, so that the two
+    // threads interleave even on a loaded machine and pairs are computed while samples arrive.
+    let consumer_rounds = AtomicU64::new(0);
     let (full, computed) = std::thread::scope(|s| {
         let producer = s.spawn(|| {
             let mut full = 0u64;
+            let mut seen = 0;
             for batch in 0..samples / 4 {
+                if batch % 1024 == 0 {
+                    while consumer_rounds.load(Ordering::Acquire) <= seen {
+                        std::thread::yield_now();
+                    }
+                    seen = consumer_rounds.load(Ordering::Acquire);
+                }
                 let t: [i64; 4] = std::array::from_fn(|i| (batch * 4 + i as i64) * 1_000_000);
                 let r = [0.01f32, 0.2, -0.05].repeat(4);
                 // SAFETY: 4 times and 12 rates.
@@ -55,6 +65,7 @@ fn producer_and_consumer_threads_count_every_sample() {
             let mut f = vec![0.0f32; 200 * 150 * 2];
             let mut written = 0;
             while !done.load(Ordering::Acquire) {
+                consumer_rounds.fetch_add(1, Ordering::Release);
                 frame += 1;
                 // A frame 100 ms before the newest sample pushed: usually covered.
                 let t = (pushed_until.load(Ordering::Relaxed) - 100_000_000).max(0);
@@ -100,8 +111,11 @@ fn producer_and_consumer_threads_count_every_sample() {
     assert_eq!(unsafe { gyrofuse_engine_stats(engine.get(), &mut st) }, GYROFUSE_OK);
     assert_eq!(st.accepted + st.queue_dropped, samples as u64, "{st:?}");
     assert_eq!((st.rejected, st.duplicates), (0, 0));
-    assert!(full == 0 || st.queue_dropped > 0);
+    // A push that found the ring full dropped at least one sample, and only such pushes drop.
+    assert_eq!(full > 0, st.queue_dropped > 0, "{full} full pushes, {st:?}");
+    assert!(st.queue_dropped >= full);
     eprintln!("{computed} pairs computed while pushing; {st:?}");
+    assert!(computed > 0, "the consumer computed pairs while the producer pushed");
     // SAFETY: from gyrofuse_engine_new, no other call running.
     unsafe { gyrofuse_engine_free(engine.get()) };
 }

@@ -240,6 +240,15 @@ static void bad_input(const gyrofuse_engine *e, const gyrofuse_config *good, lon
     EXPECT(gyrofuse_engine_push_gyro(e, NULL, NULL, 0), GYROFUSE_NULL_POINTER); /* non-NULL even for 0 */
     EXPECT(gyrofuse_engine_push_gyro(e, t, r, 0), GYROFUSE_OK);
     EXPECT(gyrofuse_engine_push_gyro(e, t, r, SIZE_MAX), GYROFUSE_BAD_LENGTH);
+    /* Misaligned arrays (an int64 and a float array starting one byte in) are refused. */
+    {
+        unsigned char raw[64];
+        const int64_t *t_odd = (const int64_t *)(const void *)(raw + 1);
+        const float *r_odd = (const float *)(const void *)(raw + 1);
+        memset(raw, 0, sizeof raw);
+        EXPECT(gyrofuse_engine_push_gyro(e, t_odd, r, 1), GYROFUSE_BAD_BUFFER);
+        EXPECT(gyrofuse_engine_push_gyro(e, t, r_odd, 1), GYROFUSE_BAD_BUFFER);
+    }
     check_intact(e, &before, 0, 0, __LINE__);
     r[1] = NAN;
     EXPECT(gyrofuse_engine_push_gyro(e, t, r, 1), GYROFUSE_GYRO_NON_FINITE_RATE);
@@ -336,6 +345,8 @@ static void bad_input(const gyrofuse_engine *e, const gyrofuse_config *good, lon
     EXPECT(WARP8(NULL, PAIR_FROM, PAIR_FROM + 1, 7, src, 72, 18, dst, 72, 18, 6, 4, 3, 0), GYROFUSE_NULL_POINTER);
     EXPECT(WARP8(e, PAIR_FROM, PAIR_FROM + 1, 7, NULL, 72, 18, dst, 72, 18, 6, 4, 3, 0), GYROFUSE_NULL_POINTER);
     EXPECT(WARP8(e, PAIR_FROM, PAIR_FROM + 1, 7, src, 72, 18, NULL, 72, 18, 6, 4, 3, 0), GYROFUSE_NULL_POINTER);
+    EXPECT(WARP8(e, PAIR_FROM, PAIR_FROM + 1, 7, src, 72, 18, src, 72, 18, 6, 4, 3, 0), GYROFUSE_BAD_BUFFER);
+    EXPECT(WARP8(e, PAIR_FROM, PAIR_FROM + 1, 7, src, 72, 18, src + 71, 72, 18, 6, 4, 3, 0), GYROFUSE_BAD_BUFFER);
     EXPECT(WARP8(e, PAIR_FROM, PAIR_FROM + 1, 7, src, 71, 18, dst, 72, 18, 6, 4, 3, 0), GYROFUSE_BUFFER_TOO_SMALL);
     EXPECT(WARP8(e, PAIR_FROM, PAIR_FROM + 1, 7, src, 0, 18, dst, 72, 18, 6, 4, 3, 0), GYROFUSE_BUFFER_TOO_SMALL);
     EXPECT(WARP8(e, PAIR_FROM, PAIR_FROM + 1, 7, src, 72, 18, dst, 71, 18, 6, 4, 3, 0), GYROFUSE_BUFFER_TOO_SMALL);
