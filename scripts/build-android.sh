@@ -118,6 +118,12 @@ else
     echo "aarch64-linux-gnu-gcc not found: skipped (apt-get install gcc-aarch64-linux-gnu)"
 fi
 
+step "the JNI binding compiles for Android (cargo check, no NDK needed)"
+for abi in $abis; do
+    cargo check -q -p gyrofuse-ffi --lib --features jni --target "$(triple_of "$abi")" --locked \
+        --target-dir "$target_dir"
+done
+
 step "libgyrofuse.so (cargo-ndk)"
 if [ -n "$ndk" ] && [ -d "$ndk" ]; then
     export ANDROID_NDK_HOME="$ndk"
@@ -128,8 +134,9 @@ if [ -n "$ndk" ] && [ -d "$ndk" ]; then
         rustup target add "$(triple_of "$abi")" >/dev/null
     done
     # cargo-ndk sets the NDK's clang as linker and copies each ABI's .so into <dir>/<abi>/.
+    # With the JNI natives: the same .so serves a Camera2 app (dev.gyrofuse.GyroFuse) and C.
     cargo ndk "${targets[@]}" --platform "$api" -o "$stage" build -p gyrofuse-ffi --lib --release --locked \
-        --target-dir "$target_dir"
+        --features jni --target-dir "$target_dir"
     ls -l "$stage"/*/libgyrofuse.so
 else
     echo "no NDK (set ANDROID_NDK_HOME): the .so is not built; the static libraries above are"

@@ -31,10 +31,19 @@ as_root() {
 step "installing what the tests need"
 rustup target add thumbv7em-none-eabihf aarch64-unknown-linux-gnu aarch64-linux-android
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
-if ! command -v aarch64-linux-gnu-gcc >/dev/null || ! command -v qemu-aarch64-static >/dev/null; then
+# Debian packages: the C and C++ compilers with their sanitizer runtimes, the aarch64 cross
+# compiler and qemu-user, a JDK (javac, java: the JVM test and the android.jar compile check),
+# Python 3 with venv (the OpenCV baselines). Each is installed only where its command is missing.
+need=()
+command -v gcc >/dev/null || need+=(gcc)
+command -v g++ >/dev/null || need+=(g++)
+command -v aarch64-linux-gnu-gcc >/dev/null || need+=(gcc-aarch64-linux-gnu libc6-dev-arm64-cross)
+command -v qemu-aarch64-static >/dev/null || need+=(qemu-user-static)
+{ command -v javac >/dev/null && command -v java >/dev/null; } || need+=(openjdk-17-jdk-headless)
+command -v python3 >/dev/null || need+=(python3 python3-venv)
+if [ ${#need[@]} -gt 0 ]; then
     as_root apt-get update -qq
-    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
-        gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user-static >/dev/null
+    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
 fi
 
 step "formatting and lints"
