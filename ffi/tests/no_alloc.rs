@@ -1,12 +1,14 @@
 //! No call after `gyrofuse_engine_new` allocates: a counting global allocator counts this
 //! thread's allocations around pushes, frames, homographies, fields, warps and statistics made through
-//! the C API.
+//! the C API. And creation keeps what the docs say: the bytes it leaves allocated, counted over
+//! every thread (the engine is built on a helper thread), are the documented footprint.
 #![allow(unsafe_code)] // Reason: a global allocator is an `unsafe impl` by definition.
 
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 
 use gyrofuse::capi::*;
 use gyrofuse::engine::gyrofuse_stats;
@@ -14,6 +16,16 @@ use gyrofuse::gyrofuse_result::GYROFUSE_OK;
 use gyrofuse_core::log::{GyroKind, sensor_event};
 
 struct Counting;
+
+/// Net bytes allocated by every thread while `EVERY_THREAD` is on.
+static NET_BYTES: AtomicI64 = AtomicI64::new(0);
+static EVERY_THREAD: AtomicBool = AtomicBool::new(false);
+
+fn note_bytes(delta: i64) {
+    if EVERY_THREAD.load(Ordering::Relaxed) {
+        NET_BYTES.fetch_add(delta, Ordering::Relaxed);
+    }
+}
 
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
@@ -33,15 +45,18 @@ fn note() {
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         note();
+        note_bytes(layout.size() as i64);
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        note_bytes(-(layout.size() as i64));
         // SAFETY: same contract as the caller's.
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         note();
+        note_bytes(new_size as i64 - layout.size() as i64);
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -62,8 +77,15 @@ fn allocations<R>(f: impl FnOnce() -> R) -> (R, u64) {
 fn nothing_allocates_after_creation() {
     let config = common::mi_cc9_config();
     let mut engine = std::ptr::null_mut();
+    EVERY_THREAD.store(true, Ordering::SeqCst);
     // SAFETY: valid pointers.
     assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut engine) }, GYROFUSE_OK);
+    EVERY_THREAD.store(false, Ordering::SeqCst);
+    let kept = NET_BYTES.load(Ordering::SeqCst);
+    let footprint = gyrofuse::engine::Engine::FOOTPRINT_BYTES as i64;
+    // The engine's boxes stay; the helper thread's own allocations are freed when it is joined.
+    assert!(kept >= footprint && kept <= footprint + 1024, "creation keeps {kept} bytes, documented {footprint}");
+    assert!((350 << 10..=360 << 10).contains(&footprint), "the docs say about 355 KiB: {footprint} bytes");
     let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
     let r: Vec<f32> = t.iter().flat_map(|_| [0.01, 0.2, -0.05]).collect();
     let events: Vec<u8> = (201..=300)
