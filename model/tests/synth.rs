@@ -208,3 +208,19 @@ fn photographs_texture_the_surfaces() {
     let with = generate(&config, 0, Category::Re).unwrap();
     assert!(with.truth.points.len() >= 6 && with.truth.valid.iter().filter(|v| **v).count() > 400 * 300);
 }
+
+#[test]
+fn the_recording_declares_the_nominal_clock_offset_not_the_true_one() {
+    let profile = CameraProfile::parse(PROFILE).unwrap();
+    let config = SynthConfig::new(profile, 21);
+    let mut cfg = config.clone();
+    cfg.render.supersample = 1;
+    let s = generate(&cfg, 1, Category::Re).unwrap();
+    let true_offset = s.meta["gyro"]["time_offset_ns"].as_i64().unwrap();
+    assert!(true_offset != 0 && true_offset.abs() <= 1_000_000, "{true_offset}");
+    assert!(s.recording.lines().any(|l| l == "camera gyro_time_offset_ns 0"), "the profile's nominal 0");
+    // Gyro timestamps sit on the nominal 1 kHz grid shifted by the true offset.
+    let first_gyro: i64 =
+        s.recording.lines().find_map(|l| l.strip_prefix("gyro ")).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert_eq!((first_gyro - true_offset).rem_euclid(1_000_000), 0);
+}

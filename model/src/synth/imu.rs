@@ -22,7 +22,7 @@ pub struct GyroModel {
     pub bias_walk: f64,
     /// Timestamp jitter, ns RMS (each sample's true instant moves; its timestamp does not).
     pub jitter_ns: f64,
-    /// Gyro clock minus camera clock, ns.
+    /// Gyro clock minus camera clock, ns: the true offset of the sampled timestamps.
     pub offset_ns: i64,
 }
 
@@ -34,7 +34,7 @@ impl GyroModel {
 
     /// A phone-grade gyroscope at `rate_hz` with errors drawn from documented ranges:
     /// noise 0.002–0.01 rad/s, bias up to ±0.01 rad/s, drift 1e-4–1e-3 rad/s/√s, jitter
-    /// 0–50 µs, offset ±2 ms.
+    /// 0–50 µs, a clock offset of ±1 ms that the recording does not declare (see `sample.rs`).
     pub fn draw(rate_hz: f64, rng: &mut Rng) -> Self {
         Self {
             rate_hz,
@@ -42,7 +42,7 @@ impl GyroModel {
             bias: [0; 3].map(|_| rng.range(-0.01, 0.01)),
             bias_walk: rng.log_range(1e-4, 1e-3),
             jitter_ns: rng.range(0.0, 50_000.0),
-            offset_ns: rng.range(-2e6, 2e6).round() as i64,
+            offset_ns: rng.range(-1e6, 1e6).round() as i64,
         }
     }
 }

@@ -157,8 +157,12 @@ pub fn generate(config: &SynthConfig, index: usize, category: Category) -> Resul
         let m = imu::device_to_camera(degrees, back);
         let window = (a_ns - GYRO_MARGIN_NS, b_ns + skew + exposure_ns + GYRO_MARGIN_NS);
         let gyro = imu::sample(&motion, &m, &gyro_model, ORIGIN_NS, window, &mut stream(9));
+        // The recording declares the profile's nominal offset, not the true one: like a phone
+        // whose camera and gyro both report CLOCK_BOOTTIME but differ by an unknown latency, the
+        // residual is an error the methods must live with (or estimate). The true offset is in
+        // meta.json.
         let spec = CameraSpec {
-            gyro_time_offset_ns: gyro_model.offset_ns,
+            gyro_time_offset_ns: config.profile.spec.gyro_time_offset_ns,
             row_instant: if blur { RowInstant::MidExposure } else { RowInstant::ExposureStart },
             ..config.profile.spec
         };
@@ -189,6 +193,7 @@ pub fn generate(config: &SynthConfig, index: usize, category: Category) -> Resul
                 "bias_walk_rad_s_per_sqrt_s": gyro_model.bias_walk,
                 "jitter_ns": gyro_model.jitter_ns,
                 "time_offset_ns": gyro_model.offset_ns,
+                "declared_time_offset_ns": config.profile.spec.gyro_time_offset_ns,
             },
         });
         return Ok(Sample { index, seed, category, frames, truth, recording, meta });
