@@ -7,10 +7,14 @@
 //!   and a PME equal to the bilinear-sampling error computed here (bounded by 1e-3 px); the gyro
 //!   fields beat identity on RE; a missing prediction is a failure scored as identity; Avg is
 //!   the mean of the category means; the JSON round-trips and `--compare` shows every method;
+//! - a prediction with one NaN (in a .flo, a homography.json, or H's field) is a failure
+//!   scored exactly as identity, and the category mean is worked out here from that;
 //! - every kind of bad input exits non-zero with its cause named;
-//! - on 3 pairs of the real recording, the SLERP gyro field raises the masked PSNR of frame a
-//!   warped onto b above identity's, whose PSNR equals `photometric::psnr_rgb8` of the raw
-//!   frames (the known figures on pairs 99..=149: 18.96 → 22.02 dB, docs/real-recording.md).
+//! - on 3 pairs of the real recording, the SLERP gyro field raises the PSNR of frame a warped
+//!   onto b above identity's (the known figures on pairs 99..=149: 18.96 → 22.02 dB,
+//!   docs/real-recording.md), every method scored over the same pixels; with a 5 px shift and
+//!   no margin, both methods' PSNRs equal `photometric::psnr_rgb8` of the frames cropped here
+//!   to the common 795 columns.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -349,6 +353,107 @@ fn end_to_end_on_a_tiny_synthetic_dataset() {
     assert!(compare.contains("| method | RE | Dark | Fog | Rain | Snow | Avg |"));
 }
 
+#[test]
+fn a_non_finite_prediction_is_a_failure_scored_as_identity() {
+    // The ground truth as predictions, with one NaN in sample 0's flow: that sample must be a
+    // failure scored exactly as identity (not averaged over the other samples only), the
+    // others score AEPE 0. A homography method: sample 0's H has a NaN written as Python's
+    // json.dump writes it, sample 1's null (JavaScript's NaN), sample 2's maps every pixel
+    // through infinity (last row 0 0 0: a finite H whose field is not), the rest are identity.
+    let data = dataset();
+    let work = scratch("nan");
+    let list = samples(data);
+    let (flows, homs) = (work.join("flows"), work.join("homs"));
+    for (i, (name, _)) in list.iter().enumerate() {
+        std::fs::create_dir_all(flows.join(name)).unwrap();
+        std::fs::create_dir_all(homs.join(name)).unwrap();
+        let (w, h, mut gt) = read_flo(&data.join(name).join("flow.flo"));
+        if i == 0 {
+            gt[2 * (h / 2 * w + w / 2) + 1] = f32::NAN;
+        }
+        let mut bytes = Vec::new();
+        gyrofuse_model::flo::write(&mut bytes, w, h, &gt).unwrap();
+        std::fs::write(flows.join(name).join("flow.flo"), bytes).unwrap();
+        let hm = match i {
+            0 => r#"{"h": [NaN, 0, 0, 0, 1, 0, 0, 0, 1], "note": "NaN in a string stays"}"#,
+            1 => r#"{"h": [1, 0, 0, 0, 1, 0, 0, 0, null]}"#,
+            2 => r#"{"h": [1, 0, 0, 0, 1, 0, 0, 0, 0]}"#,
+            _ => r#"{"h": [1, 0, 0, 0, 1, 0, 0, 0, 1]}"#,
+        };
+        std::fs::write(homs.join(name).join("homography.json"), hm).unwrap();
+    }
+    std::fs::write(homs.join("method.json"), r#"{"kind": "homography"}"#).unwrap();
+    let json = work.join("r.json");
+    let (fa, ha) = (format!("nan-flow={}", s(&flows)), format!("nan-h={}", s(&homs)));
+    let stdout = ok(&[
+        "eval",
+        "--data",
+        s(data),
+        "--method",
+        "identity",
+        "--predictions",
+        &fa,
+        "--predictions",
+        &ha,
+        "--out",
+        s(&json),
+    ]);
+    let report = Report::load(&json).unwrap();
+    let method = |n: &str| report.methods.iter().find(|m| m.name == n).unwrap();
+    let (flow_m, h_m, identity) = (method("nan-flow"), method("nan-h"), method("identity"));
+    assert_eq!((flow_m.failures, h_m.failures), (1, 3));
+    let why = flow_m.per_sample[0].failure.as_deref().unwrap();
+    assert!(why.contains("non-finite values in") && why.contains("flow.flo"), "{why}");
+    for (i, what) in [(0, "homography.json"), (1, "homography.json"), (2, "the field of")] {
+        let why = h_m.per_sample[i].failure.as_deref().unwrap();
+        assert!(why.contains("non-finite values in") && why.contains(what), "sample {i}: {why}");
+    }
+    assert!(flow_m.non_finite.is_empty() && h_m.non_finite.is_empty());
+    // The failed samples score as identity, every metric; the others as predicted.
+    for (i, (name, _)) in list.iter().enumerate() {
+        for key in ["aepe", "pck1", "pck5", "pme", "pme_pck1", "camera_epe"] {
+            let id = value(&report, "identity", name, key);
+            assert!(id.is_some_and(f64::is_finite), "{name} {key}: identity {id:?}");
+            if i == 0 {
+                assert_eq!(value(&report, "nan-flow", name, key), id, "{name} {key}");
+            }
+            if i < 3 || key == "aepe" {
+                assert_eq!(value(&report, "nan-h", name, key), id, "{name} {key}");
+            }
+        }
+        if i > 0 {
+            assert_eq!(value(&report, "nan-flow", name, "aepe"), Some(0.0));
+        }
+    }
+    // So the category mean of sample 0's category is the mean of identity's AEPE on sample 0
+    // and truth's (0) on the others, worked out here.
+    let category = &list[0].1;
+    let in_category: Vec<&String> = list.iter().filter(|(_, c)| c == category).map(|(n, _)| n).collect();
+    let expected = value(&report, "identity", &list[0].0, "aepe").unwrap() / in_category.len() as f64;
+    let got = flow_m.scores["aepe"][category].unwrap();
+    assert!((got - expected).abs() < 1e-12, "{category}: {got} vs {expected}");
+    assert!(identity.scores["aepe"]["Avg"].is_some());
+    assert!(stdout.contains("| nan-flow | flow | 10 | 1 | 0 |"), "{stdout}");
+
+    // A non-finite ground truth at a pixel its mask counts is an error naming the file.
+    let bad = work.join("bad-truth");
+    let (name, _) = &list[0];
+    std::fs::create_dir_all(bad.join(name)).unwrap();
+    for f in ["valid.png", "points.json"] {
+        std::fs::copy(data.join(name).join(f), bad.join(name).join(f)).unwrap();
+    }
+    let valid = read_mask(&data.join(name).join("valid.png"));
+    let (w, h, mut gt) = read_flo(&data.join(name).join("flow.flo"));
+    let at = valid.iter().position(|v| *v).unwrap();
+    gt[2 * at] = f32::INFINITY;
+    let mut bytes = Vec::new();
+    gyrofuse_model::flo::write(&mut bytes, w, h, &gt).unwrap();
+    std::fs::write(bad.join(name).join("flow.flo"), bytes).unwrap();
+    let index = serde_json::json!({"samples": [{"sample": name, "category": "RE", "split": "test"}]});
+    std::fs::write(bad.join("index.json"), index.to_string()).unwrap();
+    fails_with(&["eval", "--data", s(&bad), "--method", "identity"], "non-finite flow at pixel");
+}
+
 // ---------------------------------------------------------------- bad input
 
 #[test]
@@ -401,40 +506,52 @@ fn frame_rgb(n: u64) -> (usize, usize, Vec<u8>) {
     (usize::from(info.width), usize::from(info.height), rgb)
 }
 
+fn write_flow(path: &Path, w: usize, h: usize, uv: [f32; 2]) {
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    let data: Vec<f32> = (0..w * h).flat_map(|_| uv).collect();
+    let mut bytes = Vec::new();
+    gyrofuse_model::flo::write(&mut bytes, w, h, &data).unwrap();
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// Columns `x0..x0 + width` of an RGB8 frame `w` wide.
+fn columns(rgb: &[u8], w: usize, x0: usize, width: usize) -> Vec<u8> {
+    rgb.chunks_exact(3 * w).flat_map(|row| row[3 * x0..3 * (x0 + width)].iter().copied()).collect()
+}
+
 #[test]
 fn the_gyro_field_improves_the_photometric_score_on_real_pairs() {
     let work = scratch("real");
     let json = work.join("real.json");
     let profile = Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras/xiaomi-mi-cc9-pro.toml");
     let (log, frames) = (data_dir().join("gyro_dump.txt"), data_dir().join("frames"));
+    let real = |pairs: &str, margin: &str, extra: &[&str], out: &Path| {
+        let mut args = vec![
+            "eval",
+            "--real",
+            "--log",
+            s(&log),
+            "--camera",
+            s(&profile),
+            "--frames",
+            s(&frames),
+            "--pairs",
+            pairs,
+            "--margin",
+            margin,
+            "--out",
+            s(out),
+        ];
+        args.extend_from_slice(extra);
+        ok(&args);
+        Report::load(out).unwrap()
+    };
     // An external method with one pair predicted (the identity flow) and two missing.
     let pred = work.join("pred");
-    std::fs::create_dir_all(pred.join("pair_100")).unwrap();
-    let mut zero = Vec::new();
-    gyrofuse_model::flo::write(&mut zero, 800, 600, &vec![0.0; 2 * 800 * 600]).unwrap();
-    std::fs::write(pred.join("pair_100/flow.flo"), zero).unwrap();
+    write_flow(&pred.join("pair_100/flow.flo"), 800, 600, [0.0, 0.0]);
     let arg = format!("zero={}", s(&pred));
-    ok(&[
-        "eval",
-        "--real",
-        "--log",
-        s(&log),
-        "--camera",
-        s(&profile),
-        "--frames",
-        s(&frames),
-        "--pairs",
-        "99..101",
-        "--method",
-        "identity",
-        "--method",
-        "gyro-slerp",
-        "--predictions",
-        &arg,
-        "--out",
-        s(&json),
-    ]);
-    let report = Report::load(&json).unwrap();
+    let extra = ["--method", "identity", "--method", "gyro-slerp", "--predictions", &arg];
+    let report = real("99..101", "40", &extra, &json);
     let mut gain = 0.0;
     for a in 99..=101u64 {
         let pair = format!("pair_{a}");
@@ -444,16 +561,48 @@ fn the_gyro_field_improves_the_photometric_score_on_real_pairs() {
         assert!(slerp > identity + 0.5, "{pair}: gyro-slerp {slerp} dB vs identity {identity} dB");
         gain += (slerp - identity) / 3.0;
         assert!(value(&report, "gyro-slerp", &pair, "l1").unwrap() < value(&report, "identity", &pair, "l1").unwrap());
-        // Identity's mask is the 40 px margin alone: its PSNR is psnr_rgb8's of the raw frames.
-        let ((w, h, fa), (_, _, fb)) = (frame_rgb(a), frame_rgb(a + 1));
-        let reference = gyrofuse_model::photometric::psnr_rgb8(&fa, &fb, w, h, 40);
-        assert!((identity - reference).abs() < 1e-9, "{pair}: {identity} vs psnr_rgb8 {reference}");
+        // Every method is scored over the same pixels, within its own mask.
+        let scored = value(&report, "identity", &pair, "scored").unwrap();
+        for m in ["identity", "gyro-slerp", "zero"] {
+            assert_eq!(value(&report, m, &pair, "scored"), Some(scored), "{pair} {m}");
+            assert!(scored <= value(&report, m, &pair, "coverage").unwrap(), "{pair} {m}");
+        }
+        // Identity's own mask is the 40 px margin alone.
+        let own = value(&report, "identity", &pair, "coverage").unwrap();
+        assert!((own - (720.0 * 520.0) / (800.0 * 600.0)).abs() < 1e-12, "{pair}: {own}");
         assert_eq!(value(&report, "zero", &pair, "psnr").unwrap(), identity);
     }
     // Over pairs 99..=149 the mean gain is 3.06 dB (docs/real-recording.md); these three gain less.
     assert!(gain > 1.5, "mean gain {gain} dB");
     let zero = report.methods.iter().find(|m| m.name == "zero").unwrap();
     assert_eq!(zero.failures, 2);
+
+    // Without a margin, a method shifting by 5 px loses b's first 5 columns (their source is
+    // outside a): identity is then scored over columns 5.. too, and both PSNRs are
+    // photometric::psnr_rgb8's of the frames cropped here to the same 795 columns (a's
+    // columns 0..795 for the shift, exact since the shift is whole pixels).
+    let shift = work.join("shift");
+    write_flow(&shift.join("pair_100/flow.flo"), 800, 600, [5.0, 0.0]);
+    let arg = format!("shift={}", s(&shift));
+    let report = real("100..100", "0", &["--method", "identity", "--predictions", &arg], &work.join("shift.json"));
+    let ((w, h, fa), (_, _, fb)) = (frame_rgb(100), frame_rgb(101));
+    let b_cropped = columns(&fb, w, 5, w - 5);
+    let references = [("identity", columns(&fa, w, 5, w - 5)), ("shift", columns(&fa, w, 0, w - 5))];
+    for (m, a_cropped) in references {
+        let reference = gyrofuse_model::photometric::psnr_rgb8(&a_cropped, &b_cropped, w - 5, h, 0);
+        let got = value(&report, m, "pair_100", "psnr").unwrap();
+        assert!((got - reference).abs() < 1e-9, "{m}: {got} vs psnr_rgb8 of the cropped frames {reference}");
+        let scored = value(&report, m, "pair_100", "scored").unwrap();
+        assert_eq!((scored * (w * h) as f64).round() as usize, (w - 5) * h, "{m}");
+    }
+    assert_eq!(value(&report, "identity", "pair_100", "coverage"), Some(1.0));
+    let own = value(&report, "shift", "pair_100", "coverage").unwrap();
+    assert!((own - (w - 5) as f64 / w as f64).abs() < 1e-12, "{own}");
+    // Identity alone on that pair: its PSNR over the whole frame, which differs.
+    let alone = real("100..100", "0", &["--method", "identity"], &work.join("alone.json"));
+    let whole = value(&alone, "identity", "pair_100", "psnr").unwrap();
+    assert!((whole - gyrofuse_model::photometric::psnr_rgb8(&fa, &fb, w, h, 0)).abs() < 1e-9);
+    assert_ne!(whole, value(&report, "identity", "pair_100", "psnr").unwrap());
 }
 
 #[test]

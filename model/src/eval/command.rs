@@ -181,14 +181,29 @@ fn parallel<T: Send>(
     Ok(out)
 }
 
-/// Scores of one method's outcome on one sample of the dataset.
+/// Scores of one method's outcome on one sample of the dataset. A prediction with a non-finite
+/// score (H sends a matched point to infinity) is a failure too: the sample is scored as
+/// identity.
 fn dataset_scores(truth: &Truth, outcome: Outcome) -> (Option<String>, BTreeMap<String, Option<f64>>) {
+    let identity = || Prediction::Flow(vec![0.0; 2 * truth.width * truth.height]);
+    match outcome {
+        Outcome::Predicted(p) => {
+            let values = prediction_scores(truth, &p);
+            let bad: Vec<&str> =
+                values.iter().filter(|(_, v)| v.is_some_and(|v| !v.is_finite())).map(|(k, _)| k.as_str()).collect();
+            if bad.is_empty() {
+                return (None, values);
+            }
+            (Some(format!("non-finite {} of the prediction", bad.join(", "))), prediction_scores(truth, &identity()))
+        }
+        Outcome::Missing(why) => (Some(why), prediction_scores(truth, &identity())),
+    }
+}
+
+/// The dataset metrics of one prediction on one sample.
+fn prediction_scores(truth: &Truth, prediction: &Prediction) -> BTreeMap<String, Option<f64>> {
     let (w, h) = (truth.width, truth.height);
-    let (failure, prediction) = match outcome {
-        Outcome::Predicted(p) => (None, p),
-        Outcome::Missing(why) => (Some(why), Prediction::Flow(vec![0.0; 2 * w * h])),
-    };
-    let flow = match &prediction {
+    let flow = match prediction {
         Prediction::Flow(f) | Prediction::Homography(_, f) => f,
     };
     let mut values = BTreeMap::new();
@@ -196,7 +211,7 @@ fn dataset_scores(truth: &Truth, outcome: Outcome) -> (Option<String>, BTreeMap<
     values.insert("aepe".to_string(), fs.map(|s| s.aepe));
     values.insert("pck1".to_string(), fs.map(|s| s.pck1));
     values.insert("pck5".to_string(), fs.map(|s| s.pck5));
-    let ps = truth.points.as_ref().and_then(|points| match &prediction {
+    let ps = truth.points.as_ref().and_then(|points| match prediction {
         Prediction::Homography(hm, _) => point_scores(points, |x, y| apply_homography(hm, x, y)),
         Prediction::Flow(f) => point_scores(points, |x, y| {
             let (u, v) = sample_flow(f, w, h, x, y);
@@ -206,7 +221,7 @@ fn dataset_scores(truth: &Truth, outcome: Outcome) -> (Option<String>, BTreeMap<
     values.insert("pme".to_string(), ps.map(|s| s.pme));
     values.insert("pme_pck1".to_string(), ps.map(|s| s.pck1));
     values.insert("camera_epe".to_string(), truth.camera.as_ref().and_then(|gt| mean_epe(flow, &gt.flow, &gt.valid)));
-    (failure, values)
+    values
 }
 
 fn dataset_report(
@@ -345,35 +360,39 @@ fn real_pair(
         return Err(CliError::Arg(format!("frames {a} and {} differ in size", a + 1)));
     }
     let name = format!("pair_{a}");
-    methods
-        .iter()
-        .map(|m| {
-            let outcome = match m {
-                Method::Identity => Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * w * h])),
-                Method::Gyro(mode, landing) => Outcome::Predicted(Prediction::Flow(
-                    field_of_pair(
-                        replay,
-                        a,
-                        FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() },
-                        w,
-                        h,
-                    )
-                    .map_err(|e| pair_error(a, e))?,
-                )),
-                Method::Predictions { dir, kind, .. } => read_prediction(&dir.join(&name), kind == "homography", w, h)?,
-            };
-            let (failure, flow) = match outcome {
-                Outcome::Predicted(Prediction::Flow(f) | Prediction::Homography(_, f)) => (None, f),
-                Outcome::Missing(why) => (Some(why), vec![0.0; 2 * w * h]),
-            };
-            let s = real::score(&img_a, &img_b, &flow, w, h, args.margin);
-            let mut values = BTreeMap::new();
-            values.insert("l1".to_string(), s.map(|s| s.l1));
-            values.insert("psnr".to_string(), s.map(|s| s.psnr).filter(|p| p.is_finite()));
-            values.insert("coverage".to_string(), s.map(|s| s.coverage));
-            Ok(SampleScores { sample: name.clone(), category: "real".into(), failure, values })
+    let mut outcomes = Vec::with_capacity(methods.len());
+    for m in methods {
+        outcomes.push(match m {
+            Method::Identity => Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * w * h])),
+            Method::Gyro(mode, landing) => {
+                let settings = FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
+                let field = field_of_pair(replay, a, settings, w, h).map_err(|e| pair_error(a, e))?;
+                Outcome::checked(Prediction::Flow(field), || format!("the {} field of {name}", m.name()))
+            }
+            Method::Predictions { dir, kind, .. } => read_prediction(&dir.join(&name), kind == "homography", w, h)?,
+        });
+    }
+    let (failures, flows): (Vec<Option<String>>, Vec<Vec<f32>>) = outcomes
+        .into_iter()
+        .map(|outcome| match outcome {
+            Outcome::Predicted(Prediction::Flow(f) | Prediction::Homography(_, f)) => (None, f),
+            Outcome::Missing(why) => (Some(why), vec![0.0; 2 * w * h]),
         })
-        .collect()
+        .unzip();
+    let flows: Vec<&[f32]> = flows.iter().map(Vec::as_slice).collect();
+    let scores = real::score_common(&img_a, &img_b, &flows, w, h, args.margin).map_err(|e| pair_error(a, e))?;
+    Ok(failures
+        .into_iter()
+        .zip(scores)
+        .map(|(failure, s)| {
+            let mut values = BTreeMap::new();
+            values.insert("l1".to_string(), s.l1);
+            values.insert("psnr".to_string(), s.psnr);
+            values.insert("scored".to_string(), Some(s.scored));
+            values.insert("coverage".to_string(), Some(s.coverage));
+            SampleScores { sample: name.clone(), category: "real".into(), failure, values }
+        })
+        .collect())
 }
 
 fn pair_error(a: u64, e: CliError) -> CliError {

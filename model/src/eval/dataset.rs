@@ -169,7 +169,8 @@ fn sample_size(dir: &Path) -> Result<(usize, usize), CliError> {
 }
 
 impl Truth {
-    /// Reads the truth of the sample folder `dir`. A `.flo` without its mask is an error.
+    /// Reads the truth of the sample folder `dir`. A `.flo` without its mask is an error, and
+    /// so is a non-finite value at a pixel its mask counts.
     pub fn load(dir: &Path) -> Result<Self, CliError> {
         if !dir.is_dir() {
             return Err(CliError::Arg(format!("{}: the sample folder is missing", dir.display())));
@@ -182,6 +183,14 @@ impl Truth {
             }
             let flow = read_flo_sized(&path, width, height)?;
             let valid = read_mask(&dir.join(mask), width, height)?;
+            if let Some(i) =
+                flow.chunks_exact(2).zip(&valid).position(|(uv, v)| *v && !uv.iter().all(|c| c.is_finite()))
+            {
+                return Err(malformed(
+                    &path,
+                    format!("non-finite flow at pixel ({}, {}), which {mask} counts", i % width, i / width),
+                ));
+            }
             Ok(Some(MaskedFlow { flow, valid }))
         };
         let points_path = dir.join("points.json");

@@ -55,6 +55,19 @@ pub enum Outcome {
     Missing(String),
 }
 
+impl Outcome {
+    /// `prediction`, or a [`Outcome::Missing`] naming `what` when its flow (the homography's
+    /// field for a homography) or its homography has a non-finite value: such a prediction is
+    /// a failure, scored as identity and counted, never averaged over its finite samples only.
+    pub fn checked(prediction: Prediction, what: impl FnOnce() -> String) -> Self {
+        let finite = match &prediction {
+            Prediction::Flow(f) => f.iter().all(|v| v.is_finite()),
+            Prediction::Homography(h, f) => h.iter().all(|v| v.is_finite()) && f.iter().all(|v| v.is_finite()),
+        };
+        if finite { Self::Predicted(prediction) } else { Self::Missing(format!("non-finite values in {}", what())) }
+    }
+}
+
 /// The built-in method names, as `--method` takes them.
 pub const BUILT_IN: [&str; 7] = [
     "identity",
@@ -161,7 +174,10 @@ impl Method {
                 let npy = dir.join("gyro_homo.npy");
                 if *mode == FieldMode::Banded && *landing == LandingRow::SameRow && npy.exists() {
                     let hs = read_gyro_homo(&npy)?;
-                    return Ok(Outcome::Predicted(Prediction::Flow(banded_field(&hs, width, height))));
+                    let field = banded_field(&hs, width, height);
+                    return Ok(Outcome::checked(Prediction::Flow(field), || {
+                        format!("the banded field of {}", npy.display())
+                    }));
                 }
                 let recording = dir.join("recording.txt");
                 if !recording.exists() {
@@ -172,7 +188,8 @@ impl Method {
                     )));
                 }
                 let settings = FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
-                gyro_field(&recording, settings, width, height).map(|f| Outcome::Predicted(Prediction::Flow(f)))
+                let field = gyro_field(&recording, settings, width, height)?;
+                Ok(Outcome::checked(Prediction::Flow(field), || format!("the gyro field of {}", recording.display())))
             }
             Self::Predictions { dir: pred, kind, .. } => {
                 read_prediction(&pred.join(sample), kind == "homography", width, height)
@@ -183,20 +200,25 @@ impl Method {
 
 /// An external prediction in `dir` for a `width × height` frame: `flow.flo`, else
 /// `homography.json` — or the other way round for a homography method (`prefer_homography`),
-/// whose points are then mapped by H itself rather than by its sampled field. Neither file is a
-/// [`Outcome::Missing`].
+/// whose points are then mapped by H itself rather than by its sampled field. Neither file, or
+/// a non-finite value in the file or in H's field, is a [`Outcome::Missing`].
 pub fn read_prediction(dir: &Path, prefer_homography: bool, width: usize, height: usize) -> Result<Outcome, CliError> {
     let flo = dir.join("flow.flo");
     let homography = dir.join("homography.json");
     let read_h = || -> Result<Outcome, CliError> {
         let h = read_homography(&homography)?;
-        Ok(Outcome::Predicted(Prediction::Homography(h, homography_field(&h, width, height))))
+        if h.iter().any(|v| !v.is_finite()) {
+            return Ok(Outcome::Missing(format!("non-finite values in {}", homography.display())));
+        }
+        let field = homography_field(&h, width, height);
+        Ok(Outcome::checked(Prediction::Homography(h, field), || format!("the field of {}", homography.display())))
     };
     if prefer_homography && homography.exists() {
         return read_h();
     }
     if flo.exists() {
-        return read_flo_sized(&flo, width, height).map(|f| Outcome::Predicted(Prediction::Flow(f)));
+        let flow = read_flo_sized(&flo, width, height)?;
+        return Ok(Outcome::checked(Prediction::Flow(flow), || flo.display().to_string()));
     }
     if homography.exists() {
         return read_h();
@@ -204,19 +226,41 @@ pub fn read_prediction(dir: &Path, prefer_homography: bool, width: usize, height
     Ok(Outcome::Missing(format!("{}: no flow.flo or homography.json", dir.display())))
 }
 
-/// Reads `{"h": [9 numbers]}`.
+/// Reads `{"h": [9 numbers]}`. The non-finite values a JSON writer may emit are read as NaN
+/// (the caller turns them into a failure): `NaN`, `Infinity` and `-Infinity` (Python's
+/// `json.dump`) and `null` (JavaScript's `JSON.stringify`).
 pub fn read_homography(path: &Path) -> Result<[f64; 9], CliError> {
     let bytes = std::fs::read(path).map_err(|e| CliError::Io(path.to_path_buf(), e))?;
+    let text = String::from_utf8(bytes).map_err(|_| malformed(path, "not UTF-8 JSON"))?;
     let json: serde_json::Value =
-        serde_json::from_slice(&bytes).map_err(|e| malformed(path, format!("not JSON: {e}")))?;
-    let h: [f64; 9] = json
+        serde_json::from_str(&non_finite_as_null(&text)).map_err(|e| malformed(path, format!("not JSON: {e}")))?;
+    let h: [Option<f64>; 9] = json
         .get("h")
         .and_then(|h| serde_json::from_value(h.clone()).ok())
         .ok_or_else(|| malformed(path, "needs {\"h\": [9 numbers, row-major]}"))?;
-    if h.iter().any(|v| !v.is_finite()) {
-        return Err(malformed(path, "the homography is not finite"));
+    Ok(h.map(|v| v.unwrap_or(f64::NAN)))
+}
+
+/// `text` with the bare tokens `NaN`, `Infinity` and `-Infinity` outside strings replaced by
+/// `null`, so that serde_json reads them.
+fn non_finite_as_null(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let (mut in_string, mut escaped) = (false, false);
+    let mut rest = text;
+    while let Some(c) = rest.chars().next() {
+        if in_string {
+            (in_string, escaped) = (escaped || c != '"', !escaped && c == '\\');
+        } else if c == '"' {
+            in_string = true;
+        } else if let Some(token) = ["-Infinity", "Infinity", "NaN"].into_iter().find(|t| rest.starts_with(t)) {
+            out.push_str("null");
+            rest = &rest[token.len()..];
+            continue;
+        }
+        out.push(c);
+        rest = &rest[c.len_utf8()..];
     }
-    Ok(h)
+    out
 }
 
 /// The core's forward gyro field (level 0, `settings`) of the recording's first frame into the
@@ -275,4 +319,16 @@ pub fn field_of_pair(
         other => CliError::Field(other),
     })?;
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::non_finite_as_null;
+
+    #[test]
+    fn non_finite_tokens_become_null_outside_strings_only() {
+        let text = r#"{"h": [NaN, -Infinity, Infinity, -1.5e3], "s": "NaN \" Infinity\\", "t": "-Infinity"}"#;
+        let expected = r#"{"h": [null, null, null, -1.5e3], "s": "NaN \" Infinity\\", "t": "-Infinity"}"#;
+        assert_eq!(non_finite_as_null(text), expected);
+    }
 }

@@ -41,10 +41,26 @@ pub const DATASET_METRICS: [Metric; 6] = [
 ];
 
 /// The real-recording metrics, in table order.
-pub const REAL_METRICS: [Metric; 3] = [
-    Metric { key: "psnr", title: "Masked PSNR, frame a warped onto b (dB)", share: false, lower_is_better: false },
-    Metric { key: "l1", title: "Masked L1, frame a warped onto b (0..255)", share: false, lower_is_better: true },
-    Metric { key: "coverage", title: "Scored pixels (% of the frame)", share: true, lower_is_better: false },
+pub const REAL_METRICS: [Metric; 4] = [
+    Metric {
+        key: "psnr",
+        title: "PSNR over the common mask, frame a warped onto b (dB)",
+        share: false,
+        lower_is_better: false,
+    },
+    Metric {
+        key: "l1",
+        title: "L1 over the common mask, frame a warped onto b (0..255)",
+        share: false,
+        lower_is_better: true,
+    },
+    Metric {
+        key: "scored",
+        title: "Scored pixels, common to every method's mask (% of the frame)",
+        share: true,
+        lower_is_better: false,
+    },
+    Metric { key: "coverage", title: "The method's own mask (% of the frame)", share: true, lower_is_better: false },
 ];
 
 /// The whole report.
@@ -81,6 +97,10 @@ pub struct MethodReport {
     pub samples: usize,
     /// Samples without a prediction (scored as identity).
     pub failures: usize,
+    /// Metric → how many per-sample values were not finite (a PSNR of identical pixels), so
+    /// left out of the means and written `null`; only metrics with some.
+    #[serde(default)]
+    pub non_finite: BTreeMap<String, usize>,
     /// Metric → column (category or `Avg`) → mean; `None` where absent.
     pub scores: BTreeMap<String, BTreeMap<String, Option<f64>>>,
     /// Every sample's scores, in index order.
@@ -102,15 +122,25 @@ pub struct SampleScores {
 
 impl MethodReport {
     /// Aggregates `per_sample` over `categories`: the mean per category over samples that have
-    /// the metric, then `Avg`, the mean of the category means that exist.
+    /// the metric, then `Avg`, the mean of the category means that exist. A non-finite value
+    /// is counted in `non_finite`, made `None` and left out of the means.
     pub fn aggregate(
         name: String,
         kind: String,
         details: Option<String>,
         metrics: &[Metric],
         categories: &[String],
-        per_sample: Vec<SampleScores>,
+        mut per_sample: Vec<SampleScores>,
     ) -> Self {
+        let mut non_finite = BTreeMap::new();
+        for s in &mut per_sample {
+            for (key, value) in &mut s.values {
+                if value.is_some_and(|v| !v.is_finite()) {
+                    *value = None;
+                    *non_finite.entry(key.clone()).or_insert(0) += 1;
+                }
+            }
+        }
         let mut scores = BTreeMap::new();
         for m in metrics {
             let mut row = BTreeMap::new();
@@ -120,7 +150,6 @@ impl MethodReport {
                     .iter()
                     .filter(|s| &s.category == c)
                     .filter_map(|s| s.values.get(m.key).copied().flatten())
-                    .filter(|v| v.is_finite())
                     .collect();
                 let mean = (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64);
                 means.extend(mean);
@@ -131,7 +160,7 @@ impl MethodReport {
             scores.insert(m.key.to_string(), row);
         }
         let failures = per_sample.iter().filter(|s| s.failure.is_some()).count();
-        Self { name, kind, details, samples: per_sample.len(), failures, scores, per_sample }
+        Self { name, kind, details, samples: per_sample.len(), failures, non_finite, scores, per_sample }
     }
 }
 
@@ -194,9 +223,14 @@ pub fn compare_markdown(reports: &[Report]) -> String {
     let mut out = String::new();
     let sources: Vec<&str> = reports.iter().map(|r| r.data.as_str()).collect();
     let _ = writeln!(out, "# gyrofuse eval\n\nData: {}\n", sources.join("; "));
-    let _ = writeln!(out, "| method | kind | samples | failures (scored as identity) |\n|---|---|---|---|");
+    let _ = writeln!(
+        out,
+        "| method | kind | samples | failures (scored as identity) | non-finite values left out |\n|---|---|---|---|---|"
+    );
     for m in &rows {
-        let _ = writeln!(out, "| {} | {} | {} | {} |", m.name, m.kind, m.samples, m.failures);
+        let left_out: Vec<String> = m.non_finite.iter().map(|(k, n)| format!("{k}: {n}")).collect();
+        let left_out = if left_out.is_empty() { "0".to_string() } else { left_out.join(", ") };
+        let _ = writeln!(out, "| {} | {} | {} | {} | {left_out} |", m.name, m.kind, m.samples, m.failures);
     }
     for key in &metrics {
         let info = metric(key);
