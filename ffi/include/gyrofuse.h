@@ -63,6 +63,15 @@
 // accurate with a rolling shutter, at a few times the cost of the field: docs/benchmarks.md).
 #define GYROFUSE_LANDING_ROW_SOLVED 1
 
+// `history_capacity`: 2048 gyro samples (2 s at 1 kHz), 64 KiB.
+#define GYROFUSE_HISTORY_2048 2048
+
+// `history_capacity`: 8192 gyro samples (8 s at 1 kHz), 256 KiB: the default.
+#define GYROFUSE_HISTORY_8192 8192
+
+// `history_capacity`: 16384 gyro samples (16 s at 1 kHz, or 4 s of a 4 kHz gyroscope), 512 KiB.
+#define GYROFUSE_HISTORY_16384 16384
+
 // The number of patches of `gyrofuse_config_default`: 14, the core's default.
 #define GYROFUSE_DEFAULT_PATCHES 14
 
@@ -216,6 +225,10 @@ typedef struct {
   // `GYROFUSE_LANDING_ROW_*`: which row of the other frame a pixel's field uses (default
   // `GYROFUSE_LANDING_ROW_SAME`). Applies to fields; warps and homographies are unchanged.
   uint32_t landing_row;
+  // Gyro samples the history holds: `GYROFUSE_HISTORY_2048`, `_8192` (default) or `_16384`
+  // (32 bytes each); older samples are dropped and counted. A frame pair needs its whole
+  // window in the history.
+  uint32_t history_capacity;
 } gyrofuse_config;
 
 // Push and history counters, as `gyrofuse_engine_stats` gives them.
@@ -241,8 +254,6 @@ typedef struct {
   uint64_t frames_held;
 } gyrofuse_stats;
 
-
-
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -259,7 +270,8 @@ const char *gyrofuse_result_message(int result);
 // intrinsics and `readout_ns` before `gyrofuse_engine_new`.
 gyrofuse_config gyrofuse_config_default(void);
 
-// Creates an engine for `*config` into `*out`. Allocates about 355 KiB, once, and builds the
+// Creates an engine for `*config` into `*out`. Allocates about 163, 355 or 611 KiB (history
+// capacity 2048, 8192 or 16384), once, and builds the
 // engine on a short-lived helper thread (8 MiB stack) so that the caller's stack needs little;
 // no later call allocates. On error `*out` is untouched.
 //

@@ -167,7 +167,8 @@ pub extern "C" fn gyrofuse_config_default() -> gyrofuse_config {
     boundary(gyrofuse_config::DEFAULT, || gyrofuse_config::DEFAULT)
 }
 
-/// Creates an engine for `*config` into `*out`. Allocates about 355 KiB, once, and builds the
+/// Creates an engine for `*config` into `*out`. Allocates about 163, 355 or 611 KiB (history
+/// capacity 2048, 8192 or 16384), once, and builds the
 /// engine on a short-lived helper thread (8 MiB stack) so that the caller's stack needs little;
 /// no later call allocates. On error `*out` is untouched.
 ///

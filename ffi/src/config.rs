@@ -48,6 +48,12 @@ pub const GYROFUSE_LANDING_ROW_SAME: u32 = 0;
 /// `landing_row`: the row where each pixel lands in the other frame is solved per pixel (more
 /// accurate with a rolling shutter, at a few times the cost of the field: docs/benchmarks.md).
 pub const GYROFUSE_LANDING_ROW_SOLVED: u32 = 1;
+/// `history_capacity`: 2048 gyro samples (2 s at 1 kHz), 64 KiB.
+pub const GYROFUSE_HISTORY_2048: u32 = 2048;
+/// `history_capacity`: 8192 gyro samples (8 s at 1 kHz), 256 KiB: the default.
+pub const GYROFUSE_HISTORY_8192: u32 = 8192;
+/// `history_capacity`: 16384 gyro samples (16 s at 1 kHz, or 4 s of a 4 kHz gyroscope), 512 KiB.
+pub const GYROFUSE_HISTORY_16384: u32 = 16384;
 /// The number of patches of `gyrofuse_config_default`: 14, the core's default.
 pub const GYROFUSE_DEFAULT_PATCHES: u32 = 14;
 /// The most patches a configuration may ask for.
@@ -113,6 +119,10 @@ pub struct gyrofuse_config {
     /// `GYROFUSE_LANDING_ROW_*`: which row of the other frame a pixel's field uses (default
     /// `GYROFUSE_LANDING_ROW_SAME`). Applies to fields; warps and homographies are unchanged.
     pub landing_row: u32,
+    /// Gyro samples the history holds: `GYROFUSE_HISTORY_2048`, `_8192` (default) or `_16384`
+    /// (32 bytes each); older samples are dropped and counted. A frame pair needs its whole
+    /// window in the history.
+    pub history_capacity: u32,
 }
 
 /// What a valid configuration turns into.
@@ -128,6 +138,8 @@ pub struct Checked {
     pub readout_ns: i64,
     /// Whether sensor events of the uncalibrated type are taken (instead of calibrated).
     pub uncalibrated: bool,
+    /// History capacity, samples (one of the `GYROFUSE_HISTORY_*`).
+    pub history_capacity: u32,
 }
 
 impl gyrofuse_config {
@@ -160,6 +172,7 @@ impl gyrofuse_config {
         max_abs_rate: 70.0,
         gyro_sensor_type: GYROFUSE_GYRO_CALIBRATED,
         landing_row: GYROFUSE_LANDING_ROW_SAME,
+        history_capacity: GYROFUSE_HISTORY_8192,
     };
 
     /// Checks every field and builds the core objects.
@@ -244,6 +257,9 @@ impl gyrofuse_config {
             GYROFUSE_GYRO_UNCALIBRATED => true,
             _ => return Err(GYROFUSE_BAD_CONFIG),
         };
+        if ![GYROFUSE_HISTORY_2048, GYROFUSE_HISTORY_8192, GYROFUSE_HISTORY_16384].contains(&self.history_capacity) {
+            return Err(GYROFUSE_BAD_CONFIG);
+        }
         let history = HistoryConfig { max_gap_ns: self.max_gap_ns, max_abs_rate: self.max_abs_rate };
         // The history checks these again; checking here keeps every config error in one place.
         if history.max_gap_ns <= 0 || !(history.max_abs_rate.is_finite() && history.max_abs_rate > 0.0) {
@@ -255,6 +271,7 @@ impl gyrofuse_config {
             history,
             readout_ns: self.readout_ns,
             uncalibrated,
+            history_capacity: self.history_capacity,
         })
     }
 }
@@ -285,6 +302,10 @@ mod tests {
         c.landing_row = 2;
         assert_eq!(c.check().unwrap_err(), GYROFUSE_BAD_CONFIG);
         c.landing_row = 0;
+        c.history_capacity = 4096;
+        assert_eq!(c.check().unwrap_err(), GYROFUSE_BAD_CONFIG, "not a supported capacity");
+        c.history_capacity = GYROFUSE_HISTORY_16384;
+        assert_eq!(c.check().unwrap().history_capacity, 16384);
         c.field_mode = 7;
         assert_eq!(c.check().unwrap_err(), GYROFUSE_BAD_CONFIG);
     }

@@ -3,12 +3,12 @@
 //! compute-side calls take. Every compute-side call first drains the queue into the core
 //! history, so samples reach the history in push order.
 //!
-//! Memory: allocations at creation only (the engine, the core engine, the queue, and a helper
-//! thread that builds them; see [`Engine::new`]), none after. The footprint per engine, whatever the
-//! configuration (the capacities are fixed): the core history of
-//! [`gyrofuse_core::gyro::DEFAULT_CAPACITY`] (8192) samples × 32 bytes = 256 KiB, the queue of
-//! [`QUEUE_CAPACITY`] (4096) × 24 bytes = 96 KiB, 64 frames × 40 bytes, and a few hundred
-//! bytes of camera model and counters: about 355 KiB ([`Engine::FOOTPRINT_BYTES`]).
+//! Memory: allocations at creation only (the engine, the core engine, the queue; see
+//! [`Engine::new`] for the helper thread that builds them), none after. The footprint per engine
+//! ([`Engine::footprint_bytes`]) is the core history of the configured capacity (2048, 8192 or
+//! 16384 samples × 32 bytes: 64, 256 or 512 KiB), the queue of [`QUEUE_CAPACITY`] (4096) × 24
+//! bytes = 96 KiB, 64 frames × 40 bytes, and a few hundred bytes of camera model and counters:
+//! about 163, 355 or 611 KiB.
 //!
 //! Checks that need no history (negative time, non-finite or absurd rate) happen at push time
 //! and are reported to the pusher; ordering and duplicate checks need the history and happen
@@ -77,9 +77,41 @@ pub struct Engine {
     compute: Mutex<Compute>,
 }
 
+/// The core engine at the configured history capacity (a const generic in the core).
+#[derive(Debug)]
+enum CoreEngine {
+    Small(Box<gyrofuse_core::Engine<2048>>),
+    Default(Box<gyrofuse_core::Engine<8192>>),
+    Large(Box<gyrofuse_core::Engine<16384>>),
+}
+
+/// `$body` with `$e` bound to the core engine of `$c`, whatever its capacity.
+macro_rules! with_core {
+    ($c:expr, $e:ident => $body:expr) => {
+        match $c {
+            CoreEngine::Small($e) => $body,
+            CoreEngine::Default($e) => $body,
+            CoreEngine::Large($e) => $body,
+        }
+    };
+}
+
+impl CoreEngine {
+    fn new(c: &crate::config::Checked) -> Result<Self, gyrofuse_result> {
+        let bad = |_| GYROFUSE_BAD_CONFIG;
+        // Boxed at once, so the moves below are small.
+        Ok(match c.history_capacity {
+            2048 => Self::Small(Box::new(gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(bad)?)),
+            8192 => Self::Default(Box::new(gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(bad)?)),
+            16384 => Self::Large(Box::new(gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(bad)?)),
+            _ => return Err(GYROFUSE_BAD_CONFIG),
+        })
+    }
+}
+
 #[derive(Debug)]
 struct Compute {
-    core: Box<gyrofuse_core::Engine>,
+    core: CoreEngine,
     frames: [Option<Frame>; FRAME_HISTORY],
     next_frame: usize,
     readout_ns: i64,
@@ -87,9 +119,17 @@ struct Compute {
 }
 
 impl Engine {
-    /// Heap bytes of one engine: its box, the core engine's box and the queue.
-    pub const FOOTPRINT_BYTES: usize =
-        size_of::<Self>() + size_of::<gyrofuse_core::Engine>() + QUEUE_CAPACITY * size_of::<(i64, [u32; 3])>();
+    /// Heap bytes of one engine whose history holds `capacity` samples (2048, 8192 or 16384):
+    /// its box, the core engine's box and the queue; 0 for an unsupported capacity.
+    pub const fn footprint_bytes(capacity: u32) -> usize {
+        let core = match capacity {
+            2048 => size_of::<gyrofuse_core::Engine<2048>>(),
+            8192 => size_of::<gyrofuse_core::Engine<8192>>(),
+            16384 => size_of::<gyrofuse_core::Engine<16384>>(),
+            _ => return 0,
+        };
+        size_of::<Self>() + core + QUEUE_CAPACITY * size_of::<(i64, [u32; 3])>()
+    }
 
     /// Stack of the helper thread that builds an engine (see [`Engine::new`]).
     const BUILD_STACK_BYTES: usize = 8 << 20;
@@ -116,9 +156,7 @@ impl Engine {
 
     fn build(config: &gyrofuse_config) -> Result<Box<Self>, gyrofuse_result> {
         let c = config.check()?;
-        // Boxed at once, so the moves below are small.
-        let core =
-            Box::new(gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(|_| GYROFUSE_BAD_CONFIG)?);
+        let core = CoreEngine::new(&c)?;
         Ok(Box::new(Self {
             queue: GyroQueue::new(),
             max_abs_rate: c.history.max_abs_rate,
@@ -187,7 +225,8 @@ impl Engine {
         let skew = if skew_ns < 0 { c.readout_ns } else { skew_ns };
         let Ok(number) = u64::try_from(number) else { return GYROFUSE_BAD_FRAME };
         let frame = Frame { number, timestamp_ns, exposure_ns, rolling_shutter_skew_ns: skew };
-        if frame.validate_with_offset(c.core.camera().gyro_time_offset_ns()).is_err() {
+        let offset = with_core!(&c.core, e => e.camera().gyro_time_offset_ns());
+        if frame.validate_with_offset(offset).is_err() {
             return GYROFUSE_BAD_FRAME;
         }
         let at = c.next_frame % FRAME_HISTORY;
@@ -209,7 +248,7 @@ impl Engine {
             return Err(GYROFUSE_BUFFER_TOO_SMALL);
         }
         let (fa, fb) = (c.frame(a)?, c.frame(b)?);
-        let h: PatchHomographies = c.core.patch_homographies(&fa, &fb)?;
+        let h: PatchHomographies = with_core!(&c.core, e => e.patch_homographies(&fa, &fb))?;
         let mut written = 0;
         for (dst, m) in out.chunks_exact_mut(9).zip(h.homographies()) {
             dst.copy_from_slice(&m);
@@ -242,7 +281,7 @@ impl Engine {
         self.drain(&mut c);
         let (fa, fb) = (c.frame(a)?, c.frame(b)?);
         let (w, h) = (width as usize, height as usize);
-        c.core.write_field(&fa, &fb, level, direction, out, w, h, stride)?;
+        with_core!(&c.core, e => e.write_field(&fa, &fb, level, direction, out, w, h, stride))?;
         Ok(())
     }
 
@@ -269,7 +308,7 @@ impl Engine {
         let mut c = self.lock();
         self.drain(&mut c);
         let (fa, fb) = (c.frame(a)?, c.frame(b)?);
-        c.core.warp(&fa, &fb, level, src, dst, border)?;
+        with_core!(&c.core, e => e.warp(&fa, &fb, level, src, dst, border))?;
         Ok(())
     }
 
@@ -277,7 +316,7 @@ impl Engine {
     pub fn stats(&self) -> gyrofuse_stats {
         let mut c = self.lock();
         self.drain(&mut c);
-        let s = c.core.stats();
+        let (s, held) = with_core!(&c.core, e => (*e.stats(), e.history().len()));
         gyrofuse_stats {
             accepted: s.accepted,
             duplicates: s.duplicates,
@@ -286,7 +325,7 @@ impl Engine {
             queue_dropped: self.queue_dropped.load(Ordering::Relaxed),
             gaps: s.gaps,
             longest_spacing_ns: s.longest_spacing_ns,
-            held: c.core.history().len() as u64,
+            held: held as u64,
             frames_held: c.frames.iter().flatten().count() as u64,
         }
     }
@@ -324,7 +363,8 @@ impl Engine {
     fn drain(&self, c: &mut Compute) {
         while let Some(s) = self.queue.pop() {
             // Rejections are counted by the history's statistics.
-            let _ = c.core.push_gyro(GyroSample::new(s.t_ns, s.rate.map(f64::from)));
+            let sample = GyroSample::new(s.t_ns, s.rate.map(f64::from));
+            let _ = with_core!(&mut c.core, e => e.push_gyro(sample).map(|_| ()));
         }
     }
 }
@@ -431,7 +471,7 @@ mod tests {
         let (fa, fb) = (c.frame(1).unwrap(), c.frame(2).unwrap());
         let mut want = vec![0u8; w * h];
         let mut want_plane = PlaneMut { data: &mut want, width: w, height: h, stride: w, channels: 1 };
-        c.core.warp(&fa, &fb, 2, &plane, &mut want_plane, Border::Replicate).unwrap();
+        with_core!(&c.core, e => e.warp(&fa, &fb, 2, &plane, &mut want_plane, Border::Replicate)).unwrap();
         assert_eq!(dst, want);
         assert!(dst != src, "the camera turned: the warp moves pixels");
     }
@@ -451,12 +491,37 @@ mod tests {
             let c = e.lock();
             let (fa, fb) = (c.frame(1).unwrap(), c.frame(2).unwrap());
             let mut want = vec![0.0f32; f.len()];
-            c.core.write_field(&fa, &fb, 2, FieldDirection::Forward, &mut want, 200, 150, 400).unwrap();
+            with_core!(&c.core, e => e.write_field(&fa, &fb, 2, FieldDirection::Forward, &mut want, 200, 150, 400))
+                .unwrap();
             assert_eq!(f, want, "the C call is the core's field with the configured landing row");
             f
         });
         let moved = fields[0].iter().zip(&fields[1]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
         assert!(moved > 1e-4, "solving the landing row changes the field ({moved} px)");
+    }
+
+    #[test]
+    fn the_history_holds_the_configured_capacity() {
+        for capacity in [2048u32, 8192, 16384] {
+            let e = Engine::new(&gyrofuse_config { history_capacity: capacity, ..config() }).unwrap();
+            let n = 20_000usize;
+            for chunk in (0..n as i64).collect::<Vec<_>>().chunks(2000) {
+                let t: Vec<i64> = chunk.iter().map(|i| i * 1_000_000).collect();
+                assert_eq!(e.push_gyro(&t, &vec![0.0; 3 * t.len()]), GYROFUSE_OK);
+                let _ = e.stats(); // drains the queue between chunks
+            }
+            let s = e.stats();
+            assert_eq!(
+                (s.held, s.accepted, s.dropped_oldest),
+                (u64::from(capacity), n as u64, (n - capacity as usize) as u64)
+            );
+        }
+        assert_eq!(
+            Engine::new(&gyrofuse_config { history_capacity: 1000, ..config() }).unwrap_err(),
+            GYROFUSE_BAD_CONFIG
+        );
+        assert_eq!(Engine::footprint_bytes(1000), 0);
+        assert!(Engine::footprint_bytes(2048) < Engine::footprint_bytes(8192));
     }
 
     #[test]

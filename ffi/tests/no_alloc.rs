@@ -11,6 +11,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 
 use gyrofuse::capi::*;
+use gyrofuse::config::gyrofuse_config;
 use gyrofuse::engine::gyrofuse_stats;
 use gyrofuse::gyrofuse_result::GYROFUSE_OK;
 use gyrofuse_core::log::{GyroKind, sensor_event};
@@ -82,10 +83,30 @@ fn nothing_allocates_after_creation() {
     assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut engine) }, GYROFUSE_OK);
     EVERY_THREAD.store(false, Ordering::SeqCst);
     let kept = NET_BYTES.load(Ordering::SeqCst);
-    let footprint = gyrofuse::engine::Engine::FOOTPRINT_BYTES as i64;
+    let footprint = gyrofuse::engine::Engine::footprint_bytes(config.history_capacity) as i64;
     // The engine's boxes stay; the helper thread's own allocations are freed when it is joined.
     assert!(kept >= footprint && kept <= footprint + 1024, "creation keeps {kept} bytes, documented {footprint}");
     assert!((350 << 10..=360 << 10).contains(&footprint), "the docs say about 355 KiB: {footprint} bytes");
+    // The other capacities keep what footprint_bytes says too (about 163 and 611 KiB).
+    for (capacity, kib) in [(2048u32, 163i64), (16384, 611)] {
+        let small = gyrofuse_config { history_capacity: capacity, ..config };
+        let mut other = std::ptr::null_mut();
+        NET_BYTES.store(0, Ordering::SeqCst);
+        EVERY_THREAD.store(true, Ordering::SeqCst);
+        // SAFETY: valid pointers.
+        assert_eq!(unsafe { gyrofuse_engine_new(&small, &mut other) }, GYROFUSE_OK);
+        EVERY_THREAD.store(false, Ordering::SeqCst);
+        let kept = NET_BYTES.load(Ordering::SeqCst);
+        let footprint = gyrofuse::engine::Engine::footprint_bytes(capacity) as i64;
+        assert!(kept >= footprint && kept <= footprint + 1024, "{capacity}: keeps {kept}, documented {footprint}");
+        assert!(
+            (kept >> 10) - kib <= 1 && kib - (kept >> 10) <= 1,
+            "{capacity}: {} KiB, the docs say about {kib}",
+            kept >> 10
+        );
+        // SAFETY: from gyrofuse_engine_new.
+        unsafe { gyrofuse_engine_free(other) };
+    }
     let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
     let r: Vec<f32> = t.iter().flat_map(|_| [0.01, 0.2, -0.05]).collect();
     let events: Vec<u8> = (201..=300)

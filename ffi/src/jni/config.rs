@@ -1,4 +1,4 @@
-//! `dev.gyrofuse.Config` crosses JNI as two arrays, `long[18]` and `double[27]`
+//! `dev.gyrofuse.Config` crosses JNI as two arrays, `long[19]` and `double[27]`
 //! (`Config.packScalars` / `packReals`), rather than through 23 field look-ups; this module
 //! turns them into a [`gyrofuse_config`] and back. Keep the order in sync with
 //! android-shim/java/src/main/java/dev/gyrofuse/Config.java. An integer that does not fit its
@@ -8,7 +8,7 @@ use crate::config::gyrofuse_config;
 use crate::result::gyrofuse_result::{self, GYROFUSE_BAD_CONFIG};
 
 /// Values in `Config.packScalars()` (crate-private: cbindgen would put a public one in the C header).
-pub(crate) const SCALARS: usize = 18;
+pub(crate) const SCALARS: usize = 19;
 /// Values in `Config.packReals()`.
 pub(crate) const REALS: usize = 27;
 
@@ -35,6 +35,7 @@ pub fn unpack(s: &[i64; SCALARS], r: &[f64; REALS]) -> Result<gyrofuse_config, g
         max_gap,
         sensor,
         landing,
+        capacity,
     ] = *s;
     let take = |from: usize| move |i: usize| r[from + i];
     Ok(gyrofuse_config {
@@ -63,6 +64,7 @@ pub fn unpack(s: &[i64; SCALARS], r: &[f64; REALS]) -> Result<gyrofuse_config, g
         max_abs_rate: r[26],
         gyro_sensor_type: u(sensor)?,
         landing_row: u(landing)?,
+        history_capacity: u(capacity)?,
     })
 }
 
@@ -88,6 +90,7 @@ pub fn pack(c: &gyrofuse_config) -> ([i64; SCALARS], [f64; REALS]) {
         c.max_gap_ns,
         c.gyro_sensor_type.into(),
         c.landing_row.into(),
+        c.history_capacity.into(),
     ];
     let mut r = [0.0; REALS];
     let parts: [&[f64]; 7] = [
@@ -138,12 +141,14 @@ mod tests {
             max_abs_rate: 40.5,
             gyro_sensor_type: 41,
             landing_row: 42,
+            history_capacity: 43,
         };
         let (s, r) = pack(&c);
         assert_eq!(unpack(&s, &r), Ok(c));
         assert_eq!(r[26], 40.5);
         assert_eq!(s[16], 41);
         assert_eq!(s[17], 42);
+        assert_eq!(s[18], 43);
     }
 
     #[test]

@@ -63,6 +63,11 @@ public final class Config {
      * rolling shutter). Applies to fields; warps and homographies are unchanged.
      */
     public int landingRow;
+    /**
+     * Gyro samples the history holds: {@code GyroFuse.HISTORY_2048}, {@code HISTORY_8192}
+     * (default) or {@code HISTORY_16384} (32 bytes each).
+     */
+    public int historyCapacity;
 
     /**
      * The defaults, the same values as the native {@code gyrofuse_config_default()} (the JVM
@@ -84,11 +89,12 @@ public final class Config {
         c.maxAbsRate = 70.0;
         c.gyroSensorType = GyroFuse.GYRO_CALIBRATED;
         c.landingRow = GyroFuse.LANDING_ROW_SAME;
+        c.historyCapacity = GyroFuse.HISTORY_8192;
         return c;
     }
 
     /** Number of values of {@link #packScalars()}. */
-    static final int SCALARS = 18;
+    static final int SCALARS = 19;
     /** Number of values of {@link #packReals()}. */
     static final int REALS = 27;
 
@@ -96,13 +102,15 @@ public final class Config {
      * The integer fields in the order ffi/src/jni/config.rs reads them (keep in sync): width,
      * height, intrinsicsAtStreamSize, hasCropRegion, sensorOrientation, lensFacing,
      * hasPoseRotation, readoutNs, gyroTimeOffsetNs, readoutDirection, rowInstant, patches,
-     * patchAnchor, fieldMode, integrator, maxGapNs, gyroSensorType, landingRow; flags as 0 or 1.
+     * patchAnchor, fieldMode, integrator, maxGapNs, gyroSensorType, landingRow, historyCapacity;
+     * flags as 0 or 1.
      */
     long[] packScalars() {
         return new long[] {
             streamWidth, streamHeight, flag(intrinsicsAtStreamSize), flag(hasCropRegion), sensorOrientation,
             lensFacing, flag(hasPoseRotation), readoutNs, gyroTimeOffsetNs, readoutDirection, rowInstant,
             patches, patchAnchor, fieldMode, integrator, maxGapNs, gyroSensorType, landingRow,
+            historyCapacity,
         };
     }
 
