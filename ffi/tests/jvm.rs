@@ -2,10 +2,13 @@
 //! `javac -Xlint:all -Werror` together with the `dev.gyrofuse` API classes and run with
 //! `java -Xcheck:jni` against `libgyrofuse.so` built here with the `jni` feature (and the
 //! `jni-test-hooks` panic probe). It replays the real recording through `dev.gyrofuse.GyroFuse`
-//! (both `pushGyro` forms, frames, homographies, a field into a direct `FloatBuffer`, a warp
-//! between direct `ByteBuffer`s) and checks every documented exception; its homographies, field
-//! and warp must equal, bit for bit, gyrofuse_core's computed here from the same samples
-//! (reference: gyrofuse_core's `Engine`; tolerance: none). CheckJNI must print no warning.
+//! (both `pushGyro` forms, frames, homographies, a field into a direct `FloatBuffer`, 8-bit warps
+//! between direct `ByteBuffer`s with one stride and with separate source and destination
+//! strides, a float-plane warp between direct `FloatBuffer`s) and checks every documented
+//! exception, then closes engines from other threads while a thread pushes and one drains (the
+//! in-flight guard of `close()`); its homographies, field and warps must equal, bit for bit,
+//! gyrofuse_core's computed here from the same samples (reference: gyrofuse_core's `Engine`;
+//! tolerance: none). CheckJNI must print no warning.
 //!
 //! Needs a JDK (`javac`, `java` on the PATH or under `$JAVA_HOME/bin`).
 
@@ -24,9 +27,28 @@ const CHANNELS: usize = 2;
 const PAD: usize = 3;
 const BORDER_VALUE: u8 = 17;
 
+/// ReplayTest's strided warp: destination row padding and its fill byte.
+const DST_PAD: usize = 7;
+const DST_FILL: u8 = 0xee;
+/// ReplayTest's float warp: source and destination row padding (floats), border value.
+const F_SRC_PAD: usize = 5;
+const F_DST_PAD: usize = 2;
+const F_BORDER: f32 = -1.5;
+
 /// ReplayTest.pattern: keep in sync.
 fn pattern(x: usize, y: usize, ch: usize) -> u8 {
     (((x * 7 + y * 13 + ch * 50) ^ (x * y)) & 0xff) as u8
+}
+
+/// ReplayTest.floatPattern: keep in sync (Java's float arithmetic is IEEE single, as Rust's).
+fn float_pattern(x: usize, y: usize) -> f32 {
+    f32::from(pattern(x, y, 0)) * 0.37 - 20.0
+}
+
+/// The hex digits of `row`, `digits` per value.
+fn hex_values(row: &str, digits: usize, what: &str) -> Vec<u32> {
+    assert_eq!(row.len() % digits, 0, "{what}: {} hex digits", row.len());
+    (0..row.len() / digits).map(|i| u32::from_str_radix(&row[digits * i..digits * (i + 1)], 16).unwrap()).collect()
 }
 
 fn jdk_tool(name: &str) -> PathBuf {
@@ -162,7 +184,33 @@ fn check_output(rec_path: &Path, out: &str) {
     let got: Vec<u32> = (0..warped.len()).map(|i| u32::from_str_radix(&row[2 * i..2 * i + 2], 16).unwrap()).collect();
     same_bits("level-2 u8 warp", &warped.iter().map(|v| u32::from(*v)).collect::<Vec<_>>(), &got);
     assert_ne!(src, warped, "the camera turned: the warp moves pixels");
-    assert_eq!(lines.next(), None, "the output goes on after the warp");
+
+    // Separate strides, replicated border: the two-stride warp(..).
+    let dst_stride = CHANNELS * w + DST_PAD;
+    let mut wide = vec![DST_FILL; dst_stride * h];
+    let mut dst = PlaneMut { data: &mut wide, width: w, height: h, stride: dst_stride, channels: CHANNELS };
+    engine.warp(&a, &b, LEVEL, &plane, &mut dst, Border::Replicate).unwrap();
+    assert_eq!(next("the strided warp"), format!("warp-strided {w} {h} {stride} {dst_stride} {CHANNELS}"));
+    let got = hex_values(next("the strided warp's bytes"), 2, "strided warp");
+    same_bits("level-2 u8 warp, two strides", &wide.iter().map(|v| u32::from(*v)).collect::<Vec<_>>(), &got);
+
+    // The float plane: warpFloat(..).
+    let (fs, fd) = (w + F_SRC_PAD, w + F_DST_PAD);
+    let mut fsrc = vec![0.0f32; fs * h];
+    for y in 0..h {
+        for x in 0..w {
+            fsrc[y * fs + x] = float_pattern(x, y);
+        }
+    }
+    let mut fdst = vec![0.0f32; fd * h];
+    let fplane = Plane { data: &fsrc, width: w, height: h, stride: fs, channels: 1 };
+    let mut fout = PlaneMut { data: &mut fdst, width: w, height: h, stride: fd, channels: 1 };
+    engine.warp(&a, &b, LEVEL, &fplane, &mut fout, Border::Constant(F_BORDER)).unwrap();
+    assert_eq!(next("the float warp"), format!("warp-f32 {w} {h} {fs} {fd} 1 {F_BORDER:?}"));
+    let got = hex_values(next("the float warp's values"), 8, "float warp");
+    same_bits("level-2 f32 warp", &fdst.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), &got);
+    assert!(fdst.iter().any(|v| v.fract() != 0.0 && *v != F_BORDER), "the float warp interpolates");
+    assert_eq!(lines.next(), None, "the output goes on after the warps");
 }
 
 /// Every value the same bits; on failure, how many differ and the first few.

@@ -3,11 +3,14 @@
 //! aligned for the element; the byte size must fit `isize`) before the one `unsafe` step that
 //! makes the slice. The slice lives no longer than the local reference to the buffer, which
 //! keeps the buffer (and its memory, which the GC never moves) alive for the native call.
+//! A buffer that is not direct or is misaligned is `GYROFUSE_BAD_BUFFER`, as are two buffers
+//! of one call that overlap ([`Region::overlaps`], checked by the caller); a capacity whose
+//! byte size overflows is `GYROFUSE_BAD_LENGTH`.
 //!
 //! Not checked here: read-only buffers (JNI cannot tell; `GyroFuse.java` refuses them before
-//! the native call) and byte order (also `GyroFuse.java`). Java code touching the same buffer
-//! from another thread during the call is a data race the caller must avoid, as with any
-//! buffer handed to native code.
+//! the native call, with `GYROFUSE_BAD_BUFFER` too) and byte order (also `GyroFuse.java`).
+//! Java code touching the same buffer from another thread during the call is a data race the
+//! caller must avoid, as with any buffer handed to native code.
 #![allow(unsafe_code)] // Reason: a checked direct-buffer address and capacity become a slice.
 
 use jni::Env;
@@ -37,10 +40,10 @@ impl Region {
     pub fn new<T>(address: usize, len: usize, name: &str) -> Result<Self, Error> {
         let size = size_of::<T>();
         if address == 0 {
-            return Err(Error::detail(GYROFUSE_BAD_LENGTH, format!("{name} is not a direct buffer")));
+            return Err(Error::detail(GYROFUSE_BAD_BUFFER, format!("{name} is not a direct buffer")));
         }
         if !address.is_multiple_of(align_of::<T>()) {
-            return Err(Error::detail(GYROFUSE_BAD_LENGTH, format!("{name} is not aligned for its elements")));
+            return Err(Error::detail(GYROFUSE_BAD_BUFFER, format!("{name} is not aligned for its elements")));
         }
         let fits = len
             .checked_mul(size)
@@ -105,8 +108,8 @@ mod tests {
 
     #[test]
     fn regions_are_checked() {
-        assert_eq!(code(Region::new::<f32>(0, 10, "out").unwrap_err()), GYROFUSE_BAD_LENGTH);
-        assert_eq!(code(Region::new::<f32>(0x1002, 10, "out").unwrap_err()), GYROFUSE_BAD_LENGTH);
+        assert_eq!(code(Region::new::<f32>(0, 10, "out").unwrap_err()), GYROFUSE_BAD_BUFFER);
+        assert_eq!(code(Region::new::<f32>(0x1002, 10, "out").unwrap_err()), GYROFUSE_BAD_BUFFER);
         assert_eq!(code(Region::new::<f32>(0x1000, usize::MAX / 2, "out").unwrap_err()), GYROFUSE_BAD_LENGTH);
         assert_eq!(Region::new::<f32>(0x1000, 10, "out").unwrap(), Region { address: 0x1000, len: 10, size: 4 });
         assert!(Region::new::<u8>(0x1001, 3, "src").is_ok());

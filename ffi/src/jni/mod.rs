@@ -5,9 +5,14 @@
 //! of [`policy`] turning every error and panic into a typed Java exception.
 //!
 //! - The Java object holds the `Box<Engine>` as a `long` handle; a 0 handle is refused here
-//!   (`GYROFUSE_NULL_POINTER`), use after `close()` is refused in Java.
-//! - Fields and warps go straight into direct buffers ([`buffers`]), without a copy; the
-//!   homographies and counters (a few hundred bytes) are copied into Java arrays.
+//!   (`GYROFUSE_NULL_POINTER`). Use after `close()` is refused in Java, where every native call
+//!   passes an in-flight guard that `close()` waits on before `nativeFree`, so a push racing a
+//!   close from another thread never reaches freed memory.
+//! - A direct buffer that is unusable (not direct, misaligned, overlapping the other buffer of
+//!   the call; read-only or foreign byte order, refused in Java) is `GYROFUSE_BAD_BUFFER`.
+//! - Fields and warps (8-bit and float planes, separate source and destination strides) go
+//!   straight into direct buffers ([`buffers`]), without a copy; the homographies and counters
+//!   (a few hundred bytes) are copied into Java arrays.
 //! - The gyro pushes copy Java arrays in chunks into stack buffers: no allocation and no lock,
 //!   like the C push.
 //! - `JNI_OnLoad` caches the exception classes, on the thread that loads the library.
@@ -31,7 +36,7 @@ use self::policy::{Error, ProjectPolicy, check};
 use crate::config::gyrofuse_config;
 use crate::engine::Engine;
 use crate::result::gyrofuse_result::{self, *};
-use gyrofuse_core::warp::{Plane, PlaneMut};
+use gyrofuse_core::warp::{Pixel, Plane, PlaneMut};
 
 /// Samples copied from Java per chunk of a `pushGyro(long[], float[])` (6 KiB of stack).
 const PUSH_CHUNK: usize = 256;
@@ -69,7 +74,8 @@ fn engine<'a>(handle: jlong) -> Result<&'a Engine, Error> {
         return Err(Error::detail(GYROFUSE_NULL_POINTER, "the engine handle is 0"));
     }
     // SAFETY: a non-zero handle came from `nativeNew` (GyroFuse.java keeps it private) and is
-    // freed only by `nativeFree`, from `close()`, which must not race with any other call.
+    // freed only by `nativeFree`, from `close()`, which first refuses new calls and waits for
+    // every call in flight (GyroFuse.java's in-flight guard), so no native call outlives it.
     Ok(unsafe { &*(handle as *const Engine) })
 }
 
@@ -106,7 +112,8 @@ fn new(env: &mut Env<'_>, scalars: &JLongArray<'_>, reals: &JDoubleArray<'_>) ->
 extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeFree<'l>(mut env: EnvUnowned<'l>, _: JClass<'l>, handle: jlong) {
     env.with_env(|_| -> Result<(), Error> {
         if handle != 0 {
-            // SAFETY: from `nativeNew`, freed once: `close()` zeroes the Java handle first.
+            // SAFETY: from `nativeNew`, freed once (`close()` frees behind a compare-and-set),
+            // after every other call on it has returned (its in-flight guard).
             drop(unsafe { Box::from_raw(handle as *mut Engine) });
         }
         Ok(())
@@ -262,35 +269,93 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeWarp<'l>(
     b: jlong,
     level: jint,
     src: JBuffer<'l>,
+    src_stride: jint,
     dst: JBuffer<'l>,
+    dst_stride: jint,
     width: jint,
     height: jint,
-    stride: jint,
     channels: jint,
     border: jint,
     border_value: jint,
 ) {
     env.with_env(|env| {
-        let e = engine(handle)?;
-        let (rs, rd) = (buffers::region::<u8>(env, &src, "src")?, buffers::region::<u8>(env, &dst, "dst")?);
-        if rs.overlaps(&rd) {
-            return Err(Error::detail(GYROFUSE_BAD_LENGTH, "src and dst overlap"));
-        }
-        let src = buffers::slice::<u8>(env, &src, "src")?;
-        let dst = buffers::slice_mut::<u8>(env, &dst, "dst")?;
-        let level = unsigned(level, GYROFUSE_BAD_LEVEL, "level")?;
-        let size = |v, what| unsigned(v, GYROFUSE_SIZE_MISMATCH, what).map(|v| v as usize);
-        let (width, height) = (size(width, "width")?, size(height, "height")?);
-        let stride = unsigned(stride, GYROFUSE_STRIDE_TOO_SMALL, "strideBytes")? as usize;
-        let channels = unsigned(channels, GYROFUSE_BAD_CHANNELS, "channels")? as usize;
         let Ok(value) = u8::try_from(border_value) else {
             return Err(Error::detail(GYROFUSE_BAD_BORDER, format!("borderValue {border_value} is not 0..=255")));
         };
-        let src = Plane { data: src, width, height, stride, channels };
-        let mut dst = PlaneMut { data: dst, width, height, stride, channels };
-        Ok(e.warp(a, b, level, &src, &mut dst, border, value)?)
+        let planes = Planes { src: &src, src_stride, dst: &dst, dst_stride, width, height, channels, unit: "Bytes" };
+        warp(env, engine(handle)?, a, b, level, planes, border, value)
     })
     .resolve::<ProjectPolicy>()
+}
+
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)] // The Java method's arguments, one each.
+extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeWarpFloat<'l>(
+    mut env: EnvUnowned<'l>,
+    _: JClass<'l>,
+    handle: jlong,
+    a: jlong,
+    b: jlong,
+    level: jint,
+    src: JBuffer<'l>,
+    src_stride: jint,
+    dst: JBuffer<'l>,
+    dst_stride: jint,
+    width: jint,
+    height: jint,
+    channels: jint,
+    border: jint,
+    border_value: jfloat,
+) {
+    env.with_env(|env| {
+        let planes = Planes { src: &src, src_stride, dst: &dst, dst_stride, width, height, channels, unit: "Floats" };
+        warp(env, engine(handle)?, a, b, level, planes, border, border_value)
+    })
+    .resolve::<ProjectPolicy>()
+}
+
+/// The two planes of a warp as Java passes them; strides count elements (`unit` names them in
+/// messages: `srcStrideBytes`, `dstStrideFloats`).
+struct Planes<'a, 'l> {
+    src: &'a JBuffer<'l>,
+    src_stride: jint,
+    dst: &'a JBuffer<'l>,
+    dst_stride: jint,
+    width: jint,
+    height: jint,
+    channels: jint,
+    unit: &'static str,
+}
+
+/// Both warps: checks the buffers (direct, aligned, not overlapping) and the sizes, then
+/// [`Engine::warp`] for samples of type `T`.
+#[allow(clippy::too_many_arguments)] // Engine::warp's arguments, the planes as Java passes them.
+fn warp<T: Pixel>(
+    env: &Env<'_>,
+    e: &Engine,
+    a: jlong,
+    b: jlong,
+    level: jint,
+    p: Planes<'_, '_>,
+    border: jint,
+    border_value: T,
+) -> Result<(), Error> {
+    let (rs, rd) = (buffers::region::<T>(env, p.src, "src")?, buffers::region::<T>(env, p.dst, "dst")?);
+    if rs.overlaps(&rd) {
+        return Err(Error::detail(GYROFUSE_BAD_BUFFER, "src and dst overlap"));
+    }
+    let src = buffers::slice::<T>(env, p.src, "src")?;
+    let dst = buffers::slice_mut::<T>(env, p.dst, "dst")?;
+    let level = unsigned(level, GYROFUSE_BAD_LEVEL, "level")?;
+    let size = |v, what| unsigned(v, GYROFUSE_SIZE_MISMATCH, what).map(|v| v as usize);
+    let (width, height) = (size(p.width, "width")?, size(p.height, "height")?);
+    let stride = |v, what: &str| unsigned(v, GYROFUSE_STRIDE_TOO_SMALL, &format!("{what}{}", p.unit));
+    let src_stride = stride(p.src_stride, "srcStride")? as usize;
+    let dst_stride = stride(p.dst_stride, "dstStride")? as usize;
+    let channels = unsigned(p.channels, GYROFUSE_BAD_CHANNELS, "channels")? as usize;
+    let src = Plane { data: src, width, height, stride: src_stride, channels };
+    let mut dst = PlaneMut { data: dst, width, height, stride: dst_stride, channels };
+    Ok(e.warp(a, b, level, &src, &mut dst, border, border_value)?)
 }
 
 #[unsafe(no_mangle)]

@@ -4,6 +4,9 @@ import java.nio.Buffer;
 import java.nio.ByteBuffer;
 import java.nio.ByteOrder;
 import java.nio.FloatBuffer;
+import java.util.concurrent.atomic.AtomicBoolean;
+import java.util.concurrent.atomic.AtomicInteger;
+import java.util.concurrent.locks.LockSupport;
 
 /**
  * A gyrofuse engine: gyro history, camera model, field settings and the last 64 frames, in the
@@ -13,14 +16,19 @@ import java.nio.FloatBuffer;
  * <p>Threads: {@link #pushGyro(long, float, float, float)}, {@link #pushGyro(long[], float[])}
  * and {@link #pushSensorEvents(ByteBuffer)} are wait-free on the native side (no lock, no
  * allocation) and must be called from one producer thread at a time, typically the sensor
- * thread. Every other call may come from any thread. {@link #close()} must not race with
- * another call on the same engine.
+ * thread. Every other call may come from any thread. {@link #close()} may be called from any
+ * thread, also while other threads are inside calls on the same engine: it refuses new calls,
+ * waits for the calls in flight to return, then frees the native engine, so a push racing a
+ * close never touches freed memory. Each call passes a lock-free guard (an atomic increment
+ * and decrement of a counter and a volatile read), so the push path stays wait-free while the
+ * engine is open.
  *
  * <p>Errors: every failure is an unchecked {@link GyroFuseException} subclass carrying the
  * native {@link Result} code and message: {@link InvalidArgumentException} for 1xx codes (a null
  * array, buffer or configuration is {@link Result#NULL_POINTER}; a buffer that is not direct, is
- * read-only where written, is not in native byte order or is misaligned is
- * {@link Result#BAD_LENGTH}; a capacity too small is {@link Result#BUFFER_TOO_SMALL}),
+ * read-only where written, is not in native byte order, is misaligned or overlaps the other
+ * buffer of the call is {@link Result#BAD_BUFFER}; a capacity too small is
+ * {@link Result#BUFFER_TOO_SMALL}),
  * {@link GyroRejectedException} for 2xx, {@link FrameUnavailableException} for 3xx,
  * {@link GyroFuseInternalException} for 9xx (a caught Rust panic is {@link Result#PANIC}, a
  * failed JNI call {@link Result#INTERNAL}). If the JVM itself raised an exception inside a call
@@ -64,7 +72,13 @@ public final class GyroFuse implements AutoCloseable {
     public static final int LANDING_ROW_SAME = 0;
     /** {@code landingRow}: the row where each pixel lands in the other frame, solved per pixel. */
     public static final int LANDING_ROW_SOLVED = 1;
-        /** {@code gyroSensorType}: take {@code TYPE_GYROSCOPE} (4) events. */
+    /** {@code historyCapacity}: 2048 gyro samples (2 s at 1 kHz). */
+    public static final int HISTORY_2048 = 2048;
+    /** {@code historyCapacity}: 8192 gyro samples (8 s at 1 kHz), the default. */
+    public static final int HISTORY_8192 = 8192;
+    /** {@code historyCapacity}: 16384 gyro samples (16 s at 1 kHz). */
+    public static final int HISTORY_16384 = 16384;
+    /** {@code gyroSensorType}: take {@code TYPE_GYROSCOPE} (4) events. */
     public static final int GYRO_CALIBRATED = 0;
     /** {@code gyroSensorType}: take {@code TYPE_GYROSCOPE_UNCALIBRATED} (16) events. */
     public static final int GYRO_UNCALIBRATED = 1;
@@ -83,8 +97,14 @@ public final class GyroFuse implements AutoCloseable {
         System.loadLibrary("gyrofuse");
     }
 
-    /** The native engine (a Rust {@code Box<Engine>}), 0 once closed. */
-    private long handle;
+    /** The native engine (a Rust {@code Box<Engine>}); freed once, by {@link #close()}. */
+    private final long handle;
+    /** Calls between {@link #enter()} and {@link #exit()}: {@link #close()} waits for 0. */
+    private final AtomicInteger inFlight = new AtomicInteger();
+    /** Set by {@link #close()} before it waits: {@link #enter()} refuses calls from then on. */
+    private volatile boolean closed;
+    /** Whether {@link #handle} was freed (set once, by the close that frees it). */
+    private final AtomicBoolean freed = new AtomicBoolean();
     /** Patches per frame, fixed at creation: the homographies' length is 9 times this. */
     private final int patches;
 
@@ -117,7 +137,12 @@ public final class GyroFuse implements AutoCloseable {
      *     full queue (the sample is counted in {@link #stats()})
      */
     public void pushGyro(long timestampNs, float x, float y, float z) {
-        nativePushOne(live(), timestampNs, x, y, z);
+        long h = enter();
+        try {
+            nativePushOne(h, timestampNs, x, y, z);
+        } finally {
+            exit();
+        }
     }
 
     /**
@@ -131,7 +156,12 @@ public final class GyroFuse implements AutoCloseable {
      * @throws GyroRejectedException as {@link #pushGyro(long, float, float, float)}
      */
     public void pushGyro(long[] timestampsNs, float[] ratesXyz) {
-        nativePushMany(live(), timestampsNs, ratesXyz);
+        long h = enter();
+        try {
+            nativePushMany(h, timestampsNs, ratesXyz);
+        } finally {
+            exit();
+        }
     }
 
     /**
@@ -140,17 +170,22 @@ public final class GyroFuse implements AutoCloseable {
      * buffer; its position is not changed), taking events of the configured
      * {@code gyroSensorType} and skipping every other sensor type.
      *
-     * @throws InvalidArgumentException {@link Result#NULL_POINTER}, {@link Result#BAD_LENGTH}
-     *     (not direct, or the remaining bytes are not a multiple of 104: nothing queued)
+     * @throws InvalidArgumentException {@link Result#NULL_POINTER}, {@link Result#BAD_BUFFER}
+     *     (not direct), {@link Result#BAD_LENGTH} (the remaining bytes are not a multiple of
+     *     104); nothing is queued then
      * @throws GyroRejectedException {@link Result#GYRO_BAD_EVENT} for a record whose version
      *     is not 104, or as {@link #pushGyro(long, float, float, float)}
      */
     public void pushSensorEvents(ByteBuffer events) {
-        long h = live();
-        if (events == null) {
-            throw invalid(Result.NULL_POINTER, "events is null");
+        long h = enter();
+        try {
+            if (events == null) {
+                throw invalid(Result.NULL_POINTER, "events is null");
+            }
+            nativePushSensorEvents(h, events, events.position(), events.remaining());
+        } finally {
+            exit();
         }
-        nativePushSensorEvents(h, events, events.position(), events.remaining());
     }
 
     /**
@@ -162,7 +197,12 @@ public final class GyroFuse implements AutoCloseable {
      * @throws FrameUnavailableException {@link Result#BAD_FRAME} for an impossible frame
      */
     public void pushFrame(long frameNumber, long timestampNs, long exposureNs, long rollingShutterSkewNs) {
-        nativePushFrame(live(), frameNumber, timestampNs, exposureNs, rollingShutterSkewNs);
+        long h = enter();
+        try {
+            nativePushFrame(h, frameNumber, timestampNs, exposureNs, rollingShutterSkewNs);
+        } finally {
+            exit();
+        }
     }
 
     /**
@@ -173,10 +213,14 @@ public final class GyroFuse implements AutoCloseable {
      *     or that spans a gap
      */
     public double[] homographies(long frameA, long frameB) {
-        long h = live();
-        double[] out = new double[9 * patches];
-        nativeHomographies(h, frameA, frameB, out);
-        return out;
+        long h = enter();
+        try {
+            double[] out = new double[9 * patches];
+            nativeHomographies(h, frameA, frameB, out);
+            return out;
+        } finally {
+            exit();
+        }
     }
 
     /**
@@ -188,62 +232,138 @@ public final class GyroFuse implements AutoCloseable {
      * example {@code ByteBuffer.allocateDirect(4 * n).order(ByteOrder.nativeOrder()).asFloatBuffer()})
      * holding {@code strideFloats * height} floats. Untouched on error.
      *
-     * @throws InvalidArgumentException null, non-direct, read-only, foreign-order or too small
-     *     buffer, bad level, size, stride or direction
+     * @throws InvalidArgumentException {@link Result#NULL_POINTER} (null buffer),
+     *     {@link Result#BAD_BUFFER} (non-direct, read-only, foreign-order or misaligned buffer),
+     *     {@link Result#BUFFER_TOO_SMALL}, bad level, size, stride or direction
      * @throws FrameUnavailableException as {@link #homographies(long, long)}
      */
     public void field(long frameA, long frameB, int level, int direction, FloatBuffer out, int width, int height,
             int strideFloats) {
-        long h = live();
-        if (out != null && out.order() != ByteOrder.nativeOrder()) {
-            throw invalid(Result.BAD_LENGTH, "out is not in native byte order");
+        long h = enter();
+        try {
+            checkNativeOrder(out, "out");
+            checkWritable(out, "out");
+            nativeField(h, frameA, frameB, level, direction, out, width, height, strideFloats);
+        } finally {
+            exit();
         }
-        checkWritable(out, "out");
-        nativeField(h, frameA, frameB, level, direction, out, width, height, strideFloats);
     }
 
     /**
      * Warps 8-bit plane {@code src} (frame a, {@code channels} interleaved channels,
-     * {@code strideBytes} per row, {@code width × height} = the level's size) into {@code dst}
-     * (same layout) along the field of {@code frameA} → {@code frameB} at {@code level}, with
-     * {@code border} ({@code BORDER_*}) and {@code borderValue} (0..=255) for outside pixels.
-     * Both buffers are direct and used from index 0; {@code dst} is writable.
+     * {@code srcStrideBytes} per row, {@code width × height} = the level's size) into
+     * {@code dst} (same size and channels, {@code dstStrideBytes} per row) along the field of
+     * {@code frameA} → {@code frameB} at {@code level}: output pixel p samples {@code src}
+     * bilinearly where the field maps p, rounded to nearest; a tap outside {@code src} reads
+     * {@code borderValue} (0..=255, {@link #BORDER_CONSTANT}) or the nearest edge pixel
+     * ({@link #BORDER_REPLICATE}). Both buffers are direct, used from index 0 (whatever their
+     * position) and must not overlap; {@code dst} is writable and untouched on error. As C's
+     * {@code gyrofuse_engine_warp_u8}.
      *
-     * @throws InvalidArgumentException null, non-direct, read-only or too small buffers, bad
-     *     level, size, stride, channel count, border
+     * @throws InvalidArgumentException {@link Result#NULL_POINTER} (null buffer),
+     *     {@link Result#BAD_BUFFER} (non-direct buffer, read-only {@code dst}, overlapping
+     *     buffers), {@link Result#BUFFER_TOO_SMALL}, bad level, size, stride, channel count,
+     *     border or border value
      * @throws FrameUnavailableException as {@link #homographies(long, long)}
+     */
+    public void warp(long frameA, long frameB, int level, ByteBuffer src, int srcStrideBytes, ByteBuffer dst,
+            int dstStrideBytes, int width, int height, int channels, int border, int borderValue) {
+        long h = enter();
+        try {
+            checkWritable(dst, "dst");
+            nativeWarp(h, frameA, frameB, level, src, srcStrideBytes, dst, dstStrideBytes, width, height, channels,
+                    border, borderValue);
+        } finally {
+            exit();
+        }
+    }
+
+    /**
+     * {@link #warp(long, long, int, ByteBuffer, int, ByteBuffer, int, int, int, int, int, int)}
+     * with the same stride, {@code strideBytes}, for {@code src} and {@code dst}.
      */
     public void warp(long frameA, long frameB, int level, ByteBuffer src, ByteBuffer dst, int width, int height,
             int strideBytes, int channels, int border, int borderValue) {
-        long h = live();
-        checkWritable(dst, "dst");
-        nativeWarp(h, frameA, frameB, level, src, dst, width, height, strideBytes, channels, border, borderValue);
+        warp(frameA, frameB, level, src, strideBytes, dst, strideBytes, width, height, channels, border, borderValue);
+    }
+
+    /**
+     * As {@link #warp(long, long, int, ByteBuffer, int, ByteBuffer, int, int, int, int, int, int)}
+     * for float planes: strides count floats, values are not rounded, {@code borderValue} is any
+     * float. Both buffers are direct and in native byte order (for example
+     * {@code ByteBuffer.allocateDirect(4 * n).order(ByteOrder.nativeOrder()).asFloatBuffer()}).
+     * As C's {@code gyrofuse_engine_warp_f32}.
+     *
+     * @throws InvalidArgumentException {@link Result#NULL_POINTER} (null buffer),
+     *     {@link Result#BAD_BUFFER} (non-direct, foreign-order or misaligned buffer, read-only
+     *     {@code dst}, overlapping buffers), {@link Result#BUFFER_TOO_SMALL}, bad level, size,
+     *     stride, channel count or border
+     * @throws FrameUnavailableException as {@link #homographies(long, long)}
+     */
+    public void warpFloat(long frameA, long frameB, int level, FloatBuffer src, int srcStrideFloats, FloatBuffer dst,
+            int dstStrideFloats, int width, int height, int channels, int border, float borderValue) {
+        long h = enter();
+        try {
+            checkNativeOrder(src, "src");
+            checkNativeOrder(dst, "dst");
+            checkWritable(dst, "dst");
+            nativeWarpFloat(h, frameA, frameB, level, src, srcStrideFloats, dst, dstStrideFloats, width, height,
+                    channels, border, borderValue);
+        } finally {
+            exit();
+        }
     }
 
     /** The push and history counters, after moving the queued samples into the history. */
     public Stats stats() {
-        long h = live();
-        long[] v = new long[Stats.COUNT];
-        nativeStats(h, v);
-        return new Stats(v);
-    }
-
-    /** Frees the native engine. Idempotent; every other call after it throws {@link IllegalStateException}. */
-    @Override
-    public synchronized void close() {
-        long h = handle;
-        handle = 0;
-        if (h != 0) {
-            nativeFree(h);
+        long h = enter();
+        try {
+            long[] v = new long[Stats.COUNT];
+            nativeStats(h, v);
+            return new Stats(v);
+        } finally {
+            exit();
         }
     }
 
-    private long live() {
-        long h = handle;
-        if (h == 0) {
+    /**
+     * Frees the native engine. May be called from any thread, also while other threads are
+     * inside calls on this engine: from now on every call throws {@link IllegalStateException};
+     * the calls already in flight are waited for (they are short: no call blocks on anything
+     * but the engine's own lock), then the engine is freed, once. Idempotent; a second close
+     * racing the first may return before the first has freed the engine.
+     */
+    @Override
+    public void close() {
+        closed = true;
+        // Dekker-style with enter(): a caller increments inFlight then reads closed, this writes
+        // closed then reads inFlight (all sequentially consistent), so either the caller sees
+        // closed and backs out, or this sees its count and waits for its exit().
+        for (int spins = 0; inFlight.get() != 0; spins++) {
+            if (spins < 1000) {
+                Thread.yield();
+            } else {
+                LockSupport.parkNanos(50_000L);
+            }
+        }
+        if (freed.compareAndSet(false, true)) {
+            nativeFree(handle);
+        }
+    }
+
+    /** Enters a native call: the handle, or {@link IllegalStateException} once closed. Pair with {@link #exit()}. */
+    private long enter() {
+        inFlight.incrementAndGet();
+        if (closed) {
+            inFlight.decrementAndGet();
             throw new IllegalStateException("GyroFuse engine is closed");
         }
-        return h;
+        return handle;
+    }
+
+    /** Leaves a native call entered with {@link #enter()} (in a {@code finally}). */
+    private void exit() {
+        inFlight.decrementAndGet();
     }
 
     /**
@@ -256,12 +376,19 @@ public final class GyroFuse implements AutoCloseable {
 
     private static void checkWritable(Buffer b, String name) {
         if (b != null && b.isReadOnly()) {
-            throw invalid(Result.BAD_LENGTH, name + " is a read-only buffer");
+            throw invalid(Result.BAD_BUFFER, name + " is a read-only buffer");
+        }
+    }
+
+    private static void checkNativeOrder(FloatBuffer b, String name) {
+        if (b != null && b.order() != ByteOrder.nativeOrder()) {
+            throw invalid(Result.BAD_BUFFER, name + " is not in native byte order");
         }
     }
 
     // Native side: ffi/src/jni/mod.rs. Every method checks a 0 handle and throws through the
-    // project's error policy (ffi/src/jni/policy.rs).
+    // project's error policy (ffi/src/jni/policy.rs). Each call with a handle runs between
+    // enter() and exit(), so that close() can wait for it.
 
     private static native long nativeNew(long[] scalars, double[] reals);
 
@@ -284,7 +411,12 @@ public final class GyroFuse implements AutoCloseable {
             FloatBuffer out, int width, int height, int strideFloats);
 
     private static native void nativeWarp(long handle, long frameA, long frameB, int level, ByteBuffer src,
-            ByteBuffer dst, int width, int height, int strideBytes, int channels, int border, int borderValue);
+            int srcStrideBytes, ByteBuffer dst, int dstStrideBytes, int width, int height, int channels, int border,
+            int borderValue);
+
+    private static native void nativeWarpFloat(long handle, long frameA, long frameB, int level, FloatBuffer src,
+            int srcStrideFloats, FloatBuffer dst, int dstStrideFloats, int width, int height, int channels,
+            int border, float borderValue);
 
     private static native void nativeStats(long handle, long[] out);
 

@@ -13,11 +13,7 @@ public enum Result {
     OK(0),
     /** A required argument (array, buffer, configuration) is null. */
     NULL_POINTER(100),
-    /**
-     * A length is not a whole number of elements or records, or overflows; also a buffer that
-     * is not direct, is read-only where it is written, is not in native byte order or not
-     * aligned.
-     */
+    /** A length is not a whole number of elements or records, or overflows. */
     BAD_LENGTH(101),
     /** The output buffer is too small for the result. */
     BUFFER_TOO_SMALL(102),
@@ -35,6 +31,11 @@ public enum Result {
     BAD_CHANNELS(108),
     /** The warp border mode is not one of {@code GyroFuse.BORDER_*}. */
     BAD_BORDER(109),
+    /**
+     * A buffer is unusable: not direct, read-only where it is written, not in native byte
+     * order, misaligned for its elements, or overlapping another buffer of the same call.
+     */
+    BAD_BUFFER(110),
     /** A gyro sample has a negative timestamp. */
     GYRO_NEGATIVE_TIMESTAMP(200),
     /** A gyro sample has a NaN or infinite rate. */

@@ -185,6 +185,11 @@ public final class ReplayTest {
         return ((x * 7 + y * 13 + ch * 50) ^ (x * y)) & 0xff;
     }
 
+    /** The synthetic float plane (one channel); ffi/tests/jvm.rs has the same formula. */
+    static float floatPattern(int x, int y) {
+        return pattern(x, y, 0) * 0.37f - 20f;
+    }
+
     public static void main(String[] args) throws IOException {
         if (args.length == 2 && args[0].equals("--bench")) {
             bench(read(args[1]));
@@ -236,9 +241,45 @@ public final class ReplayTest {
                 hex.append(String.format("%02x", dst.get(i) & 0xff));
             }
             out.println(hex);
+
+            // The same plane with separate strides (dst rows wider than src rows) and the
+            // replicated border; dst's padding bytes keep their 0xee.
+            int dstStride = channels * w + 7;
+            ByteBuffer wide = direct(dstStride * h);
+            for (int i = 0; i < dstStride * h; i++) {
+                wide.put(i, (byte) 0xee);
+            }
+            g.warp(PAIR_FROM, PAIR_FROM + 1, LEVEL, src, stride, wide, dstStride, w, h, channels,
+                    GyroFuse.BORDER_REPLICATE, 0);
+            out.println("warp-strided " + w + " " + h + " " + stride + " " + dstStride + " " + channels);
+            hex.setLength(0);
+            for (int i = 0; i < dstStride * h; i++) {
+                hex.append(String.format("%02x", wide.get(i) & 0xff));
+            }
+            out.println(hex);
+
+            // A float plane: one channel, rows padded differently, a constant border of -1.5.
+            int fSrcStride = w + 5;
+            int fDstStride = w + 2;
+            FloatBuffer fsrc = direct(4 * fSrcStride * h).asFloatBuffer();
+            for (int y = 0; y < h; y++) {
+                for (int x = 0; x < w; x++) {
+                    fsrc.put(y * fSrcStride + x, floatPattern(x, y));
+                }
+            }
+            FloatBuffer fdst = direct(4 * fDstStride * h).asFloatBuffer();
+            g.warpFloat(PAIR_FROM, PAIR_FROM + 1, LEVEL, fsrc, fSrcStride, fdst, fDstStride, w, h, 1,
+                    GyroFuse.BORDER_CONSTANT, -1.5f);
+            out.println("warp-f32 " + w + " " + h + " " + fSrcStride + " " + fDstStride + " 1 -1.5");
+            hex.setLength(0);
+            for (int i = 0; i < fDstStride * h; i++) {
+                hex.append(String.format("%08x", Float.floatToRawIntBits(fdst.get(i))));
+            }
+            out.println(hex);
             badInput(g, r);
         }
         closed(r.config);
+        closeRace(r);
         staticChecks();
         if (failures > 0) {
             System.err.println(failures + " checks failed");
@@ -276,7 +317,7 @@ public final class ReplayTest {
         expect(GyroRejectedException.class, Result.GYRO_NON_FINITE_RATE, "NaN among good",
                 () -> g.pushGyro(new long[] {t, t + 1_000_000, t + 2_000_000}, new float[] {0, 0, 0, Float.POSITIVE_INFINITY, 0, 0, 0, 0, 0}));
         expect(InvalidArgumentException.class, Result.BAD_LENGTH, "100 event bytes", () -> g.pushSensorEvents(direct(100)));
-        expect(InvalidArgumentException.class, Result.BAD_LENGTH, "heap events", () -> g.pushSensorEvents(ByteBuffer.allocate(104)));
+        expect(InvalidArgumentException.class, Result.BAD_BUFFER, "heap events", () -> g.pushSensorEvents(ByteBuffer.allocate(104)));
         expect(InvalidArgumentException.class, Result.NULL_POINTER, "null events", () -> g.pushSensorEvents(null));
         ByteBuffer event = direct(104);
         event.putInt(0, 7); // version 7, not 104
@@ -301,12 +342,12 @@ public final class ReplayTest {
         int b = PAIR_FROM + 1;
         int fw = GyroFuse.DIRECTION_FORWARD;
         expect(InvalidArgumentException.class, Result.NULL_POINTER, "null field", () -> g.field(a, b, LEVEL, fw, null, w, h, 2 * w));
-        expect(InvalidArgumentException.class, Result.BAD_LENGTH, "heap field",
+        expect(InvalidArgumentException.class, Result.BAD_BUFFER, "heap field",
                 () -> g.field(a, b, LEVEL, fw, FloatBuffer.allocate(2 * w * h), w, h, 2 * w));
         ByteOrder foreign = ByteOrder.nativeOrder() == ByteOrder.BIG_ENDIAN ? ByteOrder.LITTLE_ENDIAN : ByteOrder.BIG_ENDIAN;
-        expect(InvalidArgumentException.class, Result.BAD_LENGTH, "foreign byte order",
+        expect(InvalidArgumentException.class, Result.BAD_BUFFER, "foreign byte order",
                 () -> g.field(a, b, LEVEL, fw, ByteBuffer.allocateDirect(8 * w * h).order(foreign).asFloatBuffer(), w, h, 2 * w));
-        expect(InvalidArgumentException.class, Result.BAD_LENGTH, "read-only field",
+        expect(InvalidArgumentException.class, Result.BAD_BUFFER, "read-only field",
                 () -> g.field(a, b, LEVEL, fw, field.asReadOnlyBuffer(), w, h, 2 * w));
         expect(InvalidArgumentException.class, Result.BUFFER_TOO_SMALL, "small field",
                 () -> g.field(a, b, LEVEL, fw, direct(4 * w * h).asFloatBuffer(), w, h, 2 * w));
@@ -329,15 +370,89 @@ public final class ReplayTest {
         expect(InvalidArgumentException.class, Result.BAD_BORDER, "border 7", () -> g.warp(a, b, LEVEL, src, dst, w, h, w, 1, 7, 0));
         expect(InvalidArgumentException.class, Result.BAD_BORDER, "border value 300",
                 () -> g.warp(a, b, LEVEL, src, dst, w, h, w, 1, GyroFuse.BORDER_CONSTANT, 300));
-        expect(InvalidArgumentException.class, Result.BAD_LENGTH, "src is dst", () -> g.warp(a, b, LEVEL, src, src, w, h, w, 1, 0, 0));
+        expect(InvalidArgumentException.class, Result.BAD_BUFFER, "src is dst", () -> g.warp(a, b, LEVEL, src, src, w, h, w, 1, 0, 0));
         expect(InvalidArgumentException.class, Result.BUFFER_TOO_SMALL, "small dst",
                 () -> g.warp(a, b, LEVEL, src, direct(w), w, h, w, 1, 0, 0));
         expect(InvalidArgumentException.class, Result.NULL_POINTER, "null src", () -> g.warp(a, b, LEVEL, null, dst, w, h, w, 1, 0, 0));
-        expect(InvalidArgumentException.class, Result.BAD_LENGTH, "read-only dst",
+        expect(InvalidArgumentException.class, Result.BAD_BUFFER, "read-only dst",
                 () -> g.warp(a, b, LEVEL, src, dst.asReadOnlyBuffer(), w, h, w, 1, 0, 0));
+        // A misaligned float buffer: a view one byte into a direct buffer.
+        ByteBuffer odd = direct(4 * w * h + 1);
+        odd.position(1);
+        FloatBuffer misaligned = odd.slice().order(ByteOrder.nativeOrder()).asFloatBuffer();
+        expect(InvalidArgumentException.class, Result.BAD_BUFFER, "misaligned field",
+                () -> g.field(a, b, LEVEL, fw, misaligned, w, h, 2 * w));
+        stridedWarps(g, w, h);
         expect(GyroFuseInternalException.class, Result.PANIC, "a Rust panic", PanicProbe::panic);
         // The engine still works after all of that.
         check(g.homographies(PAIR_FROM, PAIR_FROM + 1).length == 9 * r.config.patches, "still usable");
+    }
+
+    /** The two-stride 8-bit warp and the float warp: their documented exceptions, dst untouched. */
+    static void stridedWarps(final GyroFuse g, final int w, final int h) {
+        final int a = PAIR_FROM;
+        final int b = PAIR_FROM + 1;
+        final int c = GyroFuse.BORDER_CONSTANT;
+        final ByteBuffer src = direct(w * h);
+        final ByteBuffer dst = direct((w + 4) * h);
+        for (int i = 0; i < (w + 4) * h; i++) {
+            dst.put(i, (byte) 0x5a);
+        }
+        Class<InvalidArgumentException> inv = InvalidArgumentException.class;
+        expect(inv, Result.STRIDE_TOO_SMALL, "short src stride", () -> g.warp(a, b, LEVEL, src, w - 1, dst, w + 4, w, h, 1, c, 0));
+        expect(inv, Result.STRIDE_TOO_SMALL, "short dst stride", () -> g.warp(a, b, LEVEL, src, w, dst, w - 1, w, h, 1, c, 0));
+        expect(inv, Result.STRIDE_TOO_SMALL, "negative dst stride", () -> g.warp(a, b, LEVEL, src, w, dst, -1, w, h, 1, c, 0));
+        expect(inv, Result.BUFFER_TOO_SMALL, "dst stride beyond dst", () -> g.warp(a, b, LEVEL, src, w, dst, w + 5, w, h, 1, c, 0));
+        expect(inv, Result.BUFFER_TOO_SMALL, "src stride beyond src", () -> g.warp(a, b, LEVEL, src, w + 1, dst, w + 4, w, h, 1, c, 0));
+        expect(inv, Result.BAD_BUFFER, "heap src", () -> g.warp(a, b, LEVEL, ByteBuffer.allocate(w * h), w, dst, w + 4, w, h, 1, c, 0));
+        expect(inv, Result.NULL_POINTER, "null dst", () -> g.warp(a, b, LEVEL, src, w, null, w + 4, w, h, 1, c, 0));
+        // Two slices of one direct buffer, 16 bytes apart: they overlap.
+        ByteBuffer shared = direct(2 * w * h);
+        final ByteBuffer first = shared.slice();
+        shared.position(16);
+        final ByteBuffer second = shared.slice();
+        expect(inv, Result.BAD_BUFFER, "overlapping slices", () -> g.warp(a, b, LEVEL, first, w, second, w, w, h, 1, c, 0));
+        expect(FrameUnavailableException.class, Result.UNKNOWN_FRAME, "strided warp of unknown pair",
+                () -> g.warp(a, 100_000, LEVEL, src, w, dst, w + 4, w, h, 1, c, 0));
+        boolean untouched = true;
+        for (int i = 0; i < (w + 4) * h; i++) {
+            untouched &= dst.get(i) == 0x5a;
+        }
+        check(untouched, "the strided warp's dst is untouched by the failed calls");
+
+        final FloatBuffer fsrc = direct(4 * w * h).asFloatBuffer();
+        final FloatBuffer fdst = direct(4 * (w + 1) * h).asFloatBuffer();
+        for (int i = 0; i < (w + 1) * h; i++) {
+            fdst.put(i, 3.25f);
+        }
+        final int s = w + 1;
+        expect(inv, Result.NULL_POINTER, "null float src", () -> g.warpFloat(a, b, LEVEL, null, w, fdst, s, w, h, 1, c, 0f));
+        expect(inv, Result.BAD_BUFFER, "heap float dst",
+                () -> g.warpFloat(a, b, LEVEL, fsrc, w, FloatBuffer.allocate(s * h), s, w, h, 1, c, 0f));
+        ByteOrder foreign = ByteOrder.nativeOrder() == ByteOrder.BIG_ENDIAN ? ByteOrder.LITTLE_ENDIAN : ByteOrder.BIG_ENDIAN;
+        final FloatBuffer foreignSrc = ByteBuffer.allocateDirect(4 * w * h).order(foreign).asFloatBuffer();
+        expect(inv, Result.BAD_BUFFER, "foreign-order float src", () -> g.warpFloat(a, b, LEVEL, foreignSrc, w, fdst, s, w, h, 1, c, 0f));
+        expect(inv, Result.BAD_BUFFER, "read-only float dst",
+                () -> g.warpFloat(a, b, LEVEL, fsrc, w, fdst.asReadOnlyBuffer(), s, w, h, 1, c, 0f));
+        ByteBuffer odd = direct(4 * w * h + 1);
+        odd.position(1);
+        final FloatBuffer misaligned = odd.slice().order(ByteOrder.nativeOrder()).asFloatBuffer();
+        expect(inv, Result.BAD_BUFFER, "misaligned float src", () -> g.warpFloat(a, b, LEVEL, misaligned, w, fdst, s, w, h, 1, c, 0f));
+        expect(inv, Result.BAD_BUFFER, "float src is dst", () -> g.warpFloat(a, b, LEVEL, fdst, s, fdst, s, w, h, 1, c, 0f));
+        expect(inv, Result.BUFFER_TOO_SMALL, "small float dst",
+                () -> g.warpFloat(a, b, LEVEL, fsrc, w, direct(4 * w).asFloatBuffer(), w, w, h, 1, c, 0f));
+        expect(inv, Result.STRIDE_TOO_SMALL, "short float src stride", () -> g.warpFloat(a, b, LEVEL, fsrc, w - 1, fdst, s, w, h, 1, c, 0f));
+        expect(inv, Result.BAD_CHANNELS, "0 float channels", () -> g.warpFloat(a, b, LEVEL, fsrc, w, fdst, s, w, h, 0, c, 0f));
+        expect(inv, Result.BAD_BORDER, "float border 7", () -> g.warpFloat(a, b, LEVEL, fsrc, w, fdst, s, w, h, 1, 7, 0f));
+        expect(inv, Result.BAD_LEVEL, "float level 13", () -> g.warpFloat(a, b, 13, fsrc, w, fdst, s, w, h, 1, c, 0f));
+        expect(inv, Result.SIZE_MISMATCH, "float wrong height", () -> g.warpFloat(a, b, LEVEL, fsrc, w, fdst, s, w, h + 1, 1, c, 0f));
+        expect(FrameUnavailableException.class, Result.UNKNOWN_FRAME, "float warp of unknown pair",
+                () -> g.warpFloat(a, 100_000, LEVEL, fsrc, w, fdst, s, w, h, 1, c, 0f));
+        untouched = true;
+        for (int i = 0; i < s * h; i++) {
+            untouched &= fdst.get(i) == 3.25f;
+        }
+        check(untouched, "the float warp's dst is untouched by the failed calls");
     }
 
     /** Every call after close() throws IllegalStateException; close() is idempotent. */
@@ -353,7 +468,77 @@ public final class ReplayTest {
         expect(ise, null, "homographies after close", () -> g.homographies(1, 2));
         expect(ise, null, "field after close", () -> g.field(1, 2, 0, 0, direct(8).asFloatBuffer(), 1, 1, 2));
         expect(ise, null, "warp after close", () -> g.warp(1, 2, 0, direct(1), direct(1), 1, 1, 1, 1, 0, 0));
+        expect(ise, null, "strided warp after close", () -> g.warp(1, 2, 0, direct(1), 1, direct(1), 1, 1, 1, 1, 0, 0));
+        expect(ise, null, "warpFloat after close",
+                () -> g.warpFloat(1, 2, 0, direct(4).asFloatBuffer(), 1, direct(4).asFloatBuffer(), 1, 1, 1, 1, 0, 0f));
         expect(ise, null, "stats after close", g::stats);
+    }
+
+    /** What a thread of {@link #closeRace} ended with. */
+    static final class Worker extends Thread {
+        final GyroFuse g;
+        final boolean pusher;
+        final java.util.concurrent.atomic.AtomicLong calls = new java.util.concurrent.atomic.AtomicLong();
+        volatile Throwable ended;
+
+        Worker(GyroFuse g, boolean pusher) {
+            this.g = g;
+            this.pusher = pusher;
+        }
+
+        @Override
+        public void run() {
+            long t = 1_000_000;
+            try {
+                while (true) {
+                    try {
+                        if (pusher) {
+                            g.pushGyro(t += 1_000_000, 0.01f, 0.02f, 0.03f);
+                        } else {
+                            g.stats(); // drains the queue, as the camera thread would
+                        }
+                    } catch (GyroRejectedException e) {
+                        // A full queue while the drainer is behind: counted, go on.
+                    }
+                    calls.incrementAndGet();
+                }
+            } catch (Throwable e) {
+                ended = e;
+            }
+        }
+    }
+
+    /**
+     * close() from other threads while a sensor thread pushes and a camera thread drains: the
+     * natives in flight finish before the engine is freed (no crash, nothing reported by
+     * -Xcheck:jni), both threads end with IllegalStateException and nothing else, and a call
+     * after close throws it too.
+     */
+    static void closeRace(Recording r) {
+        for (int round = 0; round < 20; round++) {
+            final GyroFuse g = new GyroFuse(r.config);
+            Worker pusher = new Worker(g, true);
+            Worker drainer = new Worker(g, false);
+            pusher.start();
+            drainer.start();
+            while (pusher.calls.get() < 500 || drainer.calls.get() < 20) {
+                Thread.yield();
+            }
+            Thread closer = new Thread(() -> g.close());
+            closer.start();
+            g.close();
+            try {
+                for (Thread t : new Thread[] {closer, pusher, drainer}) {
+                    t.join(30_000);
+                    check(!t.isAlive(), "round " + round + ": a thread still runs after close");
+                }
+            } catch (InterruptedException e) {
+                throw new IllegalStateException(e);
+            }
+            check(pusher.ended instanceof IllegalStateException, "round " + round + ": the pusher ended with " + pusher.ended);
+            check(drainer.ended instanceof IllegalStateException, "round " + round + ": the drainer ended with " + drainer.ended);
+            expect(IllegalStateException.class, null, "pushGyro after a racing close", () -> g.pushGyro(1, 0, 0, 0));
+        }
     }
 
     static void staticChecks() {

@@ -26,8 +26,8 @@ import java.util.concurrent.TimeUnit;
  * GyroSensorListener gyro = new GyroSensorListener(engine, config.gyroSensorType);
  * gyro.start(sensorManager, new Handler(sensorThread.getLooper()));   // fastest rate
  * ...
- * gyro.close();      // first: no callback runs after this returns
- * engine.close();    // then the engine
+ * gyro.close();      // stops the callbacks: none runs after this returns
+ * engine.close();    // waits for a push in flight, if any, then frees the engine
  * sensorThread.quitSafely();
  * }</pre>
  *
@@ -146,8 +146,10 @@ public final class GyroSensorListener implements SensorEventListener, AutoClosea
 
     /**
      * Unregisters. When this returns, no {@link #onSensorChanged} runs or will run (an event
-     * already being delivered on the handler thread is waited for, up to 1 s), so the engine
-     * can be closed next. Idempotent.
+     * already being delivered on the handler thread is waited for, up to 1 s), so no sample is
+     * pushed after it and the counters are final. Idempotent. This order is not what keeps the
+     * engine safe: {@link GyroFuse#close()} may come first or from another thread, it waits for
+     * a push in flight, and a push after it is caught and counted as after close.
      */
     @Override
     public void close() {
