@@ -521,7 +521,8 @@ public final class ReplayTest {
             Worker drainer = new Worker(g, false);
             pusher.start();
             drainer.start();
-            while (pusher.calls.get() < 500 || drainer.calls.get() < 20) {
+            // Both under way (or one already dead, which the checks below report).
+            while ((pusher.calls.get() < 500 || drainer.calls.get() < 20) && pusher.isAlive() && drainer.isAlive()) {
                 Thread.yield();
             }
             Thread closer = new Thread(() -> g.close());
