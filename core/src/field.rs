@@ -219,8 +219,8 @@ pub fn write_field<const N: usize>(
     let mut rows = RowHomographies::new(history, camera, settings, a, b, level, direction)?;
     let negate = direction == FieldDirection::NegatedForward;
     let landing = match (settings.landing, direction) {
-        (LandingRow::Solved, FieldDirection::Forward) => Some(Landing::new(history, camera, b, level, &rows)),
-        (LandingRow::Solved, FieldDirection::Backward) => Some(Landing::new(history, camera, a, level, &rows)),
+        (LandingRow::Solved, FieldDirection::Forward) => Some(Landing::new(history, camera, b, &rows)),
+        (LandingRow::Solved, FieldDirection::Backward) => Some(Landing::new(history, camera, a, &rows)),
         _ => None,
     };
     rows.for_each(|y, h| {
@@ -281,13 +281,7 @@ struct Landing<'h, const N: usize> {
 }
 
 impl<'h, const N: usize> Landing<'h, N> {
-    fn new(
-        history: &'h GyroHistory<N>,
-        camera: &CameraModel,
-        frame: &Frame,
-        _level: u32,
-        rows: &RowHomographies<'_, N>,
-    ) -> Self {
+    fn new(history: &'h GyroHistory<N>, camera: &CameraModel, frame: &Frame, rows: &RowHomographies<'_, N>) -> Self {
         let timing = camera.row_timing();
         let du_dphi = timing.readout_fraction(1.0) - timing.readout_fraction(0.0);
         let sign = match camera.readout_direction() {
@@ -524,7 +518,7 @@ mod tests {
         let settings =
             FieldSettings { mode: FieldMode::PerRow, landing: LandingRow::Solved, ..FieldSettings::default() };
         let mut rows = RowHomographies::new(&history, &cam, &settings, &a, &b, 0, FieldDirection::Forward).unwrap();
-        let landing = Landing::new(&history, &cam, &b, 0, &rows);
+        let landing = Landing::new(&history, &cam, &b, &rows);
         let (mut worst, mut largest) = (0.0f64, 0.0f64);
         rows.for_each(|y, h| {
             let mut same = [0.0f32; 2 * 640];

@@ -98,12 +98,14 @@ macro_rules! with_core {
 
 impl CoreEngine {
     fn new(c: &crate::config::Checked) -> Result<Self, gyrofuse_result> {
-        let bad = |_| GYROFUSE_BAD_CONFIG;
         // Boxed at once, so the moves below are small.
+        fn boxed<const N: usize>(c: &crate::config::Checked) -> Result<Box<gyrofuse_core::Engine<N>>, gyrofuse_result> {
+            gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map(Box::new).map_err(|_| GYROFUSE_BAD_CONFIG)
+        }
         Ok(match c.history_capacity {
-            2048 => Self::Small(Box::new(gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(bad)?)),
-            8192 => Self::Default(Box::new(gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(bad)?)),
-            16384 => Self::Large(Box::new(gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(bad)?)),
+            2048 => Self::Small(boxed(c)?),
+            8192 => Self::Default(boxed(c)?),
+            16384 => Self::Large(boxed(c)?),
             _ => return Err(GYROFUSE_BAD_CONFIG),
         })
     }

@@ -181,6 +181,8 @@ pub struct MotionTable<'a> {
     terms: Vec<(usize, f64, f64)>,
     /// Per knot, (sin, cos) of every term's phase.
     knots: Vec<Vec<(f64, f64)>>,
+    /// The largest 2πf of the terms: how far from a knot the series stays exact.
+    fastest: f64,
 }
 
 /// Largest phase offset from a knot the table serves, rad.
@@ -202,17 +204,17 @@ impl<'a> MotionTable<'a> {
                 terms.iter().zip(&phases).map(|((_, w, _), p)| (w * t + p).sin_cos()).collect()
             })
             .collect();
-        Self { motion, t0, dt, terms, knots }
+        let fastest = terms.iter().map(|(_, w, _)| *w).fold(0.0, f64::max);
+        Self { motion, t0, dt, terms, knots, fastest }
     }
 
     /// The camera-to-world rotation and centre at `t` s, as [`CameraMotion::camera_to_world`]
     /// and [`CameraMotion::centre`] give them.
     pub fn pose(&self, t: f64) -> (Matrix3<f64>, Vector3<f64>) {
         let k = ((t - self.t0) / self.dt).round();
-        let fastest = self.terms.iter().map(|(_, w, _)| *w).fold(0.0, f64::max);
         let knot = (k >= 0.0).then(|| self.knots.get(k as usize)).flatten();
         let delta = t - (self.t0 + k * self.dt);
-        let Some(knot) = knot.filter(|_| (fastest * delta).abs() <= TABLE_MAX_PHASE) else {
+        let Some(knot) = knot.filter(|_| (self.fastest * delta).abs() <= TABLE_MAX_PHASE) else {
             return (self.motion.camera_to_world(t), self.motion.centre(t));
         };
         let m = self.motion;

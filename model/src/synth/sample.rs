@@ -210,9 +210,10 @@ fn recording_text(
     skew_ns: i64,
     gyro: &[(i64, [f64; 3])],
 ) -> String {
+    // Writing into a String cannot fail.
     let mut out = String::new();
+    let _ = write_header(&mut out);
     let mut put = |r: Record| {
-        // Writing into a String cannot fail.
         let _ = write_record(&mut out, &r);
     };
     for c in spec.to_records() {
@@ -231,7 +232,5 @@ fn recording_text(
     for &(t, rate) in gyro {
         put(Record::Gyro(GyroSample::new(t, rate), GyroKind::Calibrated));
     }
-    let mut text = String::new();
-    let _ = write_header(&mut text);
-    text + &out
+    out
 }
