@@ -41,6 +41,8 @@ pub enum Command {
     /// Scores methods on a benchmark folder (AEPE, PCK, PME, camera-field error) or on a real
     /// recording (masked photometric error of frame a warped onto b); compares reports.
     Eval(crate::eval::command::EvalArgs),
+    /// Writes each benchmark sample's gyro fields (forward and backward .flo) for training.
+    GyroFields(crate::gyro_fields::GyroFieldsArgs),
 }
 
 /// Where a log comes from and how to read it.
@@ -244,6 +246,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Demo(args) => crate::demo::run(&args),
         Command::Synth(args) => crate::synth::command::run(&args),
         Command::Eval(args) => crate::eval::command::run(&args),
+        Command::GyroFields(args) => crate::gyro_fields::run(&args),
     }
 }
 

@@ -7,6 +7,7 @@ pub mod demo;
 pub mod eval;
 pub mod flo;
 pub mod flow_png;
+pub mod gyro_fields;
 pub mod logs;
 pub mod npy;
 pub mod photometric;

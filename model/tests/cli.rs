@@ -291,3 +291,174 @@ fn gcsv_opencamera_and_binary_event_logs_convert() {
     assert!(lines.contains(&"gyro 5000 0.5 0.25 -1.0".to_string()), "{lines:?}");
     assert!(lines.contains(&"gyro_uncal 6000 0.5 0.25 -1.0".to_string()), "{lines:?}");
 }
+
+// ---------------------------------------------------------------- gyro-fields
+
+/// A quarter-size Mi CC9 Pro (200×150) for the tiny synthetic sets of the gyro-fields tests.
+const QUARTER_PROFILE: &str = r#"
+name = "mi-cc9-quarter"
+[stream]
+width = 200
+height = 150
+[intrinsics]
+fx = 143.46335
+fy = 143.7612
+cx = 101.127525
+cy = 76.8778
+skew = -0.17435
+[orientation]
+sensor_orientation = 90
+facing = "back"
+[timing]
+readout_ns = 33312000
+gyro_time_offset_ns = 0
+readout_direction = "top-to-bottom"
+row_instant = "exposure-start"
+"#;
+
+/// A fresh two-sample synthetic set (200×150, supersample 1) in `scratch(name)/d`, and its
+/// sample folders.
+fn tiny_synth(name: &str) -> (PathBuf, Vec<PathBuf>) {
+    let dir = scratch(name);
+    let profile = dir.join("quarter.toml");
+    std::fs::write(&profile, QUARTER_PROFILE).unwrap();
+    let data = dir.join("d");
+    let _ = std::fs::remove_dir_all(&data);
+    let run = gyrofuse(&[
+        "synth",
+        "--out",
+        s(&data),
+        "--count",
+        "2",
+        "--camera",
+        s(&profile),
+        "--no-movers",
+        "--supersample",
+        "1",
+        "--seed",
+        "7",
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let mut samples: Vec<PathBuf> = std::fs::read_dir(&data)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir() && p.file_name().unwrap().to_str().unwrap().starts_with("sample_"))
+        .collect();
+    samples.sort();
+    assert_eq!(samples.len(), 2);
+    (data, samples)
+}
+
+/// What `gyrofuse field` writes for pair 1 → 2 of `recording` with `extra` options.
+fn field_bytes(recording: &Path, out: &Path, extra: &[&str]) -> Vec<u8> {
+    let mut args = vec!["field", "--log", s(recording), "--pair", "1", "--out", s(out)];
+    args.extend_from_slice(extra);
+    let run = gyrofuse(&args);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    std::fs::read(out).unwrap()
+}
+
+#[test]
+fn gyro_fields_are_bit_identical_to_the_field_command_and_kept_without_force() {
+    // Outside reference: `gyrofuse field` on the sample's recording.txt (pair 1, the same
+    // defaults), byte for byte.
+    let (data, samples) = tiny_synth("gf-synth");
+    let ok = |args: &[&str]| {
+        let run = gyrofuse(args);
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    };
+    ok(&["gyro-fields", "--data", s(&data), "--threads", "2"]);
+    let reference = scratch("gf-synth").join("reference.flo");
+    for dir in &samples {
+        let rec = dir.join("recording.txt");
+        let forward = std::fs::read(dir.join("gyro_slerp_forward.flo")).unwrap();
+        let backward = std::fs::read(dir.join("gyro_slerp_backward.flo")).unwrap();
+        assert_eq!(forward, field_bytes(&rec, &reference, &["--mode", "slerp"]), "{}", dir.display());
+        assert_eq!(
+            backward,
+            field_bytes(&rec, &reference, &["--mode", "slerp", "--direction", "backward"]),
+            "{}",
+            dir.display()
+        );
+        assert_ne!(forward, backward, "the backward field is not the forward one");
+    }
+    // Another mode with the solved landing row: its own names, the same parity.
+    ok(&["gyro-fields", "--data", s(&data), "--mode", "banded", "--landing", "solved"]);
+    let rec = samples[1].join("recording.txt");
+    assert_eq!(
+        std::fs::read(samples[1].join("gyro_banded-solved_backward.flo")).unwrap(),
+        field_bytes(&rec, &reference, &["--mode", "banded", "--landing", "solved", "--direction", "backward"])
+    );
+    // A second run keeps what is there (a marker in place of one file survives); --force
+    // rewrites it.
+    let kept = samples[0].join("gyro_slerp_forward.flo");
+    std::fs::write(&kept, b"marker").unwrap();
+    ok(&["gyro-fields", "--data", s(&data)]);
+    assert_eq!(std::fs::read(&kept).unwrap(), b"marker");
+    ok(&["gyro-fields", "--data", s(&data), "--force"]);
+    assert_eq!(
+        std::fs::read(&kept).unwrap(),
+        field_bytes(&samples[0].join("recording.txt"), &reference, &["--mode", "slerp"])
+    );
+}
+
+#[test]
+fn a_sample_without_its_recording_is_named_and_the_others_are_written() {
+    let (data, samples) = tiny_synth("gf-missing");
+    std::fs::remove_file(samples[0].join("recording.txt")).unwrap();
+    let err = fails(&["gyro-fields", "--data", s(&data), "--mode", "per-row"]);
+    let name = samples[0].file_name().unwrap().to_str().unwrap();
+    assert!(err.contains(&format!("failed: {name}")) && err.contains("no recording.txt"), "{err}");
+    assert!(err.contains("1 of 2 samples"), "{err}");
+    assert!(!samples[0].join("gyro_per-row_forward.flo").exists());
+    for f in ["gyro_per-row_forward.flo", "gyro_per-row_backward.flo"] {
+        assert!(samples[1].join(f).exists(), "{f} of the good sample");
+    }
+}
+
+#[test]
+fn a_ghof_sample_gives_the_banded_field_of_its_homographies() {
+    // A GHOF-style sample: truth flow (for the size) and gyro_homo.npy, no recording. Expected
+    // values: each band's homography applied by hand (the band rule of the authors' code: band
+    // i covers rows [i·(H/P), (i+1)·(H/P)), the last takes the remainder).
+    let data = scratch("gf-ghof");
+    let dir = data.join("sample_00000");
+    std::fs::create_dir_all(&dir).unwrap();
+    let index = r#"{"samples": [{"sample": "sample_00000", "category": "RE", "split": "train"}]}"#;
+    std::fs::write(data.join("index.json"), index).unwrap();
+    let (w, h) = (40usize, 31usize);
+    let mut flo = Vec::new();
+    gyrofuse_model::flo::write(&mut flo, w, h, &vec![0.0; 2 * w * h]).unwrap();
+    std::fs::write(dir.join("flow.flo"), flo).unwrap();
+    let hs: [[f64; 9]; 3] = [
+        [1.0, 0.0, 0.5, 0.0, 1.0, -0.25, 0.0, 0.0, 1.0],
+        [1.01, 0.002, -0.3, -0.001, 0.99, 0.7, 0.0, 0.0, 1.0],
+        [0.98, 0.01, 1.5, 0.004, 1.02, -1.0, 1e-4, -2e-4, 1.0],
+    ];
+    let mut npy = Vec::new();
+    gyrofuse_model::npy::write_f64(&mut npy, &[3, 9], hs.as_flattened()).unwrap();
+    std::fs::write(dir.join("gyro_homo.npy"), npy).unwrap();
+    let err = fails(&["gyro-fields", "--data", s(&data)]);
+    assert!(err.contains("sample_00000") && err.contains("--mode banded"), "{err}");
+    let run = gyrofuse(&["gyro-fields", "--data", s(&data), "--mode", "banded"]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let read = |name: &str| gyrofuse_model::flo::read(&std::fs::read(dir.join(name)).unwrap()).unwrap();
+    let ((fw, fh, forward), (_, _, backward)) = (read("gyro_banded_forward.flo"), read("gyro_banded_backward.flo"));
+    assert_eq!((fw, fh), (w, h));
+    let apply = |m: &[f64; 9], x: f64, y: f64| {
+        let z = m[6] * x + m[7] * y + m[8];
+        ((m[0] * x + m[1] * y + m[2]) / z, (m[3] * x + m[4] * y + m[5]) / z)
+    };
+    // 31 rows, 3 bands: H/P = 10, bands [0,10), [10,20), [20,31).
+    for (x, y, band) in [(0, 0, 0), (39, 9, 0), (5, 10, 1), (20, 19, 1), (7, 20, 2), (39, 30, 2)] {
+        let i = 2 * (y * w + x);
+        let (xf, yf) = (x as f64, y as f64);
+        let (bx, by) = apply(&hs[band], xf, yf);
+        assert!((f64::from(forward[i]) - (bx - xf)).abs() < 1e-5, "forward u at ({x}, {y})");
+        assert!((f64::from(forward[i + 1]) - (by - yf)).abs() < 1e-5, "forward v at ({x}, {y})");
+        // Backward: the inverse's field, so H maps p + backward(p) back onto p.
+        let (qx, qy) = (xf + f64::from(backward[i]), yf + f64::from(backward[i + 1]));
+        let (px, py) = apply(&hs[band], qx, qy);
+        assert!((px - xf).abs() < 1e-4 && (py - yf).abs() < 1e-4, "backward at ({x}, {y}): ({px}, {py})");
+    }
+}

@@ -172,9 +172,8 @@ impl Method {
             Self::Identity => Ok(Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * width * height]))),
             Self::Gyro(mode, landing) => {
                 let npy = dir.join("gyro_homo.npy");
-                if *mode == FieldMode::Banded && *landing == LandingRow::SameRow && npy.exists() {
-                    let hs = read_gyro_homo(&npy)?;
-                    let field = banded_field(&hs, width, height);
+                if uses_gyro_homo(*mode, *landing) && npy.exists() {
+                    let field = gyro_homo_field(&npy, FieldDirection::Forward, width, height)?;
                     return Ok(Outcome::checked(Prediction::Flow(field), || {
                         format!("the banded field of {}", npy.display())
                     }));
@@ -263,6 +262,42 @@ fn non_finite_as_null(text: &str) -> String {
     out
 }
 
+/// Whether the gyro method of `mode` and `landing` takes a sample's `gyro_homo.npy` when it
+/// has one: banded with the same landing row (the authors' field of their homographies).
+pub fn uses_gyro_homo(mode: FieldMode, landing: LandingRow) -> bool {
+    mode == FieldMode::Banded && landing == LandingRow::SameRow
+}
+
+/// The authors' banded field of `gyro_homo.npy`'s homographies a → b at `width × height`;
+/// backward (b → a): the banded field of each homography's inverse. Only `Forward` and
+/// `Backward` are taken; a singular homography is an error naming the file.
+pub fn gyro_homo_field(
+    npy: &Path,
+    direction: FieldDirection,
+    width: usize,
+    height: usize,
+) -> Result<Vec<f32>, CliError> {
+    let hs = read_gyro_homo(npy)?;
+    match direction {
+        FieldDirection::Forward => Ok(banded_field(&hs, width, height)),
+        FieldDirection::Backward => {
+            let inverses = hs
+                .iter()
+                .enumerate()
+                .map(|(i, h)| {
+                    nalgebra::Matrix3::from_row_slice(h)
+                        .try_inverse()
+                        .filter(|m| m.iter().all(|v| v.is_finite()))
+                        .map(|m| std::array::from_fn(|k| m[(k / 3, k % 3)]))
+                        .ok_or_else(|| malformed(npy, format!("homography {i} is singular: it has no inverse")))
+                })
+                .collect::<Result<Vec<[f64; 9]>, CliError>>()?;
+            Ok(banded_field(&inverses, width, height))
+        }
+        other => Err(CliError::Arg(format!("{}: no {other:?} field of gyro_homo.npy", npy.display()))),
+    }
+}
+
 /// The core's forward gyro field (level 0, `settings`) of the recording's first frame into the
 /// next; the recording's camera must be `width × height`.
 pub fn gyro_field(
@@ -271,19 +306,54 @@ pub fn gyro_field(
     width: usize,
     height: usize,
 ) -> Result<Vec<f32>, CliError> {
-    let log = crate::logs::load(recording, None).map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))?;
-    let frames = log.frames().map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))?;
-    let profile = CameraSpec::from_records(&log.camera)
-        .and_then(|spec| CameraProfile::from_spec("from the recording".into(), spec))
-        .map_err(|e| CliError::Profile(recording.to_path_buf(), e))?;
-    let first = frames
-        .first()
-        .and_then(|f| f.number)
-        .ok_or_else(|| CliError::Log(recording.to_path_buf(), "no frames".into()))?;
-    let mut replay =
-        Replay::new(&log.gyro, &frames, profile, HistoryConfig::default()).map_err(|e| CliError::Arg(e.to_string()))?;
-    field_of_pair(&mut replay, first, settings, width, height)
-        .map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))
+    let mut fields = SampleRecording::load(recording)?.fields(settings, &[FieldDirection::Forward], width, height)?;
+    Ok(fields.remove(0))
+}
+
+/// A sample's `recording.txt`, loaded for the gyro fields of its first frame pair.
+pub struct SampleRecording {
+    path: PathBuf,
+    log: crate::logs::LoadedLog,
+    frames: Vec<gyrofuse_core::log::FrameRecord>,
+    profile: CameraProfile,
+    first: u64,
+}
+
+impl SampleRecording {
+    /// Reads the recording, its frames and the camera it carries.
+    pub fn load(recording: &Path) -> Result<Self, CliError> {
+        let log =
+            crate::logs::load(recording, None).map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))?;
+        let frames = log.frames().map_err(|e| CliError::Log(recording.to_path_buf(), e.to_string()))?;
+        let profile = CameraSpec::from_records(&log.camera)
+            .and_then(|spec| CameraProfile::from_spec("from the recording".into(), spec))
+            .map_err(|e| CliError::Profile(recording.to_path_buf(), e))?;
+        let first = frames
+            .first()
+            .and_then(|f| f.number)
+            .ok_or_else(|| CliError::Log(recording.to_path_buf(), "no frames".into()))?;
+        Ok(Self { path: recording.to_path_buf(), log, frames, profile, first })
+    }
+
+    /// The camera's stream size (level 0).
+    pub fn size(&self) -> Result<(usize, usize), CliError> {
+        gyrofuse_core::level_size(&self.profile.camera, 0).map_err(CliError::Field)
+    }
+
+    /// The core's gyro fields (level 0, `settings`) of the first frame into the next, one per
+    /// entry of `directions`, each `width × height` (the camera's size).
+    pub fn fields(
+        &self,
+        settings: FieldSettings,
+        directions: &[FieldDirection],
+        width: usize,
+        height: usize,
+    ) -> Result<Vec<Vec<f32>>, CliError> {
+        let mut replay = Replay::new(&self.log.gyro, &self.frames, self.profile.clone(), HistoryConfig::default())
+            .map_err(|e| CliError::Arg(e.to_string()))?;
+        fields_of_pair(&mut replay, self.first, settings, directions, width, height)
+            .map_err(|e| CliError::Log(self.path.clone(), e.to_string()))
+    }
 }
 
 /// The core's forward gyro field of pair `a` → `a + 1` of a replay, `width × height`.
@@ -294,31 +364,52 @@ pub fn field_of_pair(
     width: usize,
     height: usize,
 ) -> Result<Vec<f32>, CliError> {
+    let mut fields = fields_of_pair(replay, a, settings, &[FieldDirection::Forward], width, height)?;
+    Ok(fields.remove(0))
+}
+
+/// The core's gyro fields of pair `a` → `a + 1` of a replay, one per entry of `directions`
+/// (level 0, `width × height`).
+pub fn fields_of_pair(
+    replay: &mut Replay<'_>,
+    a: u64,
+    settings: FieldSettings,
+    directions: &[FieldDirection],
+    width: usize,
+    height: usize,
+) -> Result<Vec<Vec<f32>>, CliError> {
     let (fa, fb) = replay.prepare_pair(a)?;
     let camera = replay.profile().camera;
-    let mut out = vec![0.0f32; 2 * width * height];
-    gyrofuse_core::write_field(
-        replay.history(),
-        &camera,
-        &settings,
-        &fa,
-        &fb,
-        0,
-        FieldDirection::Forward,
-        &mut out,
-        width,
-        height,
-        2 * width,
-    )
-    .map_err(|e| match e {
-        gyrofuse_core::FieldError::Pair(error) => CliError::Replay(crate::replay::ReplayError::Pair { a, error }),
-        gyrofuse_core::FieldError::SizeMismatch { expected, given } => CliError::Arg(format!(
-            "the camera's stream is {}×{} but the frames are {}×{}",
-            expected.0, expected.1, given.0, given.1
-        )),
-        other => CliError::Field(other),
-    })?;
-    Ok(out)
+    directions
+        .iter()
+        .map(|&direction| {
+            let mut out = vec![0.0f32; 2 * width * height];
+            gyrofuse_core::write_field(
+                replay.history(),
+                &camera,
+                &settings,
+                &fa,
+                &fb,
+                0,
+                direction,
+                &mut out,
+                width,
+                height,
+                2 * width,
+            )
+            .map_err(|e| match e {
+                gyrofuse_core::FieldError::Pair(error) => {
+                    CliError::Replay(crate::replay::ReplayError::Pair { a, error })
+                }
+                gyrofuse_core::FieldError::SizeMismatch { expected, given } => CliError::Arg(format!(
+                    "the camera's stream is {}×{} but the frames are {}×{}",
+                    expected.0, expected.1, given.0, given.1
+                )),
+                other => CliError::Field(other),
+            })?;
+            Ok(out)
+        })
+        .collect()
 }
 
 #[cfg(test)]
