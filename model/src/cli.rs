@@ -43,6 +43,12 @@ pub enum Command {
     Eval(crate::eval::command::EvalArgs),
     /// Writes each benchmark sample's gyro fields (forward and backward .flo) for training.
     GyroFields(crate::gyro_fields::GyroFieldsArgs),
+    /// The GyroFlow+ network (ONNX, on tract) on one frame pair: fused flow (.flo) and homography.
+    #[cfg(feature = "runtime")]
+    Flow(crate::flow_cmd::FlowArgs),
+    /// Frame N+1 aligned onto frame N by gyro, homography or flow: pictures and PSNR.
+    #[cfg(feature = "runtime")]
+    Align(crate::align_cmd::AlignArgs),
 }
 
 /// Where a log comes from and how to read it.
@@ -247,6 +253,10 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Synth(args) => crate::synth::command::run(&args),
         Command::Eval(args) => crate::eval::command::run(&args),
         Command::GyroFields(args) => crate::gyro_fields::run(&args),
+        #[cfg(feature = "runtime")]
+        Command::Flow(args) => crate::flow_cmd::run(&args),
+        #[cfg(feature = "runtime")]
+        Command::Align(args) => crate::align_cmd::run(&args),
     }
 }
 

@@ -2,10 +2,14 @@
 //! formats (`.npy`, `.flo`, PNG) and the replay driver behind the `gyrofuse` command-line tool.
 //! The gyro field itself is computed by `gyrofuse-core`, never re-implemented here.
 
+#[cfg(feature = "runtime")]
+pub mod align_cmd;
 pub mod cli;
 pub mod demo;
 pub mod eval;
 pub mod flo;
+#[cfg(feature = "runtime")]
+pub mod flow_cmd;
 pub mod flow_png;
 pub mod gyro_fields;
 pub mod logs;
@@ -13,4 +17,6 @@ pub mod npy;
 pub mod photometric;
 pub mod profile;
 pub mod replay;
+#[cfg(feature = "runtime")]
+pub mod runtime;
 pub mod synth;
