@@ -1,0 +1,124 @@
+"""The network's sizes: one definition, two presets (``full``, the authors' channel widths, and
+``mobile``, reduced width and input size for a phone CPU through tract)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+
+@dataclass(frozen=True)
+class NetConfig:
+    """Every shape choice of :class:`gyrofuse_py.net.model.GyroFlowPlus`.
+
+    ``encoder`` lists the output channels of the pyramid levels 1/2, 1/4, …, 1/2^L; decoding
+    runs from the coarsest level to 1/4. ``input_size`` is ``(height, width)`` of the exported
+    graph (both multiples of 2^L). ``fused_floor`` is, per decoded level from coarse to fine, the
+    lower bound ``s`` of the SGF fusion map ``M = s + (1 − s)·sigmoid(h)`` (the weight of the
+    fused flow; ``1 − M`` is the weight of the gyro field): the paper's constrained intervals,
+    with the released code's values (0 at the coarse levels, 0.75 at the finest).
+    ``hd_level`` is the decoded level (index from coarse, 0-based) where the homography decoder
+    runs; its homography field replaces the gyro field at the finer levels, as in the paper.
+    """
+
+    name: str
+    encoder: tuple[int, ...]
+    input_size: tuple[int, int]
+    decoder_channels: int = 32
+    search_range: int = 4
+    estimator: tuple[int, ...] = (128, 128, 96, 64, 32)
+    dense_estimator: bool = True
+    context: tuple[int, ...] = (128, 128, 128, 96, 64, 32)
+    context_dilations: tuple[int, ...] = (1, 2, 4, 8, 16, 1)
+    fusion_block: tuple[int, ...] = (8, 16, 32, 16, 8)
+    map_block: tuple[int, ...] = (32, 32, 32, 16, 8)
+    fused_floor: tuple[float, ...] = (0.0, 0.0, 0.0, 0.75)
+    self_guided_upsampling: bool = True
+    hd_level: int = 1
+    hd_rank: int = 16
+    hd_mask_refine: float = 0.05
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def levels(self) -> int:
+        """Number of encoder levels L (the coarsest is 1/2^L)."""
+        return len(self.encoder)
+
+    @property
+    def decoded_levels(self) -> int:
+        """Number of decoder passes: 1/2^L up to 1/4."""
+        return self.levels - 1
+
+    def validate(self) -> None:
+        """Raises ``ValueError`` naming the first inconsistent field."""
+        if self.levels < 3:
+            raise ValueError(f"{self.name}: at least 3 encoder levels, not {self.levels}")
+        if len(self.fused_floor) != self.decoded_levels:
+            raise ValueError(
+                f"{self.name}: fused_floor has {len(self.fused_floor)} values for "
+                f"{self.decoded_levels} decoded levels"
+            )
+        if not 0 <= self.hd_level < self.decoded_levels:
+            raise ValueError(f"{self.name}: hd_level {self.hd_level} outside 0..{self.decoded_levels - 1}")
+        if len(self.context) != len(self.context_dilations):
+            raise ValueError(f"{self.name}: context widths and dilations differ in length")
+        step = 2**self.levels
+        h, w = self.input_size
+        if h % step or w % step:
+            raise ValueError(f"{self.name}: input {h}x{w} is not a multiple of {step}")
+        if any(not 0.0 <= s < 1.0 for s in self.fused_floor):
+            raise ValueError(f"{self.name}: fused_floor values must lie in [0, 1)")
+
+    def to_dict(self) -> dict:
+        """A JSON-able copy (stored in checkpoints and in the ONNX metadata)."""
+        return asdict(self)
+
+    @staticmethod
+    def from_dict(values: dict) -> "NetConfig":
+        """The inverse of :meth:`to_dict`."""
+        tuples = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
+        return NetConfig(**tuples)
+
+
+FULL = NetConfig(
+    name="full",
+    encoder=(16, 32, 64, 96, 128, 192),
+    input_size=(576, 768),
+    fused_floor=(0.0, 0.0, 0.0, 0.0, 0.75),
+    hd_level=2,
+)
+"""The authors' widths (REFERENCE §3): 6 encoder levels, dense estimator 128-128-96-64-32, context
+128-128-128-96-64-32, SGF fusion/map blocks as released, HD at 1/16, input 768×576."""
+
+MOBILE = NetConfig(
+    name="mobile",
+    encoder=(16, 24, 32, 48, 64),
+    input_size=(288, 384),
+    decoder_channels=24,
+    estimator=(64, 48, 32),
+    dense_estimator=False,
+    context=(48, 48, 32, 32, 16),
+    context_dilations=(1, 2, 4, 8, 1),
+    fused_floor=(0.0, 0.0, 0.0, 0.75),
+    self_guided_upsampling=False,
+    hd_level=1,
+    hd_rank=16,
+)
+"""The phone size: 5 encoder levels (to 1/32), 24 decoder channels, a plain (not dense)
+estimator, bilinear upsampling, input 384×288 (0.48 of 800×600); see docs/network.md for the
+measurements this choice rests on."""
+
+PRESETS = {c.name: c for c in (FULL, MOBILE)}
+"""Presets by name."""
+
+
+def preset(name: str, input_size: tuple[int, int] | None = None) -> NetConfig:
+    """The preset ``name`` (``full`` or ``mobile``), optionally at another input size."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown network size {name!r} (known: {', '.join(PRESETS)})")
+    base = PRESETS[name]
+    if input_size is not None:
+        values = base.to_dict()
+        values["input_size"] = tuple(input_size)
+        base = NetConfig.from_dict(values)
+    base.validate()
+    return base

@@ -1,0 +1,107 @@
+"""Building blocks shared by the network and the losses: convolutions, backward warping by a
+flow, the normalised cost volume, resizing of images and flows. Every operation here exports to
+ONNX opset 17 with ops tract runs (Conv, GridSample, Resize, Pad, Slice, Mul, ReduceMean, Concat).
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+
+def activation(name: str) -> nn.Module:
+    """``relu`` or ``leaky`` (LeakyReLU 0.1, the authors'). The mobile size uses ReLU: quantized
+    with onnxruntime's tools a Conv + ReLU becomes one ``QLinearConv`` (the ReLU folds into the
+    output range), while Conv + LeakyReLU leaves a ``QLinearLeakyRelu`` that tract cannot run."""
+    if name == "relu":
+        return nn.ReLU(inplace=False)
+    if name == "leaky":
+        return nn.LeakyReLU(0.1, inplace=False)
+    raise ValueError(f"unknown activation {name!r} (relu, leaky)")
+
+
+def conv(cin: int, cout: int, act: str | None, stride: int = 1, dilation: int = 1, kernel: int = 3) -> nn.Module:
+    """A ``kernel × kernel`` convolution with 'same' padding, followed by ``act`` unless ``None``."""
+    pad = dilation * (kernel - 1) // 2
+    layer = nn.Conv2d(cin, cout, kernel, stride=stride, padding=pad, dilation=dilation)
+    return layer if act is None else nn.Sequential(layer, activation(act))
+
+
+def pixel_grid(height: int, width: int, device=None, dtype=torch.float32) -> torch.Tensor:
+    """``(1, 2, H, W)``: channel 0 = x, 1 = y of every pixel centre (0 … W−1, 0 … H−1)."""
+    ys = torch.arange(height, device=device, dtype=dtype).view(1, 1, height, 1).expand(1, 1, height, width)
+    xs = torch.arange(width, device=device, dtype=dtype).view(1, 1, 1, width).expand(1, 1, height, width)
+    return torch.cat([xs, ys], dim=1)
+
+
+def warp(image: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
+    """Backward warp: ``out(p) = image(p + flow(p))``, bilinear, zero outside.
+
+    With ``image`` = frame b and ``flow`` the forward flow a → b, the result is frame b seen
+    from frame a. Same shape as ``image``; ``flow`` is ``(N, 2, H, W)`` in pixels.
+    """
+    _, _, h, w = image.shape
+    pos = pixel_grid(h, w, image.device, image.dtype) + flow
+    gx = pos[:, 0:1] * (2.0 / max(w - 1, 1)) - 1.0
+    gy = pos[:, 1:2] * (2.0 / max(h - 1, 1)) - 1.0
+    grid = torch.cat([gx, gy], dim=1).permute(0, 2, 3, 1)
+    return F.grid_sample(image, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
+
+
+def in_view(flow: torch.Tensor) -> torch.Tensor:
+    """``(N, 1, H, W)``: 1 where ``p + flow(p)`` lands inside the image, else 0."""
+    _, _, h, w = flow.shape
+    pos = pixel_grid(h, w, flow.device, flow.dtype) + flow
+    inside = (pos[:, 0:1] >= 0) & (pos[:, 0:1] <= w - 1) & (pos[:, 1:2] >= 0) & (pos[:, 1:2] <= h - 1)
+    return inside.to(flow.dtype)
+
+
+def resize(image: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """Bilinear resize to ``(height, width)``, half-pixel centres (``align_corners=False``), no
+    antialiasing: the resize the runtime (model/src/runtime) reproduces."""
+    if tuple(image.shape[-2:]) == tuple(size):
+        return image
+    return F.interpolate(image, size=size, mode="bilinear", align_corners=False)
+
+
+def resize_flow(flow: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """:func:`resize` with the values rescaled: x by the width ratio, y by the height ratio."""
+    h, w = flow.shape[-2:]
+    if (h, w) == tuple(size):
+        return flow
+    out = resize(flow, size)
+    sx = size[1] / w
+    sy = size[0] / h
+    return torch.cat([out[:, 0:1] * sx, out[:, 1:2] * sy], dim=1)
+
+
+def normalise_features(f: torch.Tensor, eps: float = 1e-6) -> torch.Tensor:
+    """Per image and channel: the spatial mean removed, then divided by the RMS over channels
+    and space (UFlow's cost-volume normalisation)."""
+    centred = f - f.mean(dim=(2, 3), keepdim=True)
+    rms = torch.sqrt(centred.pow(2).mean(dim=(1, 2, 3), keepdim=True) + eps)
+    return centred / rms
+
+
+def cost_volume(f1: torch.Tensor, f2: torch.Tensor, search_range: int) -> torch.Tensor:
+    """``(N, (2r+1)², H, W)``: the channel mean of ``f1(p)·f2(p + d)`` for every displacement
+    ``d`` in ``[−r, r]²`` (row-major, dy outer), zero outside ``f2``. Inputs are normalised here."""
+    r = search_range
+    f1 = normalise_features(f1)
+    f2 = normalise_features(f2)
+    _, _, h, w = f1.shape
+    padded = F.pad(f2, (r, r, r, r))
+    planes = []
+    for dy in range(2 * r + 1):
+        for dx in range(2 * r + 1):
+            shifted = padded[:, :, dy : dy + h, dx : dx + w]
+            planes.append((f1 * shifted).mean(dim=1, keepdim=True))
+    return torch.cat(planes, dim=1)
+
+
+def avg_pool_to(image: torch.Tensor, level: int) -> torch.Tensor:
+    """``image`` at 1/2^level by repeated 2×2 average pooling (images for the pyramid losses)."""
+    for _ in range(level):
+        image = F.avg_pool2d(image, 2)
+    return image

@@ -1,0 +1,142 @@
+"""The unsupervised losses (no ground truth anywhere): photometric L1 + SSIM, census, edge-aware
+smoothness, forward–backward occlusion, and the homography field's photometric loss.
+
+Weights and the two stages follow REFERENCE §3 and the paper: stage 1 without the occlusion mask
+(points that leave the image are always masked), stage 2 with the forward–backward occlusion
+mask (UnFlow's test, α1 = 0.01, α2 = 0.5) and the census loss. Photometric errors are averaged
+over the mask, so a mask that grows cannot lower the loss by itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+
+from .layers import avg_pool_to, in_view, resize_flow, warp
+
+
+@dataclass(frozen=True)
+class LossWeights:
+    """Relative weights of the terms of :func:`total_loss`."""
+
+    l1: float = 0.15
+    ssim: float = 0.85
+    census: float = 1.0
+    smooth: float = 2.0
+    smooth_alpha: float = 10.0
+    homography: float = 0.2
+    level_weights: tuple[float, ...] = (0.5, 0.25)
+
+
+def ssim_dissimilarity(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """``(1 − SSIM) / 2`` per pixel with 3×3 box windows, clipped to [0, 1]; ``(N, C, H, W)``."""
+    c1, c2 = 0.01**2, 0.03**2
+    mu_x = F.avg_pool2d(x, 3, 1, 1, count_include_pad=False)
+    mu_y = F.avg_pool2d(y, 3, 1, 1, count_include_pad=False)
+    sxx = F.avg_pool2d(x * x, 3, 1, 1, count_include_pad=False) - mu_x**2
+    syy = F.avg_pool2d(y * y, 3, 1, 1, count_include_pad=False) - mu_y**2
+    sxy = F.avg_pool2d(x * y, 3, 1, 1, count_include_pad=False) - mu_x * mu_y
+    num = (2 * mu_x * mu_y + c1) * (2 * sxy + c2)
+    den = (mu_x**2 + mu_y**2 + c1) * (sxx + syy + c2)
+    return torch.clamp((1 - num / den) / 2, 0, 1)
+
+
+def masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Mean of ``values`` (N, C, H, W) over the pixels where ``mask`` (N, 1, H, W) is 1."""
+    weight = mask.expand_as(values)
+    return (values * weight).sum() / (weight.sum() + 1e-6)
+
+
+def photometric(a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor, w: LossWeights) -> torch.Tensor:
+    """``l1·|a − b̃| + ssim·SSIM-dissimilarity``, averaged over ``mask``."""
+    per_pixel = w.l1 * (a - b_warped).abs() + w.ssim * ssim_dissimilarity(a, b_warped)
+    return masked_mean(per_pixel, mask)
+
+
+def census_transform(image: torch.Tensor, patch: int = 7) -> torch.Tensor:
+    """Soft census signature (UnFlow): for each of the ``patch²`` neighbours ``q`` of ``p``,
+    ``d / sqrt(0.81 + d²)`` with ``d = I(q) − I(p)`` on the grey image (×255)."""
+    grey = (0.299 * image[:, 0:1] + 0.587 * image[:, 1:2] + 0.114 * image[:, 2:3]) * 255.0
+    k = patch * patch
+    eye = torch.eye(k, dtype=image.dtype, device=image.device).view(k, 1, patch, patch)
+    neighbours = F.conv2d(grey, eye, padding=patch // 2)
+    d = neighbours - grey
+    return d / torch.sqrt(0.81 + d * d)
+
+
+def census_loss(a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor, patch: int = 7) -> torch.Tensor:
+    """Soft Hamming distance of the census signatures, robust ``(|d| + 0.01)^0.4``, over ``mask``
+    (and away from the border where the patch leaves the image)."""
+    ta, tb = census_transform(a, patch), census_transform(b_warped, patch)
+    sq = (ta - tb) ** 2
+    dist = (sq / (0.1 + sq)).sum(dim=1, keepdim=True)
+    robust = (dist.abs() + 0.01) ** 0.4
+    border = torch.zeros_like(mask)
+    r = patch // 2
+    border[:, :, r:-r, r:-r] = 1
+    return masked_mean(robust, mask * border)
+
+
+def smoothness(residual: torch.Tensor, image: torch.Tensor, alpha: float) -> torch.Tensor:
+    """Edge-aware first-order smoothness of ``residual`` (the flow minus the gyro field: the
+    gyro field is the prior, its own rolling-shutter gradient is not penalised), weighted by
+    ``exp(−α·mean|∇I|)`` of ``image`` at the residual's size."""
+    img = F.interpolate(image, size=residual.shape[-2:], mode="area")
+    gx_i = (img[..., :, 1:] - img[..., :, :-1]).abs().mean(1, keepdim=True)
+    gy_i = (img[..., 1:, :] - img[..., :-1, :]).abs().mean(1, keepdim=True)
+    gx_f = (residual[..., :, 1:] - residual[..., :, :-1]).abs()
+    gy_f = (residual[..., 1:, :] - residual[..., :-1, :]).abs()
+    return (torch.exp(-alpha * gx_i) * gx_f).mean() + (torch.exp(-alpha * gy_i) * gy_f).mean()
+
+
+def occlusion_mask(forward: torch.Tensor, backward: torch.Tensor) -> torch.Tensor:
+    """``(N, 1, H, W)``: 1 where the forward flow passes UnFlow's forward–backward test
+    ``|F + B(p + F)|² < 0.01 (|F|² + |B(p + F)|²) + 0.5`` and lands inside the image."""
+    b_at = warp(backward, forward)
+    lhs = (forward + b_at).pow(2).sum(1, keepdim=True)
+    rhs = 0.01 * (forward.pow(2).sum(1, keepdim=True) + b_at.pow(2).sum(1, keepdim=True)) + 0.5
+    return (lhs < rhs).to(forward.dtype) * in_view(forward)
+
+
+@dataclass
+class LossTerms:
+    """The total and each term (detached floats for logging)."""
+
+    total: torch.Tensor
+    parts: dict
+
+
+def total_loss(out_f, out_b, a, b, gyro_f, gyro_b, w: LossWeights, use_occlusion: bool, use_census: bool) -> LossTerms:
+    """The training loss of one batch run in both directions: ``out_f`` for (a, b, G_ab) and
+    ``out_b`` for (b, a, G_ba) (:class:`~gyrofuse_py.net.model.Outputs`)."""
+    parts = {}
+    flows = [(out_f, a, b, gyro_f), (out_b, b, a, gyro_b)]
+    if use_occlusion:
+        masks = [occlusion_mask(out_f.flow, out_b.flow).detach(), occlusion_mask(out_b.flow, out_f.flow).detach()]
+    else:
+        masks = [in_view(out_f.flow).detach(), in_view(out_b.flow).detach()]
+    photo = census = smooth = homo = levels = 0.0
+    for (out, x, y, gyro), mask in zip(flows, masks):
+        y_w = warp(y, out.flow)
+        photo = photo + photometric(x, y_w, mask, w)
+        if use_census:
+            census = census + census_loss(x, y_w, mask)
+        quarter = out.levels[-1]
+        smooth = smooth + smoothness(quarter - resize_flow(gyro, quarter.shape[-2:]), x, w.smooth_alpha)
+        y_h = warp(y, out.homography_field)
+        homo = homo + photometric(x, y_h, in_view(out.homography_field).detach() * mask, w)
+        for k, lw in enumerate(w.level_weights):
+            flow_k = out.levels[-1 - k]
+            level = 2 + k
+            xs, ys = avg_pool_to(x, level), avg_pool_to(y, level)
+            mk = (F.avg_pool2d(mask, 2**level) > 0.99).to(mask.dtype)
+            levels = levels + lw * photometric(xs, warp(ys, flow_k), mk * in_view(flow_k).detach(), w)
+    total = photo + levels + w.smooth * smooth + w.homography * homo
+    if use_census:
+        total = total + w.census * census
+    for name, value in (("photo", photo), ("levels", levels), ("census", census), ("smooth", smooth), ("homography", homo)):
+        parts[name] = float(value) if not torch.is_tensor(value) else float(value.detach())
+    parts["total"] = float(total.detach())
+    return LossTerms(total=total, parts=parts)

@@ -1,0 +1,293 @@
+"""GyroFlow+: encoder pyramid, PWC/UPFlow decoder with the Self-Guided Fusion module (SGF) at
+every decoded level and the Homography Decoder (HD) at one level.
+
+Per decoded level ``i`` (coarse → fine), with features ``f_a, f_b`` reduced to ``C`` channels,
+the previous flow ``V`` (upsampled) and the level's gyro field ``G`` (replaced by the HD's
+homography field at the levels finer than the HD's, as in the paper):
+
+1. estimator: ``V ← V + E([f_a, cost(f_a, warp(f_b, V)), V])`` (shared across levels);
+   at the finest level also the dilated context network;
+2. SGF: fusion block ``O = V + B_f([V, G])``; map block ``h = B_m([f_a, warp(f_b, G)])``;
+   fusion map ``M = s_i + (1 − s_i)·sigmoid(h)`` (``s_i`` = ``fused_floor[i]``, the paper's
+   constrained interval); ``V ← M·O + (1 − M)·G``;
+3. HD (one level): mask ``1 − M`` refined by ``± hd_mask_refine``, masked features projected on a
+   rank-``k`` subspace, pooled into 8 weights on the orthonormal motion bases; homography field
+   ``H = G + Σ w_j B_j``.
+
+Two deviations from the released code, both to make a short CPU training start from the gyro
+field instead of from nothing: the state carried from level to level is the residual over the
+gyro field (level ``i`` starts from its own gyro field plus the upsampled residual of level
+``i − 1``; the coarsest from the gyro field), and the last layers of the estimator, the context
+network, the fusion block, the upsampler and the HD weight head start at zero, so that an
+untrained network returns the gyro field exactly. The output flow at the input size is the gyro field input plus
+the upsampled residual ``V − G`` of the 1/4 level, so that where the network trusts the gyro,
+none of its precision is lost to the 1/4 resolution.
+
+Outputs (:class:`Outputs`): ``flow`` (N, 2, H, W), ``fusion_map`` (N, 1, H, W) — the weight of
+the image-based flow at the finest level, 0 = gyro field only — and ``homography_field``
+(N, 2, H, W), all at the input size; ``levels`` (the flows of every decoded level) and
+``coefficients`` (N, 8) for the losses and the 3×3 fit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from . import homography
+from .config import NetConfig
+from .layers import conv, cost_volume, resize, resize_flow, warp
+
+
+@dataclass
+class Outputs:
+    """What :meth:`GyroFlowPlus.forward` returns (see the module docs)."""
+
+    flow: torch.Tensor
+    fusion_map: torch.Tensor
+    homography_field: torch.Tensor
+    levels: list
+    coefficients: torch.Tensor
+
+
+class Encoder(nn.Module):
+    """Feature pyramid: per level a stride-2 and a stride-1 3×3 convolution."""
+
+    def __init__(self, channels: tuple[int, ...], act: str):
+        super().__init__()
+        layers, cin = [], 3
+        for cout in channels:
+            layers.append(nn.Sequential(conv(cin, cout, act, stride=2), conv(cout, cout, act)))
+            cin = cout
+        self.levels = nn.ModuleList(layers)
+
+    def forward(self, image: torch.Tensor) -> list:
+        """Features at 1/2, 1/4, …, finest first."""
+        out = []
+        x = image
+        for level in self.levels:
+            x = level(x)
+            out.append(x)
+        return out
+
+
+class Stack(nn.Module):
+    """3×3 convolutions (dense: each layer sees every earlier output, as PWC-Net's estimator)
+    ending in a linear 3×3 convolution to ``cout`` channels, scaled by ``last_gain`` at init
+    (0 = the block starts as the zero function)."""
+
+    def __init__(self, cin: int, widths: tuple[int, ...], cout: int, act: str, dense: bool, last_gain: float, dilations=None):
+        super().__init__()
+        self.dense = dense
+        layers, c = [], cin
+        for i, width in enumerate(widths):
+            d = 1 if dilations is None else dilations[i]
+            layers.append(conv(c, width, act, dilation=d))
+            c = c + width if dense else width
+        self.layers = nn.ModuleList(layers)
+        self.last = nn.Conv2d(c, cout, 3, padding=1)
+        with torch.no_grad():
+            self.last.weight.mul_(last_gain)
+            self.last.bias.zero_()
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        for layer in self.layers:
+            y = layer(x)
+            x = torch.cat([x, y], dim=1) if self.dense else y
+        return self.last(x)
+
+
+class SelfGuidedUpsampling(nn.Module):
+    """UPFlow's self-guided upsampling, reduced: the bilinear ×2 flow is resampled by a learned
+    interpolation flow and blended with itself by a learned mask, from the finer level's
+    features; starts as plain bilinear upsampling."""
+
+    def __init__(self, channels: int, act: str):
+        super().__init__()
+        self.net = Stack(channels + 2, (32, 16), 3, act, dense=False, last_gain=0.0)
+
+    def forward(self, flow: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        up = resize_flow(flow, features.shape[-2:])
+        out = self.net(torch.cat([features, up], dim=1))
+        interp, mask = out[:, 0:2], torch.sigmoid(out[:, 2:3])
+        return mask * warp(up, interp) + (1 - mask) * up
+
+
+class SelfGuidedFusion(nn.Module):
+    """SGF of one level (see the module docs); returns the fused flow and the fusion map."""
+
+    def __init__(self, cfg: NetConfig, floor: float, act: str):
+        super().__init__()
+        c = cfg.decoder_channels
+        self.floor = float(floor)
+        self.fusion = Stack(4, cfg.fusion_block, 2, act, dense=True, last_gain=0.0)
+        self.map = Stack(2 * c, cfg.map_block, 1, act, dense=True, last_gain=1.0)
+
+    def forward(self, flow, gyro, fa, fb):
+        fused = flow + self.fusion(torch.cat([flow, gyro], dim=1))
+        h = self.map(torch.cat([fa, warp(fb, gyro)], dim=1))
+        m = self.floor + (1.0 - self.floor) * torch.sigmoid(h)
+        return m * fused + (1.0 - m) * gyro, m
+
+
+class HomographyDecoder(nn.Module):
+    """HD: refined background mask, masked features, subspace projection, 8 basis weights."""
+
+    def __init__(self, cfg: NetConfig, act: str):
+        super().__init__()
+        c = cfg.decoder_channels
+        self.refine_gain = cfg.hd_mask_refine
+        self.refine = Stack(2 * c + 1, (32, 16), 1, act, dense=False, last_gain=1.0)
+        self.features = conv(2 * c + 2, 32, act, kernel=1)
+        self.maps = nn.Conv2d(32, cfg.hd_rank, 1)
+        self.head = nn.Sequential(conv(32, 32, act, stride=2), conv(32, 32, act, stride=2))
+        self.weights = nn.Linear(32, homography.BASES)
+        with torch.no_grad():
+            self.weights.weight.zero_()
+            self.weights.bias.zero_()
+        h, w = cfg.input_size
+        level_div = 2 ** (cfg.levels - cfg.hd_level)
+        self.scale = homography.basis_scale(cfg.input_size)
+        t = homography.orthonormalising_transform(h // level_div, w // level_div, self.scale / level_div)
+        self.register_buffer("transform", torch.tensor(t, dtype=torch.float32))
+
+    def forward(self, fa, fb, gyro, fusion_map):
+        fbw = warp(fb, gyro)
+        background = 1.0 - fusion_map
+        delta = torch.tanh(self.refine(torch.cat([fa * background, fbw * background, background], dim=1)))
+        mask = torch.clamp(background + self.refine_gain * delta, 0.0, 1.0)
+        x = self.features(torch.cat([fa, fbw, gyro], dim=1)) * mask
+        n, c, h, w = x.shape
+        flat = x.reshape(n, c, h * w)
+        maps = self.maps(x).reshape(n, -1, h * w)
+        projected = homography.gram_schmidt_projection(flat, maps).reshape(n, c, h, w)
+        pooled = self.head(projected).mean(dim=(2, 3))
+        weights = self.weights(pooled)
+        return torch.matmul(weights, self.transform), mask
+
+    def field(self, coeffs: torch.Tensor, height: int, width: int, level_div: float) -> torch.Tensor:
+        """The homography residual ``Σ a_j b_j`` at a grid of ``height × width`` pixels of size
+        ``level_div`` input pixels, in that grid's pixels."""
+        return homography.coefficient_field(coeffs, height, width, self.scale / level_div)
+
+
+class GyroFlowPlus(nn.Module):
+    """The network; ``forward(frame_a, frame_b, gyro_field) -> Outputs``."""
+
+    def __init__(self, cfg: NetConfig):
+        super().__init__()
+        cfg.validate()
+        self.cfg = cfg
+        act = cfg.extra.get("activation", "relu" if cfg.name == "mobile" else "leaky")
+        self.activation = act
+        c = cfg.decoder_channels
+        self.encoder = Encoder(cfg.encoder, act)
+        # 1×1 reductions of the decoded levels (coarse → fine: encoder levels L … 2).
+        decoded = list(reversed(cfg.encoder[1:]))
+        self.reduce = nn.ModuleList([conv(ch, c, act, kernel=1) for ch in decoded])
+        cv = (2 * cfg.search_range + 1) ** 2
+        self.estimator = Stack(c + cv + 2, cfg.estimator, 2, act, dense=cfg.dense_estimator, last_gain=0.0)
+        self.context = Stack(c + 2, cfg.context, 2, act, dense=False, last_gain=0.0, dilations=cfg.context_dilations)
+        self.sgf = nn.ModuleList([SelfGuidedFusion(cfg, s, act) for s in cfg.fused_floor])
+        self.upsample = (
+            nn.ModuleList([SelfGuidedUpsampling(c, act) for _ in range(cfg.decoded_levels - 1)])
+            if cfg.self_guided_upsampling
+            else None
+        )
+        self.hd = HomographyDecoder(cfg, act)
+
+    def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, gyro_field: torch.Tensor) -> Outputs:
+        cfg = self.cfg
+        height, width = frame_a.shape[-2:]
+        pyr_a = self.encoder(frame_a)
+        pyr_b = self.encoder(frame_b)
+        levels = []
+        residual = None
+        coeffs = gyro_field.new_zeros(gyro_field.shape[0], homography.BASES)
+        use_homography = False
+        fusion_map = None
+        for i in range(cfg.decoded_levels):
+            enc_index = cfg.levels - 1 - i
+            fa = self.reduce[i](pyr_a[enc_index])
+            fb = self.reduce[i](pyr_b[enc_index])
+            size = fa.shape[-2:]
+            div = height / size[0]
+            gyro = resize_flow(gyro_field, size)
+            if use_homography:
+                gyro = gyro + self.hd.field(coeffs, size[0], size[1], div)
+            # The coarse-to-fine state is the residual over the gyro field: the gyro field of this
+            # level plus the upsampled residual of the coarser one (the coarsest starts at 0).
+            if residual is None:
+                flow = gyro
+            elif self.upsample is not None:
+                flow = gyro + self.upsample[i - 1](residual, fa)
+            else:
+                flow = gyro + resize_flow(residual, size)
+            cost = torch.nn.functional.leaky_relu(cost_volume(fa, warp(fb, flow), cfg.search_range), 0.1)
+            flow = flow + self.estimator(torch.cat([fa, cost, flow], dim=1))
+            if i == cfg.decoded_levels - 1:
+                flow = flow + self.context(torch.cat([fa, flow], dim=1))
+            flow, fusion_map = self.sgf[i](flow, gyro, fa, fb)
+            residual = flow - gyro
+            if i == cfg.hd_level:
+                coeffs, _ = self.hd(fa, fb, gyro, fusion_map)
+                use_homography = True
+            levels.append(flow)
+        quarter = flow.shape[-2:]
+        full_flow = gyro_field + resize_flow(flow - resize_flow(gyro_field, quarter), (height, width))
+        homography_field = gyro_field + self.hd.field(coeffs, height, width, 1.0)
+        return Outputs(
+            flow=full_flow,
+            fusion_map=resize(fusion_map, (height, width)),
+            homography_field=homography_field,
+            levels=levels,
+            coefficients=coeffs,
+        )
+
+
+def split_outputs(out: Outputs, n: int) -> tuple[Outputs, Outputs]:
+    """The first ``n`` items of a batch and the rest, as two :class:`Outputs`."""
+
+    def part(sl):
+        return Outputs(
+            flow=out.flow[sl],
+            fusion_map=out.fusion_map[sl],
+            homography_field=out.homography_field[sl],
+            levels=[x[sl] for x in out.levels],
+            coefficients=out.coefficients[sl],
+        )
+
+    return part(slice(0, n)), part(slice(n, None))
+
+
+class ExportWrapper(nn.Module):
+    """The inference graph for ONNX: ``(frame_a, frame_b, gyro_field) -> (flow, fusion_map,
+    homography_field)``."""
+
+    def __init__(self, net: GyroFlowPlus):
+        super().__init__()
+        self.net = net
+
+    def forward(self, frame_a, frame_b, gyro_field):
+        out = self.net(frame_a, frame_b, gyro_field)
+        return out.flow, out.fusion_map, out.homography_field
+
+
+def parameter_count(net: nn.Module) -> int:
+    """Number of trainable parameters."""
+    return int(sum(p.numel() for p in net.parameters() if p.requires_grad))
+
+
+def untrained_is_gyro(net: GyroFlowPlus, seed: int = 0) -> float:
+    """Max |flow − gyro| of a network on random inputs: 0 for a freshly built one (its last
+    layers start at zero), what the tests check."""
+    torch.manual_seed(seed)
+    h, w = net.cfg.input_size
+    a, b = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w)
+    g = torch.randn(1, 2, h, w)
+    with torch.no_grad():
+        out = net(a, b, g)
+    return float(np.abs((out.flow - g).numpy()).max())

@@ -1,0 +1,111 @@
+"""``python -m gyrofuse_py quantize``: the f32 ONNX graph as int8, in the form tract runs with
+int8 kernels.
+
+onnxruntime's static quantizer in the QOperator format, restricted to ``Conv`` and ``Relu``:
+every convolution becomes a ``QLinearConv`` (int8 weights per output channel, uint8
+activations) and each ReLU after one is folded into its output range, so a chain of Conv + ReLU
+stays in int8 between ``QuantizeLinear`` / ``DequantizeLinear`` at its ends. Nothing else is
+quantized: onnxruntime's ``QLinearLeakyRelu``, ``QLinearConcat`` and the like are contrib ops
+that tract does not have, and the cost volume, warping, SGF mixing and the homography decoder's
+projection stay f32.
+
+Calibration (``--calibrate``): pairs of the synthetic training split (every category) and of the
+real recording (``--real-frames`` + ``--real-log``, pairs of consecutive frames with the gyro
+field of ``gyrofuse field``), pre-processed exactly as for inference; activation ranges by
+MinMax over them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import onnx
+
+from ..flo import read_flo
+from .data import gyro_fields, gyrofuse_binary, preprocess, read_rgb, select
+
+
+def _inputs(a, b, g) -> dict:
+    return {"frame_a": a.numpy(), "frame_b": b.numpy(), "gyro_field": g.numpy()}
+
+
+def calibration_inputs(data, split, mode, size, count, real_frames=None, real_log=None, real_camera=None, real_pairs=()):
+    """Input dicts: ``count`` synthetic pairs, then the real recording's ``real_pairs``."""
+    samples = select(data, split)
+    step = max(len(samples) // max(count, 1), 1)
+    for s, gf, _ in gyro_fields(samples[::step][:count], mode):
+        a, b, g = preprocess(read_rgb(s.folder / "img1.png"), read_rgb(s.folder / "img2.png"), gf, size)
+        yield _inputs(a, b, g)
+    if real_frames:
+        frames = {int("".join(c for c in p.stem if c.isdigit()) or -1): p for p in Path(real_frames).iterdir()}
+        for n in real_pairs:
+            if n not in frames or n + 1 not in frames:
+                raise FileNotFoundError(f"{real_frames}: no frames {n} and {n + 1}")
+            with tempfile.TemporaryDirectory() as tmp:
+                out = Path(tmp) / "gyro.flo"
+                cmd = [gyrofuse_binary(), "field", "--log", str(real_log), "--pair", str(n), "--mode", mode, "--out", str(out)]
+                if real_camera:
+                    cmd += ["--camera", str(real_camera)]
+                done = subprocess.run(cmd, capture_output=True, text=True)
+                if done.returncode != 0:
+                    raise RuntimeError(f"{' '.join(cmd)}: {done.stderr.strip()}")
+                gyro = read_flo(out)
+            a, b, g = preprocess(read_rgb(frames[n]), read_rgb(frames[n + 1]), gyro, size)
+            yield _inputs(a, b, g)
+
+
+def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict]) -> None:
+    """Writes the int8 model of ``f32_path`` calibrated on ``inputs`` (see the module docs)."""
+    from onnxruntime.quantization import CalibrationDataReader, CalibrationMethod, QuantFormat, QuantType, quantize_static
+
+    class Reader(CalibrationDataReader):
+        def __init__(self):
+            self.items = iter(inputs)
+
+        def get_next(self):
+            return next(self.items, None)
+
+    quantize_static(
+        str(f32_path), str(int8_path), Reader(), quant_format=QuantFormat.QOperator,
+        op_types_to_quantize=["Conv", "Relu"], per_channel=True,
+        activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
+        calibrate_method=CalibrationMethod.MinMax,
+    )
+    model = onnx.load(str(int8_path))
+    source = onnx.load(str(f32_path))
+    del model.metadata_props[:]
+    for prop in source.metadata_props:
+        p = model.metadata_props.add()
+        p.key, p.value = prop.key, ("int8" if prop.key == "gyrofuse.precision" else prop.value)
+    onnx.save(model, str(int8_path))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m gyrofuse_py quantize", description=__doc__.split("\n")[0])
+    p.add_argument("--model", required=True, help="the f32 .onnx (from export)")
+    p.add_argument("--out", required=True, help="the int8 .onnx to write")
+    p.add_argument("--calibrate", required=True, help="dataset folder (gyrofuse synth) for calibration")
+    p.add_argument("--split", default="train")
+    p.add_argument("--count", type=int, default=40, help="synthetic calibration pairs")
+    p.add_argument("--gyro-mode", default=None, help="default: the model's metadata")
+    p.add_argument("--real-frames", help="the real recording's frames folder")
+    p.add_argument("--real-log", help="the real recording's log")
+    p.add_argument("--real-camera", help="camera profile for the real log")
+    p.add_argument("--real-pairs", default="", help="first frames of real pairs, e.g. 100,110,120")
+    args = p.parse_args(argv)
+    meta = {m.key: m.value for m in onnx.load(args.model).metadata_props}
+    mode = args.gyro_mode or meta.get("gyrofuse.gyro_mode", "slerp")
+    size = (int(meta["gyrofuse.input_height"]), int(meta["gyrofuse.input_width"]))
+    pairs = [int(v) for v in args.real_pairs.split(",") if v.strip()]
+    inputs = list(calibration_inputs(args.calibrate, args.split, mode, size, args.count, args.real_frames, args.real_log, args.real_camera, pairs))
+    quantize(args.model, args.out, inputs)
+    print(f"wrote {args.out} ({Path(args.out).stat().st_size / 1e6:.2f} MB) calibrated on {len(inputs)} pairs")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

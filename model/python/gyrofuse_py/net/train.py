@@ -1,0 +1,199 @@
+"""``python -m gyrofuse_py train``: unsupervised training of GyroFlow+ (two stages as the paper).
+
+Stage 1 (``--stage1-steps``): photometric (L1 + SSIM) on the final flow and two pyramid levels,
+edge-aware smoothness, the homography field's photometric loss; only pixels that leave the image
+are masked. Stage 2 (``--stage2-steps``): the same with UnFlow's forward–backward occlusion mask
+and the census loss. Every batch runs in both directions (a → b with the forward gyro field,
+b → a with the backward one), so the occlusion test has both flows. Ground truth is read only by
+the periodic validation (AEPE per category of the validation split).
+
+Checkpoints (``<out>/checkpoint.pt``, every ``--checkpoint-every`` steps and at the end) hold the
+weights, the optimiser, the step and the random state: ``--resume`` continues bit-for-bit the
+run that was stopped (same data, same seeds). ``<out>/log.jsonl`` gets one line per logged step
+and per validation. CPU by default (``--threads``); ``--device cuda`` on a GPU; several processes
+through ``torchrun --nproc_per_node N python -m gyrofuse_py train ...`` (PyTorch DDP: gloo on
+CPU, NCCL on GPUs; each process takes its share of every batch, rank 0 writes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .config import preset
+from .data import GYRO_MODES, PairSet
+from .losses import LossWeights, total_loss
+from .model import GyroFlowPlus, parameter_count, split_outputs
+from .predict import validate
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``WIDTHxHEIGHT`` → (height, width)."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not WIDTHxHEIGHT") from None
+    return (h, w)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m gyrofuse_py train", description=__doc__.split("\n")[0])
+    p.add_argument("--data", required=True, help="training dataset folder (gyrofuse synth, or a GHOF training folder)")
+    p.add_argument("--train-split", default="train")
+    p.add_argument("--val", help="validation dataset folder (gyrofuse synth, with ground truth)")
+    p.add_argument("--val-split", default="val")
+    p.add_argument("--val-limit", type=int, help="score only the first N validation samples")
+    p.add_argument("--out", required=True, help="run folder: checkpoint.pt, log.jsonl, config.json")
+    p.add_argument("--size", default="mobile", help="network size: mobile or full")
+    p.add_argument("--input-size", type=parse_size, help="network input WIDTHxHEIGHT (default: the size's)")
+    p.add_argument("--crop", type=parse_size, help="random training crop WIDTHxHEIGHT (default: 5/6 of the input, multiples of 32)")
+    p.add_argument("--gyro-mode", default="slerp", choices=GYRO_MODES, help="gyro field the network sees (gyrofuse-core)")
+    p.add_argument("--stage1-steps", type=int, default=2000)
+    p.add_argument("--stage2-steps", type=int, default=1000)
+    p.add_argument("--batch", type=int, default=4, help="pairs per step (each run both ways)")
+    p.add_argument("--lr", type=float, default=2e-4)
+    p.add_argument("--lr-final", type=float, default=2e-5, help="cosine decay to this at the last step")
+    p.add_argument("--seed", type=int, default=20241213)
+    p.add_argument("--threads", type=int, default=0, help="CPU threads (0: every core)")
+    p.add_argument("--device", default="cpu")
+    p.add_argument("--limit", type=int, help="use only the first N training samples")
+    p.add_argument("--log-every", type=int, default=20)
+    p.add_argument("--val-every", type=int, default=500)
+    p.add_argument("--checkpoint-every", type=int, default=200)
+    p.add_argument("--resume", action="store_true", help="continue from <out>/checkpoint.pt")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int = 100) -> float:
+    """Linear warm-up over ``warmup`` steps, then cosine decay from ``lr`` to ``lr_final``."""
+    if step < warmup:
+        return lr * (step + 1) / warmup
+    t = (step - warmup) / max(total - warmup, 1)
+    return lr_final + 0.5 * (lr - lr_final) * (1 + math.cos(math.pi * min(t, 1.0)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    rank = int(os.environ.get("RANK", "0"))
+    distributed = world > 1
+    device = torch.device(args.device)
+    if distributed:
+        backend = "nccl" if device.type == "cuda" else "gloo"
+        torch.distributed.init_process_group(backend)
+        if device.type == "cuda":
+            device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
+            torch.cuda.set_device(device)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    lead = rank == 0
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    cfg = preset(args.size, args.input_size)
+    crop = args.crop or (cfg.input_size[0] * 5 // 6 // 32 * 32, cfg.input_size[1] * 5 // 6 // 32 * 32)
+
+    torch.manual_seed(args.seed)
+    net = GyroFlowPlus(cfg).to(device)
+    model = torch.nn.parallel.DistributedDataParallel(net) if distributed else net
+    optimiser = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
+    total_steps = args.stage1_steps + args.stage2_steps
+    step = 0
+    rng = np.random.default_rng(args.seed)
+    ckpt_path = out / "checkpoint.pt"
+    if args.resume:
+        if not ckpt_path.is_file():
+            print(f"--resume: no checkpoint at {ckpt_path}", file=sys.stderr)
+            return 2
+        ckpt = torch.load(ckpt_path, map_location=device, weights_only=False)
+        if ckpt["config"] != cfg.to_dict():
+            print(f"--resume: {ckpt_path} is a {ckpt['config']['name']} network of another shape", file=sys.stderr)
+            return 2
+        net.load_state_dict(ckpt["model"])
+        optimiser.load_state_dict(ckpt["optimiser"])
+        step = ckpt["step"]
+        rng.bit_generator.state = ckpt["rng"]
+        torch.set_rng_state(ckpt["torch_rng"])
+    settings = {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(args).items()}
+    if lead:
+        (out / "config.json").write_text(json.dumps({"network": cfg.to_dict(), "training": settings, "crop": list(crop)}, indent=2) + "\n")
+
+    progress = None
+    if lead and not args.quiet:
+        from tqdm import tqdm
+
+        progress = lambda items, total: tqdm(items, total=total, desc="loading", unit="pair", leave=False)  # noqa: E731
+    train = PairSet(args.data, args.train_split, args.gyro_mode, cfg.input_size, args.limit, progress)
+    if lead:
+        print(f"{cfg.name}: {parameter_count(net)} parameters, input {cfg.input_size[1]}x{cfg.input_size[0]}, "
+              f"crop {crop[1]}x{crop[0]}, {len(train)} training pairs, gyro {args.gyro_mode}, {world} process(es)", file=sys.stderr)
+    weights = LossWeights()
+    log = (out / "log.jsonl").open("a") if lead else None
+    bar = None
+    if lead and not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total_steps, initial=step, desc="training", unit="step")
+    started = time.time()
+    net.train()
+    while step < total_steps:
+        stage = 1 if step < args.stage1_steps else 2
+        for group in optimiser.param_groups:
+            group["lr"] = learning_rate(step, total_steps, args.lr, args.lr_final)
+        picks = rng.integers(0, len(train), size=args.batch * world)
+        mine = picks[rank * args.batch : (rank + 1) * args.batch]
+        a, b, gf, gb = (t.to(device) for t in train.batch(mine, crop, rng))
+        both = model(torch.cat([a, b]), torch.cat([b, a]), torch.cat([gf, gb]))
+        forward, backward = split_outputs(both, a.shape[0])
+        loss = total_loss(forward, backward, a, b, gf, gb, weights, use_occlusion=stage == 2, use_census=stage == 2)
+        optimiser.zero_grad(set_to_none=True)
+        loss.total.backward()
+        torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
+        optimiser.step()
+        step += 1
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(stage=stage, loss=f"{loss.parts['total']:.4f}")
+        if lead and (step % args.log_every == 0 or step == total_steps):
+            log.write(json.dumps({"step": step, "stage": stage, "lr": optimiser.param_groups[0]["lr"], "seconds": round(time.time() - started, 1), **loss.parts}) + "\n")
+            log.flush()
+        if lead and args.val and (step % args.val_every == 0 or step == total_steps):
+            report = validate(net, args.val, args.val_split, args.gyro_mode, args.val_limit)
+            log.write(json.dumps({"step": step, "validation": report}) + "\n")
+            log.flush()
+            line = " ".join(f"{c} {v['net']:.3f}/{v['gyro']:.3f}" for c, v in report.items())
+            (bar.write if bar is not None else print)(f"step {step} val AEPE net/gyro: {line}")
+        if lead and (step % args.checkpoint_every == 0 or step == total_steps):
+            tmp = ckpt_path.with_suffix(".tmp")
+            torch.save({"config": cfg.to_dict(), "model": net.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
+                        "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(), "gyro_mode": args.gyro_mode}, tmp)
+            os.replace(tmp, ckpt_path)
+    if bar is not None:
+        bar.close()
+    if distributed:
+        torch.distributed.destroy_process_group()
+    return 0
+
+
+def load_network(path: str | Path, device: str = "cpu") -> tuple[GyroFlowPlus, dict]:
+    """A network and its checkpoint dict from ``checkpoint.pt``."""
+    from .config import NetConfig
+
+    ckpt = torch.load(path, map_location=device, weights_only=False)
+    net = GyroFlowPlus(NetConfig.from_dict(ckpt["config"]))
+    net.load_state_dict(ckpt["model"])
+    net.eval()
+    return net, ckpt
+
+
+if __name__ == "__main__":
+    sys.exit(main())

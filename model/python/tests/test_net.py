@@ -1,0 +1,318 @@
+"""Tests of the GyroFlow+ network (model/python/gyrofuse_py/net/): shapes, the exportable
+replacements, the losses on hand-made inputs, a few training steps lowering the loss, resumable
+training, and ONNX export parity with onnxruntime (the outside reference)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+import unittest
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gyrofuse_py.flo import read_flo
+from gyrofuse_py.net import homography, losses
+from gyrofuse_py.net.config import preset
+from gyrofuse_py.net.data import PairSet
+from gyrofuse_py.net.layers import cost_volume, resize_flow, warp
+from gyrofuse_py.net.model import GyroFlowPlus, untrained_is_gyro
+
+from .helpers import texture
+
+SMALL = (64, 96)
+"""A test input size (height, width): a multiple of 32 for the mobile size's 5 levels."""
+
+
+def perturbed(net: GyroFlowPlus, seed: int = 0, scale: float = 0.02) -> GyroFlowPlus:
+    """``net`` with every parameter moved by Gaussian noise, so that the zero-initialised last
+    layers do not hide a wrong graph."""
+    g = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        for p in net.parameters():
+            p.add_(torch.randn(p.shape, generator=g) * scale)
+    return net
+
+
+def textured_batch(shift=(2.0, 1.0), gyro_error=(1.5, -1.0), seed=3, size=SMALL):
+    """Frame a, frame b = a moved by ``shift`` px (b(p + shift) = a(p)), and a gyro field off by
+    ``gyro_error`` from the true flow; (1, 3, H, W) / (1, 2, H, W) tensors."""
+    h, w = size
+    img = np.stack([texture(h + 16, w + 16, seed + k) for k in range(3)], -1).astype(np.float32) / 255.0
+    a = torch.from_numpy(img[8 : 8 + h, 8 : 8 + w]).permute(2, 0, 1)[None]
+    big = torch.from_numpy(img).permute(2, 0, 1)[None]
+    flow_back = torch.zeros(1, 2, h + 16, w + 16)
+    flow_back[:, 0], flow_back[:, 1] = -shift[0], -shift[1]
+    b = warp(big, flow_back)[..., 8 : 8 + h, 8 : 8 + w]
+    truth = torch.zeros(1, 2, h, w)
+    truth[:, 0], truth[:, 1] = shift[0], shift[1]
+    gyro = truth.clone()
+    gyro[:, 0] += gyro_error[0]
+    gyro[:, 1] += gyro_error[1]
+    return a, b, gyro, truth
+
+
+class NetworkShapes(unittest.TestCase):
+    def test_both_sizes_give_outputs_at_the_input_size(self):
+        for name, size in (("mobile", SMALL), ("full", (128, 192))):
+            net = GyroFlowPlus(preset(name, size))
+            h, w = size
+            out = net(torch.rand(2, 3, h, w), torch.rand(2, 3, h, w), torch.randn(2, 2, h, w))
+            self.assertEqual(tuple(out.flow.shape), (2, 2, h, w), name)
+            self.assertEqual(tuple(out.fusion_map.shape), (2, 1, h, w), name)
+            self.assertEqual(tuple(out.homography_field.shape), (2, 2, h, w), name)
+            self.assertEqual(len(out.levels), net.cfg.decoded_levels, name)
+            self.assertEqual(tuple(out.levels[-1].shape[-2:]), (h // 4, w // 4), name)
+            self.assertTrue(((out.fusion_map >= 0) & (out.fusion_map <= 1)).all(), name)
+
+    def test_sizes_that_are_not_multiples_of_the_pyramid_are_refused(self):
+        with self.assertRaises(ValueError):
+            preset("mobile", (300, 200))
+        with self.assertRaises(ValueError):
+            preset("nano")
+
+    def test_an_untrained_network_returns_the_gyro_field(self):
+        net = GyroFlowPlus(preset("mobile", SMALL))
+        self.assertLess(untrained_is_gyro(net), 1e-5)
+        self.assertGreater(untrained_is_gyro(perturbed(net)), 1e-3)
+
+    def test_the_finest_fusion_map_respects_its_floor(self):
+        net = perturbed(GyroFlowPlus(preset("mobile", SMALL)), scale=0.5)
+        h, w = SMALL
+        out = net(torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w))
+        self.assertGreaterEqual(float(out.fusion_map.min()), net.cfg.fused_floor[-1] - 1e-6)
+
+
+class ExportableReplacements(unittest.TestCase):
+    def test_gram_schmidt_projection_equals_the_inverse_form(self):
+        g = torch.Generator().manual_seed(1)
+        x = torch.randn(2, 32, 300, generator=g)
+        v = torch.randn(2, 16, 300, generator=g)
+        a = homography.gram_schmidt_projection(x, v, eps=0.0)
+        b = homography.projection_with_inverse(x.double(), v.double()).float()
+        self.assertLess(float((a - b).abs().max() / b.abs().max()), 1e-4)
+
+    def test_the_replacement_changes_the_homography_field_by_almost_nothing(self):
+        """The whole network with the graph's Gram–Schmidt projection (f32) against BasesHomo's
+        inverse form in f64: measured 0.0013 px on an HD correction of 2.5 px; bar 0.1 % of the
+        correction."""
+        net = perturbed(GyroFlowPlus(preset("mobile", SMALL)), scale=0.05)
+        h, w = SMALL
+        torch.manual_seed(4)
+        inputs = (torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w))
+        original = homography.gram_schmidt_projection
+        with torch.no_grad():
+            ours = net(*inputs).homography_field
+            try:
+                homography.gram_schmidt_projection = (
+                    lambda x, v, eps=1e-6: homography.projection_with_inverse(x.double(), v.double()).float()
+                )
+                theirs = net(*inputs).homography_field
+            finally:
+                homography.gram_schmidt_projection = original
+        moved = float((ours - inputs[2]).abs().max())
+        self.assertGreater(moved, 0.5, "the HD must move the field for this test to mean anything")
+        self.assertLess(float((ours - theirs).abs().max()), 1e-3 * moved)
+
+    def test_motion_bases_are_orthonormal_and_polynomial(self):
+        h, w, s = 18, 24, 12.0
+        t = homography.orthonormalising_transform(h, w, s)
+        raw = homography.raw_bases(h, w, s).reshape(8, -1)
+        ortho = t @ raw
+        np.testing.assert_allclose(ortho @ ortho.T, np.eye(8), atol=1e-9)
+        coeffs = torch.zeros(1, 8, dtype=torch.float64)
+        coeffs[0, 2] = 1.0  # dx = x̂ · s = x − cx
+        field = homography.coefficient_field(coeffs, h, w, s)
+        xs = np.arange(w) - (w - 1) / 2
+        np.testing.assert_allclose(field[0, 0, 5].numpy(), xs, atol=1e-12)
+        np.testing.assert_allclose(field[0, 1].numpy(), 0, atol=1e-12)
+
+    def test_the_fit_recovers_a_known_homography_from_its_field(self):
+        hmat = np.array([[1.01, 0.02, 3.0], [-0.015, 0.99, -2.0], [1e-5, -2e-5, 1.0]])
+        h, w = 120, 160
+        ys, xs = np.mgrid[0:h, 0:w].astype(np.float64)
+        den = hmat[2, 0] * xs + hmat[2, 1] * ys + hmat[2, 2]
+        u = (hmat[0, 0] * xs + hmat[0, 1] * ys + hmat[0, 2]) / den - xs
+        v = (hmat[1, 0] * xs + hmat[1, 1] * ys + hmat[1, 2]) / den - ys
+        fit = homography.fit_homography(np.stack([u, v], -1))
+        np.testing.assert_allclose(fit, hmat, rtol=1e-6, atol=1e-8)
+
+
+class Layers(unittest.TestCase):
+    def test_warp_by_an_integer_flow_is_a_shift(self):
+        img = torch.arange(5 * 7, dtype=torch.float32).view(1, 1, 5, 7)
+        flow = torch.zeros(1, 2, 5, 7)
+        flow[:, 0], flow[:, 1] = 2.0, 1.0
+        out = warp(img, flow)
+        self.assertTrue(torch.equal(out[0, 0, 0:4, 0:5], img[0, 0, 1:5, 2:7]))
+        self.assertEqual(float(out[0, 0, 4, 6]), 0.0)
+
+    def test_the_cost_volume_peaks_at_the_displacement(self):
+        g = torch.Generator().manual_seed(2)
+        f2 = torch.randn(1, 8, 20, 20, generator=g)
+        dx, dy, r = 2, -1, 3
+        f1 = torch.roll(f2, shifts=(-dy, -dx), dims=(2, 3))  # f1(p) = f2(p + d)
+        cv = cost_volume(f1, f2, r)
+        best = int(cv[0, :, 10, 10].argmax())
+        self.assertEqual(divmod(best, 2 * r + 1), (dy + r, dx + r))
+
+    def test_resize_flow_scales_the_values(self):
+        flow = torch.ones(1, 2, 10, 20)
+        out = resize_flow(flow, (5, 40))
+        self.assertTrue(torch.allclose(out[:, 0], torch.full((1, 5, 40), 2.0)))
+        self.assertTrue(torch.allclose(out[:, 1], torch.full((1, 5, 40), 0.5)))
+
+
+class Losses(unittest.TestCase):
+    def test_photometric_and_census_are_lowest_for_the_true_flow(self):
+        a, b, gyro, truth = textured_batch()
+        mask = torch.ones(1, 1, *SMALL)
+        w = losses.LossWeights()
+        right = losses.photometric(a, warp(b, truth), mask, w)
+        wrong = losses.photometric(a, warp(b, gyro), mask, w)
+        self.assertLess(float(right), 0.2 * float(wrong))
+        c_right = losses.census_loss(a, warp(b, truth), mask)
+        c_wrong = losses.census_loss(a, warp(b, gyro), mask)
+        self.assertLess(float(c_right), float(c_wrong))
+
+    def test_ssim_of_an_image_with_itself_is_zero(self):
+        x = torch.rand(1, 3, 16, 16)
+        self.assertLess(float(losses.ssim_dissimilarity(x, x).max()), 1e-5)
+        self.assertGreater(float(losses.ssim_dissimilarity(x, torch.rand(1, 3, 16, 16)).mean()), 0.1)
+
+    def test_smoothness_of_a_ramp_on_a_flat_image(self):
+        residual = torch.zeros(1, 2, 8, 10)
+        residual[:, 0] = torch.arange(10, dtype=torch.float32) * 0.5  # d/dx = 0.5, d/dy = 0
+        image = torch.full((1, 3, 8, 10), 0.3)
+        value = losses.smoothness(residual, image, alpha=10.0)
+        # x gradients: 0.5 on channel 0, 0 on channel 1 → mean 0.25; y gradients 0.
+        self.assertAlmostEqual(float(value), 0.25, places=6)
+        self.assertEqual(float(losses.smoothness(torch.ones(1, 2, 8, 10), image, 10.0)), 0.0)
+
+    def test_forward_backward_occlusion(self):
+        f = torch.zeros(1, 2, 12, 12)
+        f[:, 0] = 2.0
+        consistent = losses.occlusion_mask(f, -f)
+        self.assertEqual(float(consistent[..., :, :10].min()), 1.0)
+        self.assertEqual(float(consistent[..., :, 10:].max()), 0.0)  # lands outside
+        inconsistent = losses.occlusion_mask(f, f)
+        self.assertEqual(float(inconsistent.max()), 0.0)
+
+
+class Training(unittest.TestCase):
+    def test_a_few_steps_lower_the_loss_and_the_error(self):
+        torch.manual_seed(0)
+        net = GyroFlowPlus(preset("mobile", SMALL))
+        a, b, gyro, truth = textured_batch()
+        opt = torch.optim.Adam(net.parameters(), lr=2e-3)
+        w = losses.LossWeights()
+
+        def step():
+            out_f = net(a, b, gyro)
+            out_b = net(b, a, -gyro)
+            return losses.total_loss(out_f, out_b, a, b, gyro, -gyro, w, use_occlusion=False, use_census=False), out_f
+
+        first, out0 = step()
+        for _ in range(40):
+            loss, _ = step()
+            opt.zero_grad()
+            loss.total.backward()
+            opt.step()
+        last, out1 = step()
+        self.assertLess(last.parts["total"], 0.7 * first.parts["total"])
+        inner = (slice(None), slice(None), slice(8, -8), slice(8, -8))
+        err0 = float((out0.flow - truth)[inner].norm(dim=1).mean())
+        err1 = float((out1.flow - truth)[inner].norm(dim=1).mean())
+        self.assertLess(err1, 0.7 * err0, f"AEPE {err0:.3f} -> {err1:.3f}")
+
+
+@unittest.skipUnless(os.environ.get("GYROFUSE_BIN"), "needs the gyrofuse tool ($GYROFUSE_BIN)")
+class WithTheTool(unittest.TestCase):
+    """Needs ``gyrofuse`` for a synthetic dataset and the core's gyro fields."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.data = Path(cls.tmp.name) / "data"
+        subprocess.run([os.environ["GYROFUSE_BIN"], "synth", "--out", str(cls.data), "--count", "2", "--seed", "5",
+                        "--split", "train", "--supersample", "1", "--threads", "2"], check=True, capture_output=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_pairs_carry_the_cores_gyro_field_resized(self):
+        pairs = PairSet(self.data, "train", "slerp", SMALL)
+        folder = self.data / "sample_00000"
+        ref = Path(self.tmp.name) / "ref.flo"
+        subprocess.run([os.environ["GYROFUSE_BIN"], "field", "--log", str(folder / "recording.txt"), "--pair", "1",
+                        "--mode", "slerp", "--out", str(ref)], check=True, capture_output=True)
+        expected = resize_flow(torch.from_numpy(read_flo(ref)).permute(2, 0, 1)[None], SMALL)[0]
+        self.assertTrue(torch.allclose(pairs.pairs[0].gyro_forward, expected, atol=1e-6))
+        self.assertFalse((folder / "gyro_slerp_forward.flo").exists(), "fields written for loading are removed")
+        rng = np.random.default_rng(0)
+        flipped = None
+        for _ in range(8):
+            a, b, gf, gb = pairs.batch([0], None, rng)
+            if not torch.equal(a[0], pairs.pairs[0].frame_a):
+                flipped = (a, gf)
+                break
+        self.assertIsNotNone(flipped, "a flip in 8 draws")
+        a, gf = flipped
+        self.assertTrue(torch.equal(a[0], pairs.pairs[0].frame_a.flip(-1)))
+        self.assertTrue(torch.equal(gf[0, 0], -pairs.pairs[0].gyro_forward[0].flip(-1)))
+
+    def test_training_resumes_bit_for_bit(self):
+        from gyrofuse_py.net import train
+
+        base = ["--data", str(self.data), "--size", "mobile", "--input-size", "96x64", "--crop", "64x64", "--batch", "1",
+                "--stage1-steps", "2", "--stage2-steps", "2", "--quiet", "--threads", "1", "--checkpoint-every", "2"]
+        whole = Path(self.tmp.name) / "whole"
+        self.assertEqual(train.main(base + ["--out", str(whole)]), 0)
+        part = Path(self.tmp.name) / "part"
+        first_half = base.copy()
+        first_half[first_half.index("--stage2-steps") + 1] = "0"
+        self.assertEqual(train.main(first_half + ["--out", str(part)]), 0)
+        self.assertEqual(train.main(base + ["--out", str(part), "--resume"]), 0)
+        a = torch.load(whole / "checkpoint.pt", weights_only=False)["model"]
+        b = torch.load(part / "checkpoint.pt", weights_only=False)["model"]
+        for k in a:
+            self.assertTrue(torch.equal(a[k], b[k]), k)
+        lines = [json.loads(x) for x in (whole / "log.jsonl").read_text().splitlines()]
+        self.assertEqual([x["stage"] for x in lines if "stage" in x][-1], 2)
+
+
+class Export(unittest.TestCase):
+    def test_onnxruntime_matches_pytorch(self):
+        """Outside reference: onnxruntime 1.32 on the exported graph; tolerance 1e-4 px on the
+        flows (measured 2e-6 on the 384×288 mobile graph) and 1e-5 on the fusion map."""
+        import onnx
+        import onnxruntime as ort
+
+        from gyrofuse_py.net.export import export
+
+        net = perturbed(GyroFlowPlus(preset("mobile", SMALL)))
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "m.onnx"
+            export(net, path, "slerp")
+            meta = {p.key: p.value for p in onnx.load(str(path)).metadata_props}
+            self.assertEqual((meta["gyrofuse.input_width"], meta["gyrofuse.input_height"]), ("96", "64"))
+            ops = {n.op_type for n in onnx.load(str(path)).graph.node}
+            self.assertNotIn("Inverse", ops)
+            session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+            h, w = SMALL
+            torch.manual_seed(9)
+            a, b, g = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w) * 3
+            with torch.no_grad():
+                ref = net(a, b, g)
+            got = session.run(None, {"frame_a": a.numpy(), "frame_b": b.numpy(), "gyro_field": g.numpy()})
+        np.testing.assert_allclose(got[0], ref.flow.numpy(), atol=1e-4)
+        np.testing.assert_allclose(got[1], ref.fusion_map.numpy(), atol=1e-5)
+        np.testing.assert_allclose(got[2], ref.homography_field.numpy(), atol=1e-4)
+
+
+if __name__ == "__main__":
+    unittest.main()
