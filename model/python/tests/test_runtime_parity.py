@@ -1,0 +1,121 @@
+"""Parity of the device runtime (``gyrofuse flow``: tract-onnx 0.23.10 in
+``gyrofuse_model::runtime``, its own resizes, residual and homography fit in Rust) with the same
+pair run through ``gyrofuse_py.net.predict.run_pair`` — once on onnxruntime (the outside
+reference for the graph) and once on PyTorch (the network the graph was exported from).
+
+The network is the ``mobile`` preset (288×384) with every parameter perturbed by N(0, 0.02²)
+(``torch.manual_seed(11)``), exported by ``gyrofuse_py.net.export.export``; the pair is a fresh
+800×600 ``gyrofuse synth`` sample with its frame-size SLERP gyro field from
+``gyrofuse gyro-fields``, so both sides get the same frames and field and each does its own
+pre- and post-processing.
+
+Tolerances: the frame-size flow and homography field within 2e-4 px of onnxruntime and of
+PyTorch (max abs over 960,000 values; the f32 kernels sum in different orders), the fitted
+homography mapping the four corners and the centre within 2e-4 px of the reference's. Measured
+here (x86-64): tract vs onnxruntime 2.5e-5 px (flow), 2.4e-5 px (homography field), 2.5e-5 px
+(H); vs PyTorch 1.7e-5, 1.6e-5, 1.7e-5 px. Skipped when torch or onnxruntime is not installed.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import tempfile
+import unittest
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+try:
+    import onnxruntime as ort
+    import torch
+except ImportError:  # pragma: no cover - the environment decides
+    ort = torch = None
+
+from gyrofuse_py.flo import read_flo
+
+FLOW_TOL_PX = 2e-4
+POINT_TOL_PX = 2e-4
+
+
+class OrtNet:
+    """``run_pair``'s network interface (``cfg``, ``__call__``) over an onnxruntime session."""
+
+    def __init__(self, path: Path, cfg):
+        self.cfg = cfg
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = 1
+        self.session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+
+    def __call__(self, a, b, g):
+        flow, fmap, hfield = self.session.run(
+            ["flow", "fusion_map", "homography_field"],
+            {"frame_a": a.numpy(), "frame_b": b.numpy(), "gyro_field": g.numpy()},
+        )
+        return SimpleNamespace(flow=torch.from_numpy(flow), fusion_map=torch.from_numpy(fmap), homography_field=torch.from_numpy(hfield))
+
+
+def apply(h: np.ndarray, x: float, y: float) -> np.ndarray:
+    p = h.reshape(3, 3) @ np.array([x, y, 1.0])
+    return p[:2] / p[2]
+
+
+@unittest.skipIf(torch is None, "torch or onnxruntime not installed")
+class RuntimeParity(unittest.TestCase):
+    def test_gyrofuse_flow_matches_onnxruntime_and_pytorch(self):
+        from gyrofuse_py.net.config import preset
+        from gyrofuse_py.net.data import gyro_fields, gyrofuse_binary, read_rgb, select
+        from gyrofuse_py.net.export import export
+        from gyrofuse_py.net.model import GyroFlowPlus
+        from gyrofuse_py.net.predict import run_pair
+
+        with tempfile.TemporaryDirectory(prefix="gyrofuse-parity-") as tmp:
+            tmp = Path(tmp)
+            torch.manual_seed(11)
+            net = GyroFlowPlus(preset("mobile"))
+            with torch.no_grad():
+                for p in net.parameters():
+                    p.add_(torch.randn_like(p) * 0.02)
+            net.eval()
+            model = tmp / "mobile.onnx"
+            export(net, model, "slerp")
+
+            data = tmp / "synth"
+            run = subprocess.run(
+                [gyrofuse_binary(), "synth", "--out", str(data), "--count", "1", "--no-movers", "--supersample", "1", "--seed", "5"],
+                capture_output=True, text=True,
+            )
+            self.assertEqual(run.returncode, 0, run.stderr)
+            (sample,) = select(data, "all")
+            _, gyro, _ = next(gyro_fields([sample], "slerp", keep=True))
+            a, b = read_rgb(sample.folder / "img1.png"), read_rgb(sample.folder / "img2.png")
+
+            out, hfield = tmp / "flow.flo", tmp / "hfield.flo"
+            run = subprocess.run(
+                [gyrofuse_binary(), "flow", "--model", str(model), "--log", str(sample.folder / "recording.txt"),
+                 "--frames", str(sample.folder), "--pair", "1", "--out", str(out), "--homography-field", str(hfield)],
+                capture_output=True, text=True,
+            )
+            self.assertEqual(run.returncode, 0, run.stderr)
+            rows = [line for line in run.stdout.splitlines() if line.startswith("[")]
+            h_tract = np.array([[float(v) for v in r.strip("[]").split(",")] for r in rows])
+            flow_tract, hfield_tract = read_flo(out), read_flo(hfield)
+
+            refs = {"onnxruntime": run_pair(OrtNet(model, net.cfg), a, b, gyro), "pytorch": run_pair(net, a, b, gyro)}
+            h, w = gyro.shape[:2]
+            for name, ref in refs.items():
+                with self.subTest(reference=name):
+                    d_flow = float(np.abs(flow_tract - ref["flow"]).max())
+                    d_hfield = float(np.abs(hfield_tract - ref["homography_field"]).max())
+                    corners = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1), (w / 2, h / 2)]
+                    d_h = max(float(np.linalg.norm(apply(h_tract, x, y) - apply(ref["homography"], x, y))) for x, y in corners)
+                    print(f"tract vs {name}: flow {d_flow:.2e} px, homography field {d_hfield:.2e} px, H corners {d_h:.2e} px")
+                    # The network changes the flow (it is not the gyro field), so agreement is not trivial.
+                    self.assertGreater(float(np.abs(ref["flow"] - gyro).max()), 0.1)
+                    self.assertLess(d_flow, FLOW_TOL_PX)
+                    self.assertLess(d_hfield, FLOW_TOL_PX)
+                    self.assertLess(d_h, POINT_TOL_PX)
+
+
+if __name__ == "__main__":
+    unittest.main()
