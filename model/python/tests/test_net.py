@@ -316,3 +316,44 @@ class Export(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class Quantize(unittest.TestCase):
+    def test_int8_graph_has_tract_runnable_int8_convolutions(self):
+        """Every Conv becomes a QLinearConv, no contrib op tract lacks appears, and onnxruntime
+        (the outside reference) runs the int8 graph close to the f32 one. Random weights on random
+        images are the worst case for 8-bit activations (measured: 0.11 px mean difference on a
+        0.45 px correction); the bar here is half the correction, the real bar (AEPE within 5 %)
+        is measured with the trained weights on the benchmark (model/weights/README.md) and
+        by test_shipped_models.py."""
+        import onnx
+        import onnxruntime as ort
+
+        from gyrofuse_py.net.export import export
+        from gyrofuse_py.net.quantize import quantize
+
+        net = perturbed(GyroFlowPlus(preset("mobile", SMALL)))
+        h, w = SMALL
+        torch.manual_seed(11)
+        calib = [{"frame_a": torch.rand(1, 3, h, w).numpy(), "frame_b": torch.rand(1, 3, h, w).numpy(),
+                  "gyro_field": (torch.randn(1, 2, 1, 1) * 2).expand(1, 2, h, w).contiguous().numpy()} for _ in range(4)]
+        with tempfile.TemporaryDirectory() as tmp:
+            f32, int8 = Path(tmp) / "f32.onnx", Path(tmp) / "int8.onnx"
+            export(net, f32, "slerp")
+            quantize(f32, int8, calib)
+            model = onnx.load(str(int8))
+            ops = [n.op_type for n in model.graph.node]
+            meta = {p.key: p.value for p in model.metadata_props}
+            self.assertEqual(meta["gyrofuse.precision"], "int8")
+            self.assertNotIn("Conv", ops)
+            self.assertEqual(ops.count("QLinearConv"), sum(1 for n in onnx.load(str(f32)).graph.node if n.op_type == "Conv"))
+            for contrib in ("QLinearLeakyRelu", "QLinearConcat", "QLinearAdd", "QLinearMul", "QLinearSigmoid"):
+                self.assertNotIn(contrib, ops)
+            s32 = ort.InferenceSession(str(f32), providers=["CPUExecutionProvider"])
+            s8 = ort.InferenceSession(str(int8), providers=["CPUExecutionProvider"])
+            inputs = calib[0]
+            f_32 = s32.run(None, inputs)[0]
+            f_8 = s8.run(None, inputs)[0]
+        moved = np.abs(f_32 - inputs["gyro_field"]).mean()
+        self.assertGreater(moved, 0.05, f"moved {moved}")
+        self.assertLess(np.abs(f_32 - f_8).mean(), 0.5 * moved, f"moved {moved}")

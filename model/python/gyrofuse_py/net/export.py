@@ -64,12 +64,17 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m gyrofuse_py export", description=__doc__.split("\n")[0])
     p.add_argument("--checkpoint", required=True, help="checkpoint.pt of a training run")
     p.add_argument("--out", required=True, help="the .onnx file to write")
+    p.add_argument("--save-weights", help="also write the checkpoint's weights alone (no optimiser state) to this .pt")
     args = p.parse_args(argv)
     from .train import load_network
 
     net, ckpt = load_network(args.checkpoint)
     export(net, args.out, ckpt.get("gyro_mode", "slerp"))
     print(f"wrote {args.out} ({Path(args.out).stat().st_size / 1e6:.2f} MB)")
+    if args.save_weights:
+        keep = {k: ckpt[k] for k in ("config", "model", "step", "gyro_mode") if k in ckpt}
+        torch.save(keep, args.save_weights)
+        print(f"wrote {args.save_weights} ({Path(args.save_weights).stat().st_size / 1e6:.2f} MB)")
     return 0
 
 

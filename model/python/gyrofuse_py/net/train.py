@@ -25,8 +25,13 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-import torch
+# OpenMP threads that sleep between PyTorch's many small parallel regions wake up late when
+# another process holds a core (a build beside the training): measured here 12 s a step instead
+# of 1.4 s with 2 threads and a compiler at nice 19. Spinning keeps them. Read when torch loads.
+os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
 
 from .config import preset
 from .data import GYRO_MODES, PairSet

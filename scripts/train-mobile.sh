@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# Reproduces the shipped GyroFlow+ weights (model/weights/) and their model card's figures:
+#
+#   1. the training and validation splits with `gyrofuse synth` (1500 + 100 pairs at 800×600,
+#      every category, seeds 20261213 / 20261214; the ground-truth flows of the training split
+#      are deleted right away: training never reads them, and they are 7.7 MB a pair);
+#   2. `python -m gyrofuse_py train` of the mobile size on the SLERP gyro field of gyrofuse-core
+#      (stage 1: 1000 steps, stage 2: 500 steps, batch 4 pairs run both ways, 2 CPU threads);
+#   3. export to ONNX (f32) and int8 quantization calibrated on 40 synthetic pairs and 5 pairs
+#      of the real recording;
+#   4. predictions of both ONNX files (onnxruntime) on the benchmark's test split (the 500 pairs
+#      of scripts/synth-baselines.sh) and on the real recording, scored by `gyrofuse eval`.
+#
+#   ./scripts/train-mobile.sh            # about 1 h on 2 cores when nothing else runs (training ~35 min)
+#
+# Work files go to target/gyroflow/ (kept: a second run skips rendering and, with RESUME=1,
+# continues the training from its checkpoint; SKIP_TRAIN=1 reuses it). Overrides: STAGE1, STAGE2,
+# GYRO_MODE, RUN, THREADS.
+# The report goes to docs/network-results.{md,json}; the weights to model/weights/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+STAGE1=${STAGE1:-1000}
+STAGE2=${STAGE2:-500}
+GYRO_MODE=${GYRO_MODE:-slerp}
+THREADS=${THREADS:-$(nproc)}
+WORK=target/gyroflow
+RUN=${RUN:-$WORK/mobile-$GYRO_MODE}
+TEST=target/synth-baselines/data-500-20240705
+DATA=${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}
+VENV=target/python-venv
+export OMP_WAIT_POLICY=ACTIVE
+PY() { PYTHONPATH=model/python PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m gyrofuse_py "$@"; }
+step() { printf '\n==> %s\n' "$*"; }
+
+step "building gyrofuse (release) and the Python environment"
+cargo build --release -q -p gyrofuse-model --bin gyrofuse --locked
+export GYROFUSE_BIN="$PWD/target/release/gyrofuse"
+./scripts/test-python.sh --setup-only
+
+if [ ! -f "$WORK/train/index.json" ]; then
+    step "rendering the training split (1500 pairs)"
+    "$GYROFUSE_BIN" synth --out "$WORK/train" --count 1500 --seed 20261213 --split train
+    rm -f "$WORK"/train/sample_*/flow.flo "$WORK"/train/sample_*/camera_flow.flo
+fi
+if [ ! -f "$WORK/val/index.json" ]; then
+    step "rendering the validation split (100 pairs)"
+    "$GYROFUSE_BIN" synth --out "$WORK/val" --count 100 --seed 20261214 --split val
+fi
+if [ ! -f "$TEST/index.json" ]; then
+    step "rendering the test split (500 pairs, as scripts/synth-baselines.sh)"
+    "$GYROFUSE_BIN" synth --out "$TEST" --count 500 --seed 20240705 --split test
+fi
+
+if [ "${SKIP_TRAIN:-0}" = 1 ] && [ -f "$RUN/checkpoint.pt" ]; then
+    step "training skipped (SKIP_TRAIN=1): $RUN/checkpoint.pt"
+else
+    step "training ($STAGE1 + $STAGE2 steps, gyro field: $GYRO_MODE)"
+    resume=()
+    [ "${RESUME:-0}" = 1 ] && [ -f "$RUN/checkpoint.pt" ] && resume=(--resume)
+    PY train --data "$WORK/train" --val "$WORK/val" --val-limit 50 --out "$RUN" --size mobile \
+        --gyro-mode "$GYRO_MODE" --stage1-steps "$STAGE1" --stage2-steps "$STAGE2" --threads "$THREADS" \
+        --val-every 250 --checkpoint-every 100 "${resume[@]}"
+fi
+
+step "export and int8 quantization"
+mkdir -p model/weights
+PY export --checkpoint "$RUN/checkpoint.pt" --out model/weights/gyroflow-mobile-f32.onnx \
+    --save-weights model/weights/gyroflow-mobile.pt
+PY quantize --model model/weights/gyroflow-mobile-f32.onnx --out model/weights/gyroflow-mobile-int8.onnx \
+    --calibrate "$WORK/train" --count 40 --real-frames "$DATA/frames" --real-log "$DATA/gyro_dump.txt" \
+    --real-camera model/cameras/xiaomi-mi-cc9-pro.toml --real-pairs 100,110,120,130,140
+
+for p in f32 int8; do
+    step "predictions of the $p model on the test split and the real recording"
+    PY predict --model "model/weights/gyroflow-mobile-$p.onnx" --name "GyroFlow+ mobile $p" --data "$TEST" \
+        --split test --out "$WORK/pred-$p" --threads "$THREADS"
+    PY predict --model "model/weights/gyroflow-mobile-$p.onnx" --name "GyroFlow+ mobile $p" \
+        --real-frames "$DATA/frames" --real-log "$DATA/gyro_dump.txt" --real-camera model/cameras/xiaomi-mi-cc9-pro.toml \
+        --real-pairs 99..149 --out "$WORK/real-$p" --threads "$THREADS"
+done
+
+step "scoring"
+"$GYROFUSE_BIN" eval --data "$TEST" --split test --method identity --method gyro-slerp --method gyro-banded \
+    --predictions "GyroFlow+ f32 flow=$WORK/pred-f32/flow" \
+    --predictions "GyroFlow+ f32 HD field=$WORK/pred-f32/homography-field" \
+    --predictions "GyroFlow+ f32 HD 3x3=$WORK/pred-f32/homography" \
+    --predictions "GyroFlow+ int8 flow=$WORK/pred-int8/flow" \
+    --predictions "GyroFlow+ int8 HD field=$WORK/pred-int8/homography-field" \
+    --out docs/network-results.json --markdown docs/network-results.md
+"$GYROFUSE_BIN" eval --real --log "$DATA/gyro_dump.txt" --camera model/cameras/xiaomi-mi-cc9-pro.toml \
+    --frames "$DATA/frames" --pairs 99..149 --method identity --method gyro-slerp \
+    --predictions "GyroFlow+ f32 flow=$WORK/real-f32/flow" --predictions "GyroFlow+ int8 flow=$WORK/real-int8/flow" \
+    --predictions "GyroFlow+ f32 HD field=$WORK/real-f32/homography-field" \
+    --out docs/network-real.json --markdown docs/network-real.md
