@@ -5,7 +5,8 @@
 #      every category, seeds 20261213 / 20261214; the ground-truth flows of the training split
 #      are deleted right away: training never reads them, and they are 7.7 MB a pair);
 #   2. `python -m gyrofuse_py train` of the mobile size on the SLERP gyro field of gyrofuse-core
-#      (stage 1: 1000 steps, stage 2: 500 steps, batch 4 pairs run both ways, 2 CPU threads);
+#      (stage 1: 1000 steps, stage 2: 100 steps, stage 3: 400 steps of which the first 200 are run —
+#      the shipped weights are step 1300 of that schedule, stopped for time on 2 cores — batch 4 pairs run both ways, 2 CPU threads);
 #   3. export to ONNX (f32) and int8 quantization calibrated on 40 synthetic pairs and 5 pairs
 #      of the real recording;
 #   4. predictions of both ONNX files (onnxruntime) on the benchmark's test split (the 500 pairs
@@ -14,14 +15,16 @@
 #   ./scripts/train-mobile.sh            # about 1 h on 2 cores when nothing else runs (training ~35 min)
 #
 # Work files go to target/gyroflow/ (kept: a second run skips rendering and, with RESUME=1,
-# continues the training from its checkpoint; SKIP_TRAIN=1 reuses it). Overrides: STAGE1, STAGE2,
+# continues the training from its checkpoint; SKIP_TRAIN=1 reuses it). Overrides: STAGE1, STAGE2, STAGE3, STOP_AFTER,
 # GYRO_MODE, RUN, THREADS.
 # The report goes to docs/network-results.{md,json}; the weights to model/weights/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 STAGE1=${STAGE1:-1000}
-STAGE2=${STAGE2:-500}
+STAGE2=${STAGE2:-100}
+STAGE3=${STAGE3:-400}
+STOP_AFTER=${STOP_AFTER:-1300}
 GYRO_MODE=${GYRO_MODE:-slerp}
 THREADS=${THREADS:-$(nproc)}
 WORK=target/gyroflow
@@ -55,11 +58,12 @@ fi
 if [ "${SKIP_TRAIN:-0}" = 1 ] && [ -f "$RUN/checkpoint.pt" ]; then
     step "training skipped (SKIP_TRAIN=1): $RUN/checkpoint.pt"
 else
-    step "training ($STAGE1 + $STAGE2 steps, gyro field: $GYRO_MODE)"
+    step "training ($STAGE1 + $STAGE2 + $STAGE3 steps, gyro field: $GYRO_MODE)"
     resume=()
     [ "${RESUME:-0}" = 1 ] && [ -f "$RUN/checkpoint.pt" ] && resume=(--resume)
     PY train --data "$WORK/train" --val "$WORK/val" --val-limit 50 --out "$RUN" --size mobile \
-        --gyro-mode "$GYRO_MODE" --stage1-steps "$STAGE1" --stage2-steps "$STAGE2" --threads "$THREADS" \
+        --gyro-mode "$GYRO_MODE" --stage1-steps "$STAGE1" --stage2-steps "$STAGE2" \
+        --stage3-steps "$STAGE3" --stop-after "$STOP_AFTER" --threads "$THREADS" \
         --val-every 250 --checkpoint-every 100 "${resume[@]}"
 fi
 

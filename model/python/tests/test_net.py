@@ -320,7 +320,7 @@ if __name__ == "__main__":
 
 class Quantize(unittest.TestCase):
     def test_int8_graph_has_tract_runnable_int8_convolutions(self):
-        """Every Conv becomes a QLinearConv, no contrib op tract lacks appears, and onnxruntime
+        """Every Conv but the blocks' last ones becomes a QLinearConv, no contrib op tract lacks appears, and onnxruntime
         (the outside reference) runs the int8 graph close to the f32 one. Random weights on random
         images are the worst case for 8-bit activations (measured: 0.11 px mean difference on a
         0.45 px correction); the bar here is half the correction, the real bar (AEPE within 5 %)
@@ -345,8 +345,11 @@ class Quantize(unittest.TestCase):
             ops = [n.op_type for n in model.graph.node]
             meta = {p.key: p.value for p in model.metadata_props}
             self.assertEqual(meta["gyrofuse.precision"], "int8")
-            self.assertNotIn("Conv", ops)
-            self.assertEqual(ops.count("QLinearConv"), sum(1 for n in onnx.load(str(f32)).graph.node if n.op_type == "Conv"))
+            convs = [n.name for n in onnx.load(str(f32)).graph.node if n.op_type == "Conv"]
+            kept = [c for c in convs if "/last" in c]
+            self.assertGreater(len(kept), 0)
+            self.assertEqual(ops.count("Conv"), len(kept), "only the blocks' last convolutions stay f32")
+            self.assertEqual(ops.count("QLinearConv"), len(convs) - len(kept))
             for contrib in ("QLinearLeakyRelu", "QLinearConcat", "QLinearAdd", "QLinearMul", "QLinearSigmoid"):
                 self.assertNotIn(contrib, ops)
             s32 = ort.InferenceSession(str(f32), providers=["CPUExecutionProvider"])

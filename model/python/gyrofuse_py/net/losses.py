@@ -27,7 +27,17 @@ class LossWeights:
     smooth: float = 2.0
     smooth_alpha: float = 10.0
     homography: float = 0.2
+    residual_prior: float = 0.0
     level_weights: tuple[float, ...] = (0.5, 0.25)
+
+
+STAGE3 = LossWeights(census=0.02, smooth=50.0, residual_prior=2.0)
+"""Stage 3's weights: the paper's smoothness weight (50), an L1 prior on the residual over the
+gyro field (px at 1/4 of the input), so that where the frames carry no signal (uniform walls,
+sky, dark noise) the network keeps the gyro field instead of drifting, and the census loss scaled
+down to the photometric term's size (its sum over 49 neighbours is about 4, the L1 + SSIM term
+about 0.05, so at weight 1 it outweighed everything else). Measured: stages 1–2 alone left the
+validation AEPE worse than the gyro field's (0.98 vs 0.91 px)."""
 
 
 def ssim_dissimilarity(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
@@ -117,14 +127,16 @@ def total_loss(out_f, out_b, a, b, gyro_f, gyro_b, w: LossWeights, use_occlusion
         masks = [occlusion_mask(out_f.flow, out_b.flow).detach(), occlusion_mask(out_b.flow, out_f.flow).detach()]
     else:
         masks = [in_view(out_f.flow).detach(), in_view(out_b.flow).detach()]
-    photo = census = smooth = homo = levels = 0.0
+    photo = census = smooth = homo = levels = prior = 0.0
     for (out, x, y, gyro), mask in zip(flows, masks):
         y_w = warp(y, out.flow)
         photo = photo + photometric(x, y_w, mask, w)
         if use_census:
             census = census + census_loss(x, y_w, mask)
         quarter = out.levels[-1]
-        smooth = smooth + smoothness(quarter - resize_flow(gyro, quarter.shape[-2:]), x, w.smooth_alpha)
+        residual = quarter - resize_flow(gyro, quarter.shape[-2:])
+        smooth = smooth + smoothness(residual, x, w.smooth_alpha)
+        prior = prior + residual.abs().mean()
         y_h = warp(y, out.homography_field)
         homo = homo + photometric(x, y_h, in_view(out.homography_field).detach() * mask, w)
         for k, lw in enumerate(w.level_weights):
@@ -133,10 +145,10 @@ def total_loss(out_f, out_b, a, b, gyro_f, gyro_b, w: LossWeights, use_occlusion
             xs, ys = avg_pool_to(x, level), avg_pool_to(y, level)
             mk = (F.avg_pool2d(mask, 2**level) > 0.99).to(mask.dtype)
             levels = levels + lw * photometric(xs, warp(ys, flow_k), mk * in_view(flow_k).detach(), w)
-    total = photo + levels + w.smooth * smooth + w.homography * homo
+    total = photo + levels + w.smooth * smooth + w.homography * homo + w.residual_prior * prior
     if use_census:
         total = total + w.census * census
-    for name, value in (("photo", photo), ("levels", levels), ("census", census), ("smooth", smooth), ("homography", homo)):
+    for name, value in (("photo", photo), ("levels", levels), ("census", census), ("smooth", smooth), ("homography", homo), ("prior", prior)):
         parts[name] = float(value) if not torch.is_tensor(value) else float(value.detach())
     parts["total"] = float(total.detach())
     return LossTerms(total=total, parts=parts)

@@ -58,8 +58,15 @@ def calibration_inputs(data, split, mode, size, count, real_frames=None, real_lo
             yield _inputs(a, b, g)
 
 
-def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict]) -> None:
-    """Writes the int8 model of ``f32_path`` calibrated on ``inputs`` (see the module docs)."""
+KEEP_F32 = ("/last",)
+"""Convolutions kept in f32 (name fragments): the last layer of every block, whose output is a
+flow correction, a fusion-map logit or a mask in pixels or probabilities — an 8-bit output there
+adds noise straight to the flow."""
+
+
+def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict], keep_f32=KEEP_F32) -> None:
+    """Writes the int8 model of ``f32_path`` calibrated on ``inputs`` (see the module docs);
+    convolutions whose name contains one of ``keep_f32`` stay f32."""
     from onnxruntime.quantization import CalibrationDataReader, CalibrationMethod, QuantFormat, QuantType, quantize_static
 
     class Reader(CalibrationDataReader):
@@ -69,14 +76,15 @@ def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict]) ->
         def get_next(self):
             return next(self.items, None)
 
+    source = onnx.load(str(f32_path))
+    excluded = [n.name for n in source.graph.node if n.op_type == "Conv" and any(k in n.name for k in keep_f32)]
     quantize_static(
-        str(f32_path), str(int8_path), Reader(), quant_format=QuantFormat.QOperator,
+        str(f32_path), str(int8_path), Reader(), quant_format=QuantFormat.QOperator, nodes_to_exclude=excluded,
         op_types_to_quantize=["Conv", "Relu"], per_channel=True,
         activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
         calibrate_method=CalibrationMethod.MinMax,
     )
     model = onnx.load(str(int8_path))
-    source = onnx.load(str(f32_path))
     del model.metadata_props[:]
     for prop in source.metadata_props:
         p = model.metadata_props.add()

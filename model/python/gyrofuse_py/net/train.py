@@ -1,9 +1,11 @@
-"""``python -m gyrofuse_py train``: unsupervised training of GyroFlow+ (two stages as the paper).
+"""``python -m gyrofuse_py train``: unsupervised training of GyroFlow+ (the paper's two stages and a third).
 
 Stage 1 (``--stage1-steps``): photometric (L1 + SSIM) on the final flow and two pyramid levels,
 edge-aware smoothness, the homography field's photometric loss; only pixels that leave the image
 are masked. Stage 2 (``--stage2-steps``): the same with UnFlow's forward–backward occlusion mask
-and the census loss. Every batch runs in both directions (a → b with the forward gyro field,
+and the census loss. Stage 3 (``--stage3-steps``, default 0): stage 2 with the paper's
+smoothness weight (50) and an L1 prior on the residual over the gyro field
+(:data:`~gyrofuse_py.net.losses.STAGE3`). Every batch runs in both directions (a → b with the forward gyro field,
 b → a with the backward one), so the occlusion test has both flows. Ground truth is read only by
 the periodic validation (AEPE per category of the validation split).
 
@@ -35,7 +37,7 @@ import torch  # noqa: E402
 
 from .config import preset
 from .data import GYRO_MODES, PairSet
-from .losses import LossWeights, total_loss
+from .losses import STAGE3, LossWeights, total_loss
 from .model import GyroFlowPlus, parameter_count, split_outputs
 from .predict import validate
 
@@ -63,6 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gyro-mode", default="slerp", choices=GYRO_MODES, help="gyro field the network sees (gyrofuse-core)")
     p.add_argument("--stage1-steps", type=int, default=2000)
     p.add_argument("--stage2-steps", type=int, default=1000)
+    p.add_argument("--stage3-steps", type=int, default=0, help="stage 2 plus the paper's smoothness weight and a prior on the residual over the gyro field")
+    p.add_argument("--stop-after", type=int, help="stop (with a checkpoint) after this many steps of the schedule; --resume goes on")
     p.add_argument("--batch", type=int, default=4, help="pairs per step (each run both ways)")
     p.add_argument("--lr", type=float, default=2e-4)
     p.add_argument("--lr-final", type=float, default=2e-5, help="cosine decay to this at the last step")
@@ -111,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     net = GyroFlowPlus(cfg).to(device)
     model = torch.nn.parallel.DistributedDataParallel(net) if distributed else net
     optimiser = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
-    total_steps = args.stage1_steps + args.stage2_steps
+    total_steps = args.stage1_steps + args.stage2_steps + args.stage3_steps
     step = 0
     rng = np.random.default_rng(args.seed)
     ckpt_path = out / "checkpoint.pt"
@@ -150,8 +154,9 @@ def main(argv: list[str] | None = None) -> int:
         bar = tqdm(total=total_steps, initial=step, desc="training", unit="step")
     started = time.time()
     net.train()
-    while step < total_steps:
-        stage = 1 if step < args.stage1_steps else 2
+    last_step = total_steps if args.stop_after is None else min(total_steps, args.stop_after)
+    while step < last_step:
+        stage = 1 if step < args.stage1_steps else 2 if step < args.stage1_steps + args.stage2_steps else 3
         for group in optimiser.param_groups:
             group["lr"] = learning_rate(step, total_steps, args.lr, args.lr_final)
         picks = rng.integers(0, len(train), size=args.batch * world)
@@ -159,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         a, b, gf, gb = (t.to(device) for t in train.batch(mine, crop, rng))
         both = model(torch.cat([a, b]), torch.cat([b, a]), torch.cat([gf, gb]))
         forward, backward = split_outputs(both, a.shape[0])
-        loss = total_loss(forward, backward, a, b, gf, gb, weights, use_occlusion=stage == 2, use_census=stage == 2)
+        loss = total_loss(forward, backward, a, b, gf, gb, STAGE3 if stage == 3 else weights, use_occlusion=stage >= 2, use_census=stage >= 2)
         optimiser.zero_grad(set_to_none=True)
         loss.total.backward()
         torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
@@ -168,16 +173,16 @@ def main(argv: list[str] | None = None) -> int:
         if bar is not None:
             bar.update(1)
             bar.set_postfix(stage=stage, loss=f"{loss.parts['total']:.4f}")
-        if lead and (step % args.log_every == 0 or step == total_steps):
+        if lead and (step % args.log_every == 0 or step == last_step):
             log.write(json.dumps({"step": step, "stage": stage, "lr": optimiser.param_groups[0]["lr"], "seconds": round(time.time() - started, 1), **loss.parts}) + "\n")
             log.flush()
-        if lead and args.val and (step % args.val_every == 0 or step == total_steps):
+        if lead and args.val and (step % args.val_every == 0 or step == last_step):
             report = validate(net, args.val, args.val_split, args.gyro_mode, args.val_limit)
             log.write(json.dumps({"step": step, "validation": report}) + "\n")
             log.flush()
             line = " ".join(f"{c} {v['net']:.3f}/{v['gyro']:.3f}" for c, v in report.items())
             (bar.write if bar is not None else print)(f"step {step} val AEPE net/gyro: {line}")
-        if lead and (step % args.checkpoint_every == 0 or step == total_steps):
+        if lead and (step % args.checkpoint_every == 0 or step == last_step):
             tmp = ckpt_path.with_suffix(".tmp")
             torch.save({"config": cfg.to_dict(), "model": net.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
                         "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(), "gyro_mode": args.gyro_mode}, tmp)
