@@ -5,8 +5,8 @@
 # (model/tests/runtime.rs) under qemu-user, with the real graph: a tiny GyroFlowPlus written by
 # model/tests/fixtures/runtime/make_fixtures.py (needs the Python venv with torch, made by
 # scripts/test-python.sh --setup-only). Its outputs on x86-64 are written first and the aarch64
-# run compares with them: flow and homography field within 1e-3 px, fusion map within 1e-4
-# (different SIMD kernels sum in other orders). The command-line tests are skipped under qemu
+# run compares with them: flow and homography field within 1e-4 px, fusion map within 1e-5
+# (different SIMD kernels sum in other orders; measured 5.7e-6 px, 4.8e-6 px, 1.8e-7). The command-line tests are skipped under qemu
 # (they spawn the aarch64 `gyrofuse`, which needs binfmt_misc); they run on the host.
 #
 #   ./scripts/test-runtime-aarch64.sh

@@ -250,7 +250,8 @@ fn frames_and_fields_of_the_wrong_size_are_refused() {
 /// The real graph (a tiny GyroFlowPlus) when `GYROFUSE_TINY_GYROFLOW` names it: it loads, its
 /// outputs are finite, 2 threads agree with 1 within 1e-4 px, and its outputs are written to
 /// `GYROFUSE_RUNTIME_DUMP` or compared with `GYROFUSE_RUNTIME_REFERENCE` (another machine's
-/// dump) within 1e-3 px (flow, homography field) and 1e-4 (fusion map).
+/// dump) within 1e-4 px (flow, homography field) and 1e-5 (fusion map); measured x86-64 against
+/// aarch64 under qemu: 5.7e-6 px, 4.8e-6 px, 1.8e-7.
 #[test]
 fn the_real_graph_runs_when_given() {
     let Some(path) = std::env::var_os("GYROFUSE_TINY_GYROFLOW") else {
@@ -294,7 +295,7 @@ fn the_real_graph_runs_when_given() {
         eprintln!(
             "against the reference: flow {flow:.2e} px, fusion map {fusion:.2e}, homography field {hfield:.2e} px"
         );
-        assert!(flow < 1e-3 && hfield < 1e-3 && fusion < 1e-4, "{flow} {fusion} {hfield}");
+        assert!(flow < 1e-4 && hfield < 1e-4 && fusion < 1e-5, "{flow} {fusion} {hfield}");
     }
 }
 
