@@ -14,7 +14,8 @@
 #   6. android-shim: the Java side compile-checked against android.jar API 23 and its host
 #      tests (scripts/test-android-java.sh); libgyrofuse.a for aarch64-linux-android and the HAL
 #      glue for aarch64 (scripts/build-android.sh); the CMake package used by a consumer
-#   7. model/python: the OpenCV baselines and the GHOF converter (scripts/test-python.sh, venv)
+#   7. model/python: the OpenCV baselines, the GHOF converter, the GyroFlow+ network, its ONNX and int8
+#      exports, the shipped weights and the tract runtime parity (scripts/test-python.sh, venv)
 #   8. the fuzz targets of fuzz/: each entry on its seeds (stable), then 20 s of libFuzzer each
 #
 # The real recording is read from ../shared/data/xiaomi-cc9-20200109 beside the checkout, or
@@ -69,7 +70,7 @@ cargo test -p gyrofuse-ffi --test c_aarch64 --locked -- --ignored
 step "the C stress client under ThreadSanitizer (library and std instrumented)"
 ./scripts/test-c-tsan.sh
 
-step "Python: the OpenCV baselines and the GHOF converter (model/python)"
+step "Python: the baselines, the GHOF converter, the GyroFlow+ network and the runtime parity (model/python)"
 ./scripts/test-python.sh
 
 step "android-shim Java: compile check against android.jar API 23, host tests"

@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Tests the Python side (model/python/: the OpenCV baselines and the GHOF converter).
+# Tests the Python side (model/python/: the OpenCV baselines, the GHOF converter, the GyroFlow+
+# network and its exports, the shipped weights, and the tract runtime against onnxruntime and
+# PyTorch through `gyrofuse flow`).
 #
 # Creates the virtual environment target/python-venv from model/python/requirements.txt when it
 # is missing or the requirements changed (installing Debian's python3-venv first where
