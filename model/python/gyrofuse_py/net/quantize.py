@@ -18,45 +18,30 @@ MinMax over them.
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import onnx
 
-from ..flo import read_flo
-from .data import gyro_fields, gyrofuse_binary, preprocess, read_rgb, select
+from .data import gyro_fields, preprocess, read_rgb, select
+from .predict import real_pairs
 
 
 def _inputs(a, b, g) -> dict:
     return {"frame_a": a.numpy(), "frame_b": b.numpy(), "gyro_field": g.numpy()}
 
 
-def calibration_inputs(data, split, mode, size, count, real_frames=None, real_log=None, real_camera=None, real_pairs=()):
-    """Input dicts: ``count`` synthetic pairs, then the real recording's ``real_pairs``."""
+def calibration_inputs(data, split, mode, size, count, real_frames=None, real_log=None, real_camera=None, real_pairs_list=()):
+    """Input dicts: ``count`` synthetic pairs, then the real recording's pairs
+    ``real_pairs_list`` (first frame numbers; frames and gyro fields as :func:`.predict.real_pairs`)."""
     samples = select(data, split)
     step = max(len(samples) // max(count, 1), 1)
     for s, gf, _ in gyro_fields(samples[::step][:count], mode):
         a, b, g = preprocess(read_rgb(s.folder / "img1.png"), read_rgb(s.folder / "img2.png"), gf, size)
         yield _inputs(a, b, g)
     if real_frames:
-        frames = {int("".join(c for c in p.stem if c.isdigit()) or -1): p for p in Path(real_frames).iterdir()}
-        for n in real_pairs:
-            if n not in frames or n + 1 not in frames:
-                raise FileNotFoundError(f"{real_frames}: no frames {n} and {n + 1}")
-            with tempfile.TemporaryDirectory() as tmp:
-                out = Path(tmp) / "gyro.flo"
-                cmd = [gyrofuse_binary(), "field", "--log", str(real_log), "--pair", str(n), "--mode", mode, "--out", str(out)]
-                if real_camera:
-                    cmd += ["--camera", str(real_camera)]
-                done = subprocess.run(cmd, capture_output=True, text=True)
-                if done.returncode != 0:
-                    raise RuntimeError(f"{' '.join(cmd)}: {done.stderr.strip()}")
-                gyro = read_flo(out)
-            a, b, g = preprocess(read_rgb(frames[n]), read_rgb(frames[n + 1]), gyro, size)
-            yield _inputs(a, b, g)
-
+        for _, a, b, gyro in real_pairs(real_frames, real_log, real_camera, real_pairs_list, mode):
+            yield _inputs(*preprocess(a, b, gyro, size))
 
 KEEP_F32 = ("/last",)
 """Convolutions kept in f32 (name fragments): the last layer of every block, whose output is a
