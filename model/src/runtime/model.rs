@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use gyrofuse_core::{FieldDirection, FieldMode, FieldSettings};
+use gyrofuse_core::{FieldMode, FieldSettings};
 use tract_linalg::multithread::Executor;
 use tract_onnx::pb;
 use tract_onnx::prelude::*;
@@ -15,6 +15,7 @@ use tract_onnx::tract_core::runtime::RunOptions;
 use super::error::RuntimeError;
 use super::homography::fit_homography;
 use super::resize::{flow_to_planar, planar_to_interleaved, resize_planar, rgb8_to_planar};
+use crate::cli::CliError;
 use crate::replay::Replay;
 
 /// The graph's inputs, in the order [`FlowModel`] feeds them.
@@ -347,33 +348,13 @@ impl FlowModel {
         width: usize,
         height: usize,
     ) -> Result<Vec<f32>, RuntimeError> {
-        let (fa, fb) = replay.prepare_pair(a)?;
-        let camera = replay.profile().camera;
-        let mut out = vec![0.0f32; 2 * width * height];
-        gyrofuse_core::write_field(
-            replay.history(),
-            &camera,
-            &self.field_settings(),
-            &fa,
-            &fb,
-            0,
-            FieldDirection::Forward,
-            &mut out,
-            width,
-            height,
-            2 * width,
-        )
-        .map_err(|e| match e {
-            gyrofuse_core::FieldError::Pair(error) => {
-                RuntimeError::Replay(crate::replay::ReplayError::Pair { a, error })
-            }
-            gyrofuse_core::FieldError::SizeMismatch { expected, given } => RuntimeError::FrameSize(format!(
-                "the camera's stream is {}×{} but the frames are {}×{}",
-                expected.0, expected.1, given.0, given.1
-            )),
-            other => RuntimeError::Field(other),
-        })?;
-        Ok(out)
+        // The same core call as `gyrofuse eval`'s and `gyrofuse gyro-fields`' fields.
+        crate::eval::methods::field_of_pair(replay, a, self.field_settings(), width, height).map_err(|e| match e {
+            CliError::Replay(e) => RuntimeError::Replay(e),
+            CliError::Field(e) => RuntimeError::Field(e),
+            // field_of_pair's only other error: the camera's stream size is not the frames'.
+            other => RuntimeError::FrameSize(other.to_string()),
+        })
     }
 }
 
