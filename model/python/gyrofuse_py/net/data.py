@@ -16,7 +16,6 @@ fields with :func:`~gyrofuse_py.net.layers.resize_flow` — the pre-processing o
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import subprocess
 import tempfile
@@ -186,14 +185,6 @@ class PairSet:
     def __len__(self) -> int:
         return len(self.pairs)
 
-    def categories(self) -> list[str]:
-        """The categories present, in first-seen order."""
-        seen = []
-        for p in self.pairs:
-            if p.sample.category not in seen:
-                seen.append(p.sample.category)
-        return seen
-
     def batch(self, indices, crop: tuple[int, int] | None, rng: np.random.Generator, flip: bool = True):
         """Stacked ``(a, b, G_ab, G_ba)`` for ``indices``, each randomly cropped to ``crop``
         (height, width) and flipped left–right with probability 1/2 when ``flip``."""
@@ -214,9 +205,3 @@ class PairSet:
             for k, t in enumerate(tensors):
                 out[k].append(t)
         return [torch.stack(x) for x in out]
-
-
-def sample_number(name: str) -> int:
-    """The number in ``sample_00042`` (for stable seeds)."""
-    m = re.search(r"(\d+)$", name)
-    return int(m.group(1)) if m else 0
