@@ -96,6 +96,12 @@
 // `border`: a tap outside the source reads the nearest edge pixel.
 #define GYROFUSE_BORDER_REPLICATE 1
 
+// `gyrofuse_model_info.precision`: float32 weights.
+#define GYROFUSE_PRECISION_F32 0
+
+// `gyrofuse_model_info.precision`: int8 (quantised) weights; inputs and outputs stay float.
+#define GYROFUSE_PRECISION_INT8 1
+
 // Samples the ring holds: 4 s of a 1 kHz gyroscope between two compute-side calls.
 #define GYROFUSE_QUEUE_CAPACITY 4096
 
@@ -149,6 +155,23 @@ typedef enum {
   GYROFUSE_GAP = 302,
   // A frame's timestamp, exposure or skew is impossible, or overflows with the offsets.
   GYROFUSE_BAD_FRAME = 303,
+  // The model file could not be read (missing, unreadable, or a path that is not UTF-8).
+  GYROFUSE_MODEL_UNREADABLE = 400,
+  // The bytes are not a GyroFlow+ ONNX model of gyrofuse's contract: not ONNX, or inputs,
+  // outputs, element types, shapes or `gyrofuse.*` metadata other than the runtime takes.
+  GYROFUSE_MODEL_INVALID = 401,
+  // The model uses operators tract does not implement.
+  GYROFUSE_MODEL_UNSUPPORTED = 402,
+  // tract could not analyse, type or optimise the model.
+  GYROFUSE_MODEL_LOAD_FAILED = 403,
+  // tract failed while running the model.
+  GYROFUSE_MODEL_RUN_FAILED = 404,
+  // The engine's `field_mode` is not the gyro field mode the model was trained with.
+  GYROFUSE_MODEL_FIELD_MODE = 405,
+  // The model's thread pool could not be started.
+  GYROFUSE_MODEL_THREADS = 406,
+  // The library was built without the `model` feature: no network calls.
+  GYROFUSE_MODEL_NOT_BUILT = 407,
   // A bug in gyrofuse was caught (a panic); the engine is still usable.
   GYROFUSE_PANIC = 900,
   // An error gyrofuse does not know how to classify (a bug).
@@ -167,6 +190,10 @@ typedef enum {
 // allocates after `gyrofuse_engine_new`, and none lets a panic escape: a bug is reported as
 // `GYROFUSE_PANIC`.
 typedef struct gyrofuse_engine gyrofuse_engine;
+
+// A loaded GyroFlow+ model. Opaque; made by `gyrofuse_flow_model_load_file` or
+// `gyrofuse_flow_model_load_bytes`, freed by `gyrofuse_flow_model_free`.
+typedef struct gyrofuse_flow_model gyrofuse_flow_model;
 
 // Engine configuration. Start from `gyrofuse_config_default()` and set the stream size, the
 // intrinsics and the readout time. Rectangles are `{left, top, width, height}` in pixels, as
@@ -253,6 +280,59 @@ typedef struct {
   // Frames remembered now (at most 64).
   uint64_t frames_held;
 } gyrofuse_stats;
+
+// What a loaded model is: its metadata and threads.
+typedef struct {
+  // The network's input width, px (frames of any size are resized to it).
+  uint32_t input_width;
+  // The network's input height, px.
+  uint32_t input_height;
+  // `GYROFUSE_PRECISION_F32` or `GYROFUSE_PRECISION_INT8`.
+  uint32_t precision;
+  // The gyro field mode the network was trained with (`GYROFUSE_FIELD_MODE_*`); an engine
+  // feeding it must be configured with the same `field_mode`.
+  uint32_t field_mode;
+  // Threads the model runs on.
+  uint32_t threads;
+} gyrofuse_model_info;
+
+// An interleaved 8-bit RGB frame the caller owns: `width × height` pixels, rows `stride`
+// bytes apart (at least `3 * width`), in `data` of `len` bytes (at least
+// `stride * (height - 1) + 3 * width`).
+typedef struct {
+  // The first byte of the first row.
+  const uint8_t *data;
+  // Bytes readable at `data`.
+  size_t len;
+  // Width, px.
+  uint32_t width;
+  // Height, px.
+  uint32_t height;
+  // Bytes from one row to the next.
+  size_t stride;
+} gyrofuse_rgb8_frame;
+
+// Where a run writes, at the frame size and tightly packed. `flow` is required: interleaved
+// (u, v) floats, px, `2 * width * height`. The others may be NULL: `fusion_map`
+// (`width * height` floats in [0, 1], the weight of the image-based flow), `homography_field`
+// (as `flow`), `homography` (9 doubles, row-major, `h33 = 1`; NaN where the field is
+// degenerate). Nothing is written on error.
+typedef struct {
+  // The fused forward flow a → b.
+  float *flow;
+  // Floats writable at `flow`.
+  size_t flow_len;
+  // The SGF fusion map, or NULL.
+  float *fusion_map;
+  // Floats writable at `fusion_map`.
+  size_t fusion_map_len;
+  // The homography decoder's dense field, or NULL.
+  float *homography_field;
+  // Floats writable at `homography_field`.
+  size_t homography_field_len;
+  // The fitted 3×3 homography (9 doubles), or NULL.
+  double *homography;
+} gyrofuse_flow_outputs;
 
 #ifdef __cplusplus
 extern "C" {
@@ -412,6 +492,84 @@ gyrofuse_result gyrofuse_engine_warp_f32(const gyrofuse_engine *engine,
 // # Safety
 // `engine` is NULL or live; `out` is NULL or writable.
 gyrofuse_result gyrofuse_engine_stats(const gyrofuse_engine *engine, gyrofuse_stats *out);
+
+// What went wrong in the last model call (`gyrofuse_flow_model_*`, `gyrofuse_engine_fused_flow`)
+// that failed on the calling thread, naming the cause (a path, a metadata key, a buffer size,
+// tract's own error): a NUL-terminated English string, "" if none failed. Valid until the next
+// model call on this thread.
+const char *gyrofuse_model_last_error(void);
+
+// Loads the GyroFlow+ ONNX model at `path` (NUL-terminated, UTF-8) into `*out`: checks its
+// inputs, outputs and `gyrofuse.*` metadata against the runtime's contract, fixes the input
+// size, optimises and plans it (hundreds of ms; allocates). `threads`: 1 runs every inference
+// on the calling thread, more start a private pool of that many threads, 0 takes the
+// machine's parallelism. On error `*out` is untouched and `gyrofuse_model_last_error` names
+// the cause.
+//
+// # Safety
+// `path` is NULL or a NUL-terminated string; `out` is NULL or writable.
+gyrofuse_result gyrofuse_flow_model_load_file(const char *path,
+                                              uint32_t threads,
+                                              gyrofuse_flow_model **out);
+
+// Loads a GyroFlow+ ONNX model from the `len` bytes at `bytes` (an app's asset, a file
+// mapped in memory) into `*out`, as `gyrofuse_flow_model_load_file`. The bytes are not kept:
+// the caller may free them once the call returns.
+//
+// # Safety
+// `bytes` is NULL or holds `len` readable bytes; `out` is NULL or writable.
+gyrofuse_result gyrofuse_flow_model_load_bytes(const uint8_t *bytes,
+                                               size_t len,
+                                               uint32_t threads,
+                                               gyrofuse_flow_model **out);
+
+// Frees a model; NULL is a no-op. No other call on it may run or follow.
+//
+// # Safety
+// `model` is NULL or came from a `gyrofuse_flow_model_load_*` call and was not freed.
+void gyrofuse_flow_model_free(gyrofuse_flow_model *model);
+
+// What the model is (input size, precision, its gyro field mode, threads) into `*out`.
+//
+// # Safety
+// `model` is NULL or live; `out` is NULL or writable.
+gyrofuse_result gyrofuse_flow_model_info(const gyrofuse_flow_model *model,
+                                         gyrofuse_model_info *out);
+
+// Runs the network on frames `*frame_a` → `*frame_b` (same size, any size: they are resized
+// to the network's input) with `gyro_field`, the forward gyro field a → b at the frame size
+// (`gyro_field_len` = `2 * width * height` interleaved floats, px, e.g. from
+// `gyrofuse_engine_field` at level 0, direction forward, with the model's field mode), into
+// `*outputs` at the frame size. Allocates (tract). On error nothing is written and
+// `gyrofuse_model_last_error` names the cause.
+//
+// # Safety
+// `model` is NULL or live; the frames' and outputs' pointers hold their lengths; `gyro_field`
+// is NULL or holds `gyro_field_len` readable floats.
+gyrofuse_result gyrofuse_flow_model_run(const gyrofuse_flow_model *model,
+                                        const gyrofuse_rgb8_frame *frame_a,
+                                        const gyrofuse_rgb8_frame *frame_b,
+                                        const float *gyro_field,
+                                        size_t gyro_field_len,
+                                        const gyrofuse_flow_outputs *outputs);
+
+// The whole pipeline on frames `frame_a` → `frame_b` of an engine: the engine's forward gyro
+// field at the stream size (as `gyrofuse_engine_field` at level 0), then the network on the
+// two RGB8 frames `*image_a`, `*image_b` (the stream's size) into `*outputs`. The engine's
+// `field_mode` must be the model's (`gyrofuse_model_info.field_mode`), else
+// `GYROFUSE_MODEL_FIELD_MODE`. The engine is locked only while its gyro field is computed;
+// the push calls are never blocked. Allocates (the gyro field and tract). On error nothing is
+// written and `gyrofuse_model_last_error` names the cause.
+//
+// # Safety
+// `engine` and `model` are NULL or live; the images' and outputs' pointers hold their lengths.
+gyrofuse_result gyrofuse_engine_fused_flow(const gyrofuse_engine *engine,
+                                           const gyrofuse_flow_model *model,
+                                           int64_t frame_a,
+                                           int64_t frame_b,
+                                           const gyrofuse_rgb8_frame *image_a,
+                                           const gyrofuse_rgb8_frame *image_b,
+                                           const gyrofuse_flow_outputs *outputs);
 
 #ifdef __cplusplus
 }  // extern "C"

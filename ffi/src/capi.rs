@@ -501,6 +501,9 @@ pub unsafe extern "C" fn gyrofuse_engine_stats(
     })
 }
 
+mod model;
+pub use model::{gyrofuse_flow_model, gyrofuse_flow_outputs, gyrofuse_rgb8_frame};
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -314,6 +314,41 @@ impl Engine {
         Ok(())
     }
 
+    /// Compute side: the GyroFlow+ network on frames `a` → `b`: the forward gyro field at the
+    /// stream size (level 0) from this engine, then the network on the two RGB8 frames (the
+    /// stream's size) into `out`. The engine's lock is held for the gyro field only, not for the
+    /// network. `out` is untouched on error.
+    pub fn fused_flow(
+        &self,
+        network: &crate::network::Network,
+        a: i64,
+        b: i64,
+        frame_a: crate::network::Rgb8<'_>,
+        frame_b: crate::network::Rgb8<'_>,
+        out: crate::network::Outputs<'_>,
+    ) -> Result<(), crate::network::ModelError> {
+        use crate::network::ModelError;
+        let mode = with_core!(&self.lock().core, e => e.settings().mode);
+        if mode != network.field_mode() {
+            return Err(ModelError::new(
+                GYROFUSE_MODEL_FIELD_MODE,
+                format!("the engine's field mode is {mode:?}, the model was trained with {:?}", network.field_mode()),
+            ));
+        }
+        frame_a.check("frame a")?;
+        let (w, h) = (frame_a.width, frame_a.height);
+        let mut gyro = vec![0.0f32; 2 * w * h];
+        let (wu, hu) = (u32::try_from(w), u32::try_from(h));
+        let (Ok(wu), Ok(hu)) = (wu, hu) else {
+            return Err(ModelError::new(GYROFUSE_SIZE_MISMATCH, format!("a frame of {w}×{h} pixels")));
+        };
+        self.field(a, b, 0, GYROFUSE_DIRECTION_FORWARD, &mut gyro, wu, hu, 2 * w).map_err(|code| {
+            let why = code.message().to_string_lossy();
+            ModelError::new(code, format!("the gyro field of frames {a} → {b} at {w}×{h}: {why}"))
+        })?;
+        network.run(frame_a, frame_b, &gyro, out)
+    }
+
     /// Compute side: the counters, after draining the queue.
     pub fn stats(&self) -> gyrofuse_stats {
         let mut c = self.lock();

@@ -10,6 +10,10 @@
 //!   engine, one error policy turning every error into a typed Java exception, zero-copy
 //!   direct buffers (its entry points and its buffer module allow `unsafe`).
 //!
+//! - [`network`]: the GyroFlow+ network (feature `model`, tract) behind `gyrofuse_flow_model_*`
+//!   and `gyrofuse_engine_fused_flow`; without the feature those calls exist and fail with
+//!   `GYROFUSE_MODEL_NOT_BUILT`.
+//!
 //! Image warping (`gyrofuse_engine_warp_u8` / `_f32`) goes through [`engine::Engine::warp`].
 
 pub mod capi;
@@ -17,6 +21,7 @@ pub mod config;
 pub mod engine;
 #[cfg(feature = "jni")]
 pub mod jni;
+pub mod network;
 pub mod queue;
 pub mod result;
 

@@ -1,5 +1,6 @@
 //! Result codes of the C API and their messages. Numbers are stable and grouped by area:
-//! 0 success, 1xx arguments, 2xx gyro samples, 3xx frames and frame pairs, 9xx internal.
+//! 0 success, 1xx arguments, 2xx gyro samples, 3xx frames and frame pairs, 4xx the network
+//! (feature `model`), 9xx internal.
 //! A retired number is never reused. 1000–1099 are reserved for the `GYROFUSE_HAL_*` codes of
 //! the HAL glue (`android-shim/hal/`), which shares this numbering. This module maps core errors to codes; it does not
 //! decide when an error happens.
@@ -61,6 +62,23 @@ pub enum gyrofuse_result {
     GYROFUSE_GAP = 302,
     /// A frame's timestamp, exposure or skew is impossible, or overflows with the offsets.
     GYROFUSE_BAD_FRAME = 303,
+    /// The model file could not be read (missing, unreadable, or a path that is not UTF-8).
+    GYROFUSE_MODEL_UNREADABLE = 400,
+    /// The bytes are not a GyroFlow+ ONNX model of gyrofuse's contract: not ONNX, or inputs,
+    /// outputs, element types, shapes or `gyrofuse.*` metadata other than the runtime takes.
+    GYROFUSE_MODEL_INVALID = 401,
+    /// The model uses operators tract does not implement.
+    GYROFUSE_MODEL_UNSUPPORTED = 402,
+    /// tract could not analyse, type or optimise the model.
+    GYROFUSE_MODEL_LOAD_FAILED = 403,
+    /// tract failed while running the model.
+    GYROFUSE_MODEL_RUN_FAILED = 404,
+    /// The engine's `field_mode` is not the gyro field mode the model was trained with.
+    GYROFUSE_MODEL_FIELD_MODE = 405,
+    /// The model's thread pool could not be started.
+    GYROFUSE_MODEL_THREADS = 406,
+    /// The library was built without the `model` feature: no network calls.
+    GYROFUSE_MODEL_NOT_BUILT = 407,
     /// A bug in gyrofuse was caught (a panic); the engine is still usable.
     GYROFUSE_PANIC = 900,
     /// An error gyrofuse does not know how to classify (a bug).
@@ -71,7 +89,7 @@ use gyrofuse_result::*;
 
 impl gyrofuse_result {
     /// Every code, in numeric order.
-    pub(crate) const ALL: [Self; 25] = [
+    pub(crate) const ALL: [Self; 33] = [
         GYROFUSE_OK,
         GYROFUSE_NULL_POINTER,
         GYROFUSE_BAD_LENGTH,
@@ -95,6 +113,14 @@ impl gyrofuse_result {
         GYROFUSE_NOT_COVERED,
         GYROFUSE_GAP,
         GYROFUSE_BAD_FRAME,
+        GYROFUSE_MODEL_UNREADABLE,
+        GYROFUSE_MODEL_INVALID,
+        GYROFUSE_MODEL_UNSUPPORTED,
+        GYROFUSE_MODEL_LOAD_FAILED,
+        GYROFUSE_MODEL_RUN_FAILED,
+        GYROFUSE_MODEL_FIELD_MODE,
+        GYROFUSE_MODEL_THREADS,
+        GYROFUSE_MODEL_NOT_BUILT,
         GYROFUSE_PANIC,
         GYROFUSE_INTERNAL,
     ];
@@ -130,6 +156,14 @@ impl gyrofuse_result {
             GYROFUSE_NOT_COVERED => c"gyro samples do not cover the frame pair's window",
             GYROFUSE_GAP => c"gyro gap inside the frame pair's window",
             GYROFUSE_BAD_FRAME => c"frame timestamp, exposure or skew is impossible",
+            GYROFUSE_MODEL_UNREADABLE => c"the model file could not be read",
+            GYROFUSE_MODEL_INVALID => c"not a GyroFlow+ ONNX model of gyrofuse's contract",
+            GYROFUSE_MODEL_UNSUPPORTED => c"the model uses operators tract does not implement",
+            GYROFUSE_MODEL_LOAD_FAILED => c"tract could not prepare the model",
+            GYROFUSE_MODEL_RUN_FAILED => c"running the model failed",
+            GYROFUSE_MODEL_FIELD_MODE => c"the engine's field mode is not the model's gyro field mode",
+            GYROFUSE_MODEL_THREADS => c"the model's thread pool could not be started",
+            GYROFUSE_MODEL_NOT_BUILT => c"the library was built without the model feature",
             GYROFUSE_PANIC => c"internal error: a panic was caught",
             GYROFUSE_INTERNAL => c"internal error: unclassified failure",
         }
@@ -189,6 +223,8 @@ mod tests {
         assert_eq!(GYROFUSE_NULL_POINTER as i32, 100);
         assert_eq!(GYROFUSE_GYRO_QUEUE_FULL as i32, 205);
         assert_eq!(GYROFUSE_UNKNOWN_FRAME as i32, 300);
+        assert_eq!(GYROFUSE_MODEL_UNREADABLE as i32, 400);
+        assert_eq!(GYROFUSE_MODEL_NOT_BUILT as i32, 407);
         assert_eq!(GYROFUSE_PANIC as i32, 900);
         for c in gyrofuse_result::ALL {
             assert_eq!(gyrofuse_result::from_number(c as i64), Some(c));

@@ -23,6 +23,7 @@
 
 pub mod buffers;
 pub mod config;
+pub mod model;
 pub mod policy;
 
 use core::ffi::c_void;

@@ -1,7 +1,7 @@
 //! The project's one JNI error policy: every error of a native method and every panic becomes
 //! a typed Java exception, `dev.gyrofuse.GyroFuseException`'s subclass for the code's area
 //! (1xx `InvalidArgumentException`, 2xx `GyroRejectedException`, 3xx
-//! `FrameUnavailableException`, 9xx `GyroFuseInternalException`), carrying the code and the C
+//! `FrameUnavailableException`, 4xx `ModelException`, 9xx `GyroFuseInternalException`), carrying the code and the C
 //! message. A Java exception already pending (the JVM ran out of memory, say) is left to
 //! propagate unchanged; any other failed JNI call is `GYROFUSE_INTERNAL`; a panic is
 //! `GYROFUSE_PANIC`. The exception classes are looked up once, when the library is loaded
@@ -46,6 +46,12 @@ impl Error {
     }
 }
 
+impl From<crate::network::ModelError> for Error {
+    fn from(e: crate::network::ModelError) -> Self {
+        Self::Gyro(e.code, e.message)
+    }
+}
+
 impl From<gyrofuse_result> for Error {
     fn from(code: gyrofuse_result) -> Self {
         Self::Gyro(code, String::new())
@@ -84,6 +90,8 @@ pub enum Area {
     GyroRejected,
     /// 3xx: `FrameUnavailableException`.
     FrameUnavailable,
+    /// 4xx: `ModelException`.
+    Model,
     /// 9xx and anything else (`GYROFUSE_OK` as an error would be a bug): `GyroFuseInternalException`.
     Internal,
 }
@@ -95,13 +103,14 @@ impl Area {
             1 => Self::InvalidArgument,
             2 => Self::GyroRejected,
             3 => Self::FrameUnavailable,
+            4 => Self::Model,
             _ => Self::Internal,
         }
     }
 }
 
-/// The four exception classes, as global references made once.
-struct Classes([Global<JClass<'static>>; 4]);
+/// The five exception classes, as global references made once.
+struct Classes([Global<JClass<'static>>; 5]);
 
 static CLASSES: OnceLock<Classes> = OnceLock::new();
 
@@ -121,6 +130,7 @@ pub fn cache_classes(env: &mut Env<'_>) -> jni::errors::Result<()> {
         global(jni_str!("dev/gyrofuse/GyroRejectedException"))?,
         global(jni_str!("dev/gyrofuse/FrameUnavailableException"))?,
         global(jni_str!("dev/gyrofuse/GyroFuseInternalException"))?,
+        global(jni_str!("dev/gyrofuse/ModelException"))?,
     ]);
     // Another thread may have won the race; its classes are the same.
     let _ = CLASSES.set(classes);
@@ -136,6 +146,7 @@ fn throw(env: &mut Env<'_>, code: gyrofuse_result, message: &str) -> jni::errors
         Area::GyroRejected => &classes[1],
         Area::FrameUnavailable => &classes[2],
         Area::Internal => &classes[3],
+        Area::Model => &classes[4],
     };
     let message = env.new_string(message)?;
     // The package-private (int code, String message) constructor of each subclass.
@@ -223,6 +234,7 @@ mod tests {
                 100..=199 => Area::InvalidArgument,
                 200..=299 => Area::GyroRejected,
                 300..=399 => Area::FrameUnavailable,
+                400..=499 => Area::Model,
                 _ => Area::Internal,
             };
             assert_eq!(Area::of(code), want, "{code:?}");

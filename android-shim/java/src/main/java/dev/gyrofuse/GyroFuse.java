@@ -4,9 +4,6 @@ import java.nio.Buffer;
 import java.nio.ByteBuffer;
 import java.nio.ByteOrder;
 import java.nio.FloatBuffer;
-import java.util.concurrent.atomic.AtomicBoolean;
-import java.util.concurrent.atomic.AtomicInteger;
-import java.util.concurrent.locks.LockSupport;
 
 /**
  * A gyrofuse engine: gyro history, camera model, field settings and the last 64 frames, in the
@@ -97,14 +94,8 @@ public final class GyroFuse implements AutoCloseable {
         System.loadLibrary("gyrofuse");
     }
 
-    /** The native engine (a Rust {@code Box<Engine>}); freed once, by {@link #close()}. */
-    private final long handle;
-    /** Calls between {@link #enter()} and {@link #exit()}: {@link #close()} waits for 0. */
-    private final AtomicInteger inFlight = new AtomicInteger();
-    /** Set by {@link #close()} before it waits: {@link #enter()} refuses calls from then on. */
-    private volatile boolean closed;
-    /** Whether {@link #handle} was freed (set once, by the close that frees it). */
-    private final AtomicBoolean freed = new AtomicBoolean();
+    /** The native engine (a Rust {@code Box<Engine>}) behind its in-flight guard. */
+    private final NativeHandle engine;
     /** Patches per frame, fixed at creation: the homographies' length is 9 times this. */
     private final int patches;
 
@@ -120,7 +111,12 @@ public final class GyroFuse implements AutoCloseable {
         }
         long[] scalars = config.packScalars();
         double[] reals = config.packReals();
-        this.handle = nativeNew(scalars, reals);
+        this.engine = new NativeHandle(nativeNew(scalars, reals), "GyroFuse engine") {
+            @Override
+            void free(long handle) {
+                nativeFree(handle);
+            }
+        };
         this.patches = config.patches;
     }
 
@@ -327,6 +323,44 @@ public final class GyroFuse implements AutoCloseable {
     }
 
     /**
+     * The whole pipeline on frames {@code frameA} → {@code frameB} of this engine: the forward
+     * gyro field at the stream size (as {@link #field} at level 0), then {@code model} on the
+     * two frames' RGB8 images ({@code width × height} = the stream size, rows
+     * {@code strideBytes} apart, direct buffers used from index 0), writing the fused flow and,
+     * where not null, the fusion map, the homography field and the homography, as
+     * {@link FlowModel#run}. This engine's {@code fieldMode} must be the model's
+     * ({@link FlowModel#fieldMode()}). The engine is locked only while the gyro field is
+     * computed: the sensor thread's pushes are never blocked by the network. Allocates native
+     * memory; takes as long as the network (tens to hundreds of ms).
+     *
+     * @throws ModelException {@link Result#MODEL_FIELD_MODE}, {@link Result#MODEL_RUN_FAILED}
+     * @throws FrameUnavailableException as {@link #homographies(long, long)}
+     * @throws InvalidArgumentException as {@link FlowModel#run}; a size other than the stream's
+     *     is {@link Result#SIZE_MISMATCH}
+     * @throws IllegalStateException this engine or the model is closed
+     */
+    public void fusedFlow(FlowModel model, long frameA, long frameB, ByteBuffer imageA, ByteBuffer imageB, int width,
+            int height, int strideBytes, FloatBuffer flowOut, FloatBuffer fusionMapOut,
+            FloatBuffer homographyFieldOut, double[] homographyOut) {
+        if (model == null) {
+            throw invalid(Result.NULL_POINTER, "model is null");
+        }
+        FlowModel.checkOutputs(flowOut, fusionMapOut, homographyFieldOut);
+        long h = enter();
+        try {
+            long m = model.enter();
+            try {
+                nativeFusedFlow(h, m, frameA, frameB, imageA, imageB, width, height, strideBytes, flowOut, fusionMapOut,
+                        homographyFieldOut, homographyOut);
+            } finally {
+                model.exit();
+            }
+        } finally {
+            exit();
+        }
+    }
+
+    /**
      * Frees the native engine. May be called from any thread, also while other threads are
      * inside calls on this engine: from now on every call throws {@link IllegalStateException};
      * the calls already in flight are waited for (they are short: no call blocks on anything
@@ -335,35 +369,17 @@ public final class GyroFuse implements AutoCloseable {
      */
     @Override
     public void close() {
-        closed = true;
-        // Dekker-style with enter(): a caller increments inFlight then reads closed, this writes
-        // closed then reads inFlight (all sequentially consistent), so either the caller sees
-        // closed and backs out, or this sees its count and waits for its exit().
-        for (int spins = 0; inFlight.get() != 0; spins++) {
-            if (spins < 1000) {
-                Thread.yield();
-            } else {
-                LockSupport.parkNanos(50_000L);
-            }
-        }
-        if (freed.compareAndSet(false, true)) {
-            nativeFree(handle);
-        }
+        engine.close();
     }
 
     /** Enters a native call: the handle, or {@link IllegalStateException} once closed. Pair with {@link #exit()}. */
     private long enter() {
-        inFlight.incrementAndGet();
-        if (closed) {
-            inFlight.decrementAndGet();
-            throw new IllegalStateException("GyroFuse engine is closed");
-        }
-        return handle;
+        return engine.enter();
     }
 
     /** Leaves a native call entered with {@link #enter()} (in a {@code finally}). */
     private void exit() {
-        inFlight.decrementAndGet();
+        engine.exit();
     }
 
     /**
@@ -419,6 +435,10 @@ public final class GyroFuse implements AutoCloseable {
             int border, float borderValue);
 
     private static native void nativeStats(long handle, long[] out);
+
+    private static native void nativeFusedFlow(long engine, long model, long frameA, long frameB, ByteBuffer imageA,
+            ByteBuffer imageB, int width, int height, int strideBytes, FloatBuffer flowOut, FloatBuffer fusionMapOut,
+            FloatBuffer homographyFieldOut, double[] homographyOut);
 
     /** For the tests: the native message of result code {@code code}. */
     static native String nativeResultMessage(int code);

@@ -58,6 +58,25 @@ public enum Result {
     GAP(302),
     /** A frame's timestamp, exposure or skew is impossible, or overflows with the offsets. */
     BAD_FRAME(303),
+    /** The model file could not be read (missing, unreadable, or a path that is not UTF-8). */
+    MODEL_UNREADABLE(400),
+    /**
+     * The bytes are not a GyroFlow+ ONNX model of gyrofuse's contract: not ONNX, or inputs,
+     * outputs, element types, shapes or {@code gyrofuse.*} metadata other than the runtime takes.
+     */
+    MODEL_INVALID(401),
+    /** The model uses operators tract does not implement. */
+    MODEL_UNSUPPORTED(402),
+    /** tract could not analyse, type or optimise the model. */
+    MODEL_LOAD_FAILED(403),
+    /** tract failed while running the model. */
+    MODEL_RUN_FAILED(404),
+    /** The engine's {@code fieldMode} is not the gyro field mode the model was trained with. */
+    MODEL_FIELD_MODE(405),
+    /** The model's thread pool could not be started. */
+    MODEL_THREADS(406),
+    /** The native library was built without the {@code model} feature: no network. */
+    MODEL_NOT_BUILT(407),
     /** A bug in gyrofuse was caught (a Rust panic); the engine is still usable. */
     PANIC(900),
     /** An error gyrofuse does not know how to classify (a bug), or a failed JNI call. */
