@@ -34,7 +34,8 @@ pub enum Command {
     Field(FieldArgs),
     /// Any supported log (plus a camera profile) as a gyrofuse recording.
     Convert(ConvertArgs),
-    /// The whole gyro-field pipeline on an embedded synthetic scene: fields, alignment, report.
+    /// The whole pipeline on a rendered Dark pair with exact ground truth: gyro field, the embedded
+    /// GyroFlow+ network, alignments, pictures and a report.
     Demo(crate::demo::DemoArgs),
     /// Renders a GHOF-like benchmark with exact ground truth (frames, gyro recording, flow).
     Synth(crate::synth::command::SynthArgs),

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use gyrofuse_core::HistoryConfig;
 
 use crate::cli::{CliError, InputArgs, write_file};
+use crate::eval::metrics::format_homography;
 use crate::eval::real::{frame_files, read_frame};
 use crate::replay::Replay;
 use crate::runtime::{FlowModel, FlowOutput, Options, RgbView, RuntimeError};
@@ -116,11 +117,6 @@ pub fn run_model(model: &FlowModel, model_path: &Path, pair: &PairInput, n: u64)
     let a = RgbView::new(&pair.frame_a, pair.width, pair.height).map_err(|e| model_error(model_path, e))?;
     let b = RgbView::new(&pair.frame_b, pair.width, pair.height).map_err(|e| model_error(model_path, e))?;
     model.run_replay(&mut replay, n, a, b).map_err(|e| model_error(model_path, e))
-}
-
-/// The homography as three printed rows.
-pub fn format_homography(h: &[f64; 9]) -> String {
-    h.chunks_exact(3).map(|r| format!("[{:+.9e}, {:+.9e}, {:+.9e}]", r[0], r[1], r[2])).collect::<Vec<_>>().join("\n")
 }
 
 /// `gyrofuse flow`.

@@ -2,6 +2,7 @@
 //! formats (`.npy`, `.flo`, PNG) and the replay driver behind the `gyrofuse` command-line tool.
 //! The gyro field itself is computed by `gyrofuse-core`, never re-implemented here.
 
+pub mod align;
 #[cfg(feature = "runtime")]
 pub mod align_cmd;
 pub mod cli;

@@ -93,21 +93,131 @@ fn field_writes_a_flo_at_the_level_size_and_a_png() {
     assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
 }
 
+/// One cell of a Markdown table row of the demo's report: the row whose first cell is `row`,
+/// column `col` (0 is the label), as a number.
+fn report_cell(report: &str, row: &str, col: usize) -> f64 {
+    let line = report
+        .lines()
+        .find(|l| l.starts_with(&format!("| {row} |")))
+        .unwrap_or_else(|| panic!("no row {row:?} in the report:\n{report}"));
+    let cell = line.split('|').nth(col + 1).unwrap_or_else(|| panic!("no column {col} in {line:?}")).trim();
+    cell.parse().unwrap_or_else(|_| panic!("{cell:?} of {line:?} is not a number"))
+}
+
+/// Mean |f − g| over `valid`, computed here from the files (not by the code under test).
+fn mean_epe(f: &[f32], g: &[f32], valid: &[u8]) -> f64 {
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for ((a, b), v) in f.chunks_exact(2).zip(g.chunks_exact(2)).zip(valid) {
+        if *v == 255 {
+            sum += (f64::from(a[0]) - f64::from(b[0])).hypot(f64::from(a[1]) - f64::from(b[1]));
+            n += 1;
+        }
+    }
+    sum / n as f64
+}
+
 #[test]
-fn demo_writes_its_pictures_and_report() {
+fn demo_runs_the_pipeline_and_writes_every_picture_and_the_report() {
     let dir = scratch("demo");
     let run = gyrofuse(&["demo", "--out", s(&dir)]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    for f in ["report.md", "frame_a.png", "frame_b.png", "field_slerp.png", "aligned_slerp.png", "error_slerp.png"] {
-        assert!(dir.join(f).is_file(), "{f} missing");
+    let (stdout, stderr) = (String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
+    assert!(run.status.success(), "{stderr}");
+    assert!(stdout.contains(s(&dir)), "the folder it wrote is printed: {stdout}");
+    assert!(stderr.contains("[1/") && stderr.contains("done in"), "progress on stderr: {stderr}");
+    let network = cfg!(feature = "runtime");
+
+    // Every picture decodes at the frame size: the embedded Mi CC9 profile's 800×600 stream.
+    let mut methods = vec!["none", "gyro", "truth"];
+    let mut pictures = vec![("frame-a.png", 3), ("frame-b.png", 3), ("flow-truth.png", 3), ("flow-gyro.png", 3)];
+    if network {
+        methods.extend(["homography", "flow"]);
+        pictures.extend([("flow-fused.png", 3), ("flow-homography.png", 3), ("fusion-map.png", 1)]);
     }
-    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    // Alignment by the gyro must beat no alignment on the rendered pair.
-    let psnr = |label: &str| -> f64 {
-        let line = report.lines().find(|l| l.starts_with(label)).unwrap();
-        line.rsplit('|').nth(1).unwrap().trim().parse().unwrap()
+    let names: Vec<(String, usize)> = methods
+        .iter()
+        .flat_map(|m| [(format!("aligned-{m}.png"), 3), (format!("ghost-{m}.png"), 3), (format!("error-{m}.png"), 1)])
+        .chain(pictures.iter().map(|(n, c)| (n.to_string(), *c)))
+        .collect();
+    for (name, channels) in &names {
+        let (w, h, c, _) = gyrofuse_model::eval::dataset::read_png(&dir.join(name)).unwrap();
+        assert_eq!((w, h, c), (800, 600, *channels), "{name}");
+    }
+    let sample = dir.join("sample_00000");
+    for f in ["img1.png", "img2.png", "recording.txt", "flow.flo", "valid.png", "meta.json"] {
+        assert!(sample.join(f).is_file(), "sample_00000/{f} missing");
+    }
+    assert!(dir.join("index.json").is_file());
+
+    // The gyro field it draws is the one `gyrofuse field` computes from the recording it wrote.
+    let flo = |path: &Path| {
+        let (w, h, data) = gyrofuse_model::flo::read(&std::fs::read(path).unwrap()).unwrap();
+        assert_eq!((w, h), (800, 600), "{}", path.display());
+        data
     };
-    assert!(psnr("| gyro field, slerp") > psnr("| none") + 10.0, "{report}");
+    let reference = dir.join("reference-gyro.flo");
+    let field = gyrofuse(&["field", "--log", s(&sample.join("recording.txt")), "--pair", "1", "--out", s(&reference)]);
+    assert!(field.status.success(), "{}", String::from_utf8_lossy(&field.stderr));
+    let gyro = flo(&dir.join("flow-gyro.flo"));
+    assert!(gyro == flo(&reference), "flow-gyro.flo is not the core's field of the recording");
+
+    // The report's numbers parse and say what the files say.
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let truth = flo(&sample.join("flow.flo"));
+    let (_, _, _, valid) = gyrofuse_model::eval::dataset::read_png(&sample.join("valid.png")).unwrap();
+    let identity_epe = report_cell(&report, "identity (zero flow)", 1);
+    let gyro_epe = report_cell(&report, "gyro field (slerp)", 1);
+    let zero = vec![0.0f32; truth.len()];
+    assert!((identity_epe - mean_epe(&zero, &truth, &valid)).abs() < 1e-3, "{report}");
+    assert!((gyro_epe - mean_epe(&gyro, &truth, &valid)).abs() < 1e-3, "{report}");
+    // The phone shook (the truth moves), and the gyro field follows it.
+    assert!(identity_epe > 1.0 && gyro_epe < 0.5 * identity_epe, "{report}");
+    let psnr = |m: &str| report_cell(&report, m, 1);
+    assert!(psnr("gyro") > psnr("none") + 1.0, "gyro alignment beats none:\n{report}");
+    assert!(psnr("truth") > psnr("gyro") - 0.5, "the ground truth aligns at least about as well:\n{report}");
+    assert!(report_cell(&report, "gyro field (core, from the recording)", 1) >= 0.0);
+
+    if network {
+        // The network roughly keeps the gyro field (docs/network.md): its flow must be finite and
+        // close to the truth, its alignments within a sane band of the gyro one, not better.
+        let fused = flo(&dir.join("flow-fused.flo"));
+        let fused_epe = report_cell(&report, "fused flow", 1);
+        assert!(fused_epe.is_finite() && fused_epe < 0.5 * identity_epe, "{report}");
+        assert!((fused_epe - mean_epe(&fused, &truth, &valid)).abs() < 1e-3, "{report}");
+        for m in ["flow", "homography"] {
+            assert!((psnr(m) - psnr("gyro")).abs() < 2.0, "{m} far from the gyro alignment:\n{report}");
+        }
+        assert!(report_cell(&report, "network (tract)", 1) > 0.0, "{report}");
+        assert!(report.contains("int8 weights, input 384×288"), "{report}");
+        // The 3×3 homography: three rows of three numbers, h33 = 1, near the identity.
+        let block = report.split("```\n").nth(1).unwrap();
+        let h: Vec<f64> = block
+            .lines()
+            .take(3)
+            .flat_map(|l| l.trim_matches(|c| c == '[' || c == ']').split(',').map(|v| v.trim().parse::<f64>().unwrap()))
+            .collect();
+        assert_eq!(h.len(), 9, "{block}");
+        assert_eq!(h[8], 1.0);
+        assert!((h[0] - 1.0).abs() < 0.05 && (h[4] - 1.0).abs() < 0.05 && h[2].abs() < 50.0, "{h:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn demo_errors_name_their_cause() {
+    let file = scratch("demo-bad").join("a-file");
+    std::fs::write(&file, b"").unwrap();
+    let out = file.join("out");
+    let err = fails(&["demo", "--out", s(&out)]);
+    assert!(err.contains(s(&out)), "{err}");
+    if cfg!(feature = "runtime") {
+        let dir = scratch("demo-bad-model");
+        let err = fails(&["demo", "--out", s(&dir), "--model", "/nonexistent/net.onnx"]);
+        assert!(err.contains("/nonexistent/net.onnx"), "{err}");
+        let not_onnx = dir.join("not.onnx");
+        std::fs::write(&not_onnx, b"not a model").unwrap();
+        let err = fails(&["demo", "--out", s(&dir), "--model", s(&not_onnx)]);
+        assert!(err.contains("not.onnx") && err.contains("ONNX"), "{err}");
+    }
 }
 
 /// Runs a failing command and returns its stderr.

@@ -349,10 +349,20 @@ impl SampleRecording {
         width: usize,
         height: usize,
     ) -> Result<Vec<Vec<f32>>, CliError> {
-        let mut replay = Replay::new(&self.log.gyro, &self.frames, self.profile.clone(), HistoryConfig::default())
-            .map_err(|e| CliError::Arg(e.to_string()))?;
+        let mut replay = self.replay()?;
         fields_of_pair(&mut replay, self.first, settings, directions, width, height)
             .map_err(|e| CliError::Log(self.path.clone(), e.to_string()))
+    }
+
+    /// The number of the recording's first frame (its pair is `first` → `first + 1`).
+    pub fn first(&self) -> u64 {
+        self.first
+    }
+
+    /// A fresh replay of the recording through a core history.
+    pub fn replay(&self) -> Result<Replay<'_>, CliError> {
+        Replay::new(&self.log.gyro, &self.frames, self.profile.clone(), HistoryConfig::default())
+            .map_err(|e| CliError::Arg(e.to_string()))
     }
 }
 

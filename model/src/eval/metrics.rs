@@ -100,6 +100,11 @@ pub fn apply_homography(h: &[f64; 9], x: f64, y: f64) -> (f64, f64) {
     ((h[0] * x + h[1] * y + h[2]) / z, (h[3] * x + h[4] * y + h[5]) / z)
 }
 
+/// The homography (row-major) as three printed rows, as `gyrofuse flow` prints it.
+pub fn format_homography(h: &[f64; 9]) -> String {
+    h.chunks_exact(3).map(|r| format!("[{:+.9e}, {:+.9e}, {:+.9e}]", r[0], r[1], r[2])).collect::<Vec<_>>().join("\n")
+}
+
 /// The field `H p − p` of one homography on the `width × height` pixel grid, interleaved.
 pub fn homography_field(h: &[f64; 9], width: usize, height: usize) -> Vec<f32> {
     banded_field(std::slice::from_ref(h), width, height)
