@@ -12,13 +12,19 @@
 //!
 //! Needs a JDK (`javac`, `java` on the PATH or under `$JAVA_HOME/bin`).
 
+#[path = "common/cbuild.rs"]
+mod cbuild;
+#[path = "common/jdk.rs"]
+mod jdk;
 #[path = "common/replay.rs"]
 mod recording;
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Command;
 
+use cbuild::run;
 use gyrofuse_core::{Border, Engine, FieldDirection, FieldSettings, HistoryConfig, Plane, PlaneMut};
+use jdk::jdk_tool;
 use recording::{PAIR_FROM, PAIR_TO};
 
 /// ReplayTest.java's level of the field and warp, warp channels, row padding and border value.
@@ -51,36 +57,6 @@ fn hex_values(row: &str, digits: usize, what: &str) -> Vec<u32> {
     (0..row.len() / digits).map(|i| u32::from_str_radix(&row[digits * i..digits * (i + 1)], 16).unwrap()).collect()
 }
 
-fn jdk_tool(name: &str) -> PathBuf {
-    std::env::var_os("JAVA_HOME")
-        .map(|h| Path::new(&h).join("bin").join(name))
-        .filter(|p| p.exists())
-        .unwrap_or_else(|| name.into())
-}
-
-fn run(cmd: &mut Command) -> Output {
-    let out = cmd.output().unwrap_or_else(|e| panic!("{cmd:?}: {e} (is a JDK installed?)"));
-    assert!(
-        out.status.success(),
-        "{cmd:?} failed ({}):\n{}{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-/// The `.java` files directly in `dir`.
-fn java_sources(dir: &Path) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "java"))
-        .collect();
-    files.sort();
-    files
-}
-
 #[test]
 fn java_client_replays_the_recording_bit_identically() {
     // The core engine (256 KiB) is built on the stack, several copies deep in a debug build.
@@ -108,15 +84,8 @@ fn replay() {
     let lib_dir = target.join("debug");
     assert!(lib_dir.join("libgyrofuse.so").exists(), "no libgyrofuse.so in {}", lib_dir.display());
 
-    let java = ffi.join("../android-shim/java/src");
     let classes = tmp.join("classes");
-    let _ = std::fs::remove_dir_all(&classes);
-    // -Xlint:-options: a newer JDK's note that release 8 is old is not a warning about the code.
-    run(Command::new(jdk_tool("javac"))
-        .args(["--release", "8", "-Xlint:all", "-Xlint:-options", "-Werror", "-d"])
-        .arg(&classes)
-        .args(java_sources(&java.join("main/java/dev/gyrofuse")))
-        .args(java_sources(&java.join("test/java/dev/gyrofuse"))));
+    jdk::compile_dev_gyrofuse(&classes);
 
     let out_path = tmp.join("replay-out.txt");
     let ran = run(Command::new(jdk_tool("java"))

@@ -44,6 +44,11 @@ public final class ReplayTest {
 
     private ReplayTest() {}
 
+    /** Checks failed so far, also by the other clients of these helpers (FusedFlowTest). */
+    static int failures() {
+        return failures;
+    }
+
     static void check(boolean ok, String what) {
         if (!ok) {
             System.err.println("check failed: " + what);

@@ -1,0 +1,227 @@
+//! End to end: the shipped int8 GyroFlow+ model (`model/weights/gyroflow-mobile-int8.onnx`) on
+//! the real recording's pair 100 → 101, through the three ways a user runs it, gives the same
+//! flow:
+//!
+//! - the command line: `gyrofuse flow --model .. --log recording.txt --frames .. --pair 100`;
+//! - C: `tests/c/fused_flow.c` (gcc, `-Wall -Wextra -Werror`, ASan + UBSan) against
+//!   `libgyrofuse.a` built with the feature `model`: an engine fed the recording, the model
+//!   loaded from bytes, `gyrofuse_engine_fused_flow`;
+//! - the JVM: `FusedFlowTest.java` under `-Xcheck:jni` against `libgyrofuse.so` built with the
+//!   features `jni` and `model`: `FlowModel.load(byte[])`, `GyroFuse.fusedFlow`.
+//!
+//! C and the JVM make the same engine calls: the same bits. The command line's replay keeps the
+//! recording's float64 gyro rates where the C API takes float32, so its flow differs from C's
+//! in the last bits (tolerance 1e-3 px per value; the measured gap is printed). The frames are the recording's JPEGs,
+//! decoded here by the tool's own reader (C and Java get the RGB8 bytes). Each client also
+//! checks its own refused input. Then one outside check: the flow is the gyro field of
+//! gyrofuse-core plus a residual of the network, so it must differ from the field, but by less
+//! than the camera's motion (a network output that is noise or zeros fails).
+//!
+//! The library and the tool are built here in a target folder of their own (tract included:
+//! minutes the first time). Needs gcc with libasan/libubsan and a JDK.
+
+#[path = "common/cbuild.rs"]
+mod cbuild;
+#[path = "common/jdk.rs"]
+mod jdk;
+#[path = "common/replay.rs"]
+mod replay;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use cbuild::{asan_env, c_source, ffi_dir, gcc_asan, run, scratch};
+use gyrofuse_core::{Engine, FieldDirection, FieldSettings, HistoryConfig};
+use jdk::jdk_tool;
+use replay::PAIR_FROM;
+
+/// The environment of every run of the network here: tract 0.23.10's AMX int8 matrix kernel
+/// (`avx512amx_mmm_i32_16x16`, chosen on x86-64 CPUs with AMX) reads past the end of a buffer:
+/// under AddressSanitizer the C client died with SEGV inside it, reading an unmapped page just
+/// after a heap block. Off here (tract's `TRACT_CPU_ISA` knob), for the three clients alike so
+/// that they run the same kernels; phones (ARM) never have AMX. docs/runtime.md has the details.
+const TRACT_ISA: (&str, &str) = ("TRACT_CPU_ISA", "-amx-int8");
+
+/// The shipped int8 model.
+fn int8_model() -> PathBuf {
+    ffi_dir().join("../model/weights/gyroflow-mobile-int8.onnx")
+}
+
+/// `libgyrofuse.{a,so}` with the features `jni` and `model`, and the `gyrofuse` tool, from the
+/// current sources, in one target folder (the same tract build serves both); its `debug/`.
+fn build_library_and_tool() -> PathBuf {
+    let target = scratch("model_e2e").join("target");
+    // This test's cargo and toolchain: RUSTUP_TOOLCHAIN stays, or a dependency's own
+    // rust-toolchain file (simd_cesu8, under jni, names nightly) would pick another rustc.
+    let cargo = || {
+        let mut cmd = Command::new(env!("CARGO"));
+        for var in ["CARGO_TARGET_DIR", "CARGO_BUILD_TARGET", "RUSTFLAGS", "CARGO_ENCODED_RUSTFLAGS"] {
+            cmd.env_remove(var);
+        }
+        cmd.current_dir(ffi_dir());
+        cmd
+    };
+    let features = ["--features", "jni,model", "--target-dir"];
+    run(cargo().args(["build", "--quiet", "-p", "gyrofuse-ffi", "--lib"]).args(features).arg(&target));
+    run(cargo().args(["build", "--quiet", "-p", "gyrofuse-model", "--bin", "gyrofuse", "--target-dir"]).arg(&target));
+    target.join("debug")
+}
+
+/// Writes frame `n` of the recording, decoded by the tool's JPEG reader, as an RGB8 plane file
+/// ("gyrofuse-plane 0 W H 3\n" + bytes); returns its size.
+fn write_rgb_frame(n: u64, out: &Path) -> (usize, usize) {
+    let files = gyrofuse_model::eval::real::frame_files(&replay::data_dir().join("frames")).unwrap();
+    let (w, h, rgb) = gyrofuse_model::eval::real::read_frame(&files[&n]).unwrap();
+    let mut bytes = format!("gyrofuse-plane 0 {w} {h} 3\n").into_bytes();
+    bytes.extend_from_slice(&rgb);
+    std::fs::write(out, bytes).unwrap();
+    (w, h)
+}
+
+/// A .flo file's flow values (after the 12-byte header, whose magic and size are checked).
+fn flo_values(bytes: &[u8], w: usize, h: usize, who: &str) -> Vec<f32> {
+    assert!(bytes.len() >= 12 + 8 * w * h, "{who}: a .flo of {} bytes", bytes.len());
+    let word = |i: usize| <[u8; 4]>::try_from(&bytes[4 * i..4 * i + 4]).unwrap();
+    assert_eq!(f32::from_le_bytes(word(0)), 202021.25, "{who}: .flo magic");
+    assert_eq!((u32::from_le_bytes(word(1)) as usize, u32::from_le_bytes(word(2)) as usize), (w, h), "{who}: size");
+    (0..2 * w * h).map(|i| f32::from_le_bytes(word(3 + i))).collect()
+}
+
+/// The "homography" line the C and Java clients write after the flow: 9 doubles.
+fn homography_line(bytes: &[u8], w: usize, h: usize, who: &str) -> [f64; 9] {
+    let text = std::str::from_utf8(&bytes[12 + 8 * w * h..]).unwrap_or_else(|e| panic!("{who}: {e}"));
+    let values: Vec<f64> = text
+        .trim()
+        .strip_prefix("homography ")
+        .unwrap_or_else(|| panic!("{who}: no homography line: {text:?}"))
+        .split(' ')
+        .map(|v| f64::from_bits(u64::from_str_radix(v, 16).unwrap()))
+        .collect();
+    values.try_into().unwrap_or_else(|v| panic!("{who}: {v:?} is not 9 values"))
+}
+
+/// The 9 numbers of the tool's printed homography (3 rows "[a, b, c]").
+fn printed_homography(stdout: &str) -> [f64; 9] {
+    let values: Vec<f64> = stdout
+        .lines()
+        .filter(|l| l.starts_with('['))
+        .flat_map(|l| l.trim_matches(|c| c == '[' || c == ']').split(", ").map(|v| v.parse::<f64>().unwrap()))
+        .collect();
+    values.try_into().unwrap_or_else(|v| panic!("the tool printed {v:?}:\n{stdout}"))
+}
+
+#[test]
+fn the_shipped_int8_model_gives_the_same_flow_through_the_cli_c_and_the_jvm() {
+    // The core engine (256 KiB) is built on the stack, several copies deep in a debug build.
+    std::thread::Builder::new().stack_size(64 << 20).spawn(end_to_end).unwrap().join().unwrap();
+}
+
+fn end_to_end() {
+    let tmp = scratch("model_e2e");
+    let recording = tmp.join("recording.txt");
+    replay::convert_recording(&recording);
+    let (image_a, image_b) = (tmp.join("frame-a.rgb"), tmp.join("frame-b.rgb"));
+    let (w, h) = write_rgb_frame(PAIR_FROM, &image_a);
+    assert_eq!(write_rgb_frame(PAIR_FROM + 1, &image_b), (w, h));
+    let model = int8_model();
+    let built = build_library_and_tool();
+
+    // The command line.
+    let cli_flo = tmp.join("cli.flo");
+    let cli = run(Command::new(built.join("gyrofuse"))
+        .env(TRACT_ISA.0, TRACT_ISA.1)
+        .args(["flow", "--model"])
+        .arg(&model)
+        .arg("--log")
+        .arg(&recording)
+        .arg("--frames")
+        .arg(replay::data_dir().join("frames"))
+        .args(["--pair", &PAIR_FROM.to_string(), "--out"])
+        .arg(&cli_flo));
+    let cli_stdout = String::from_utf8_lossy(&cli.stdout).into_owned();
+    let cli_flow = flo_values(&std::fs::read(&cli_flo).unwrap(), w, h, "gyrofuse flow");
+
+    // C.
+    let exe = tmp.join("fused_flow");
+    gcc_asan(&c_source("fused_flow.c"), &built.join("libgyrofuse.a"), &exe, "c99");
+    let c_flo = tmp.join("c.flo");
+    let c_run = run(asan_env(
+        Command::new(&exe)
+            .env(TRACT_ISA.0, TRACT_ISA.1)
+            .arg(&recording)
+            .arg(&model)
+            .arg(&image_a)
+            .arg(&image_b)
+            .arg(&c_flo),
+    ));
+    let c_bytes = std::fs::read(&c_flo).unwrap();
+    let c_flow = flo_values(&c_bytes, w, h, "C");
+
+    // The JVM.
+    let classes = tmp.join("classes");
+    jdk::compile_dev_gyrofuse(&classes);
+    let java_flo = tmp.join("java.flo");
+    let java = run(Command::new(jdk_tool("java"))
+        .env(TRACT_ISA.0, TRACT_ISA.1)
+        .arg("-Xcheck:jni")
+        .arg(format!("-Djava.library.path={}", built.display()))
+        .arg("-cp")
+        .arg(&classes)
+        .arg("dev.gyrofuse.FusedFlowTest")
+        .arg(&recording)
+        .arg(&model)
+        .arg(&image_a)
+        .arg(&image_b)
+        .arg(&java_flo));
+    let printed = [String::from_utf8_lossy(&java.stdout), String::from_utf8_lossy(&java.stderr)].concat();
+    let warnings: Vec<&str> = printed.lines().filter(|l| l.contains("WARNING")).collect();
+    assert!(warnings.is_empty(), "-Xcheck:jni warned:\n{}", warnings.join("\n"));
+    assert!(printed.contains("FusedFlowTest: every check passed"), "{printed}");
+    let java_bytes = std::fs::read(&java_flo).unwrap();
+    let java_flow = flo_values(&java_bytes, w, h, "Java");
+
+    // C and the JVM: the same engine calls, the same bits.
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let differ = |a: &[f32], b: &[f32]| a.iter().zip(b).filter(|(x, y)| x.to_bits() != y.to_bits()).count();
+    assert!(
+        bits(&java_flow) == bits(&c_flow),
+        "Java vs C: {} of {} values differ",
+        differ(&java_flow, &c_flow),
+        c_flow.len()
+    );
+    let (c_h, java_h) = (homography_line(&c_bytes, w, h, "C"), homography_line(&java_bytes, w, h, "Java"));
+    assert_eq!(c_h.map(f64::to_bits), java_h.map(f64::to_bits), "C and Java homographies");
+    // The command line against C: the C API takes gyro rates as float32 while the tool's
+    // replay keeps the recording's float64 rates, so the gyro fields (and the flows) differ in
+    // their last bits; measured here 1.4e-6 px at most. Tolerance 1e-3 px per value, and the
+    // printed homography (10 significant digits) to 1e-6 relative.
+    let max_diff = cli_flow.iter().zip(&c_flow).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    println!(
+        "command line vs C: {} of {} values differ, by {max_diff:e} px at most",
+        differ(&cli_flow, &c_flow),
+        c_flow.len()
+    );
+    assert!(max_diff <= 1e-3, "command line vs C: {max_diff} px");
+    for (printed, exact) in printed_homography(&cli_stdout).iter().zip(c_h) {
+        assert!((printed - exact).abs() <= 1e-6 * exact.abs().max(1e-2), "printed {printed} vs C's {exact}");
+    }
+    println!("{}", String::from_utf8_lossy(&c_run.stdout));
+
+    // Outside check: flow = core's gyro field + the network's residual.
+    let rec = replay::parse(&std::fs::read_to_string(&recording).unwrap());
+    let mut engine: Engine = Engine::new(rec.camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
+    for s in &rec.gyro {
+        let _ = engine.push_gyro(*s);
+    }
+    let mut gyro = vec![0.0f32; 2 * w * h];
+    let (a, b) = (rec.frame(PAIR_FROM), rec.frame(PAIR_FROM + 1));
+    engine.write_field(&a, &b, 0, FieldDirection::Forward, &mut gyro, w, h, 2 * w).unwrap();
+    let mean = |f: &dyn Fn(usize) -> f64| (0..w * h).map(f).sum::<f64>() / (w * h) as f64;
+    let norm = |u: f32, v: f32| f64::from(u).hypot(f64::from(v));
+    let residual = mean(&|i| norm(cli_flow[2 * i] - gyro[2 * i], cli_flow[2 * i + 1] - gyro[2 * i + 1]));
+    let motion = mean(&|i| norm(gyro[2 * i], gyro[2 * i + 1]));
+    println!("mean |gyro field| {motion:.3} px, mean |fused flow - gyro field| {residual:.4} px");
+    assert!(motion > 1.0, "the camera turned between frames 100 and 101 ({motion} px)");
+    assert!(residual > 1e-4, "the network adds a residual to the gyro field ({residual} px)");
+    assert!(residual < 0.5 * motion, "the residual ({residual} px) is a correction, not the motion ({motion} px)");
+}
