@@ -2,13 +2,17 @@
 # Runs every test of gyrofuse, installing what it needs first. This is the README's test
 # command and what CI (.ci/run) calls.
 #
-#   1. formatting and lints (rustfmt, clippy with warnings as errors, also with the JNI feature)
+#   1. formatting and lints (rustfmt, clippy with warnings as errors, also with the JNI and
+#      model features)
 #   2. the whole workspace's tests on the host (unit, property, real-recording, CLI, doc tests;
 #      criterion benches run once each as tests; the C clients of the C ABI under ASan+UBSan,
-#      the HAL glue, the JVM test of the JNI binding under -Xcheck:jni)
+#      the HAL glue, the JVM test of the JNI binding under -Xcheck:jni; the shipped int8
+#      network through the command line, C and the JVM giving the same flow); gyrofuse-ffi's
+#      unit tests with the feature `model`
 #   3. gyrofuse-core built for thumbv7em-none-eabihf: proof that it is no_std without alloc
 #   4. gyrofuse-core's tests, and the C clients of the C ABI, for aarch64-unknown-linux-gnu under
-#      qemu-user (phones are ARM)
+#      qemu-user (phones are ARM); the network runtime on aarch64 against x86-64's outputs
+#      (scripts/test-runtime-aarch64.sh)
 #   5. the C two-thread stress client under ThreadSanitizer, library and std instrumented
 #      (scripts/test-c-tsan.sh, nightly)
 #   6. android-shim: the Java side compile-checked against android.jar API 23 and its host
@@ -51,10 +55,12 @@ step "formatting and lints"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
 cargo clippy -p gyrofuse-ffi --features jni-test-hooks --all-targets --locked -- -D warnings
+cargo clippy -p gyrofuse-ffi --features jni-test-hooks,model --all-targets --locked -- -D warnings
 
 step "workspace tests (host)"
 cargo test --workspace --all-targets --locked
 cargo test --workspace --doc --locked
+cargo test -p gyrofuse-ffi --features model --lib --locked
 
 step "gyrofuse-core is no_std without alloc: build for thumbv7em-none-eabihf"
 cargo build -p gyrofuse-core --target thumbv7em-none-eabihf --locked
@@ -66,6 +72,9 @@ cargo test -p gyrofuse-core --target aarch64-unknown-linux-gnu --lib --tests --l
 
 step "the C clients (replay, stress) cross-built for aarch64 and run under qemu-user"
 cargo test -p gyrofuse-ffi --test c_aarch64 --locked -- --ignored
+
+step "the network runtime (tract) on aarch64 under qemu-user, against the x86-64 outputs"
+./scripts/test-runtime-aarch64.sh
 
 step "the C stress client under ThreadSanitizer (library and std instrumented)"
 ./scripts/test-c-tsan.sh

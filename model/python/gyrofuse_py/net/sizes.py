@@ -1,7 +1,9 @@
 """``python -m gyrofuse_py sizes``: inference time of candidate network sizes under onnxruntime
 (the size choice of docs/network.md). Each candidate is exported with random weights (time does
 not depend on them) and run ``--runs`` times on 1 and 2 threads after a warm-up; prints a
-Markdown table of parameters, ONNX size and median ms."""
+Markdown table of parameters, ONNX size and median ms. With ``--onnx FILE ...`` it times those
+files instead (the shipped weights: the onnxruntime side of scripts/bench-runtime.sh), at the
+input size their ``gyrofuse.input_*`` metadata declares."""
 
 from __future__ import annotations
 
@@ -58,7 +60,20 @@ def time_onnx(path: Path, size: tuple[int, int], threads: int, runs: int) -> flo
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m gyrofuse_py sizes", description=__doc__.split("\n")[0])
     p.add_argument("--runs", type=int, default=10)
+    p.add_argument("--onnx", type=Path, nargs="+", help="time these exported models instead of the candidates")
     args = p.parse_args(argv)
+    if args.onnx:
+        import onnx
+
+        print("| model | onnxruntime 1 thread, ms | 2 threads, ms |")
+        print("|---|---:|---:|")
+        for path in args.onnx:
+            meta = {m.key: m.value for m in onnx.load(str(path), load_external_data=False).metadata_props}
+            size = (int(meta["gyrofuse.input_height"]), int(meta["gyrofuse.input_width"]))
+            one = time_onnx(path, size, 1, args.runs)
+            two = time_onnx(path, size, 2, args.runs)
+            print(f"| {path.name} | {one:.0f} | {two:.0f} |", flush=True)
+        return 0
     print("| size | parameters | ONNX MB | onnxruntime 1 thread, ms | 2 threads, ms |")
     print("|---|---:|---:|---:|---:|")
     for name, cfg in candidates():

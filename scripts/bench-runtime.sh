@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The speed and memory of the network runtime in one run, on this machine (docs/runtime.md#speed):
+#
+#   1. tract (criterion, model/benches/runtime.rs): the whole pipeline per 800×600 pair — the
+#      core's gyro field, resizes, the network, outputs and the homography fit — for the shipped
+#      f32 and int8 models on 1 and 2 threads; each configuration also prints one run's stages
+#   2. the same with tract's AMX int8 kernels turned off (TRACT_CPU_ISA=-amx-int8; see
+#      docs/runtime.md: they read past a buffer), on CPUs that have them
+#   3. onnxruntime (Python) on the same two ONNX files at the model's input size, 1 and 2 threads
+#   4. peak memory (maximum resident set size) of `gyrofuse flow` on the real recording's pair
+#      100 → 101 with each model, the whole process: tool, recording, frames, tract
+#
+# The Python side needs the venv of scripts/test-python.sh (made here if missing). Run on an
+# idle machine: anything else running shows up in the figures.
+#
+#   ./scripts/bench-runtime.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
+
+echo "== machine"
+lscpu | grep -E 'Model name|^CPU\(s\)|Flags' | sed 's/\(Flags:\).*\(amx[a-z_0-9 ]*\).*/\1 ... \2 .../'
+nproc
+
+echo "== 1. tract, default kernels"
+cargo bench -p gyrofuse-model --bench runtime --locked -- --noplot 2>&1 | grep -E 'thread\(s\)|time:|^runtime'
+
+if grep -q amx_int8 /proc/cpuinfo; then
+    echo "== 2. tract, AMX int8 kernels off (TRACT_CPU_ISA=-amx-int8)"
+    TRACT_CPU_ISA=-amx-int8 cargo bench -p gyrofuse-model --bench runtime --locked -- --noplot int8 2>&1 |
+        grep -E 'thread\(s\)|time:|^runtime'
+fi
+
+echo "== 3. onnxruntime"
+./scripts/test-python.sh --setup-only >/dev/null
+(cd model/python && PYTHONPATH=. ../../target/python-venv/bin/python -m gyrofuse_py sizes --runs 20 --onnx \
+    ../weights/gyroflow-mobile-f32.onnx ../weights/gyroflow-mobile-int8.onnx)
+
+echo "== 4. peak memory of gyrofuse flow (one pair, 800×600)"
+cargo build --release -p gyrofuse-model --bin gyrofuse --locked -q
+for precision in f32 int8; do
+    for threads in 1 2; do
+        python3 - "$precision" "$threads" "$data" <<'PY'
+import resource, subprocess, sys
+precision, threads, data = sys.argv[1:]
+cmd = ["target/release/gyrofuse", "flow", "--model", f"model/weights/gyroflow-mobile-{precision}.onnx",
+       "--log", f"{data}/gyro_dump.txt", "--camera", "model/cameras/xiaomi-mi-cc9-pro.toml",
+       "--frames", f"{data}/frames", "--pair", "100", "--threads", threads, "--out", "/tmp/gyrofuse-bench.flo"]
+subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+print(f"{precision}, {threads} thread(s): peak resident {peak:.0f} MiB")
+PY
+    done
+done
