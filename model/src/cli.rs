@@ -50,6 +50,9 @@ pub enum Command {
     /// Frame N+1 aligned onto frame N by gyro, homography or flow: pictures and PSNR.
     #[cfg(feature = "runtime")]
     Align(crate::align_cmd::AlignArgs),
+    /// How long tract takes for one network run, per operator kind and node.
+    #[cfg(feature = "runtime")]
+    BenchNetwork(crate::bench_network_cmd::BenchNetworkArgs),
 }
 
 /// Where a log comes from and how to read it.
@@ -258,6 +261,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Flow(args) => crate::flow_cmd::run(&args),
         #[cfg(feature = "runtime")]
         Command::Align(args) => crate::align_cmd::run(&args),
+        #[cfg(feature = "runtime")]
+        Command::BenchNetwork(args) => crate::bench_network_cmd::run(&args),
     }
 }
 

@@ -5,6 +5,8 @@
 pub mod align;
 #[cfg(feature = "runtime")]
 pub mod align_cmd;
+#[cfg(feature = "runtime")]
+pub mod bench_network_cmd;
 pub mod cli;
 pub mod demo;
 pub mod eval;

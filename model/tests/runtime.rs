@@ -451,3 +451,34 @@ fn bad_models_and_arguments_are_named_and_exit_non_zero() {
         .collect();
     fails(align, "needs --model");
 }
+
+#[test]
+fn bench_network_times_every_node_within_the_run() {
+    let run = gyrofuse(&["bench-network", "--model", s(&fixture("identity.onnx")), "--runs", "2", "--nodes", "3"]);
+    let stdout = String::from_utf8_lossy(&run.stdout).to_string();
+    assert!(run.status.success(), "{stdout}{}", String::from_utf8_lossy(&run.stderr));
+    let total: f64 = stdout
+        .split(" ms per run")
+        .next()
+        .and_then(|head| head.rsplit(": ").next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no total in {stdout}"));
+    // The operator table: | op | nodes | ms | share |, shares summing to 100 %.
+    let rows: Vec<Vec<&str>> = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("| operator"))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.trim_matches('|').split('|').map(str::trim).collect())
+        .collect();
+    assert!(!rows.is_empty(), "no operator rows in {stdout}");
+    let ms: f64 = rows.iter().map(|r| r[2].parse::<f64>().unwrap()).sum();
+    let share: f64 = rows.iter().map(|r| r[3].trim_end_matches(" %").parse::<f64>().unwrap()).sum();
+    assert!((share - 100.0).abs() < 0.5, "shares sum to {share}:\n{stdout}");
+    // Medians of nodes against the median of totals: loose, but a node timed outside the run fails.
+    assert!(ms <= total * 1.5 + 1.0, "nodes {ms} ms within the run's {total} ms:\n{stdout}");
+    assert!(stdout.contains("| slowest node | operator | ms |"), "{stdout}");
+    let bad = gyrofuse(&["bench-network", "--model", s(&fixture("identity.onnx")), "--runs", "0"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--runs"));
+}

@@ -32,6 +32,7 @@
 mod error;
 pub mod homography;
 mod model;
+pub mod node_times;
 pub mod resize;
 
 pub use error::RuntimeError;

@@ -248,6 +248,11 @@ impl FlowModel {
         Ok(Self { plan, info })
     }
 
+    /// The optimised plan tract runs ([`super::node_times`] times its nodes).
+    pub(crate) fn plan(&self) -> &Arc<TypedRunnableModel> {
+        &self.plan
+    }
+
     /// What the model's metadata says, and its thread count.
     pub fn info(&self) -> &ModelInfo {
         &self.info
