@@ -18,7 +18,7 @@ from gyrofuse_py.flo import read_flo
 from gyrofuse_py.net import homography, losses
 from gyrofuse_py.net.config import preset
 from gyrofuse_py.net.data import PairSet
-from gyrofuse_py.net.layers import cost_volume, resize_flow, warp
+from gyrofuse_py.net.layers import cost_volume, resize_flow, warp, warp_by_gather
 from gyrofuse_py.net.model import GyroFlowPlus, untrained_is_gyro
 
 from .helpers import texture
@@ -149,6 +149,20 @@ class Layers(unittest.TestCase):
         out = warp(img, flow)
         self.assertTrue(torch.equal(out[0, 0, 0:4, 0:5], img[0, 0, 1:5, 2:7]))
         self.assertEqual(float(out[0, 0, 4, 6]), 0.0)
+
+    def test_the_gather_warp_equals_grid_sample(self):
+        """Outside reference: PyTorch's grid_sample (bilinear, zeros, align_corners=True), which
+        training uses; tolerance 1e-5 on values of 0..1, measured ~1e-7 (float rounding of the
+        normalised coordinates). Flows reach past every border, and fall on exact pixels."""
+        torch.manual_seed(3)
+        for n in (1, 2):
+            img = torch.rand(n, 5, 13, 17)
+            flow = torch.randn(n, 2, 13, 17) * 6.0
+            flow[:, :, 0, :4] = torch.tensor([-1.0, 0.0, 16.0, 3.0])  # exact integers, borders
+            np.testing.assert_allclose(warp_by_gather(img, flow).numpy(), warp(img, flow).numpy(), atol=1e-5)
+        flow.requires_grad_(True)
+        warp_by_gather(img, flow).sum().backward()
+        self.assertTrue(torch.isfinite(flow.grad).all() and flow.grad.abs().sum() > 0, "gradients reach the flow")
 
     def test_the_cost_volume_peaks_at_the_displacement(self):
         g = torch.Generator().manual_seed(2)
@@ -287,8 +301,9 @@ class WithTheTool(unittest.TestCase):
 
 class Export(unittest.TestCase):
     def test_onnxruntime_matches_pytorch(self):
-        """Outside reference: onnxruntime 1.32 on the exported graph; tolerance 1e-4 px on the
-        flows (measured 2e-6 on the 384×288 mobile graph) and 1e-5 on the fusion map."""
+        """Outside reference: onnxruntime 1.32 on the exported graph (warps as gathers) against
+        PyTorch (warps by grid_sample); tolerance 1e-4 px on the flows (measured 2e-6 on the
+        384×288 mobile graph with GridSample exported) and 1e-5 on the fusion map."""
         import onnx
         import onnxruntime as ort
 
@@ -302,6 +317,9 @@ class Export(unittest.TestCase):
             self.assertEqual((meta["gyrofuse.input_width"], meta["gyrofuse.input_height"]), ("96", "64"))
             ops = {n.op_type for n in onnx.load(str(path)).graph.node}
             self.assertNotIn("Inverse", ops)
+            # Warps are exported as gathers: tract's GridSample is slow (layers.gather_warp).
+            self.assertNotIn("GridSample", ops)
+            self.assertIn("Gather", ops)
             session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
             h, w = SMALL
             torch.manual_seed(9)

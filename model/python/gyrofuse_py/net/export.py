@@ -22,6 +22,7 @@ from pathlib import Path
 import onnx
 import torch
 
+from .layers import gather_warp
 from .model import ExportWrapper, GyroFlowPlus
 
 OPSET = 17
@@ -36,10 +37,12 @@ def export(net: GyroFlowPlus, path: str | Path, gyro_mode: str) -> None:
     dummy = (torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.zeros(1, 2, h, w))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    torch.onnx.export(
-        ExportWrapper(net), dummy, str(path), input_names=list(INPUTS), output_names=list(OUTPUTS),
-        opset_version=OPSET, dynamo=False, do_constant_folding=True,
-    )
+    # Warps as gathers: tract's GridSample is slow (layers.gather_warp).
+    with gather_warp():
+        torch.onnx.export(
+            ExportWrapper(net), dummy, str(path), input_names=list(INPUTS), output_names=list(OUTPUTS),
+            opset_version=OPSET, dynamo=False, do_constant_folding=True,
+        )
     model = onnx.load(str(path))
     meta = {
         "gyrofuse.input_width": str(w),

@@ -1,9 +1,12 @@
 """Building blocks shared by the network and the losses: convolutions, backward warping by a
 flow, the normalised cost volume, resizing of images and flows. Every operation here exports to
-ONNX opset 17 with ops tract runs (Conv, GridSample, Resize, Pad, Slice, Mul, ReduceMean, Concat).
+ONNX opset 17 with ops tract runs (Conv, GridSample or GatherElements, Resize, Pad, Slice, Mul,
+ReduceMean, Concat).
 """
 
 from __future__ import annotations
+
+import contextlib
 
 import torch
 import torch.nn.functional as F
@@ -35,18 +38,61 @@ def pixel_grid(height: int, width: int, device=None, dtype=torch.float32) -> tor
     return torch.cat([xs, ys], dim=1)
 
 
+_GATHER_WARP = False
+"""Whether :func:`warp` uses :func:`warp_by_gather` (set by :func:`gather_warp`, for export)."""
+
+
+@contextlib.contextmanager
+def gather_warp():
+    """Within the block :func:`warp` is :func:`warp_by_gather`: the export uses it, since
+    tract 0.23's GridSample took 74 % of the mobile network's time (469 of 639 ms on one
+    core) where four GatherElements take a few ms (docs/runtime.md#speed)."""
+    global _GATHER_WARP
+    before, _GATHER_WARP = _GATHER_WARP, True
+    try:
+        yield
+    finally:
+        _GATHER_WARP = before
+
+
 def warp(image: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
     """Backward warp: ``out(p) = image(p + flow(p))``, bilinear, zero outside.
 
     With ``image`` = frame b and ``flow`` the forward flow a → b, the result is frame b seen
-    from frame a. Same shape as ``image``; ``flow`` is ``(N, 2, H, W)`` in pixels.
+    from frame a. Same shape as ``image``; ``flow`` is ``(N, 2, H, W)`` in pixels. PyTorch's
+    ``grid_sample`` (``align_corners=True``), or inside :func:`gather_warp` the same sampling
+    by :func:`warp_by_gather`.
     """
+    if _GATHER_WARP:
+        return warp_by_gather(image, flow)
     _, _, h, w = image.shape
     pos = pixel_grid(h, w, image.device, image.dtype) + flow
     gx = pos[:, 0:1] * (2.0 / max(w - 1, 1)) - 1.0
     gy = pos[:, 1:2] * (2.0 / max(h - 1, 1)) - 1.0
     grid = torch.cat([gx, gy], dim=1).permute(0, 2, 3, 1)
     return F.grid_sample(image, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
+
+
+def warp_by_gather(image: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
+    """:func:`warp` written as four gathers: the taps ``(⌊x⌋ + i, ⌊y⌋ + j)``, i, j ∈ {0, 1}, of
+    ``(x, y) = p + flow(p)`` weighted bilinearly, a tap outside the image weighing 0 — what
+    ``grid_sample(mode="bilinear", padding_mode="zeros", align_corners=True)`` computes, without
+    its round trip through normalised coordinates (they agree to float rounding; tested)."""
+    n, c, h, w = image.shape
+    pos = pixel_grid(h, w, image.device, image.dtype) + flow
+    x, y = pos[:, 0:1], pos[:, 1:2]
+    x0, y0 = torch.floor(x), torch.floor(y)
+    fx, fy = x - x0, y - y0
+    flat = image.reshape(n, c, h * w)
+    out = torch.zeros_like(flat)
+    for dx, dy, weight in ((0, 0, (1 - fx) * (1 - fy)), (1, 0, fx * (1 - fy)), (0, 1, (1 - fx) * fy), (1, 1, fx * fy)):
+        xi, yi = x0 + dx, y0 + dy
+        inside = (xi >= 0) & (xi <= w - 1) & (yi >= 0) & (yi <= h - 1)
+        index = (yi.clamp(0, h - 1) * w + xi.clamp(0, w - 1)).to(torch.int64).reshape(n, 1, h * w)
+        # One image (the exported graph): ONNX Gather of the pixels, no index per channel.
+        taps = flat.index_select(2, index.reshape(-1)) if n == 1 else torch.gather(flat, 2, index.expand(n, c, h * w))
+        out = out + taps * (weight * inside.to(image.dtype)).reshape(n, 1, h * w)
+    return out.reshape(n, c, h, w)
 
 
 def in_view(flow: torch.Tensor) -> torch.Tensor:

@@ -49,9 +49,11 @@ flow correction, a fusion-map logit or a mask in pixels or probabilities — an 
 adds noise straight to the flow."""
 
 
-def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict], keep_f32=KEEP_F32) -> None:
+def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict], keep_f32=KEEP_F32, per_channel: bool = True) -> None:
     """Writes the int8 model of ``f32_path`` calibrated on ``inputs`` (see the module docs);
-    convolutions whose name contains one of ``keep_f32`` stay f32."""
+    convolutions whose name contains one of ``keep_f32`` stay f32. ``per_channel``: one weight
+    scale per output channel (else one per convolution: tract runs that form 1.5× faster, see
+    docs/runtime.md#speed)."""
     from onnxruntime.quantization import CalibrationDataReader, CalibrationMethod, QuantFormat, QuantType, quantize_static
 
     class Reader(CalibrationDataReader):
@@ -65,7 +67,7 @@ def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict], ke
     excluded = [n.name for n in source.graph.node if n.op_type == "Conv" and any(k in n.name for k in keep_f32)]
     quantize_static(
         str(f32_path), str(int8_path), Reader(), quant_format=QuantFormat.QOperator, nodes_to_exclude=excluded,
-        op_types_to_quantize=["Conv", "Relu"], per_channel=True,
+        op_types_to_quantize=["Conv", "Relu"], per_channel=per_channel,
         activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
         calibrate_method=CalibrationMethod.MinMax,
     )
@@ -89,13 +91,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--real-log", help="the real recording's log")
     p.add_argument("--real-camera", help="camera profile for the real log")
     p.add_argument("--real-pairs", default="", help="first frames of real pairs, e.g. 100,110,120")
+    p.add_argument("--weights", choices=("per-channel", "per-tensor"), default="per-channel",
+                   help="weight scales: one per output channel, or one per convolution")
     args = p.parse_args(argv)
     meta = {m.key: m.value for m in onnx.load(args.model).metadata_props}
     mode = args.gyro_mode or meta.get("gyrofuse.gyro_mode", "slerp")
     size = (int(meta["gyrofuse.input_height"]), int(meta["gyrofuse.input_width"]))
     pairs = [int(v) for v in args.real_pairs.split(",") if v.strip()]
     inputs = list(calibration_inputs(args.calibrate, args.split, mode, size, args.count, args.real_frames, args.real_log, args.real_camera, pairs))
-    quantize(args.model, args.out, inputs)
+    quantize(args.model, args.out, inputs, per_channel=args.weights == "per-channel")
     print(f"wrote {args.out} ({Path(args.out).stat().st_size / 1e6:.2f} MB) calibrated on {len(inputs)} pairs")
     return 0
 
