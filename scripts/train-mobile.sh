@@ -74,7 +74,7 @@ PY export --checkpoint "$RUN/checkpoint.pt" --out model/weights/gyroflow-mobile-
 PY quantize --model model/weights/gyroflow-mobile-f32.onnx --out model/weights/gyroflow-mobile-int8.onnx \
     --calibrate "$WORK/train" --count 40 --real-frames "$DATA/frames" --real-log "$DATA/gyro_dump.txt" \
     --real-camera model/cameras/xiaomi-mi-cc9-pro.toml --real-pairs 100,110,120,130,140 \
-    --weights "${INT8_WEIGHTS:-per-channel}"
+    --weights "${INT8_WEIGHTS:-per-tensor}"
 
 for p in f32 int8; do
     step "predictions of the $p model on the test split and the real recording"

@@ -2,8 +2,8 @@
 int8 kernels.
 
 onnxruntime's static quantizer in the QOperator format, restricted to ``Conv`` and ``Relu``:
-every convolution becomes a ``QLinearConv`` (int8 weights per output channel, uint8
-activations) and each ReLU after one is folded into its output range, so a chain of Conv + ReLU
+every convolution becomes a ``QLinearConv`` (int8 weights with one scale per convolution by
+default, per output channel with ``--weights per-channel``; uint8 activations) and each ReLU after one is folded into its output range, so a chain of Conv + ReLU
 stays in int8 between ``QuantizeLinear`` / ``DequantizeLinear`` at its ends. Nothing else is
 quantized: onnxruntime's ``QLinearLeakyRelu``, ``QLinearConcat`` and the like are contrib ops
 that tract does not have, and the cost volume, warping, SGF mixing and the homography decoder's
@@ -49,10 +49,11 @@ flow correction, a fusion-map logit or a mask in pixels or probabilities — an 
 adds noise straight to the flow."""
 
 
-def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict], keep_f32=KEEP_F32, per_channel: bool = True) -> None:
+def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict], keep_f32=KEEP_F32, per_channel: bool = False) -> None:
     """Writes the int8 model of ``f32_path`` calibrated on ``inputs`` (see the module docs);
     convolutions whose name contains one of ``keep_f32`` stay f32. ``per_channel``: one weight
-    scale per output channel (else one per convolution: tract runs that form 1.5× faster, see
+    scale per output channel; by default one per convolution, which tract 0.23 runs 1.5× faster
+    (353 → 236 ms a run on one core) at the same benchmark AEPE (0.992 px for both;
     docs/runtime.md#speed)."""
     from onnxruntime.quantization import CalibrationDataReader, CalibrationMethod, QuantFormat, QuantType, quantize_static
 
@@ -91,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--real-log", help="the real recording's log")
     p.add_argument("--real-camera", help="camera profile for the real log")
     p.add_argument("--real-pairs", default="", help="first frames of real pairs, e.g. 100,110,120")
-    p.add_argument("--weights", choices=("per-channel", "per-tensor"), default="per-channel",
+    p.add_argument("--weights", choices=("per-channel", "per-tensor"), default="per-tensor",
                    help="weight scales: one per output channel, or one per convolution")
     args = p.parse_args(argv)
     meta = {m.key: m.value for m in onnx.load(args.model).metadata_props}
