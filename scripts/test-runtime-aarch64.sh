@@ -6,7 +6,7 @@
 # model/tests/fixtures/runtime/make_fixtures.py (needs the Python venv with torch, made by
 # scripts/test-python.sh --setup-only). Its outputs on x86-64 are written first and the aarch64
 # run compares with them: flow and homography field within 1e-4 px, fusion map within 1e-5
-# (different SIMD kernels sum in other orders; measured 5.7e-6 px, 4.8e-6 px, 1.8e-7). The command-line tests are skipped under qemu
+# (different SIMD kernels sum in other orders; measured 9.5e-6 px, 9.1e-6 px, 1.8e-7). The command-line tests are skipped under qemu
 # (they spawn the aarch64 `gyrofuse`, which needs binfmt_misc); they run on the host.
 #
 #   ./scripts/test-runtime-aarch64.sh
