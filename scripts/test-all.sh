@@ -61,6 +61,9 @@ step "workspace tests (host)"
 cargo test --workspace --all-targets --locked
 cargo test --workspace --doc --locked
 cargo test -p gyrofuse-ffi --features model --lib --locked
+# The end-to-end test's own build of the library and tool with tract (about 5 GB): not needed
+# by the steps below, whose release and aarch64 builds and Python venv need the disk.
+rm -rf target/tmp/model_e2e/target
 
 step "gyrofuse-core is no_std without alloc: build for thumbv7em-none-eabihf"
 cargo build -p gyrofuse-core --target thumbv7em-none-eabihf --locked
