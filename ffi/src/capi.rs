@@ -115,12 +115,14 @@ macro_rules! try_slice {
 /// Whether `a_len` elements at `a` and `b_len` at `b` share any byte (a read-only and a
 /// writable slice of the same memory would be undefined behaviour in Rust).
 fn overlap<T>(a: *const T, a_len: usize, b: *const T, b_len: usize) -> bool {
-    let range = |p: *const T, len: usize| {
-        let start = p as usize;
-        (start, start.saturating_add(len.saturating_mul(size_of::<T>())))
-    };
-    let ((a0, a1), (b0, b1)) = (range(a, a_len), range(b, b_len));
+    let ((a0, a1), (b0, b1)) = (span(a, a_len), span(b, b_len));
     a0 < b1 && b0 < a1
+}
+
+/// The byte range `[start, end)` of `len` elements at `p`.
+fn span<T>(p: *const T, len: usize) -> (usize, usize) {
+    let start = p as usize;
+    (start, start.saturating_add(len.saturating_mul(size_of::<T>())))
 }
 
 fn engine<'a>(e: *const gyrofuse_engine) -> Option<&'a Engine> {

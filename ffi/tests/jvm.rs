@@ -71,16 +71,10 @@ fn replay() {
 
     // The cdylib from the current sources with the JNI natives, in a target folder of its own
     // (the outer cargo holds the main one's lock, and the features would spoil its cache).
-    let ffi = Path::new(env!("CARGO_MANIFEST_DIR"));
     let target = tmp.join("target");
-    let mut cargo = Command::new(env!("CARGO"));
-    for var in ["CARGO_TARGET_DIR", "CARGO_BUILD_TARGET", "RUSTFLAGS", "CARGO_ENCODED_RUSTFLAGS"] {
-        cargo.env_remove(var);
-    }
-    run(cargo
+    run(cbuild::toolchain_cargo()
         .args(["build", "--quiet", "-p", "gyrofuse-ffi", "--lib", "--features", "jni-test-hooks", "--target-dir"])
-        .arg(&target)
-        .current_dir(ffi));
+        .arg(&target));
     let lib_dir = target.join("debug");
     assert!(lib_dir.join("libgyrofuse.so").exists(), "no libgyrofuse.so in {}", lib_dir.display());
 

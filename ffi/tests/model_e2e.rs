@@ -51,16 +51,7 @@ fn int8_model() -> PathBuf {
 /// current sources, in one target folder (the same tract build serves both); its `debug/`.
 fn build_library_and_tool() -> PathBuf {
     let target = scratch("model_e2e").join("target");
-    // This test's cargo and toolchain: RUSTUP_TOOLCHAIN stays, or a dependency's own
-    // rust-toolchain file (simd_cesu8, under jni, names nightly) would pick another rustc.
-    let cargo = || {
-        let mut cmd = Command::new(env!("CARGO"));
-        for var in ["CARGO_TARGET_DIR", "CARGO_BUILD_TARGET", "RUSTFLAGS", "CARGO_ENCODED_RUSTFLAGS"] {
-            cmd.env_remove(var);
-        }
-        cmd.current_dir(ffi_dir());
-        cmd
-    };
+    let cargo = cbuild::toolchain_cargo;
     let features = ["--features", "jni,model", "--target-dir"];
     run(cargo().args(["build", "--quiet", "-p", "gyrofuse-ffi", "--lib"]).args(features).arg(&target));
     run(cargo().args(["build", "--quiet", "-p", "gyrofuse-model", "--bin", "gyrofuse", "--target-dir"]).arg(&target));

@@ -11,7 +11,7 @@ use core::ffi::{CStr, c_char};
 use std::cell::RefCell;
 use std::ffi::CString;
 
-use super::{boundary, fits_a_slice, gyrofuse_engine};
+use super::{boundary, fits_a_slice, gyrofuse_engine, span};
 use crate::network::{ModelError, Network, Outputs, Rgb8, gyrofuse_model_info};
 use crate::result::gyrofuse_result::{self, *};
 
@@ -89,7 +89,8 @@ pub extern "C" fn gyrofuse_model_last_error() -> *const c_char {
     boundary(EMPTY.as_ptr(), || LAST_ERROR.with(|m| m.borrow().as_ref().map_or(EMPTY.as_ptr(), |s| s.as_ptr())))
 }
 
-/// A frame from C, or the code of what is wrong with its pointer or length.
+/// A frame from C, or the code of what is wrong with its pointer or length; its size, stride
+/// and length are checked by the call it goes to (`Rgb8::check`).
 ///
 /// # Safety
 /// `f.data` is NULL or holds `f.len` readable bytes.
@@ -102,15 +103,7 @@ unsafe fn frame<'a>(f: &gyrofuse_rgb8_frame, which: &str) -> Result<Rgb8<'a>, Mo
     }
     // SAFETY: non-NULL, the size fits isize (checked); the caller promises `len` readable bytes.
     let data = unsafe { core::slice::from_raw_parts(f.data, f.len) };
-    let frame = Rgb8 { data, width: f.width as usize, height: f.height as usize, stride: f.stride };
-    frame.check(which)?;
-    Ok(frame)
-}
-
-/// The byte range `[start, end)` of `len` elements at `p`.
-fn span<T>(p: *const T, len: usize) -> (usize, usize) {
-    let start = p as usize;
-    (start, start.saturating_add(len.saturating_mul(size_of::<T>())))
+    Ok(Rgb8 { data, width: f.width as usize, height: f.height as usize, stride: f.stride })
 }
 
 /// The output slices from C, checked: `flow` non-NULL, every pointer aligned, every length

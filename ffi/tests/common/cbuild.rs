@@ -75,6 +75,18 @@ pub fn nested_cargo(program: &str) -> Command {
     cmd
 }
 
+/// This test's cargo with its toolchain kept (`RUSTUP_TOOLCHAIN` stays: a dependency's own
+/// rust-toolchain file, as simd_cesu8's under jni naming nightly, would otherwise pick another
+/// rustc), without the outer target folder, target and flags; run in the ffi crate.
+pub fn toolchain_cargo() -> Command {
+    let mut cmd = Command::new(env!("CARGO"));
+    for var in ["CARGO_TARGET_DIR", "CARGO_BUILD_TARGET", "RUSTFLAGS", "CARGO_ENCODED_RUSTFLAGS"] {
+        cmd.env_remove(var);
+    }
+    cmd.current_dir(ffi_dir());
+    cmd
+}
+
 /// `cargo rustc` arguments that build gyrofuse-ffi as a static library only (not the cdylib,
 /// which would need a linker for the target) into `target_dir`.
 pub fn staticlib_args(cmd: &mut Command, target_dir: &Path) {

@@ -76,11 +76,12 @@ pub fn profile(model: &FlowModel, runs: usize) -> Result<RunProfile, RuntimeErro
     let mut state = SimpleState::new(plan).map_err(|e| RuntimeError::Run(format!("{e:#}")))?;
     let mut per_node: BTreeMap<usize, (String, String, Vec<Duration>)> = BTreeMap::new();
     let mut totals = Vec::new();
+    let feed = inputs(w, h)?;
     for run in 0..=runs.max(1) {
         let mut times: Vec<(usize, String, String, Duration)> = Vec::new();
         let t0 = Instant::now();
         state
-            .run_plan_with_eval(inputs(w, h)?, |ctx, op_state, node, input| {
+            .run_plan_with_eval(feed.clone(), |ctx, op_state, node, input| {
                 let t = Instant::now();
                 let out = eval(ctx, op_state, node, input);
                 let op = node.op.name().split(['(', '<']).next().unwrap_or_default().to_string();

@@ -1,6 +1,5 @@
 package dev.gyrofuse;
 
-import java.nio.Buffer;
 import java.nio.ByteBuffer;
 import java.nio.ByteOrder;
 import java.nio.FloatBuffer;
@@ -180,11 +179,11 @@ public final class FlowModel implements AutoCloseable {
         FloatBuffer[] buffers = {flow, fusionMap, homographyField};
         String[] names = {"flowOut", "fusionMapOut", "homographyFieldOut"};
         for (int i = 0; i < buffers.length; i++) {
-            Buffer b = buffers[i];
+            FloatBuffer b = buffers[i];
             if (b != null && b.isReadOnly()) {
                 throw GyroFuse.invalid(Result.BAD_BUFFER, names[i] + " is a read-only buffer");
             }
-            if (buffers[i] != null && buffers[i].order() != ByteOrder.nativeOrder()) {
+            if (b != null && b.order() != ByteOrder.nativeOrder()) {
                 throw GyroFuse.invalid(Result.BAD_BUFFER, names[i] + " is not in native byte order");
             }
         }
