@@ -1,4 +1,4 @@
-"""``python -m gyrofuse_py {baselines,ghof,train,export,quantize,predict,sizes} ...``: the commands of this package."""
+"""``python -m gyrofuse_py {baselines,ghof,train,export,quantize,predict,sizes,loss-ceiling} ...``: the commands of this package."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 def main(argv: list[str] | None = None) -> int:
     """Dispatches to the subcommand named by the first argument; returns the exit status."""
     args = sys.argv[1:] if argv is None else argv
-    usage = "usage: python -m gyrofuse_py {baselines,ghof,train,export,quantize,predict,sizes} [options]  (-h after a command for help)"
+    usage = "usage: python -m gyrofuse_py {baselines,ghof,train,export,quantize,predict,sizes,loss-ceiling} [options]  (-h after a command for help)"
     if not args or args[0] in ("-h", "--help"):
         print(usage)
         return 0 if args else 2
@@ -21,6 +21,10 @@ def main(argv: list[str] | None = None) -> int:
         from . import ghof
 
         return ghof.main(rest)
+    if command == "loss-ceiling":
+        from .net import ceiling
+
+        return ceiling.main(rest)
     if command in ("train", "export", "quantize", "predict", "sizes"):
         import importlib
 

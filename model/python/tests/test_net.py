@@ -4,6 +4,7 @@ training, and ONNX export parity with onnxruntime (the outside reference)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -15,11 +16,11 @@ import numpy as np
 import torch
 
 from gyrofuse_py.flo import read_flo
-from gyrofuse_py.net import homography, losses
+from gyrofuse_py.net import ceiling, homography, losses
 from gyrofuse_py.net.config import preset
 from gyrofuse_py.net.data import PairSet
-from gyrofuse_py.net.layers import cost_volume, resize_flow, warp, warp_by_gather
-from gyrofuse_py.net.model import GyroFlowPlus, untrained_is_gyro
+from gyrofuse_py.net.layers import cost_volume, in_view, resize_flow, warp, warp_by_gather
+from gyrofuse_py.net.model import GyroFlowPlus, Outputs, untrained_is_gyro
 
 from .helpers import texture
 
@@ -206,6 +207,35 @@ class Losses(unittest.TestCase):
         self.assertAlmostEqual(float(value), 0.25, places=6)
         self.assertEqual(float(losses.smoothness(torch.ones(1, 2, 8, 10), image, 10.0)), 0.0)
 
+    def test_normalised_terms_are_each_pairs_loss_over_the_gyro_fields(self):
+        clean_a, clean_b, gyro, truth = textured_batch()
+        g = torch.Generator().manual_seed(1)
+        # A dark, noisy copy of the same pair: its photometric loss is several times the clean one's.
+        noisy_a = (0.3 * clean_a + 0.05 * torch.randn(clean_a.shape, generator=g)).clamp(0, 1)
+        noisy_b = (0.3 * clean_b + 0.05 * torch.randn(clean_b.shape, generator=g)).clamp(0, 1)
+        a, b, gyros = torch.cat([clean_a, noisy_a]), torch.cat([clean_b, noisy_b]), torch.cat([gyro, gyro])
+        w = dataclasses.replace(losses.NORMALISED, normalise_floor=0.0, smooth=0.0)
+
+        def outputs(flow):
+            levels = [resize_flow(flow, (SMALL[0] // 2**k, SMALL[1] // 2**k)) for k in (5, 4, 3, 2)]
+            return Outputs(flow=flow, fusion_map=torch.ones(2, 1, *SMALL), homography_field=flow, levels=levels, coefficients=torch.zeros(2, 8))
+
+        at_gyro = losses.total_loss(outputs(gyros), outputs(-gyros), a, b, gyros, -gyros, w, False, False)
+        self.assertAlmostEqual(at_gyro.parts["photo"], 2.0, places=5)  # 1 per direction
+        self.assertAlmostEqual(at_gyro.parts["homography"], 2.0, places=5)
+        truths = torch.cat([truth, truth])
+        at_truth = losses.total_loss(outputs(truths), outputs(-gyros), a, b, gyros, -gyros, w, False, False)
+        mask = torch.ones(1, 1, *SMALL)
+        ratios = []
+        for x, y in ((clean_a, clean_b), (noisy_a, noisy_b)):
+            right = losses.photometric(x, warp(y, truth), in_view(truth) * mask, w)
+            gyro_only = losses.photometric(x, warp(y, gyro), in_view(truth) * mask, w)
+            ratios.append(float(right / gyro_only))
+        # The backward direction is left at the gyro field: 1.
+        self.assertAlmostEqual(at_truth.parts["photo"], 0.5 * (ratios[0] + ratios[1]) + 1.0, places=4)
+        self.assertLess(ratios[0], 0.3)
+        self.assertGreater(ratios[1], ratios[0])
+
     def test_forward_backward_occlusion(self):
         f = torch.zeros(1, 2, 12, 12)
         f[:, 0] = 2.0
@@ -216,13 +246,38 @@ class Losses(unittest.TestCase):
         self.assertEqual(float(inconsistent.max()), 0.0)
 
 
+class LossCeiling(unittest.TestCase):
+    def test_the_per_pair_fit_finds_the_true_shift_from_a_wrong_gyro_field(self):
+        a, b, gyro, truth = textured_batch()
+        torch.manual_seed(0)
+        fitted = ceiling.fit_residual(a, b, gyro, ceiling.FitSettings(steps=200, smooth=1.0))
+        inner = (slice(None), slice(None), slice(8, -8), slice(8, -8))
+        before = float((gyro - truth)[inner].norm(dim=1).mean())
+        after = float((fitted - truth)[inner].norm(dim=1).mean())
+        self.assertLess(after, 0.2 * before, f"{before:.3f} -> {after:.3f} px")
+
+    def test_summary_averages_the_category_means(self):
+        rows = [{"category": c, "aepe_gyro": g, "aepe_fit": f, "loss_gyro": 1.0, "loss_truth": 0.5, "loss_fit": 0.7}
+                for c, g, f in (("RE", 1.0, 0.5), ("RE", 3.0, 1.5), ("Dark", 2.0, 3.0))]
+        table = ceiling.summary(rows)
+        self.assertEqual(table["RE"]["aepe_gyro"], 2.0)
+        self.assertEqual(table["Avg"]["aepe_gyro"], 2.0)  # (2 + 2) / 2, not (1 + 3 + 2) / 3
+        self.assertEqual(table["Avg"]["aepe_fit"], 2.0)  # (1 + 3) / 2
+        self.assertEqual(table["Avg"]["pairs"], 3)
+        self.assertIn("| Dark | 1 | 2.000 | 3.000 | +50.0 % |", ceiling.markdown(table))
+
+
 class Training(unittest.TestCase):
     def test_a_few_steps_lower_the_loss_and_the_error(self):
+        for w in (losses.LossWeights(), losses.NORMALISED):
+            with self.subTest(normalise=w.normalise):
+                self.few_steps(w)
+
+    def few_steps(self, w):
         torch.manual_seed(0)
         net = GyroFlowPlus(preset("mobile", SMALL))
         a, b, gyro, truth = textured_batch()
         opt = torch.optim.Adam(net.parameters(), lr=2e-3)
-        w = losses.LossWeights()
 
         def step():
             out_f = net(a, b, gyro)

@@ -19,7 +19,16 @@ from .layers import avg_pool_to, in_view, resize_flow, warp
 
 @dataclass(frozen=True)
 class LossWeights:
-    """Relative weights of the terms of :func:`total_loss`."""
+    """Relative weights of the terms of :func:`total_loss`.
+
+    ``normalise``: each pair's photometric terms (final flow, pyramid levels, homography field)
+    are divided by that pair's photometric loss of the gyro field alone (and its census term by
+    the gyro field's census loss), detached, plus ``normalise_floor``; the batch mean is then
+    taken over pairs. Without it a Dark pair, whose sensor noise makes its photometric loss
+    about 20× a clear pair's, sets the gradient of the whole batch, and the network learns to
+    fit noise. With it every pair counts by how much it improves on the gyro field, and the
+    smoothness weight is in those units (a Dark pair's relative gain from fitting noise is small
+    against it)."""
 
     l1: float = 0.15
     ssim: float = 0.85
@@ -29,6 +38,8 @@ class LossWeights:
     homography: float = 0.2
     residual_prior: float = 0.0
     level_weights: tuple[float, ...] = (0.5, 0.25)
+    normalise: bool = False
+    normalise_floor: float = 1e-3
 
 
 STAGE3 = LossWeights(census=0.02, smooth=50.0, residual_prior=2.0)
@@ -38,6 +49,14 @@ sky, dark noise) the network keeps the gyro field instead of drifting, and the c
 down to the photometric term's size (its sum over 49 neighbours is about 4, the L1 + SSIM term
 about 0.05, so at weight 1 it outweighed everything else). Measured: stages 1–2 alone left the
 validation AEPE worse than the gyro field's (0.98 vs 0.91 px)."""
+
+
+NORMALISED = LossWeights(normalise=True, smooth=200.0, census=0.5)
+"""Stages 1–2 of the normalised loss (``train --loss normalised``): photometric terms per pair
+relative to the gyro field's (so about 1 where the network returns the gyro field), the census
+term likewise, and the smoothness weight in those units. Chosen by fitting a residual over the
+gyro field to single validation pairs with no network (``python -m gyrofuse_py loss-ceiling``,
+``docs/network.md``)."""
 
 
 def ssim_dissimilarity(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
@@ -53,16 +72,19 @@ def ssim_dissimilarity(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
     return torch.clamp((1 - num / den) / 2, 0, 1)
 
 
-def masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """Mean of ``values`` (N, C, H, W) over the pixels where ``mask`` (N, 1, H, W) is 1."""
+def masked_mean(values: torch.Tensor, mask: torch.Tensor, per_pair: bool = False) -> torch.Tensor:
+    """Mean of ``values`` (N, C, H, W) over the pixels where ``mask`` (N, 1, H, W) is 1: one
+    scalar for the batch, or ``(N,)`` with ``per_pair``."""
     weight = mask.expand_as(values)
+    if per_pair:
+        return (values * weight).sum(dim=(1, 2, 3)) / (weight.sum(dim=(1, 2, 3)) + 1e-6)
     return (values * weight).sum() / (weight.sum() + 1e-6)
 
 
-def photometric(a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor, w: LossWeights) -> torch.Tensor:
-    """``l1·|a − b̃| + ssim·SSIM-dissimilarity``, averaged over ``mask``."""
+def photometric(a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor, w: LossWeights, per_pair: bool = False) -> torch.Tensor:
+    """``l1·|a − b̃| + ssim·SSIM-dissimilarity``, averaged over ``mask`` (per pair: ``(N,)``)."""
     per_pixel = w.l1 * (a - b_warped).abs() + w.ssim * ssim_dissimilarity(a, b_warped)
-    return masked_mean(per_pixel, mask)
+    return masked_mean(per_pixel, mask, per_pair)
 
 
 def census_transform(image: torch.Tensor, patch: int = 7) -> torch.Tensor:
@@ -76,9 +98,9 @@ def census_transform(image: torch.Tensor, patch: int = 7) -> torch.Tensor:
     return d / torch.sqrt(0.81 + d * d)
 
 
-def census_loss(a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor, patch: int = 7) -> torch.Tensor:
+def census_loss(a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor, patch: int = 7, per_pair: bool = False) -> torch.Tensor:
     """Soft Hamming distance of the census signatures, robust ``(|d| + 0.01)^0.4``, over ``mask``
-    (and away from the border where the patch leaves the image)."""
+    (and away from the border where the patch leaves the image); per pair: ``(N,)``."""
     ta, tb = census_transform(a, patch), census_transform(b_warped, patch)
     sq = (ta - tb) ** 2
     dist = (sq / (0.1 + sq)).sum(dim=1, keepdim=True)
@@ -86,7 +108,7 @@ def census_loss(a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor, pat
     border = torch.zeros_like(mask)
     r = patch // 2
     border[:, :, r:-r, r:-r] = 1
-    return masked_mean(robust, mask * border)
+    return masked_mean(robust, mask * border, per_pair)
 
 
 def smoothness(residual: torch.Tensor, image: torch.Tensor, alpha: float) -> torch.Tensor:
@@ -128,23 +150,37 @@ def total_loss(out_f, out_b, a, b, gyro_f, gyro_b, w: LossWeights, use_occlusion
     else:
         masks = [in_view(out_f.flow).detach(), in_view(out_b.flow).detach()]
     photo = census = smooth = homo = levels = prior = 0.0
+    norm = w.normalise
     for (out, x, y, gyro), mask in zip(flows, masks):
         y_w = warp(y, out.flow)
-        photo = photo + photometric(x, y_w, mask, w)
+        if norm:
+            with torch.no_grad():
+                y_g = warp(y, gyro)
+                scale = 1.0 / (photometric(x, y_g, mask, w, per_pair=True) + w.normalise_floor)
+                census_scale = 1.0 / (census_loss(x, y_g, mask, per_pair=True) + w.normalise_floor) if use_census else None
+
+            def photo_term(x_, y_, m_):
+                return (photometric(x_, y_, m_, w, per_pair=True) * scale).mean()
+        else:
+
+            def photo_term(x_, y_, m_):
+                return photometric(x_, y_, m_, w)
+
+        photo = photo + photo_term(x, y_w, mask)
         if use_census:
-            census = census + census_loss(x, y_w, mask)
+            census = census + ((census_loss(x, y_w, mask, per_pair=True) * census_scale).mean() if norm else census_loss(x, y_w, mask))
         quarter = out.levels[-1]
         residual = quarter - resize_flow(gyro, quarter.shape[-2:])
         smooth = smooth + smoothness(residual, x, w.smooth_alpha)
         prior = prior + residual.abs().mean()
         y_h = warp(y, out.homography_field)
-        homo = homo + photometric(x, y_h, in_view(out.homography_field).detach() * mask, w)
+        homo = homo + photo_term(x, y_h, in_view(out.homography_field).detach() * mask)
         for k, lw in enumerate(w.level_weights):
             flow_k = out.levels[-1 - k]
             level = 2 + k
             xs, ys = avg_pool_to(x, level), avg_pool_to(y, level)
             mk = (F.avg_pool2d(mask, 2**level) > 0.99).to(mask.dtype)
-            levels = levels + lw * photometric(xs, warp(ys, flow_k), mk * in_view(flow_k).detach(), w)
+            levels = levels + lw * photo_term(xs, warp(ys, flow_k), mk * in_view(flow_k).detach())
     total = photo + levels + w.smooth * smooth + w.homography * homo + w.residual_prior * prior
     if use_census:
         total = total + w.census * census

@@ -20,6 +20,7 @@ CPU, NCCL on GPUs; each process takes its share of every batch, rank 0 writes).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -37,7 +38,7 @@ import torch  # noqa: E402
 
 from .config import preset
 from .data import GYRO_MODES, PairSet
-from .losses import STAGE3, LossWeights, total_loss
+from .losses import NORMALISED, STAGE3, LossWeights, total_loss
 from .model import GyroFlowPlus, parameter_count, split_outputs
 from .predict import validate
 
@@ -66,6 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stage1-steps", type=int, default=2000)
     p.add_argument("--stage2-steps", type=int, default=1000)
     p.add_argument("--stage3-steps", type=int, default=0, help="stage 2 plus the paper's smoothness weight and a prior on the residual over the gyro field")
+    p.add_argument("--loss", default="plain", choices=("plain", "normalised"),
+                   help="plain: photometric terms averaged over the batch's pixels (the shipped weights); normalised: each pair's relative to the gyro field's own (LossWeights.normalise)")
+    p.add_argument("--smooth", type=float, help="smoothness weight of stages 1–2 (default: 2 plain, %g normalised)" % NORMALISED.smooth)
+    p.add_argument("--census", type=float, help="census weight of stage 2 (default: 1 plain, %g normalised)" % NORMALISED.census)
     p.add_argument("--stop-after", type=int, help="stop (with a checkpoint) after this many steps of the schedule; --resume goes on")
     p.add_argument("--batch", type=int, default=4, help="pairs per step (each run both ways)")
     p.add_argument("--lr", type=float, default=2e-4)
@@ -145,7 +150,11 @@ def main(argv: list[str] | None = None) -> int:
     if lead:
         print(f"{cfg.name}: {parameter_count(net)} parameters, input {cfg.input_size[1]}x{cfg.input_size[0]}, "
               f"crop {crop[1]}x{crop[0]}, {len(train)} training pairs, gyro {args.gyro_mode}, {world} process(es)", file=sys.stderr)
-    weights = LossWeights()
+    weights = NORMALISED if args.loss == "normalised" else LossWeights()
+    if args.smooth is not None:
+        weights = dataclasses.replace(weights, smooth=args.smooth)
+    if args.census is not None:
+        weights = dataclasses.replace(weights, census=args.census)
     log = (out / "log.jsonl").open("a") if lead else None
     bar = None
     if lead and not args.quiet:
