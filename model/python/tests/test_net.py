@@ -353,6 +353,33 @@ class WithTheTool(unittest.TestCase):
         lines = [json.loads(x) for x in (whole / "log.jsonl").read_text().splitlines()]
         self.assertEqual([x["stage"] for x in lines if "stage" in x][-1], 2)
 
+    def test_training_with_the_normalised_loss_logs_terms_near_one(self):
+        from gyrofuse_py.net import train
+
+        out = Path(self.tmp.name) / "normalised"
+        args = ["--data", str(self.data), "--size", "mobile", "--input-size", "96x64", "--crop", "64x64", "--batch", "1",
+                "--stage1-steps", "1", "--stage2-steps", "1", "--quiet", "--threads", "1", "--log-every", "1",
+                "--loss", "normalised", "--out", str(out)]
+        self.assertEqual(train.main(args), 0)
+        lines = [json.loads(x) for x in (out / "log.jsonl").read_text().splitlines()]
+        # An untrained network returns the gyro field: each direction's term is about 1.
+        self.assertTrue(1.0 < lines[0]["photo"] <= 2.0, lines[0])
+        self.assertGreater(lines[1]["census"], 1.0)
+
+    def test_loss_ceiling_scores_the_fit_against_the_ground_truth(self):
+        out = Path(self.tmp.name) / "ceiling.json"
+        args = ["--data", str(self.data), "--input-size", "96x64", "--steps", "3", "--quiet", "--json", str(out)]
+        self.assertEqual(ceiling.main(args), 0)
+        report = json.loads(out.read_text())
+        rows = {r["sample"]: r for r in report["rows"]}
+        self.assertEqual(set(rows), {"sample_00000", "sample_00001"})
+        self.assertEqual(report["summary"]["Avg"]["pairs"], 2)
+        clear = rows["sample_00000"]
+        self.assertEqual(clear["category"], "RE")
+        # The renderer's exact flow explains a clear pair better than the rotation-only gyro field.
+        self.assertLess(clear["loss_truth"], clear["loss_gyro"])
+        self.assertGreater(clear["aepe_gyro"], 0.0)
+
 
 class Export(unittest.TestCase):
     def test_onnxruntime_matches_pytorch(self):

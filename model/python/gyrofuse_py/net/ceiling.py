@@ -73,7 +73,7 @@ def evaluate(data: str | Path, split: str, mode: str, size: tuple[int, int], set
     w = LossWeights()
     rows = []
     samples = select(data, split, limit)
-    fields = gyro_fields(samples, mode, keep=True)
+    fields = gyro_fields(samples, mode)
     for s, gyro, _ in fields if progress is None else progress(fields, total=len(samples)):
         a, b, g = preprocess(read_rgb(s.folder / "img1.png"), read_rgb(s.folder / "img2.png"), gyro, size)
         truth = read_flo(s.folder / "flow.flo")

@@ -198,6 +198,8 @@ def main(argv: list[str] | None = None) -> int:
             os.replace(tmp, ckpt_path)
     if bar is not None:
         bar.close()
+    if log is not None:
+        log.close()
     if distributed:
         torch.distributed.destroy_process_group()
     return 0
