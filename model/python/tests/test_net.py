@@ -249,12 +249,15 @@ class Losses(unittest.TestCase):
 class LossCeiling(unittest.TestCase):
     def test_the_per_pair_fit_finds_the_true_shift_from_a_wrong_gyro_field(self):
         a, b, gyro, truth = textured_batch()
-        torch.manual_seed(0)
-        fitted = ceiling.fit_residual(a, b, gyro, ceiling.FitSettings(steps=200, smooth=1.0))
         inner = (slice(None), slice(None), slice(8, -8), slice(8, -8))
         before = float((gyro - truth)[inner].norm(dim=1).mean())
-        after = float((fitted - truth)[inner].norm(dim=1).mean())
-        self.assertLess(after, 0.2 * before, f"{before:.3f} -> {after:.3f} px")
+        for term in ("l1-ssim", "census"):
+            with self.subTest(term=term):
+                fitted = ceiling.fit_residual(a, b, gyro, ceiling.FitSettings(steps=200, smooth=1.0, term=term))
+                after = float((fitted - truth)[inner].norm(dim=1).mean())
+                self.assertLess(after, 0.2 * before, f"{term}: {before:.3f} -> {after:.3f} px")
+        with self.assertRaises(ValueError):
+            ceiling.FitSettings(term="l2").data_term(a, b, torch.ones(1, 1, *SMALL))
 
     def test_summary_averages_the_category_means(self):
         rows = [{"category": c, "aepe_gyro": g, "aepe_fit": f, "loss_gyro": 1.0, "loss_truth": 0.5, "loss_fit": 0.7}

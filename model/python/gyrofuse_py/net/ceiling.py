@@ -3,8 +3,8 @@
 No network: for each pair of a ``gyrofuse synth`` folder, a residual over the gyro field is fitted
 directly to that pair by gradient descent on the training loss (the photometric L1 + SSIM term of
 :mod:`~gyrofuse_py.net.losses`, relative to the gyro field's own as with ``--loss normalised``,
-plus the edge-aware smoothness of the residual), at the network's input size and with the
-residual at 1/4 of it, as the network's finest level. The fitted flow is then scored against the
+plus the edge-aware smoothness of the residual; ``--term census`` fits the census loss instead),
+at the network's input size and with the residual at 1/4 of it, as the network's finest level. The fitted flow is then scored against the
 ground truth at frame size, next to the gyro field.
 
 What it tells: a network trained on this loss can at best learn what the loss rewards. Where the
@@ -30,7 +30,7 @@ import torch
 
 from .data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select, to_frame_flow
 from .layers import in_view, resize_flow, warp
-from .losses import LossWeights, photometric, smoothness
+from .losses import LossWeights, census_loss, photometric, smoothness
 from .predict import aepe, read_mask
 from ..flo import read_flo
 
@@ -38,27 +38,36 @@ from ..flo import read_flo
 @dataclass(frozen=True)
 class FitSettings:
     """The per-pair fit: ``steps`` Adam steps of ``lr`` px (at 1/4 of the input) on the residual,
-    smoothness weight ``smooth`` in units of the gyro field's photometric loss."""
+    smoothness weight ``smooth`` in units of the gyro field's data term (``term``)."""
 
     steps: int = 150
     lr: float = 0.05
     smooth: float = 200.0
     smooth_alpha: float = 10.0
     floor: float = 1e-3
+    term: str = "l1-ssim"
+    """The data term fitted: ``l1-ssim`` (the photometric loss) or ``census`` (the census loss)."""
+
+    def data_term(self, a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        if self.term == "census":
+            return census_loss(a, b_warped, mask)
+        if self.term == "l1-ssim":
+            return photometric(a, b_warped, mask, LossWeights())
+        raise ValueError(f"unknown data term {self.term!r} (known: l1-ssim, census)")
 
 
 def fit_residual(a: torch.Tensor, b: torch.Tensor, gyro: torch.Tensor, settings: FitSettings) -> torch.Tensor:
-    """The flow ``gyro + residual`` (1, 2, H, W) that minimises the normalised photometric loss of
-    warping ``b`` onto ``a`` plus the residual's smoothness, the residual living at 1/4 of (H, W)."""
-    w = LossWeights()
+    """The flow ``gyro + residual`` (1, 2, H, W) that minimises the data term of warping ``b``
+    onto ``a``, relative to the gyro field's, plus the residual's smoothness, the residual living
+    at 1/4 of (H, W)."""
     h, wd = a.shape[-2:]
     with torch.no_grad():
-        scale = float(photometric(a, warp(b, gyro), in_view(gyro), w)) + settings.floor
+        scale = float(settings.data_term(a, warp(b, gyro), in_view(gyro))) + settings.floor
     residual = torch.zeros(1, 2, h // 4, wd // 4, requires_grad=True)
     opt = torch.optim.Adam([residual], lr=settings.lr)
     for _ in range(settings.steps):
         flow = gyro + resize_flow(residual, (h, wd))
-        loss = photometric(a, warp(b, flow), in_view(flow).detach(), w) / scale
+        loss = settings.data_term(a, warp(b, flow), in_view(flow).detach()) / scale
         loss = loss + settings.smooth * smoothness(residual, a, settings.smooth_alpha)
         opt.zero_grad()
         loss.backward()
@@ -129,6 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=FitSettings.steps)
     p.add_argument("--lr", type=float, default=FitSettings.lr)
     p.add_argument("--smooth", type=float, default=FitSettings.smooth)
+    p.add_argument("--term", default=FitSettings.term, choices=("l1-ssim", "census"), help="the data term fitted (the losses reported stay L1 + SSIM)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--json", help="write every row and the summary here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -138,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     torch.set_num_threads(args.threads)
-    settings = FitSettings(steps=args.steps, lr=args.lr, smooth=args.smooth)
+    settings = FitSettings(steps=args.steps, lr=args.lr, smooth=args.smooth, term=args.term)
     progress = None
     if not args.quiet:
         from tqdm import tqdm
