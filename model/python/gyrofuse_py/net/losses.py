@@ -150,25 +150,28 @@ def total_loss(out_f, out_b, a, b, gyro_f, gyro_b, w: LossWeights, use_occlusion
     else:
         masks = [in_view(out_f.flow).detach(), in_view(out_b.flow).detach()]
     photo = census = smooth = homo = levels = prior = 0.0
-    norm = w.normalise
     for (out, x, y, gyro), mask in zip(flows, masks):
         y_w = warp(y, out.flow)
-        if norm:
+        # Per-pair weights 1 / (the gyro field's own loss) with `normalise`; else None: batch means.
+        photo_scale = census_scale = None
+        if w.normalise:
             with torch.no_grad():
                 y_g = warp(y, gyro)
-                scale = 1.0 / (photometric(x, y_g, mask, w, per_pair=True) + w.normalise_floor)
-                census_scale = 1.0 / (census_loss(x, y_g, mask, per_pair=True) + w.normalise_floor) if use_census else None
+                photo_scale = 1.0 / (photometric(x, y_g, mask, w, per_pair=True) + w.normalise_floor)
+                if use_census:
+                    census_scale = 1.0 / (census_loss(x, y_g, mask, per_pair=True) + w.normalise_floor)
 
-            def photo_term(x_, y_, m_):
-                return (photometric(x_, y_, m_, w, per_pair=True) * scale).mean()
-        else:
-
-            def photo_term(x_, y_, m_):
+        def photo_term(x_, y_, m_):
+            if photo_scale is None:
                 return photometric(x_, y_, m_, w)
+            return (photometric(x_, y_, m_, w, per_pair=True) * photo_scale).mean()
 
         photo = photo + photo_term(x, y_w, mask)
         if use_census:
-            census = census + ((census_loss(x, y_w, mask, per_pair=True) * census_scale).mean() if norm else census_loss(x, y_w, mask))
+            if census_scale is None:
+                census = census + census_loss(x, y_w, mask)
+            else:
+                census = census + (census_loss(x, y_w, mask, per_pair=True) * census_scale).mean()
         quarter = out.levels[-1]
         residual = quarter - resize_flow(gyro, quarter.shape[-2:])
         smooth = smooth + smoothness(residual, x, w.smooth_alpha)
