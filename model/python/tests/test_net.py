@@ -56,6 +56,13 @@ def textured_batch(shift=(2.0, 1.0), gyro_error=(1.5, -1.0), seed=3, size=SMALL)
     return a, b, gyro, truth
 
 
+def outputs_of(flow: torch.Tensor) -> Outputs:
+    """Network outputs whose flow, pyramid levels and homography field are all ``flow``."""
+    n = flow.shape[0]
+    levels = [resize_flow(flow, (flow.shape[-2] // 2**k, flow.shape[-1] // 2**k)) for k in (5, 4, 3, 2)]
+    return Outputs(flow=flow, fusion_map=torch.ones(n, 1, *flow.shape[-2:]), homography_field=flow, levels=levels, coefficients=torch.zeros(n, 8))
+
+
 class NetworkShapes(unittest.TestCase):
     def test_both_sizes_give_outputs_at_the_input_size(self):
         for name, size in (("mobile", SMALL), ("full", (128, 192))):
@@ -216,15 +223,11 @@ class Losses(unittest.TestCase):
         a, b, gyros = torch.cat([clean_a, noisy_a]), torch.cat([clean_b, noisy_b]), torch.cat([gyro, gyro])
         w = dataclasses.replace(losses.NORMALISED, normalise_floor=0.0, smooth=0.0)
 
-        def outputs(flow):
-            levels = [resize_flow(flow, (SMALL[0] // 2**k, SMALL[1] // 2**k)) for k in (5, 4, 3, 2)]
-            return Outputs(flow=flow, fusion_map=torch.ones(2, 1, *SMALL), homography_field=flow, levels=levels, coefficients=torch.zeros(2, 8))
-
-        at_gyro = losses.total_loss(outputs(gyros), outputs(-gyros), a, b, gyros, -gyros, w, False, False)
+        at_gyro = losses.total_loss(outputs_of(gyros), outputs_of(-gyros), a, b, gyros, -gyros, w, False, False)
         self.assertAlmostEqual(at_gyro.parts["photo"], 2.0, places=5)  # 1 per direction
         self.assertAlmostEqual(at_gyro.parts["homography"], 2.0, places=5)
         truths = torch.cat([truth, truth])
-        at_truth = losses.total_loss(outputs(truths), outputs(-gyros), a, b, gyros, -gyros, w, False, False)
+        at_truth = losses.total_loss(outputs_of(truths), outputs_of(-gyros), a, b, gyros, -gyros, w, False, False)
         mask = torch.ones(1, 1, *SMALL)
         ratios = []
         for x, y in ((clean_a, clean_b), (noisy_a, noisy_b)):
@@ -235,6 +238,21 @@ class Losses(unittest.TestCase):
         self.assertAlmostEqual(at_truth.parts["photo"], 0.5 * (ratios[0] + ratios[1]) + 1.0, places=4)
         self.assertLess(ratios[0], 0.3)
         self.assertGreater(ratios[1], ratios[0])
+
+    def test_the_census_data_term_replaces_l1_ssim_everywhere(self):
+        a, b, gyro, truth = textured_batch()
+        w = dataclasses.replace(losses.CENSUS, normalise_floor=0.0, smooth=0.0)
+
+        at_gyro = losses.total_loss(outputs_of(gyro), outputs_of(-gyro), a, b, gyro, -gyro, w, True, True)
+        self.assertAlmostEqual(at_gyro.parts["photo"], 2.0, places=5)  # 1 per direction
+        self.assertEqual(at_gyro.parts["census"], 0.0)  # not added a second time
+        at_truth = losses.total_loss(outputs_of(truth), outputs_of(-gyro), a, b, gyro, -gyro, w, False, False)
+        mask = in_view(truth)
+        ratio = float(losses.census_loss(a, warp(b, truth), mask) / losses.census_loss(a, warp(b, gyro), mask))
+        self.assertLess(ratio, 0.5)
+        self.assertAlmostEqual(at_truth.parts["photo"], ratio + 1.0, places=4)
+        with self.assertRaises(ValueError):
+            losses.data_term(a, b, mask, dataclasses.replace(w, data="l2"))
 
     def test_forward_backward_occlusion(self):
         f = torch.zeros(1, 2, 12, 12)
@@ -272,8 +290,8 @@ class LossCeiling(unittest.TestCase):
 
 class Training(unittest.TestCase):
     def test_a_few_steps_lower_the_loss_and_the_error(self):
-        for w in (losses.LossWeights(), losses.NORMALISED):
-            with self.subTest(normalise=w.normalise):
+        for w in (losses.LossWeights(), losses.NORMALISED, losses.CENSUS):
+            with self.subTest(normalise=w.normalise, data=w.data):
                 self.few_steps(w)
 
     def few_steps(self, w):
@@ -294,7 +312,14 @@ class Training(unittest.TestCase):
             loss.total.backward()
             opt.step()
         last, out1 = step()
-        self.assertLess(last.parts["total"], 0.7 * first.parts["total"])
+        # The total is lower, and the final flows' data term (both directions) is at least half the
+        # way from where it started to that of the true flows. (The homography field learns later
+        # with the census term: on this pair its term has not moved in 80 steps.)
+        self.assertLess(last.parts["total"], first.parts["total"])
+        at_truth = losses.total_loss(outputs_of(truth), outputs_of(-truth), a, b, gyro, -gyro, w, use_occlusion=False, use_census=False)
+        start, end, best = first.parts["photo"], last.parts["photo"], at_truth.parts["photo"]
+        self.assertLess(best, start)
+        self.assertLess(end, start - 0.5 * (start - best), f"data term {start:.4f} -> {end:.4f}, true flow {best:.4f}")
         inner = (slice(None), slice(None), slice(8, -8), slice(8, -8))
         err0 = float((out0.flow - truth)[inner].norm(dim=1).mean())
         err1 = float((out1.flow - truth)[inner].norm(dim=1).mean())
@@ -368,6 +393,30 @@ class WithTheTool(unittest.TestCase):
         # An untrained network returns the gyro field: each direction's term is about 1.
         self.assertTrue(1.0 < lines[0]["photo"] <= 2.0, lines[0])
         self.assertGreater(lines[1]["census"], 1.0)
+
+    def test_init_starts_a_new_schedule_from_a_checkpoints_weights(self):
+        from gyrofuse_py.net import train
+
+        base = ["--data", str(self.data), "--size", "mobile", "--input-size", "96x64", "--crop", "64x64", "--batch", "1",
+                "--stage1-steps", "0", "--stage2-steps", "1", "--quiet", "--threads", "1"]
+        first = Path(self.tmp.name) / "first"
+        self.assertEqual(train.main(base + ["--out", str(first), "--lr", "1e-3"]), 0)
+        tuned = Path(self.tmp.name) / "tuned"
+        # Learning rate 0: the fine-tuning's one step keeps the weights it started from.
+        args = base + ["--out", str(tuned), "--init", str(first / "checkpoint.pt"), "--loss", "census", "--lr", "0", "--lr-final", "0"]
+        self.assertEqual(train.main(args), 0)
+        start = torch.load(first / "checkpoint.pt", weights_only=False)
+        end = torch.load(tuned / "checkpoint.pt", weights_only=False)
+        self.assertEqual(end["step"], 1)
+        for k in start["model"]:
+            self.assertTrue(torch.equal(start["model"][k], end["model"][k]), k)
+        # Both runs start from the same seed: the tuned run's own initial weights are not the first run's.
+        torch.manual_seed(20241213)
+        own = GyroFlowPlus(preset("mobile", (64, 96))).state_dict()
+        self.assertTrue(any(not torch.equal(own[k], start["model"][k]) for k in own), "the first run moved its weights")
+        self.assertEqual(train.main(args + ["--resume"]), 2)
+        other = base + ["--out", str(Path(self.tmp.name) / "other"), "--input-size", "128x64", "--init", str(first / "checkpoint.pt")]
+        self.assertEqual(train.main(other), 2)
 
     def test_loss_ceiling_scores_the_fit_against_the_ground_truth(self):
         out = Path(self.tmp.name) / "ceiling.json"

@@ -4,7 +4,8 @@ smoothness, forward–backward occlusion, and the homography field's photometric
 Weights and the two stages follow REFERENCE §3 and the paper: stage 1 without the occlusion mask
 (points that leave the image are always masked), stage 2 with the forward–backward occlusion
 mask (UnFlow's test, α1 = 0.01, α2 = 0.5) and the census loss. Photometric errors are averaged
-over the mask, so a mask that grows cannot lower the loss by itself.
+over the mask, so a mask that grows cannot lower the loss by itself. :data:`CENSUS` puts the
+census loss in place of L1 + SSIM everywhere (``train --loss census``).
 """
 
 from __future__ import annotations
@@ -30,6 +31,10 @@ class LossWeights:
     smoothness weight is in those units (a Dark pair's relative gain from fitting noise is small
     against it)."""
 
+    data: str = "l1-ssim"
+    """The data term of the final flow, the pyramid levels and the homography field: ``l1-ssim``
+    (``l1``·L1 + ``ssim``·SSIM, the paper's) or ``census`` (the census loss; then the separate
+    census term of stage 2 is not added again and ``census`` is unused)."""
     l1: float = 0.15
     ssim: float = 0.85
     census: float = 1.0
@@ -57,6 +62,15 @@ relative to the gyro field's (so about 1 where the network returns the gyro fiel
 term likewise, and the smoothness weight in those units. Chosen by fitting a residual over the
 gyro field to single validation pairs with no network (``python -m gyrofuse_py loss-ceiling``,
 ``docs/network.md``)."""
+
+
+CENSUS = LossWeights(data="census", normalise=True, smooth=200.0)
+"""The census loss as the data term everywhere (``train --loss census``), per pair relative to the
+gyro field's own, smoothness 200 in those units: the data term and weight of
+``loss-ceiling --term census``, which on 50 validation pairs lowered the AEPE by 10 % on average
+and kept the gyro field in Dark, where L1 + SSIM fits the sensor noise (``docs/network.md``)."""
+
+DATA_TERMS = ("l1-ssim", "census")
 
 
 def ssim_dissimilarity(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
@@ -132,6 +146,15 @@ def occlusion_mask(forward: torch.Tensor, backward: torch.Tensor) -> torch.Tenso
     return (lhs < rhs).to(forward.dtype) * in_view(forward)
 
 
+def data_term(a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor, w: LossWeights, per_pair: bool = False) -> torch.Tensor:
+    """The data term ``w.data`` of warping ``b`` onto ``a``, over ``mask`` (per pair: ``(N,)``)."""
+    if w.data == "census":
+        return census_loss(a, b_warped, mask, per_pair=per_pair)
+    if w.data == "l1-ssim":
+        return photometric(a, b_warped, mask, w, per_pair)
+    raise ValueError(f"unknown data term {w.data!r} (known: {', '.join(DATA_TERMS)})")
+
+
 @dataclass
 class LossTerms:
     """The total and each term (detached floats for logging)."""
@@ -149,6 +172,7 @@ def total_loss(out_f, out_b, a, b, gyro_f, gyro_b, w: LossWeights, use_occlusion
         masks = [occlusion_mask(out_f.flow, out_b.flow).detach(), occlusion_mask(out_b.flow, out_f.flow).detach()]
     else:
         masks = [in_view(out_f.flow).detach(), in_view(out_b.flow).detach()]
+    use_census = use_census and w.data != "census"
     photo = census = smooth = homo = levels = prior = 0.0
     for (out, x, y, gyro), mask in zip(flows, masks):
         y_w = warp(y, out.flow)
@@ -157,14 +181,14 @@ def total_loss(out_f, out_b, a, b, gyro_f, gyro_b, w: LossWeights, use_occlusion
         if w.normalise:
             with torch.no_grad():
                 y_g = warp(y, gyro)
-                photo_scale = 1.0 / (photometric(x, y_g, mask, w, per_pair=True) + w.normalise_floor)
+                photo_scale = 1.0 / (data_term(x, y_g, mask, w, per_pair=True) + w.normalise_floor)
                 if use_census:
                     census_scale = 1.0 / (census_loss(x, y_g, mask, per_pair=True) + w.normalise_floor)
 
         def photo_term(x_, y_, m_):
             if photo_scale is None:
-                return photometric(x_, y_, m_, w)
-            return (photometric(x_, y_, m_, w, per_pair=True) * photo_scale).mean()
+                return data_term(x_, y_, m_, w)
+            return (data_term(x_, y_, m_, w, per_pair=True) * photo_scale).mean()
 
         photo = photo + photo_term(x, y_w, mask)
         if use_census:

@@ -33,12 +33,34 @@ from pathlib import Path
 # of 1.4 s with 2 threads and a compiler at nice 19. Spinning keeps them. Read when torch loads.
 os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 
+
+def keep_freed_memory() -> None:
+    """Tell glibc's malloc to keep freed memory instead of returning it to the kernel. A training
+    step allocates and frees tensors of 100 MB and more (the census signatures: 49 channels at
+    the crop size); by default each is an mmap of its own, and the kernel zeroes its pages again
+    at every step. Measured here (census loss, 2 threads): 4.6 s a step by default, 2.8 s with
+    mmap off and no trimming. The same as ``MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=…``; does
+    nothing off glibc."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    if not name or not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(name)
+        libc.mallopt(-4, 0)  # M_MMAP_MAX: no allocation through mmap
+        libc.mallopt(-1, 2**30)  # M_TRIM_THRESHOLD: keep up to 1 GiB free at the top of the heap
+    except (OSError, AttributeError):
+        pass
+
+
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from .config import preset
 from .data import GYRO_MODES, PairSet
-from .losses import NORMALISED, STAGE3, LossWeights, total_loss
+from .losses import CENSUS, NORMALISED, STAGE3, LossWeights, total_loss
 from .model import GyroFlowPlus, parameter_count, split_outputs
 from .predict import validate
 
@@ -67,9 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stage1-steps", type=int, default=2000)
     p.add_argument("--stage2-steps", type=int, default=1000)
     p.add_argument("--stage3-steps", type=int, default=0, help="stage 2 plus the paper's smoothness weight and a prior on the residual over the gyro field")
-    p.add_argument("--loss", default="plain", choices=("plain", "normalised"),
-                   help="plain: photometric terms averaged over the batch's pixels (the shipped weights); normalised: each pair's relative to the gyro field's own (LossWeights.normalise)")
-    p.add_argument("--smooth", type=float, help="smoothness weight of stages 1–2 (default: 2 plain, %g normalised)" % NORMALISED.smooth)
+    p.add_argument("--loss", default="plain", choices=tuple(LOSSES),
+                   help="plain: photometric terms averaged over the batch's pixels (the shipped weights); normalised: each pair's relative to the gyro field's own (LossWeights.normalise); "
+                        "census: the census loss in place of L1 + SSIM everywhere, normalised likewise (losses.CENSUS)")
+    p.add_argument("--smooth", type=float, help="smoothness weight of stages 1–2 (default: 2 plain, %g normalised and census)" % NORMALISED.smooth)
     p.add_argument("--census", type=float, help="census weight of stage 2 (default: 1 plain, %g normalised)" % NORMALISED.census)
     p.add_argument("--stop-after", type=int, help="stop (with a checkpoint) after this many steps of the schedule; --resume goes on")
     p.add_argument("--batch", type=int, default=4, help="pairs per step (each run both ways)")
@@ -83,8 +106,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--val-every", type=int, default=500)
     p.add_argument("--checkpoint-every", type=int, default=200)
     p.add_argument("--resume", action="store_true", help="continue from <out>/checkpoint.pt")
+    p.add_argument("--init", help="start from the weights of this checkpoint.pt (a fine-tuning: new optimiser, step 0, this run's schedule)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
+
+
+LOSSES = {"plain": LossWeights(), "normalised": NORMALISED, "census": CENSUS}
+"""``--loss``: the weights of stages 1–2."""
 
 
 def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int = 100) -> float:
@@ -97,6 +125,7 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    keep_freed_memory()
     world = int(os.environ.get("WORLD_SIZE", "1"))
     rank = int(os.environ.get("RANK", "0"))
     distributed = world > 1
@@ -124,6 +153,15 @@ def main(argv: list[str] | None = None) -> int:
     step = 0
     rng = np.random.default_rng(args.seed)
     ckpt_path = out / "checkpoint.pt"
+    if args.init and args.resume:
+        print("--init and --resume exclude each other (--resume continues this run's own checkpoint)", file=sys.stderr)
+        return 2
+    if args.init:
+        init = torch.load(args.init, map_location=device, weights_only=False)
+        if init["config"] != cfg.to_dict():
+            print(f"--init: {args.init} is a {init['config']['name']} network of another shape", file=sys.stderr)
+            return 2
+        net.load_state_dict(init["model"])
     if args.resume:
         if not ckpt_path.is_file():
             print(f"--resume: no checkpoint at {ckpt_path}", file=sys.stderr)
@@ -150,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
     if lead:
         print(f"{cfg.name}: {parameter_count(net)} parameters, input {cfg.input_size[1]}x{cfg.input_size[0]}, "
               f"crop {crop[1]}x{crop[0]}, {len(train)} training pairs, gyro {args.gyro_mode}, {world} process(es)", file=sys.stderr)
-    weights = NORMALISED if args.loss == "normalised" else LossWeights()
+    weights = LOSSES[args.loss]
     if args.smooth is not None:
         weights = dataclasses.replace(weights, smooth=args.smooth)
     if args.census is not None:
