@@ -418,6 +418,22 @@ class WithTheTool(unittest.TestCase):
         other = base + ["--out", str(Path(self.tmp.name) / "other"), "--input-size", "128x64", "--init", str(first / "checkpoint.pt")]
         self.assertEqual(train.main(other), 2)
 
+    def test_the_supervised_oracle_is_marked_and_validated(self):
+        from gyrofuse_py.net import oracle
+
+        out = Path(self.tmp.name) / "oracle"
+        args = ["--data", str(self.data), "--split", "all", "--val", str(self.data), "--val-split", "all", "--out", str(out),
+                "--input-size", "96x64", "--crop", "64x64", "--batch", "1", "--steps", "4", "--log-every", "2", "--val-every", "4", "--threads", "1"]
+        self.assertEqual(oracle.main(args), 0)
+        self.assertIn("ORACLE", json.loads((out / "config.json").read_text()))
+        lines = [json.loads(x) for x in (out / "log.jsonl").read_text().splitlines()]
+        self.assertEqual([x["step"] for x in lines if "epe" in x], [2, 4])
+        self.assertTrue(all(x["epe"] > 0 and x["epe_gyro"] > 0 for x in lines if "epe" in x))
+        report = lines[-1]["validation"]
+        self.assertEqual(set(report), {"RE", "Dark", "Avg"})
+        # The untrained network returns the gyro field; four small steps keep it near it.
+        self.assertLess(abs(report["Avg"]["net"] - report["Avg"]["gyro"]), 0.5 * report["Avg"]["gyro"])
+
     def test_loss_ceiling_scores_the_fit_against_the_ground_truth(self):
         out = Path(self.tmp.name) / "ceiling.json"
         args = ["--data", str(self.data), "--input-size", "96x64", "--steps", "3", "--quiet", "--json", str(out)]

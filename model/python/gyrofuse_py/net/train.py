@@ -38,9 +38,9 @@ def keep_freed_memory() -> None:
     """Tell glibc's malloc to keep freed memory instead of returning it to the kernel. A training
     step allocates and frees tensors of 100 MB and more (the census signatures: 49 channels at
     the crop size); by default each is an mmap of its own, and the kernel zeroes its pages again
-    at every step. Measured here (census loss, 2 threads): 4.6 s a step by default, 2.8 s with
-    mmap off and no trimming. The same as ``MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=…``; does
-    nothing off glibc."""
+    at every step. Measured here (2 threads, mobile size, crop 320×224, batch 4, seconds a step
+    by default → with this): stage 1 1.26 → 1.16, stage 2 2.69 → 1.96, ``--loss census`` 4.6 →
+    2.8. The same as ``MALLOC_MMAP_MAX_=0 MALLOC_TRIM_THRESHOLD_=…``; does nothing off glibc."""
     import ctypes
     import ctypes.util
 

@@ -1,0 +1,124 @@
+"""``python -m gyrofuse_py oracle``: a diagnosis, not a training recipe — how far the network gets in
+a given number of CPU steps when it is *told* the answer.
+
+The network of ``--size`` is trained with the ground-truth flow of a ``gyrofuse synth`` folder
+(the end-point error of the final flow, at the input size, over the valid pixels), on the same
+gyro field input, crops and optimiser as ``train``, and scored on the validation split like
+``train``'s validation. The unsupervised runs of ``train`` stay at the gyro field for hundreds of
+steps; this separates the two possible reasons:
+
+- if the supervised run beats the gyro field within the same steps, the architecture and the
+  budget suffice and the unsupervised loss is what holds the network back;
+- if it does not, the steps (or the architecture's resolution) are what is missing, whatever the
+  loss.
+
+Weights trained here use the ground truth and must never be shipped or reported as GyroFlow+
+results; the run folder gets ``ORACLE`` in its config for that reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from ..flo import read_flo  # noqa: E402
+from .config import preset  # noqa: E402
+from .data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select  # noqa: E402
+from .layers import resize_flow  # noqa: E402
+from .model import GyroFlowPlus  # noqa: E402
+from .predict import read_mask, validate  # noqa: E402
+from .train import keep_freed_memory, learning_rate, parse_size  # noqa: E402
+
+
+def load_supervised(data: str | Path, split: str, mode: str, size: tuple[int, int], limit: int | None):
+    """``(frame_a, frame_b, gyro, truth, valid)`` tensors ``(N, C, H, W)`` at the input ``size``:
+    the truth resized and rescaled as the gyro field is, the validity mask resized (nearest)."""
+    rows = []
+    for s, gyro, _ in gyro_fields(select(data, split, limit), mode):
+        a, b, g = preprocess(read_rgb(s.folder / "img1.png"), read_rgb(s.folder / "img2.png"), gyro, size)
+        truth = resize_flow(flow_to_tensor(read_flo(s.folder / "flow.flo")), size)
+        valid = torch.from_numpy(read_mask(s.folder / "valid.png").astype(np.float32))[None, None]
+        valid = (torch.nn.functional.interpolate(valid, size=size, mode="nearest") > 0.5).float()
+        rows.append((a, b, g, truth, valid))
+    return [torch.cat(parts) for parts in zip(*rows)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m gyrofuse_py oracle", description=__doc__.split("\n")[0])
+    p.add_argument("--data", required=True, help="a gyrofuse synth folder with ground truth (flow.flo, valid.png)")
+    p.add_argument("--split", default="train")
+    p.add_argument("--limit", type=int)
+    p.add_argument("--val", required=True, help="validation folder (gyrofuse synth)")
+    p.add_argument("--val-split", default="val")
+    p.add_argument("--val-limit", type=int, default=50)
+    p.add_argument("--out", required=True, help="run folder: log.jsonl, config.json")
+    p.add_argument("--size", default="mobile")
+    p.add_argument("--input-size", type=parse_size, help="network input WIDTHxHEIGHT (default: the size's)")
+    p.add_argument("--crop", type=parse_size, default=(224, 320), help="WIDTHxHEIGHT (default 320x224, as train)")
+    p.add_argument("--gyro-mode", default="slerp")
+    p.add_argument("--steps", type=int, default=400)
+    p.add_argument("--batch", type=int, default=4)
+    p.add_argument("--lr", type=float, default=2e-4)
+    p.add_argument("--lr-final", type=float, default=2e-5)
+    p.add_argument("--val-every", type=int, default=200)
+    p.add_argument("--seed", type=int, default=20241213)
+    p.add_argument("--threads", type=int, default=0)
+    p.add_argument("--log-every", type=int, default=20)
+    args = p.parse_args(argv)
+    keep_freed_memory()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = preset(args.size, args.input_size)
+    (out / "config.json").write_text(json.dumps({"ORACLE": "trained on the ground truth: a diagnosis, never shipped",
+                                                 "network": cfg.to_dict(), "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(args).items()}}, indent=2) + "\n")
+    torch.manual_seed(args.seed)
+    rng = np.random.default_rng(args.seed)
+    net = GyroFlowPlus(cfg)
+    opt = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
+    a_all, b_all, g_all, t_all, v_all = load_supervised(args.data, args.split, args.gyro_mode, cfg.input_size, args.limit)
+    h, w = cfg.input_size
+    ch, cw = args.crop
+    log = (out / "log.jsonl").open("a")
+    started = time.time()
+    net.train()
+    for step in range(1, args.steps + 1):
+        for group in opt.param_groups:
+            group["lr"] = learning_rate(step - 1, args.steps, args.lr, args.lr_final)
+        picks = rng.integers(0, a_all.shape[0], size=args.batch)
+        y0, x0 = int(rng.integers(0, h - ch + 1)), int(rng.integers(0, w - cw + 1))
+        crop = (picks, slice(None), slice(y0, y0 + ch), slice(x0, x0 + cw))
+        out_f = net(a_all[crop], b_all[crop], g_all[crop])
+        valid = v_all[crop]
+        epe = (out_f.flow - t_all[crop]).norm(dim=1, keepdim=True)
+        gyro_epe = (g_all[crop] - t_all[crop]).norm(dim=1, keepdim=True)
+        loss = (epe * valid).sum() / (valid.sum() + 1e-6)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
+        opt.step()
+        if step % args.log_every == 0:
+            gyro_loss = float((gyro_epe * valid).sum() / (valid.sum() + 1e-6))
+            log.write(json.dumps({"step": step, "seconds": round(time.time() - started, 1), "epe": float(loss.detach()), "epe_gyro": gyro_loss}) + "\n")
+            log.flush()
+        if step % args.val_every == 0 or step == args.steps:
+            report = validate(net, args.val, args.val_split, args.gyro_mode, args.val_limit)
+            log.write(json.dumps({"step": step, "validation": report}) + "\n")
+            log.flush()
+            print(f"step {step} val AEPE net/gyro: " + " ".join(f"{c} {v['net']:.3f}/{v['gyro']:.3f}" for c, v in report.items()), flush=True)
+    log.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
