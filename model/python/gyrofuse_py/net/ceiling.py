@@ -30,7 +30,8 @@ import torch
 
 from .data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select, to_frame_flow
 from .layers import in_view, resize_flow, warp
-from .losses import LossWeights, census_loss, photometric, smoothness
+from .losses import DATA_TERMS, LossWeights, photometric, smoothness
+from .losses import data_term as loss_data_term
 from .predict import aepe, read_mask
 from ..flo import read_flo
 
@@ -49,11 +50,7 @@ class FitSettings:
     """The data term fitted: ``l1-ssim`` (the photometric loss) or ``census`` (the census loss)."""
 
     def data_term(self, a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        if self.term == "census":
-            return census_loss(a, b_warped, mask)
-        if self.term == "l1-ssim":
-            return photometric(a, b_warped, mask, LossWeights())
-        raise ValueError(f"unknown data term {self.term!r} (known: l1-ssim, census)")
+        return loss_data_term(a, b_warped, mask, LossWeights(data=self.term))
 
 
 def fit_residual(a: torch.Tensor, b: torch.Tensor, gyro: torch.Tensor, settings: FitSettings) -> torch.Tensor:
@@ -138,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=FitSettings.steps)
     p.add_argument("--lr", type=float, default=FitSettings.lr)
     p.add_argument("--smooth", type=float, default=FitSettings.smooth)
-    p.add_argument("--term", default=FitSettings.term, choices=("l1-ssim", "census"), help="the data term fitted (the losses reported stay L1 + SSIM)")
+    p.add_argument("--term", default=FitSettings.term, choices=DATA_TERMS, help="the data term fitted (the losses reported stay L1 + SSIM)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--json", help="write every row and the summary here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
