@@ -35,8 +35,8 @@ from .config import preset  # noqa: E402
 from .data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select  # noqa: E402
 from .layers import resize_flow  # noqa: E402
 from .model import GyroFlowPlus  # noqa: E402
-from .predict import read_mask, validate  # noqa: E402
-from .train import keep_freed_memory, learning_rate, parse_size  # noqa: E402
+from .predict import read_mask, validate, validation_line  # noqa: E402
+from .train import json_settings, keep_freed_memory, learning_rate, parse_size  # noqa: E402
 
 
 def load_supervised(data: str | Path, split: str, mode: str, size: tuple[int, int], limit: int | None):
@@ -50,6 +50,12 @@ def load_supervised(data: str | Path, split: str, mode: str, size: tuple[int, in
         valid = (torch.nn.functional.interpolate(valid, size=size, mode="nearest") > 0.5).float()
         rows.append((a, b, g, truth, valid))
     return [torch.cat(parts) for parts in zip(*rows)]
+
+
+def mean_epe(flow: torch.Tensor, truth: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """Mean end-point error of ``flow`` against ``truth`` over the pixels where ``valid`` is 1."""
+    epe = (flow - truth).norm(dim=1, keepdim=True)
+    return (epe * valid).sum() / (valid.sum() + 1e-6)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -81,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     cfg = preset(args.size, args.input_size)
     (out / "config.json").write_text(json.dumps({"ORACLE": "trained on the ground truth: a diagnosis, never shipped",
-                                                 "network": cfg.to_dict(), "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(args).items()}}, indent=2) + "\n")
+                                                 "network": cfg.to_dict(), "settings": json_settings(args)}, indent=2) + "\n")
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
     net = GyroFlowPlus(cfg)
@@ -99,23 +105,21 @@ def main(argv: list[str] | None = None) -> int:
         y0, x0 = int(rng.integers(0, h - ch + 1)), int(rng.integers(0, w - cw + 1))
         crop = (picks, slice(None), slice(y0, y0 + ch), slice(x0, x0 + cw))
         out_f = net(a_all[crop], b_all[crop], g_all[crop])
-        valid = v_all[crop]
-        epe = (out_f.flow - t_all[crop]).norm(dim=1, keepdim=True)
-        gyro_epe = (g_all[crop] - t_all[crop]).norm(dim=1, keepdim=True)
-        loss = (epe * valid).sum() / (valid.sum() + 1e-6)
+        truth, valid = t_all[crop], v_all[crop]
+        loss = mean_epe(out_f.flow, truth, valid)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
         opt.step()
         if step % args.log_every == 0:
-            gyro_loss = float((gyro_epe * valid).sum() / (valid.sum() + 1e-6))
+            gyro_loss = float(mean_epe(g_all[crop], truth, valid))
             log.write(json.dumps({"step": step, "seconds": round(time.time() - started, 1), "epe": float(loss.detach()), "epe_gyro": gyro_loss}) + "\n")
             log.flush()
         if step % args.val_every == 0 or step == args.steps:
             report = validate(net, args.val, args.val_split, args.gyro_mode, args.val_limit)
             log.write(json.dumps({"step": step, "validation": report}) + "\n")
             log.flush()
-            print(f"step {step} val AEPE net/gyro: " + " ".join(f"{c} {v['net']:.3f}/{v['gyro']:.3f}" for c, v in report.items()), flush=True)
+            print(f"step {step} {validation_line(report)}", flush=True)
     log.close()
     return 0
 

@@ -108,6 +108,11 @@ def validate(net, data: str | Path, split: str, mode: str, limit: int | None = N
     return report
 
 
+def validation_line(report: dict) -> str:
+    """A :func:`validate` report on one line: ``val AEPE net/gyro: RE 1.320/1.319 ...``."""
+    return "val AEPE net/gyro: " + " ".join(f"{c} {v['net']:.3f}/{v['gyro']:.3f}" for c, v in report.items())
+
+
 def write_predictions(net, data: str | Path, split: str, mode: str, out: str | Path, name: str, progress=None, real=None) -> None:
     """Writes three prediction folders for ``gyrofuse eval``: ``<out>/flow`` (the fused flow),
     ``<out>/homography-field`` (the HD's dense homography field, as a flow) and

@@ -33,6 +33,15 @@ from pathlib import Path
 # of 1.4 s with 2 threads and a compiler at nice 19. Spinning keeps them. Read when torch loads.
 os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from .config import preset
+from .data import GYRO_MODES, PairSet
+from .losses import CENSUS, NORMALISED, STAGE3, LossWeights, total_loss
+from .model import GyroFlowPlus, parameter_count, split_outputs
+from .predict import validate, validation_line
+
 
 def keep_freed_memory() -> None:
     """Tell glibc's malloc to keep freed memory instead of returning it to the kernel. A training
@@ -53,16 +62,6 @@ def keep_freed_memory() -> None:
         libc.mallopt(-1, 2**30)  # M_TRIM_THRESHOLD: keep up to 1 GiB free at the top of the heap
     except (OSError, AttributeError):
         pass
-
-
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-
-from .config import preset
-from .data import GYRO_MODES, PairSet
-from .losses import CENSUS, NORMALISED, STAGE3, LossWeights, total_loss
-from .model import GyroFlowPlus, parameter_count, split_outputs
-from .predict import validate
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -123,6 +122,24 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
     return lr_final + 0.5 * (lr - lr_final) * (1 + math.cos(math.pi * min(t, 1.0)))
 
 
+def checkpoint_of_shape(path: str | Path, cfg, option: str, device) -> dict | None:
+    """The checkpoint dict at ``path`` if it holds a network of ``cfg``'s shape; else ``None``,
+    with the reason printed for ``option``."""
+    if not Path(path).is_file():
+        print(f"{option}: no checkpoint at {path}", file=sys.stderr)
+        return None
+    ckpt = torch.load(path, map_location=device, weights_only=False)
+    if ckpt["config"] != cfg.to_dict():
+        print(f"{option}: {path} is a {ckpt['config']['name']} network of another shape", file=sys.stderr)
+        return None
+    return ckpt
+
+
+def json_settings(args: argparse.Namespace) -> dict:
+    """The parsed options as JSON values (tuples as lists), for a run's ``config.json``."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(args).items()}
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     keep_freed_memory()
@@ -157,18 +174,13 @@ def main(argv: list[str] | None = None) -> int:
         print("--init and --resume exclude each other (--resume continues this run's own checkpoint)", file=sys.stderr)
         return 2
     if args.init:
-        init = torch.load(args.init, map_location=device, weights_only=False)
-        if init["config"] != cfg.to_dict():
-            print(f"--init: {args.init} is a {init['config']['name']} network of another shape", file=sys.stderr)
+        init = checkpoint_of_shape(args.init, cfg, "--init", device)
+        if init is None:
             return 2
         net.load_state_dict(init["model"])
     if args.resume:
-        if not ckpt_path.is_file():
-            print(f"--resume: no checkpoint at {ckpt_path}", file=sys.stderr)
-            return 2
-        ckpt = torch.load(ckpt_path, map_location=device, weights_only=False)
-        if ckpt["config"] != cfg.to_dict():
-            print(f"--resume: {ckpt_path} is a {ckpt['config']['name']} network of another shape", file=sys.stderr)
+        ckpt = checkpoint_of_shape(ckpt_path, cfg, "--resume", device)
+        if ckpt is None:
             return 2
         net.load_state_dict(ckpt["model"])
         optimiser.load_state_dict(ckpt["optimiser"])
@@ -227,8 +239,7 @@ def main(argv: list[str] | None = None) -> int:
             report = validate(net, args.val, args.val_split, args.gyro_mode, args.val_limit)
             log.write(json.dumps({"step": step, "validation": report}) + "\n")
             log.flush()
-            line = " ".join(f"{c} {v['net']:.3f}/{v['gyro']:.3f}" for c, v in report.items())
-            (bar.write if bar is not None else print)(f"step {step} val AEPE net/gyro: {line}")
+            (bar.write if bar is not None else print)(f"step {step} {validation_line(report)}")
         if lead and (step % args.checkpoint_every == 0 or step == last_step):
             tmp = ckpt_path.with_suffix(".tmp")
             torch.save({"config": cfg.to_dict(), "model": net.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
