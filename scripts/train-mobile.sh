@@ -6,7 +6,8 @@
 #      are deleted right away: training never reads them, and they are 7.7 MB a pair);
 #   2. `python -m gyrofuse_py train` of the mobile size on the SLERP gyro field of gyrofuse-core
 #      (stage 1: 1000 steps, stage 2: 100 steps, stage 3: 400 steps of which the first 200 are run —
-#      the shipped weights are step 1300 of that schedule, stopped for time on 2 cores — batch 4 pairs run both ways, 2 CPU threads);
+#      the shipped weights are step 1300 of that schedule, stopped for time on 2 cores — batch 4 pairs run both ways, 2 CPU threads;
+#      PyTorch's default initialisation, which the shipped weights were trained from: `train`'s default is He's now);
 #   3. export to ONNX (f32) and int8 quantization calibrated on 40 synthetic pairs and 5 pairs
 #      of the real recording;
 #   4. predictions of both ONNX files (onnxruntime) on the benchmark's test split (the 500 pairs
@@ -64,7 +65,7 @@ else
     PY train --data "$WORK/train" --val "$WORK/val" --val-limit 50 --out "$RUN" --size mobile \
         --gyro-mode "$GYRO_MODE" --stage1-steps "$STAGE1" --stage2-steps "$STAGE2" \
         --stage3-steps "$STAGE3" --stop-after "$STOP_AFTER" --threads "$THREADS" \
-        --val-every 250 --checkpoint-every 100 "${resume[@]}"
+        --val-every 250 --checkpoint-every 100 --weight-init pytorch "${resume[@]}"
 fi
 
 step "export and int8 quantization"

@@ -76,6 +76,26 @@ class NetworkShapes(unittest.TestCase):
             self.assertEqual(tuple(out.levels[-1].shape[-2:]), (h // 4, w // 4), name)
             self.assertTrue(((out.fusion_map >= 0) & (out.fusion_map <= 1)).all(), name)
 
+    def test_the_encoder_keeps_the_scale_of_its_signal(self):
+        # He's initialisation: the coarsest features of white noise keep an RMS of at least a
+        # tenth of the input's (measured 0.13–0.99 over 6 seeds); with PyTorch's default
+        # initialisation they keep under a twentieth (0.017–0.037), which is what He's is for.
+        for name, (h, w) in (("mobile", (128, 192)), ("full", (256, 384))):
+            frame = torch.rand(1, 3, h, w, generator=torch.Generator().manual_seed(5))
+
+            def kept(weight_init):
+                torch.manual_seed(0)
+                net = GyroFlowPlus(preset(name, (h, w)), weight_init)
+                self.assertLess(untrained_is_gyro(net), 1e-5, (name, weight_init))
+                with torch.no_grad():
+                    coarsest = net.encoder(frame)[-1]
+                return float(coarsest.pow(2).mean().sqrt() / frame.pow(2).mean().sqrt())
+
+            self.assertGreater(kept("he"), 0.1, name)
+            self.assertLess(kept("pytorch"), 0.05, name)
+        with self.assertRaises(ValueError):
+            GyroFlowPlus(preset("mobile", SMALL), "xavier")
+
     def test_sizes_that_are_not_multiples_of_the_pyramid_are_refused(self):
         with self.assertRaises(ValueError):
             preset("mobile", (300, 200))
@@ -433,6 +453,29 @@ class WithTheTool(unittest.TestCase):
         self.assertEqual(set(report), {"RE", "Dark", "Avg"})
         # The untrained network returns the gyro field; four small steps keep it near it.
         self.assertLess(abs(report["Avg"]["net"] - report["Avg"]["gyro"]), 0.5 * report["Avg"]["gyro"])
+
+    def test_the_shift_probe_moves_frame_b_by_its_shift_and_starts_from_identity(self):
+        from gyrofuse_py.net import shift_probe
+
+        gen = torch.Generator().manual_seed(4)
+        source = shift_probe.value_noise(2, 64 + 2 * shift_probe.MARGIN, 96 + 2 * shift_probe.MARGIN, gen)
+        a, b, truth = shift_probe.shifted_pair(source, (64, 64), 3.0, gen)
+        self.assertEqual(tuple(truth.shape), (2, 2, 64, 64))
+        self.assertGreater(float(truth.abs().amax()), 0.5)
+        # b(p + d) = a(p): warping b by the shift gives a back (up to a second bilinear
+        # interpolation), warping by the opposite shift does not.
+        inner = (slice(None), slice(None), slice(8, -8), slice(8, -8))
+        right = float((warp(b, truth) - a)[inner].abs().mean())
+        wrong = float((warp(b, -truth) - a)[inner].abs().mean())
+        self.assertLess(right, 0.25 * wrong)
+        out = Path(self.tmp.name) / "probe.json"
+        args = ["--frames", str(self.data), "--split", "all", "--limit", "2", "--crop", "64x64", "--steps", "2", "--threads", "1", "--json", str(out)]
+        self.assertEqual(shift_probe.main(args), 0)
+        blocks = json.loads(out.read_text())["blocks"]
+        self.assertEqual([x["steps"] for x in blocks], [2])
+        # The untrained network returns its zero gyro input, so its error is the identity's.
+        self.assertGreater(blocks[0]["epe_over_identity"], 0.5)
+        self.assertLess(blocks[0]["epe_over_identity"], 2.0)
 
     def test_loss_ceiling_scores_the_fit_against_the_ground_truth(self):
         out = Path(self.tmp.name) / "ceiling.json"

@@ -13,6 +13,10 @@ import torch.nn.functional as F
 from torch import nn
 
 
+LEAKY_SLOPE = 0.1
+"""Negative slope of the ``leaky`` activation."""
+
+
 def activation(name: str) -> nn.Module:
     """``relu`` or ``leaky`` (LeakyReLU 0.1, the authors'). The mobile size uses ReLU: quantized
     with onnxruntime's tools a Conv + ReLU becomes one ``QLinearConv`` (the ReLU folds into the
@@ -20,7 +24,7 @@ def activation(name: str) -> nn.Module:
     if name == "relu":
         return nn.ReLU(inplace=False)
     if name == "leaky":
-        return nn.LeakyReLU(0.1, inplace=False)
+        return nn.LeakyReLU(LEAKY_SLOPE, inplace=False)
     raise ValueError(f"unknown activation {name!r} (relu, leaky)")
 
 
@@ -29,6 +33,20 @@ def conv(cin: int, cout: int, act: str | None, stride: int = 1, dilation: int = 
     pad = dilation * (kernel - 1) // 2
     layer = nn.Conv2d(cin, cout, kernel, stride=stride, padding=pad, dilation=dilation)
     return layer if act is None else nn.Sequential(layer, activation(act))
+
+
+def he_initialise(net: nn.Module, act: str) -> None:
+    """Every ``Conv2d`` of ``net`` drawn from He's normal initialisation (fan-in, the gain of
+    ``act``), bias 0 — what PWC-Net implementations use (e.g. mmflow's PWC-Net config: Kaiming,
+    fan-in, leaky ReLU, bias 0). PyTorch's default (uniform, std ``1/sqrt(3·fan_in)``) shrinks a
+    signal about 2.4× per ReLU layer, and the network learned a constant shift about 3× slower
+    with it (docs/network.md, "Initialisation")."""
+    slope = LEAKY_SLOPE if act == "leaky" else 0.0
+    for module in net.modules():
+        if isinstance(module, nn.Conv2d):
+            nn.init.kaiming_normal_(module.weight, a=slope, mode="fan_in", nonlinearity="leaky_relu")
+            if module.bias is not None:
+                nn.init.zeros_(module.bias)
 
 
 def pixel_grid(height: int, width: int, device=None, dtype=torch.float32) -> torch.Tensor:

@@ -19,7 +19,8 @@ field instead of from nothing: the state carried from level to level is the resi
 gyro field (level ``i`` starts from its own gyro field plus the upsampled residual of level
 ``i − 1``; the coarsest from the gyro field), and the last layers of the estimator, the context
 network, the fusion block, the upsampler and the HD weight head start at zero, so that an
-untrained network returns the gyro field exactly. The output flow at the input size is the gyro field input plus
+untrained network returns the gyro field exactly; every other convolution starts from He's
+initialisation (``weight_init``). The output flow at the input size is the gyro field input plus
 the upsampled residual ``V − G`` of the 1/4 level, so that where the network trusts the gyro,
 none of its precision is lost to the 1/4 resolution.
 
@@ -39,7 +40,7 @@ from torch import nn
 
 from . import homography
 from .config import NetConfig
-from .layers import conv, cost_volume, resize, resize_flow, warp
+from .layers import conv, cost_volume, he_initialise, resize, resize_flow, warp
 
 
 @dataclass
@@ -89,8 +90,14 @@ class Stack(nn.Module):
             c = c + width if dense else width
         self.layers = nn.ModuleList(layers)
         self.last = nn.Conv2d(c, cout, 3, padding=1)
+        self.last_gain = float(last_gain)
+        self.scale_last()
+
+    def scale_last(self) -> None:
+        """The last convolution's weights times ``last_gain``, its bias 0 (after any
+        re-initialisation of the weights)."""
         with torch.no_grad():
-            self.last.weight.mul_(last_gain)
+            self.last.weight.mul_(self.last_gain)
             self.last.bias.zero_()
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -174,11 +181,20 @@ class HomographyDecoder(nn.Module):
         return homography.coefficient_field(coeffs, height, width, self.scale / level_div)
 
 
-class GyroFlowPlus(nn.Module):
-    """The network; ``forward(frame_a, frame_b, gyro_field) -> Outputs``."""
+WEIGHT_INITS = ("he", "pytorch")
+"""How :class:`GyroFlowPlus` draws its convolutions: ``he`` (He's normal initialisation,
+:func:`layers.he_initialise`; the default since 2026-12-14) or ``pytorch`` (PyTorch's default,
+what the shipped weights were trained from). The zero-start last layers are zero either way."""
 
-    def __init__(self, cfg: NetConfig):
+
+class GyroFlowPlus(nn.Module):
+    """The network; ``forward(frame_a, frame_b, gyro_field) -> Outputs``. ``weight_init`` is one
+    of :data:`WEIGHT_INITS` (it only matters for training from scratch)."""
+
+    def __init__(self, cfg: NetConfig, weight_init: str = "he"):
         super().__init__()
+        if weight_init not in WEIGHT_INITS:
+            raise ValueError(f"unknown weight_init {weight_init!r} ({', '.join(WEIGHT_INITS)})")
         cfg.validate()
         self.cfg = cfg
         act = cfg.extra.get("activation", "relu" if cfg.name == "mobile" else "leaky")
@@ -198,6 +214,11 @@ class GyroFlowPlus(nn.Module):
             else None
         )
         self.hd = HomographyDecoder(cfg, act)
+        if weight_init == "he":
+            he_initialise(self, act)
+            for module in self.modules():
+                if isinstance(module, Stack):
+                    module.scale_last()
 
     def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, gyro_field: torch.Tensor) -> Outputs:
         cfg = self.cfg

@@ -34,7 +34,7 @@ from ..flo import read_flo  # noqa: E402
 from .config import preset  # noqa: E402
 from .data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select  # noqa: E402
 from .layers import resize_flow  # noqa: E402
-from .model import GyroFlowPlus  # noqa: E402
+from .model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
 from .predict import read_mask, validate, validation_line  # noqa: E402
 from .train import json_settings, keep_freed_memory, learning_rate, parse_size  # noqa: E402
 
@@ -77,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--lr-final", type=float, default=2e-5)
     p.add_argument("--val-every", type=int, default=200)
     p.add_argument("--seed", type=int, default=20241213)
+    p.add_argument("--weight-init", choices=WEIGHT_INITS, default="he")
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--log-every", type=int, default=20)
     args = p.parse_args(argv)
@@ -90,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
                                                  "network": cfg.to_dict(), "settings": json_settings(args)}, indent=2) + "\n")
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
-    net = GyroFlowPlus(cfg)
+    net = GyroFlowPlus(cfg, args.weight_init)
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
     a_all, b_all, g_all, t_all, v_all = load_supervised(args.data, args.split, args.gyro_mode, cfg.input_size, args.limit)
     h, w = cfg.input_size

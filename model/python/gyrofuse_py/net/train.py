@@ -39,7 +39,7 @@ import torch  # noqa: E402
 from .config import preset
 from .data import GYRO_MODES, PairSet
 from .losses import CENSUS, NORMALISED, STAGE3, LossWeights, total_loss
-from .model import GyroFlowPlus, parameter_count, split_outputs
+from .model import WEIGHT_INITS, GyroFlowPlus, parameter_count, split_outputs
 from .predict import validate, validation_line
 
 
@@ -105,6 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--val-every", type=int, default=500)
     p.add_argument("--checkpoint-every", type=int, default=200)
     p.add_argument("--resume", action="store_true", help="continue from <out>/checkpoint.pt")
+    p.add_argument("--weight-init", choices=WEIGHT_INITS, default="he",
+                   help="initialisation of a network trained from scratch: he (default) or pytorch (the shipped weights')")
     p.add_argument("--init", help="start from the weights of this checkpoint.pt (a fine-tuning: new optimiser, step 0, this run's schedule)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -163,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     crop = args.crop or (cfg.input_size[0] * 5 // 6 // 32 * 32, cfg.input_size[1] * 5 // 6 // 32 * 32)
 
     torch.manual_seed(args.seed)
-    net = GyroFlowPlus(cfg).to(device)
+    net = GyroFlowPlus(cfg, args.weight_init).to(device)
     model = torch.nn.parallel.DistributedDataParallel(net) if distributed else net
     optimiser = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
     total_steps = args.stage1_steps + args.stage2_steps + args.stage3_steps
