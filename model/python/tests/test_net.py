@@ -453,6 +453,14 @@ class WithTheTool(unittest.TestCase):
         self.assertEqual(set(report), {"RE", "Dark", "Avg"})
         # The untrained network returns the gyro field; four small steps keep it near it.
         self.assertLess(abs(report["Avg"]["net"] - report["Avg"]["gyro"]), 0.5 * report["Avg"]["gyro"])
+        # With the gyro input zeroed its reference is the identity: a larger error than the gyro
+        # field's on the same crops, and no validation.
+        zero = Path(self.tmp.name) / "oracle-zero"
+        self.assertEqual(oracle.main([x if x != str(out) else str(zero) for x in args] + ["--zero-gyro"]), 0)
+        zero_lines = [json.loads(x) for x in (zero / "log.jsonl").read_text().splitlines()]
+        self.assertFalse(any("validation" in x for x in zero_lines))
+        for with_gyro, without in zip([x for x in lines if "epe" in x], zero_lines):
+            self.assertGreater(without["epe_gyro"], with_gyro["epe_gyro"])
 
     def test_the_shift_probe_moves_frame_b_by_its_shift_and_starts_from_identity(self):
         from gyrofuse_py.net import shift_probe

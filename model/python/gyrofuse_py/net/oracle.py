@@ -78,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--val-every", type=int, default=200)
     p.add_argument("--seed", type=int, default=20241213)
     p.add_argument("--weight-init", choices=WEIGHT_INITS, default="he")
+    p.add_argument("--zero-gyro", action="store_true",
+                   help="the gyro input replaced by zeros (pure optical flow; epe_gyro is then the identity's); no validation")
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--log-every", type=int, default=20)
     args = p.parse_args(argv)
@@ -94,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     net = GyroFlowPlus(cfg, args.weight_init)
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
     a_all, b_all, g_all, t_all, v_all = load_supervised(args.data, args.split, args.gyro_mode, cfg.input_size, args.limit)
+    if args.zero_gyro:
+        g_all = torch.zeros_like(g_all)
     h, w = cfg.input_size
     ch, cw = args.crop
     log = (out / "log.jsonl").open("a")
@@ -116,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
             gyro_loss = float(mean_epe(g_all[crop], truth, valid))
             log.write(json.dumps({"step": step, "seconds": round(time.time() - started, 1), "epe": float(loss.detach()), "epe_gyro": gyro_loss}) + "\n")
             log.flush()
-        if step % args.val_every == 0 or step == args.steps:
+        if not args.zero_gyro and (step % args.val_every == 0 or step == args.steps):
             report = validate(net, args.val, args.val_split, args.gyro_mode, args.val_limit)
             log.write(json.dumps({"step": step, "validation": report}) + "\n")
             log.flush()
