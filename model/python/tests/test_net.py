@@ -484,6 +484,8 @@ class WithTheTool(unittest.TestCase):
         # The untrained network returns its zero gyro input, so its error is the identity's.
         self.assertGreater(blocks[0]["epe_over_identity"], 0.5)
         self.assertLess(blocks[0]["epe_over_identity"], 2.0)
+        too_big = ["--frames", str(self.data), "--split", "all", "--crop", "384x288", "--steps", "1"]
+        self.assertEqual(shift_probe.main(too_big), 2)
 
     def test_loss_ceiling_scores_the_fit_against_the_ground_truth(self):
         out = Path(self.tmp.name) / "ceiling.json"

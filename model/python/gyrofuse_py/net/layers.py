@@ -39,8 +39,9 @@ def he_initialise(net: nn.Module, act: str) -> None:
     """Every ``Conv2d`` of ``net`` drawn from He's normal initialisation (fan-in, the gain of
     ``act``), bias 0 — what PWC-Net implementations use (e.g. mmflow's PWC-Net config: Kaiming,
     fan-in, leaky ReLU, bias 0). PyTorch's default (uniform, std ``1/sqrt(3·fan_in)``) shrinks a
-    signal about 2.4× per ReLU layer, and the network learned a constant shift about 3× slower
-    with it (docs/network.md, "Initialisation")."""
+    signal about 2.4× per ReLU layer; from it the network learned nothing of a constant shift of
+    value noise in 300 supervised steps, where from He's it got to 0.38 of the identity's error
+    (docs/network.md, "Initialisation")."""
     slope = LEAKY_SLOPE if act == "leaky" else 0.0
     for module in net.modules():
         if isinstance(module, nn.Conv2d):

@@ -84,6 +84,10 @@ def main(argv: list[str] | None = None) -> int:
     net = GyroFlowPlus(cfg, args.weight_init)
     gen = torch.Generator().manual_seed(args.seed + 1)
     ch, cw = args.crop
+    if args.frames and (ch + 2 * MARGIN > cfg.input_size[0] or cw + 2 * MARGIN > cfg.input_size[1]):
+        print(f"shift-probe: the crop {cw}x{ch} and {MARGIN} px around it do not fit the {args.size} input "
+              f"{cfg.input_size[1]}x{cfg.input_size[0]}", file=sys.stderr)
+        return 2
     frames = benchmark_frames(args.frames, args.split, args.limit, cfg.input_size) if args.frames else None
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
     ratios, blocks = [], []
