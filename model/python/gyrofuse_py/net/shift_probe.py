@@ -30,7 +30,7 @@ from .config import preset  # noqa: E402
 from .data import read_rgb, select, to_tensor  # noqa: E402
 from .layers import resize, warp  # noqa: E402
 from .model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
-from .train import parse_size  # noqa: E402
+from .train import json_settings, parse_size  # noqa: E402
 
 MARGIN = 8
 """Pixels kept around each crop, so that frame b is sampled inside frame a's source image."""
@@ -105,12 +105,11 @@ def main(argv: list[str] | None = None) -> int:
         opt.step()
         ratios.append(float(loss.detach()) / float(truth.norm(dim=1).mean()))
         if step % 100 == 0 or step == args.steps:
-            block = ratios[-(len(ratios) - 100 * len(blocks)):]
+            block = ratios[100 * len(blocks):]
             blocks.append({"steps": step, "epe_over_identity": round(sum(block) / len(block), 4)})
             print(f"steps {step - len(block) + 1}-{step}: EPE / identity {blocks[-1]['epe_over_identity']:.3f}", flush=True)
     if args.json:
-        settings = {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(args).items()}
-        Path(args.json).write_text(json.dumps({"settings": settings, "blocks": blocks}, indent=2) + "\n")
+        Path(args.json).write_text(json.dumps({"settings": json_settings(args), "blocks": blocks}, indent=2) + "\n")
     return 0
 
 
