@@ -65,7 +65,7 @@ else
     PY train --data "$WORK/train" --val "$WORK/val" --val-limit 50 --out "$RUN" --size mobile \
         --gyro-mode "$GYRO_MODE" --stage1-steps "$STAGE1" --stage2-steps "$STAGE2" \
         --stage3-steps "$STAGE3" --stop-after "$STOP_AFTER" --threads "$THREADS" \
-        --val-every 250 --checkpoint-every 100 --weight-init pytorch "${resume[@]}"
+        --val-every 250 --checkpoint-every 100 --weight-init pytorch --set input_normalisation=none "${resume[@]}"
 fi
 
 step "export and int8 quantization"

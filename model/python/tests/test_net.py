@@ -17,10 +17,10 @@ import torch
 
 from gyrofuse_py.flo import read_flo
 from gyrofuse_py.net import ceiling, homography, losses
-from gyrofuse_py.net.config import preset
+from gyrofuse_py.net.config import NetConfig, parse_override, preset
 from gyrofuse_py.net.data import PairSet
-from gyrofuse_py.net.layers import cost_volume, in_view, resize_flow, warp, warp_by_gather
-from gyrofuse_py.net.model import GyroFlowPlus, Outputs, untrained_is_gyro
+from gyrofuse_py.net.layers import cost_volume, in_view, local_contrast, resize_flow, warp, warp_by_gather
+from gyrofuse_py.net.model import READOUT_GAIN_SCALE, CostReadout, GyroFlowPlus, Outputs, untrained_is_gyro
 
 from .helpers import texture
 
@@ -201,6 +201,56 @@ class Layers(unittest.TestCase):
         best = int(cv[0, :, 10, 10].argmax())
         self.assertEqual(divmod(best, 2 * r + 1), (dy + r, dx + r))
 
+    def test_the_per_pixel_cost_volume_is_the_cosine_of_the_centred_features(self):
+        g = torch.Generator().manual_seed(3)
+        f1, f2 = torch.randn(1, 6, 9, 11, generator=g), torch.randn(1, 6, 9, 11, generator=g)
+        # One pixel's features made 50x stronger: the per-image normalisation lets it dominate.
+        f2[:, :, 4, 6] *= 50.0
+        r = 2
+        cv = cost_volume(f1, f2, r, "pixel")
+        c1 = f1 - f1.mean(dim=(2, 3), keepdim=True)
+        c2 = f2 - f2.mean(dim=(2, 3), keepdim=True)
+        for (y, x), (dy, dx) in (((4, 5), (0, 1)), ((3, 3), (-1, 2)), ((6, 7), (1, -1))):
+            u, v = c1[0, :, y, x], c2[0, :, y + dy, x + dx]
+            cosine = float(torch.dot(u, v) / (u.norm() * v.norm()))
+            plane = (dy + r) * (2 * r + 1) + (dx + r)
+            self.assertAlmostEqual(float(cv[0, plane, y, x]), cosine, places=4)
+        with self.assertRaises(ValueError):
+            cost_volume(f1, f2, r, "channel")
+
+    def test_local_contrast_removes_brightness_and_contrast(self):
+        img = torch.tensor(np.stack([texture(*SMALL, seed=4 + c) for c in range(3)])[None] / 255.0, dtype=torch.float32)
+        changed = 0.3 * img + 0.5
+        np.testing.assert_allclose(local_contrast(changed, floor=0.0).numpy(), local_contrast(img, floor=0.0).numpy(), atol=2e-3)
+        self.assertLess(float(local_contrast(torch.full((1, 3, 20, 20), 0.7)).abs().max()), 1e-3, "a uniform image is zero")
+        self.assertGreater(float(local_contrast(img).std()), 0.5, "texture comes out near unit contrast")
+
+    def test_the_cost_read_out_points_at_the_peak_and_starts_at_zero(self):
+        r = 2
+        readout = CostReadout(r, levels=2)
+        cost = torch.zeros(1, (2 * r + 1) ** 2, 3, 4)
+        cost[:, (1 + r) * (2 * r + 1) + (-2 + r)] = 5.0  # the displacement (dx, dy) = (-2, 1)
+        self.assertEqual(float(readout(cost, 1).abs().max()), 0.0, "gain 0 at the start")
+        with torch.no_grad():
+            readout.gain.fill_(1.0 / READOUT_GAIN_SCALE)
+        d = readout(cost, 1)
+        np.testing.assert_allclose(d[0, :, 1, 2].detach().numpy(), [-2.0, 1.0], atol=1e-3)
+
+    def test_config_overrides_are_typed_and_old_checkpoints_keep_the_old_graph(self):
+        self.assertEqual(parse_override("cost_readout=false"), ("cost_readout", False))
+        self.assertEqual(parse_override("search_range=3"), ("search_range", 3))
+        for bad in ("cost_readout=1", "encoder=3", "search_range=three", "noequals"):
+            with self.assertRaises(ValueError, msg=bad):
+                parse_override(bad)
+        with self.assertRaises(ValueError):
+            preset("mobile", overrides=["cost_normalisation=channel"])
+        self.assertEqual(preset("mobile", overrides=["cost_normalisation=image"]).cost_normalisation, "image")
+        old = preset("mobile").to_dict()
+        for key in ("cost_readout", "cost_normalisation", "input_normalisation"):
+            del old[key]
+        cfg = NetConfig.from_dict(old)
+        self.assertEqual((cfg.cost_readout, cfg.cost_normalisation, cfg.input_normalisation), (False, "image", "none"))
+
     def test_resize_flow_scales_the_values(self):
         flow = torch.ones(1, 2, 10, 20)
         out = resize_flow(flow, (5, 40))
@@ -326,7 +376,10 @@ class Training(unittest.TestCase):
             return losses.total_loss(out_f, out_b, a, b, gyro, -gyro, w, use_occlusion=False, use_census=False), out_f
 
         first, out0 = step()
-        for _ in range(40):
+        # 80 steps: from the local contrast input (the mobile preset's since 2026-12-15) the census
+        # term falls more slowly at first on this pair (1.26 after 40 steps, 0.65 after 80; from
+        # the raw frames 0.77 and 0.95), though the flow ends closer to the truth (0.12 px vs 0.30).
+        for _ in range(80):
             loss, _ = step()
             opt.zero_grad()
             loss.total.backward()
@@ -334,7 +387,7 @@ class Training(unittest.TestCase):
         last, out1 = step()
         # The total is lower, and the final flows' data term (both directions) is at least half the
         # way from where it started to that of the true flows. (The homography field learns later
-        # with the census term: on this pair its term has not moved in 80 steps.)
+        # with the census term, so it is not checked here.)
         self.assertLess(last.parts["total"], first.parts["total"])
         at_truth = losses.total_loss(outputs_of(truth), outputs_of(-truth), a, b, gyro, -gyro, w, use_occlusion=False, use_census=False)
         start, end, best = first.parts["photo"], last.parts["photo"], at_truth.parts["photo"]

@@ -9,11 +9,16 @@ The network is the ``mobile`` preset (288×384) with every parameter perturbed b
 ``gyrofuse gyro-fields``, so both sides get the same frames and field and each does its own
 pre- and post-processing.
 
-Tolerances: the frame-size flow and homography field within 2e-4 px of onnxruntime and of
+Tolerances: the frame-size flow and homography field within 1e-3 px of onnxruntime and of
 PyTorch (max abs over 960,000 values; the f32 kernels sum in different orders), the fitted
-homography mapping the four corners and the centre within 2e-4 px of the reference's. Measured
-here (x86-64): tract vs onnxruntime 2.5e-5 px (flow), 2.4e-5 px (homography field), 2.5e-5 px
-(H); vs PyTorch 1.7e-5, 1.6e-5, 1.7e-5 px. Skipped when torch or onnxruntime is not installed.
+homography mapping the four corners and the centre within 2e-4 px of the reference's. The flow's
+tolerance was 2e-4 px until the network's input became its local contrast
+(``layers.local_contrast``): that divides each pixel's difference from its 9×9 mean by the local
+contrast, down to 0.01 of full scale, so the runtimes' different summation of the box means
+(about 1e-7 relative) comes out up to 100× larger. Measured here (x86-64), with it: tract vs
+onnxruntime 2.3e-4 px (flow), 7.6e-6 px (homography field), 8.8e-6 px (H); vs PyTorch 3.6e-4,
+1.3e-5, 1.7e-5 px (without it, the shipped graph: 2.5e-5 px and 1.7e-5 px for the flow).
+Skipped when torch or onnxruntime is not installed.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ except ImportError:  # pragma: no cover - the environment decides
 
 from gyrofuse_py.flo import read_flo
 
-FLOW_TOL_PX = 2e-4
+FLOW_TOL_PX = 1e-3
 POINT_TOL_PX = 2e-4
 
 

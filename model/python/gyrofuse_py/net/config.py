@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
+from .layers import COST_NORMALISATIONS, INPUT_NORMALISATIONS
+
 
 @dataclass(frozen=True)
 class NetConfig:
@@ -16,6 +18,12 @@ class NetConfig:
     lower bound ``s`` of the SGF fusion map ``M = s + (1 − s)·sigmoid(h)`` (the weight of the
     fused flow; ``1 − M`` is the weight of the gyro field): the paper's constrained intervals,
     with the released code's values (0 at the coarse levels, 0.75 at the finest).
+    ``cost_readout`` adds to every level's estimate the soft-argmax of its cost volume, scaled by
+    a learned gain per level that starts at 0 (:class:`gyrofuse_py.net.model.CostReadout`);
+    checkpoints from before it existed load with it off. ``cost_normalisation`` and
+    ``input_normalisation`` are :data:`gyrofuse_py.net.layers.COST_NORMALISATIONS` and
+    :data:`~gyrofuse_py.net.layers.INPUT_NORMALISATIONS`; their defaults are what older
+    checkpoints were trained with.
     ``hd_level`` is the decoded level (index from coarse, 0-based) where the homography decoder
     runs; its homography field replaces the gyro field at the finer levels, as in the paper.
     """
@@ -36,6 +44,9 @@ class NetConfig:
     hd_level: int = 1
     hd_rank: int = 16
     hd_mask_refine: float = 0.05
+    cost_readout: bool = False
+    cost_normalisation: str = "image"
+    input_normalisation: str = "none"
     extra: dict = field(default_factory=dict)
 
     @property
@@ -65,6 +76,10 @@ class NetConfig:
         h, w = self.input_size
         if h % step or w % step:
             raise ValueError(f"{self.name}: input {h}x{w} is not a multiple of {step}")
+        if self.cost_normalisation not in COST_NORMALISATIONS:
+            raise ValueError(f"{self.name}: cost_normalisation {self.cost_normalisation!r} not in {COST_NORMALISATIONS}")
+        if self.input_normalisation not in INPUT_NORMALISATIONS:
+            raise ValueError(f"{self.name}: input_normalisation {self.input_normalisation!r} not in {INPUT_NORMALISATIONS}")
         if any(not 0.0 <= s < 1.0 for s in self.fused_floor):
             raise ValueError(f"{self.name}: fused_floor values must lie in [0, 1)")
 
@@ -102,6 +117,7 @@ MOBILE = NetConfig(
     self_guided_upsampling=False,
     hd_level=1,
     hd_rank=16,
+    input_normalisation="local",
 )
 """The phone size: 5 encoder levels (to 1/32), 24 decoder channels, a plain (not dense)
 estimator, bilinear upsampling, input 384×288 (0.48 of 800×600); see docs/network.md for the
@@ -111,14 +127,51 @@ PRESETS = {c.name: c for c in (FULL, MOBILE)}
 """Presets by name."""
 
 
-def preset(name: str, input_size: tuple[int, int] | None = None) -> NetConfig:
-    """The preset ``name`` (``full`` or ``mobile``), optionally at another input size."""
+OVERRIDABLE = ("cost_readout", "cost_normalisation", "input_normalisation", "search_range", "hd_mask_refine")
+"""The fields ``--set KEY=VALUE`` may change (scalars whose change keeps the preset's shapes
+consistent)."""
+
+
+def parse_override(text: str) -> tuple[str, object]:
+    """``KEY=VALUE`` of ``--set`` as ``(key, value)``, the value converted to the field's type
+    (``true``/``false`` for booleans); ``ValueError`` naming the problem otherwise."""
+    key, sep, raw = text.partition("=")
+    if not sep or key not in OVERRIDABLE:
+        raise ValueError(f"--set {text!r}: expected KEY=VALUE with KEY one of {', '.join(OVERRIDABLE)}")
+    kind = type(getattr(MOBILE, key))
+    if kind is bool:
+        if raw not in ("true", "false"):
+            raise ValueError(f"--set {text!r}: {key} is true or false")
+        return key, raw == "true"
+    try:
+        return key, kind(raw)
+    except ValueError:
+        raise ValueError(f"--set {text!r}: {key} takes a {kind.__name__}") from None
+
+
+def override_argument(text: str) -> str:
+    """``argparse`` type of ``--set``: ``text`` itself once :func:`parse_override` accepts it."""
+    import argparse
+
+    try:
+        parse_override(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
+
+
+def preset(name: str, input_size: tuple[int, int] | None = None, overrides: list[str] | None = None) -> NetConfig:
+    """The preset ``name`` (``full`` or ``mobile``), optionally at another input size and with
+    ``overrides`` (``KEY=VALUE`` strings, :func:`parse_override`)."""
     if name not in PRESETS:
         raise ValueError(f"unknown network size {name!r} (known: {', '.join(PRESETS)})")
     base = PRESETS[name]
+    values = base.to_dict()
     if input_size is not None:
-        values = base.to_dict()
         values["input_size"] = tuple(input_size)
-        base = NetConfig.from_dict(values)
+    for text in overrides or []:
+        key, value = parse_override(text)
+        values[key] = value
+    base = NetConfig.from_dict(values)
     base.validate()
     return base

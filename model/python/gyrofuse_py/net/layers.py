@@ -149,12 +149,35 @@ def normalise_features(f: torch.Tensor, eps: float = 1e-6) -> torch.Tensor:
     return centred / rms
 
 
-def cost_volume(f1: torch.Tensor, f2: torch.Tensor, search_range: int) -> torch.Tensor:
+def normalise_pixels(f: torch.Tensor, eps: float = 1e-6) -> torch.Tensor:
+    """Per image and channel the spatial mean removed, then every pixel's feature vector scaled
+    to an RMS of 1 over its channels: the cost volume becomes the cosine similarity of the two
+    vectors, so that a pixel's best match is not whichever neighbour has the strongest
+    features."""
+    centred = f - f.mean(dim=(2, 3), keepdim=True)
+    return centred / torch.sqrt(centred.pow(2).mean(dim=1, keepdim=True) + eps)
+
+
+COST_NORMALISATIONS = ("image", "pixel")
+"""How :func:`cost_volume` normalises its features: ``image`` (:func:`normalise_features`, one
+scale per image: UFlow's) or ``pixel`` (:func:`normalise_pixels`, one per pixel: a cosine
+similarity). On the benchmark's frames the argmax of an untrained (He) network's 1/4-level cost
+volume finds a known 2-cell shift at 12 % of the pixels with ``image`` and 60 % with ``pixel``
+(90 % with :func:`local_contrast` on the input too; docs/network.md, "Matching from the first
+step")."""
+
+
+def cost_volume(f1: torch.Tensor, f2: torch.Tensor, search_range: int, normalisation: str = "image") -> torch.Tensor:
     """``(N, (2r+1)², H, W)``: the channel mean of ``f1(p)·f2(p + d)`` for every displacement
-    ``d`` in ``[−r, r]²`` (row-major, dy outer), zero outside ``f2``. Inputs are normalised here."""
+    ``d`` in ``[−r, r]²`` (row-major, dy outer), zero outside ``f2``. Inputs are normalised here,
+    by ``normalisation`` (:data:`COST_NORMALISATIONS`)."""
     r = search_range
-    f1 = normalise_features(f1)
-    f2 = normalise_features(f2)
+    if normalisation == "image":
+        f1, f2 = normalise_features(f1), normalise_features(f2)
+    elif normalisation == "pixel":
+        f1, f2 = normalise_pixels(f1), normalise_pixels(f2)
+    else:
+        raise ValueError(f"unknown cost normalisation {normalisation!r} ({', '.join(COST_NORMALISATIONS)})")
     _, _, h, w = f1.shape
     padded = F.pad(f2, (r, r, r, r))
     planes = []
@@ -163,6 +186,34 @@ def cost_volume(f1: torch.Tensor, f2: torch.Tensor, search_range: int) -> torch.
             shifted = padded[:, :, dy : dy + h, dx : dx + w]
             planes.append((f1 * shifted).mean(dim=1, keepdim=True))
     return torch.cat(planes, dim=1)
+
+
+LOCAL_CONTRAST_WINDOW = 9
+"""Window of :func:`local_contrast`, input pixels (odd)."""
+
+LOCAL_CONTRAST_FLOOR = 0.01
+"""Standard deviation (of an image in ``[0, 1]``) below which :func:`local_contrast` stops
+amplifying: about 2.5 grey levels of 8 bits."""
+
+
+def local_contrast(image: torch.Tensor, window: int = LOCAL_CONTRAST_WINDOW, floor: float = LOCAL_CONTRAST_FLOOR) -> torch.Tensor:
+    """Local contrast normalisation (Jarrett et al. 2009), per channel: ``v = x − box(x)``, then
+    ``v / sqrt(box(v²) + floor²)``, with ``box`` the mean over a ``window × window`` box (the part
+    of it inside the image): every region's texture at about unit contrast, whatever the light,
+    fog or veil around it, as DIS and the census transform see their patches. The variance is
+    taken of ``v``, not as ``box(x²) − box(x)²``, whose float32 cancellation on low-contrast
+    frames made onnxruntime and PyTorch differ by 5·10⁻³ px at the output. Exports as
+    AveragePool (``count_include_pad = 0``), Sub, Mul, Add, Sqrt, Div."""
+    pad = window // 2
+    image = image - image.mean(dim=(2, 3), keepdim=True)
+    v = image - F.avg_pool2d(image, window, 1, pad, count_include_pad=False)
+    power = F.avg_pool2d(v * v, window, 1, pad, count_include_pad=False)
+    return v / torch.sqrt(power + floor * floor)
+
+
+INPUT_NORMALISATIONS = ("none", "local")
+"""What the encoder sees: the frames as they are (``none``, in ``[0, 1]``) or their
+:func:`local_contrast` (``local``)."""
 
 
 def avg_pool_to(image: torch.Tensor, level: int) -> torch.Tensor:

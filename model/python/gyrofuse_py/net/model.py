@@ -40,7 +40,7 @@ from torch import nn
 
 from . import homography
 from .config import NetConfig
-from .layers import conv, cost_volume, he_initialise, resize, resize_flow, warp
+from .layers import conv, cost_volume, he_initialise, local_contrast, resize, resize_flow, warp
 
 
 @dataclass
@@ -105,6 +105,42 @@ class Stack(nn.Module):
             y = layer(x)
             x = torch.cat([x, y], dim=1) if self.dense else y
         return self.last(x)
+
+
+class CostReadout(nn.Module):
+    """The displacement a cost volume points at, read off directly: the soft-argmax
+    ``Σ_d softmax(τ·c)_d · d`` over the ``(2r + 1)²`` displacements ``d`` of
+    :func:`layers.cost_volume` (input pixels of the level), times a learned gain per decoded
+    level (:data:`READOUT_GAIN_SCALE` times its parameter). The gains start at 0, so an untrained network still returns the gyro field, and their
+    gradient is the loss's slope along the read-off displacement, so a useful read-off is taken
+    up within a few steps; the estimator then learns corrections to it instead of learning from
+    nothing to turn a correlation peak into a flow (docs/network.md, "The cost read-out"). The
+    temperature ``τ`` (shared, learned in log space) starts at :data:`READOUT_TEMPERATURE`.
+    Exports as Softmax, Mul and ReduceSum: nothing here is quantized."""
+
+    def __init__(self, search_range: int, levels: int):
+        super().__init__()
+        r = search_range
+        offsets = torch.arange(-r, r + 1, dtype=torch.float32)
+        dy, dx = torch.meshgrid(offsets, offsets, indexing="ij")  # row-major, dy outer (cost_volume)
+        self.register_buffer("dx", dx.reshape(1, -1, 1, 1).clone())
+        self.register_buffer("dy", dy.reshape(1, -1, 1, 1).clone())
+        self.log_temperature = nn.Parameter(torch.tensor(float(np.log(READOUT_TEMPERATURE))))
+        self.gain = nn.Parameter(torch.zeros(levels))
+
+    def forward(self, cost: torch.Tensor, level: int) -> torch.Tensor:
+        p = torch.softmax(cost * self.log_temperature.exp(), dim=1)
+        d = torch.cat([(p * self.dx).sum(dim=1, keepdim=True), (p * self.dy).sum(dim=1, keepdim=True)], dim=1)
+        return READOUT_GAIN_SCALE * self.gain[level] * d
+
+
+READOUT_GAIN_SCALE = 20.0
+"""The gain is this times its parameter, so that an optimiser's steps of about ``lr`` per step
+(Adam's) take it to 1 in tens of steps, not thousands."""
+
+READOUT_TEMPERATURE = 10.0
+"""Initial ``τ`` of :class:`CostReadout`: the cost volume's values are correlations of features
+normalised to unit RMS (about 1 at a match), so 10 makes a clear peak dominate its neighbours."""
 
 
 class SelfGuidedUpsampling(nn.Module):
@@ -214,6 +250,7 @@ class GyroFlowPlus(nn.Module):
             else None
         )
         self.hd = HomographyDecoder(cfg, act)
+        self.readout = CostReadout(cfg.search_range, cfg.decoded_levels) if cfg.cost_readout else None
         if weight_init == "he":
             he_initialise(self, act)
             for module in self.modules():
@@ -223,8 +260,10 @@ class GyroFlowPlus(nn.Module):
     def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, gyro_field: torch.Tensor) -> Outputs:
         cfg = self.cfg
         height, width = frame_a.shape[-2:]
-        pyr_a = self.encoder(frame_a)
-        pyr_b = self.encoder(frame_b)
+        if cfg.input_normalisation == "local":
+            pyr_a, pyr_b = self.encoder(local_contrast(frame_a)), self.encoder(local_contrast(frame_b))
+        else:
+            pyr_a, pyr_b = self.encoder(frame_a), self.encoder(frame_b)
         levels = []
         residual = None
         coeffs = gyro_field.new_zeros(gyro_field.shape[0], homography.BASES)
@@ -247,8 +286,12 @@ class GyroFlowPlus(nn.Module):
                 flow = gyro + self.upsample[i - 1](residual, fa)
             else:
                 flow = gyro + resize_flow(residual, size)
-            cost = torch.nn.functional.leaky_relu(cost_volume(fa, warp(fb, flow), cfg.search_range), 0.1)
-            flow = flow + self.estimator(torch.cat([fa, cost, flow], dim=1))
+            raw_cost = cost_volume(fa, warp(fb, flow), cfg.search_range, cfg.cost_normalisation)
+            cost = torch.nn.functional.leaky_relu(raw_cost, 0.1)
+            step = self.estimator(torch.cat([fa, cost, flow], dim=1))
+            if self.readout is not None:
+                step = step + self.readout(raw_cost, i)
+            flow = flow + step
             if i == cfg.decoded_levels - 1:
                 flow = flow + self.context(torch.cat([fa, flow], dim=1))
             flow, fusion_map = self.sgf[i](flow, gyro, fa, fb)

@@ -31,7 +31,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from ..flo import read_flo  # noqa: E402
-from .config import preset  # noqa: E402
+from .config import override_argument, preset  # noqa: E402
 from .data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select  # noqa: E402
 from .layers import resize_flow  # noqa: E402
 from .model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
@@ -68,6 +68,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--val-limit", type=int, default=50)
     p.add_argument("--out", required=True, help="run folder: log.jsonl, config.json")
     p.add_argument("--size", default="mobile")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", type=override_argument,
+                   help="change one field of the size's NetConfig (config.OVERRIDABLE), e.g. cost_normalisation=image")
     p.add_argument("--input-size", type=parse_size, help="network input WIDTHxHEIGHT (default: the size's)")
     p.add_argument("--crop", type=parse_size, default=(224, 320), help="WIDTHxHEIGHT (default 320x224, as train)")
     p.add_argument("--gyro-mode", default="slerp")
@@ -88,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         torch.set_num_threads(args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    cfg = preset(args.size, args.input_size)
+    cfg = preset(args.size, args.input_size, args.set)
     (out / "config.json").write_text(json.dumps({"ORACLE": "trained on the ground truth: a diagnosis, never shipped",
                                                  "network": cfg.to_dict(), "settings": json_settings(args)}, indent=2) + "\n")
     torch.manual_seed(args.seed)
