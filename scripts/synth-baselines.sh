@@ -43,9 +43,12 @@ else
     "$GYROFUSE" synth --out "$DATA" --count "$COUNT" --seed "$SEED" --split test
 fi
 
-declare -A NAMES=([dis]=DIS [farneback]=Farneback [sift]=SIFT+RANSAC [orb]=ORB+RANSAC)
+step "the SLERP gyro fields of the test split (dis-gyro warps frame b by them)"
+"$GYROFUSE" gyro-fields --data "$DATA" --split test --mode slerp
+
+declare -A NAMES=([dis]=DIS [dis-gyro]="DIS on gyro-warped b" [farneback]=Farneback [sift]=SIFT+RANSAC [orb]=ORB+RANSAC)
 PREDICTIONS=()
-for m in dis farneback sift orb; do
+for m in dis dis-gyro farneback sift orb; do
     step "baseline ${NAMES[$m]}"
     PYTHONPATH=model/python PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m gyrofuse_py baselines \
         --data "$DATA" --method "$m" --out "$WORK/pred-$m" --split test --jobs "$JOBS" --threads 1
@@ -60,7 +63,7 @@ mkdir -p "$(dirname "$REPORT")"
     "${PREDICTIONS[@]}" --out "$REPORT.json" --markdown "$REPORT.md"
 
 step "time per pair, one core (from each method.json)"
-for m in dis farneback sift orb; do
+for m in dis dis-gyro farneback sift orb; do
     "$VENV/bin/python" - "$WORK/pred-$m/method.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))

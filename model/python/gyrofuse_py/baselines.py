@@ -1,6 +1,6 @@
 """Image-only baselines of the GHOF comparison, through OpenCV, writing predictions folders.
 
-``python -m gyrofuse_py baselines --data DIR --method dis|farneback|sift|orb --out PRED``
+``python -m gyrofuse_py baselines --data DIR --method dis|dis-gyro|farneback|sift|orb --out PRED``
 runs one method on every sample of a dataset folder (:mod:`gyrofuse_py.dataset`) and writes the
 predictions folder ``gyrofuse eval --predictions NAME=PRED`` reads (the eval contract):
 
@@ -16,7 +16,10 @@ no RANSAC model, or a degenerate one) writes nothing for it; it is listed in ``m
 under ``failures`` and ``gyrofuse eval`` scores it as identity and counts it.
 
 Every method sees the 8-bit luma of the two frames (``cv2.COLOR_BGR2GRAY``, BT.601), nothing
-else: no gyro, no camera. Pixel convention: OpenCV's flows and keypoints use the centre of the
+else: no gyro, no camera — except ``dis-gyro``, a classical gyro-and-image reference (not one of
+the paper's baselines): DIS on frame a and frame b pre-warped by the sample's SLERP gyro field
+(``gyro_slerp_forward.flo``, written by ``gyrofuse gyro-fields`` from gyrofuse-core), its flow
+the gyro field plus DIS's residual. It shows what the frames hold beyond the gyro field. Pixel convention: OpenCV's flows and keypoints use the centre of the
 top-left pixel as origin, x right, y down, the same as gyrofuse's.
 """
 
@@ -36,7 +39,7 @@ import cv2
 import numpy as np
 
 from .dataset import DatasetError, Sample, load_index
-from .flo import write_flo
+from .flo import FloError, read_flo, write_flo
 
 DIS_PRESET = cv2.DISOPTICAL_FLOW_PRESET_MEDIUM
 """DIS preset: MEDIUM (OpenCV's middle preset: patch 8, stride 3, gradient-descent 25 iterations,
@@ -91,6 +94,13 @@ METHODS: dict[str, Method] = {
     for m in (
         Method("dis", "DIS", "flow", "cv2.DISOpticalFlow, preset MEDIUM, on 8-bit luma"),
         Method(
+            "dis-gyro",
+            "DIS on gyro-warped b",
+            "flow",
+            "the SLERP gyro field plus cv2.DISOpticalFlow (preset MEDIUM, 8-bit luma) from frame a "
+            "to frame b warped by that field (cv2.remap bilinear, border replicated)",
+        ),
+        Method(
             "farneback",
             "Farneback",
             "flow",
@@ -124,6 +134,26 @@ def dis_flow(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """DIS flow a → b of two ``(H, W)`` uint8 images, ``(H, W, 2)`` float32 px."""
     dis = cv2.DISOpticalFlow_create(DIS_PRESET)
     return dis.calc(a, b, None)
+
+
+GYRO_FIELD_FILE = "gyro_slerp_forward.flo"
+"""The gyro field ``dis-gyro`` reads from each sample folder (frame a → b, px)."""
+
+
+def warp_backward(image: np.ndarray, flow: np.ndarray) -> np.ndarray:
+    """``out(p) = image(p + flow(p))``, bilinear, the border replicated: frame b seen from a."""
+    h, w = flow.shape[:2]
+    x, y = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    return cv2.remap(image, x + flow[..., 0], y + flow[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+
+def dis_gyro_flow(a: np.ndarray, b: np.ndarray, gyro: np.ndarray) -> np.ndarray:
+    """The gyro field plus DIS's flow from ``a`` to ``b`` warped by it, ``(H, W, 2)`` float32 px.
+    (``b_w(p) = b(p + g(p))`` and ``a(p) ≈ b_w(p + r(p))`` give ``a(p) ≈ b(p + g(p) + r(p))``
+    to first order in the residual ``r``.)"""
+    if gyro.shape != a.shape + (2,):
+        raise DatasetError(f"gyro field is {gyro.shape[1]}x{gyro.shape[0]}, the frames {a.shape[1]}x{a.shape[0]}")
+    return (gyro + dis_flow(a, warp_backward(b, gyro))).astype(np.float32)
 
 
 def farneback_flow(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -208,7 +238,16 @@ def run_sample(key: str, sample: Sample, out: Path) -> dict:
     b = cv2.cvtColor(b_bgr, cv2.COLOR_BGR2GRAY)
     result: dict = {"sample": sample.name, "category": sample.category}
     try:
-        if key in DENSE:
+        if key == "dis-gyro":
+            path = sample.folder / GYRO_FIELD_FILE
+            if not path.exists():
+                raise DatasetError(f"{path}: missing (dis-gyro needs the gyro field: gyrofuse gyro-fields --data ...)")
+            try:
+                gyro = read_flo(path)
+            except FloError as e:
+                raise DatasetError(str(e)) from None
+            flow, h, info = dis_gyro_flow(a, b, gyro), None, {}
+        elif key in DENSE:
             flow, h, info = DENSE[key](a, b), None, {}
         else:
             h, info = feature_homography(a, b, key)
@@ -275,6 +314,8 @@ def run(data: Path, key: str, out: Path, split: str | None, jobs: int, threads: 
 def _parameters(key: str) -> dict:
     if key == "dis":
         return {"preset": "MEDIUM"}
+    if key == "dis-gyro":
+        return {"preset": "MEDIUM", "gyro_field": GYRO_FIELD_FILE}
     if key == "farneback":
         return dict(FARNEBACK)
     common = {

@@ -15,7 +15,7 @@ import numpy as np
 
 from gyrofuse_py import baselines
 from gyrofuse_py.dataset import load_index
-from gyrofuse_py.flo import read_flo
+from gyrofuse_py.flo import read_flo, write_flo
 
 from .helpers import texture, translated_pair, write_dataset
 
@@ -57,6 +57,18 @@ class KnownMotionTest(unittest.TestCase):
             self.assertLess(err, DENSE_TOLERANCE_PX, method.__name__)
             # The identity's error is the motion itself; the check can fail.
             self.assertGreater(epe(np.zeros_like(flow), truth).mean(), 8.0)
+
+    def test_dis_on_the_gyro_warped_frame_corrects_a_wrong_gyro_field(self) -> None:
+        a, b = translated_pair(H, W, *SHIFT, seed=1)
+        truth = np.broadcast_to(np.float32(SHIFT), (H, W, 2))
+        # A gyro field 1.5 px and 1 px off (a clock offset or a bias does this): DIS finds the rest.
+        wrong = np.broadcast_to(np.float32((SHIFT[0] - 1.5, SHIFT[1] + 1.0)), (H, W, 2)).copy()
+        inner = (slice(BORDER, -BORDER), slice(BORDER, -BORDER))
+        self.assertGreater(epe(wrong, truth)[inner].mean(), 1.5)
+        flow = baselines.dis_gyro_flow(a, b, wrong)
+        self.assertLess(epe(flow, truth)[inner].mean(), DENSE_TOLERANCE_PX)
+        with self.assertRaises(baselines.DatasetError):
+            baselines.dis_gyro_flow(a, b, wrong[:, :-1])
 
     def test_feature_methods_recover_a_homography(self) -> None:
         # A mild perspective motion (rotation 1°, scale 1.01, translation, perspective terms)
@@ -117,6 +129,17 @@ class PredictionsFolderTest(unittest.TestCase):
             flow = read_flo(out / "sample_00000" / "flow.flo")
             err = epe(flow, np.broadcast_to(np.float32(SHIFT), (H, W, 2)))[BORDER:-BORDER, BORDER:-BORDER]
             self.assertLess(err.mean(), DENSE_TOLERANCE_PX, key)
+
+    def test_dis_gyro_reads_each_samples_gyro_field_and_names_a_missing_one(self) -> None:
+        code = baselines.main(["--data", str(self.data), "--method", "dis-gyro", "--out", str(self.root / "x")])
+        self.assertEqual(code, 1, "no gyro_slerp_forward.flo: a dataset error")
+        off = np.broadcast_to(np.float32((SHIFT[0] + 1.0, SHIFT[1] - 1.0)), (H, W, 2))
+        for sample in ("sample_00000", "sample_00001"):
+            write_flo(self.data / sample / baselines.GYRO_FIELD_FILE, off)
+        out, report = self.run_method("dis-gyro")
+        self.assertEqual((report["name"], report["kind"], report["failures"]), ("DIS on gyro-warped b", "flow", 0))
+        err = epe(read_flo(out / "sample_00000" / "flow.flo"), np.broadcast_to(np.float32(SHIFT), (H, W, 2)))
+        self.assertLess(err[BORDER:-BORDER, BORDER:-BORDER].mean(), DENSE_TOLERANCE_PX)
 
     def test_homography_methods_write_h_and_its_field_and_count_failures(self) -> None:
         for key, name in (("sift", "SIFT+RANSAC"), ("orb", "ORB+RANSAC")):

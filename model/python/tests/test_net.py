@@ -376,7 +376,7 @@ class Training(unittest.TestCase):
             return losses.total_loss(out_f, out_b, a, b, gyro, -gyro, w, use_occlusion=False, use_census=False), out_f
 
         first, out0 = step()
-        # 80 steps: from the local contrast input (the mobile preset's since 2026-12-15) the census
+        # 80 steps: from the local contrast input (the mobile preset's) the census
         # term falls more slowly at first on this pair (1.26 after 40 steps, 0.65 after 80; from
         # the raw frames 0.77 and 0.95), though the flow ends closer to the truth (0.12 px vs 0.30).
         for _ in range(80):

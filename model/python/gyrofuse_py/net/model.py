@@ -1,12 +1,17 @@
 """GyroFlow+: encoder pyramid, PWC/UPFlow decoder with the Self-Guided Fusion module (SGF) at
 every decoded level and the Homography Decoder (HD) at one level.
 
+The encoder sees the frames (RGB in ``[0, 1]``) or, with ``input_normalisation = "local"`` (the
+mobile preset's), their local contrast (:func:`layers.local_contrast`); either
+way the graph's inputs are the frames, so the runtime's pre-processing does not change.
+
 Per decoded level ``i`` (coarse → fine), with features ``f_a, f_b`` reduced to ``C`` channels,
 the previous flow ``V`` (upsampled) and the level's gyro field ``G`` (replaced by the HD's
 homography field at the levels finer than the HD's, as in the paper):
 
-1. estimator: ``V ← V + E([f_a, cost(f_a, warp(f_b, V)), V])`` (shared across levels);
-   at the finest level also the dilated context network;
+1. estimator: ``V ← V + E([f_a, cost(f_a, warp(f_b, V)), V])`` (shared across levels), plus
+   the cost volume's soft-argmax with ``cost_readout`` (:class:`CostReadout`, off in the
+   presets); at the finest level also the dilated context network;
 2. SGF: fusion block ``O = V + B_f([V, G])``; map block ``h = B_m([f_a, warp(f_b, G)])``;
    fusion map ``M = s_i + (1 − s_i)·sigmoid(h)`` (``s_i`` = ``fused_floor[i]``, the paper's
    constrained interval); ``V ← M·O + (1 − M)·G``;
