@@ -120,8 +120,8 @@ MOBILE = NetConfig(
     input_normalisation="local",
 )
 """The phone size: 5 encoder levels (to 1/32), 24 decoder channels, a plain (not dense)
-estimator, bilinear upsampling, input 384×288 (0.48 of 800×600); see docs/network.md for the
-measurements this choice rests on."""
+estimator, bilinear upsampling, input 384×288 (0.48 of 800×600), the frames' local contrast as
+the encoder's input; see docs/network.md for the measurements these choices rest on."""
 
 PRESETS = {c.name: c for c in (FULL, MOBILE)}
 """Presets by name."""

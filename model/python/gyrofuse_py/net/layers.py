@@ -163,8 +163,8 @@ COST_NORMALISATIONS = ("image", "pixel")
 scale per image: UFlow's) or ``pixel`` (:func:`normalise_pixels`, one per pixel: a cosine
 similarity). On the benchmark's frames the argmax of an untrained (He) network's 1/4-level cost
 volume finds a known 2-cell shift at 12 % of the pixels with ``image`` and 60 % with ``pixel``
-(90 % with :func:`local_contrast` on the input too; docs/network.md, "Matching from the first
-step")."""
+(90 % with :func:`local_contrast` on the input too); trained, it did not help the shift probe
+(docs/network.md, "Where the gyro field's error is, and matching from the local contrast")."""
 
 
 def cost_volume(f1: torch.Tensor, f2: torch.Tensor, search_range: int, normalisation: str = "image") -> torch.Tensor:

@@ -115,13 +115,14 @@ class Stack(nn.Module):
 class CostReadout(nn.Module):
     """The displacement a cost volume points at, read off directly: the soft-argmax
     ``Σ_d softmax(τ·c)_d · d`` over the ``(2r + 1)²`` displacements ``d`` of
-    :func:`layers.cost_volume` (input pixels of the level), times a learned gain per decoded
-    level (:data:`READOUT_GAIN_SCALE` times its parameter). The gains start at 0, so an untrained network still returns the gyro field, and their
-    gradient is the loss's slope along the read-off displacement, so a useful read-off is taken
-    up within a few steps; the estimator then learns corrections to it instead of learning from
-    nothing to turn a correlation peak into a flow (docs/network.md, "The cost read-out"). The
-    temperature ``τ`` (shared, learned in log space) starts at :data:`READOUT_TEMPERATURE`.
-    Exports as Softmax, Mul and ReduceSum: nothing here is quantized."""
+    :func:`layers.cost_volume` (pixels of the level), times a learned gain per decoded level
+    (:data:`READOUT_GAIN_SCALE` times its parameter). The gains start at 0, so an untrained
+    network still returns the gyro field; the gain's gradient is the loss's slope along the
+    read-off displacement. Meant to spare the estimator learning from nothing how to turn a
+    correlation peak into a flow; measured, it did not help the shift probe on top of the local
+    contrast input (docs/network.md, "Where the gyro field's error is, and matching from the
+    local contrast"), so the presets leave it off. The temperature ``τ`` (shared, learned in log
+    space) starts at :data:`READOUT_TEMPERATURE`. Exports as Softmax, Mul and ReduceSum."""
 
     def __init__(self, search_range: int, levels: int):
         super().__init__()
