@@ -19,8 +19,10 @@ Every method sees the 8-bit luma of the two frames (``cv2.COLOR_BGR2GRAY``, BT.6
 else: no gyro, no camera — except ``dis-gyro``, a classical gyro-and-image reference (not one of
 the paper's baselines): DIS on frame a and frame b pre-warped by the sample's SLERP gyro field
 (``gyro_slerp_forward.flo``, written by ``gyrofuse gyro-fields`` from gyrofuse-core), its flow
-the gyro field plus DIS's residual. It shows what the frames hold beyond the gyro field. Pixel convention: OpenCV's flows and keypoints use the centre of the
-top-left pixel as origin, x right, y down, the same as gyrofuse's.
+the gyro field plus DIS's residual. It shows what the frames hold beyond the gyro field.
+
+Pixel convention: OpenCV's flows and keypoints use the centre of the top-left pixel as origin,
+x right, y down, the same as gyrofuse's.
 """
 
 from __future__ import annotations

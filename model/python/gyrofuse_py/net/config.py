@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import asdict, dataclass, field
 
 from .layers import COST_NORMALISATIONS, INPUT_NORMALISATIONS
@@ -151,13 +152,17 @@ def parse_override(text: str) -> tuple[str, object]:
 
 def override_argument(text: str) -> str:
     """``argparse`` type of ``--set``: ``text`` itself once :func:`parse_override` accepts it."""
-    import argparse
-
     try:
         parse_override(text)
     except ValueError as e:
         raise argparse.ArgumentTypeError(str(e)) from None
     return text
+
+
+def add_override_argument(parser: argparse.ArgumentParser) -> None:
+    """``--set KEY=VALUE`` (repeatable) on ``parser``: the overrides :func:`preset` takes."""
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", type=override_argument,
+                        help="change one field of the size's NetConfig (config.OVERRIDABLE), e.g. cost_normalisation=image")
 
 
 def preset(name: str, input_size: tuple[int, int] | None = None, overrides: list[str] | None = None) -> NetConfig:

@@ -141,10 +141,15 @@ def resize_flow(flow: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
     return torch.cat([out[:, 0:1] * sx, out[:, 1:2] * sy], dim=1)
 
 
+def centre_features(f: torch.Tensor) -> torch.Tensor:
+    """``f`` with each image's and channel's spatial mean removed."""
+    return f - f.mean(dim=(2, 3), keepdim=True)
+
+
 def normalise_features(f: torch.Tensor, eps: float = 1e-6) -> torch.Tensor:
     """Per image and channel: the spatial mean removed, then divided by the RMS over channels
     and space (UFlow's cost-volume normalisation)."""
-    centred = f - f.mean(dim=(2, 3), keepdim=True)
+    centred = centre_features(f)
     rms = torch.sqrt(centred.pow(2).mean(dim=(1, 2, 3), keepdim=True) + eps)
     return centred / rms
 
@@ -154,7 +159,7 @@ def normalise_pixels(f: torch.Tensor, eps: float = 1e-6) -> torch.Tensor:
     to an RMS of 1 over its channels: the cost volume becomes the cosine similarity of the two
     vectors, so that a pixel's best match is not whichever neighbour has the strongest
     features."""
-    centred = f - f.mean(dim=(2, 3), keepdim=True)
+    centred = centre_features(f)
     return centred / torch.sqrt(centred.pow(2).mean(dim=1, keepdim=True) + eps)
 
 

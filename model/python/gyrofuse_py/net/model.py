@@ -266,10 +266,10 @@ class GyroFlowPlus(nn.Module):
     def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, gyro_field: torch.Tensor) -> Outputs:
         cfg = self.cfg
         height, width = frame_a.shape[-2:]
+        seen_a, seen_b = frame_a, frame_b
         if cfg.input_normalisation == "local":
-            pyr_a, pyr_b = self.encoder(local_contrast(frame_a)), self.encoder(local_contrast(frame_b))
-        else:
-            pyr_a, pyr_b = self.encoder(frame_a), self.encoder(frame_b)
+            seen_a, seen_b = local_contrast(frame_a), local_contrast(frame_b)
+        pyr_a, pyr_b = self.encoder(seen_a), self.encoder(seen_b)
         levels = []
         residual = None
         coeffs = gyro_field.new_zeros(gyro_field.shape[0], homography.BASES)

@@ -31,7 +31,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from ..flo import read_flo  # noqa: E402
-from .config import override_argument, preset  # noqa: E402
+from .config import add_override_argument, preset  # noqa: E402
 from .data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select  # noqa: E402
 from .layers import resize_flow  # noqa: E402
 from .model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
@@ -68,8 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--val-limit", type=int, default=50)
     p.add_argument("--out", required=True, help="run folder: log.jsonl, config.json")
     p.add_argument("--size", default="mobile")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", type=override_argument,
-                   help="change one field of the size's NetConfig (config.OVERRIDABLE), e.g. cost_normalisation=image")
+    add_override_argument(p)
     p.add_argument("--input-size", type=parse_size, help="network input WIDTHxHEIGHT (default: the size's)")
     p.add_argument("--crop", type=parse_size, default=(224, 320), help="WIDTHxHEIGHT (default 320x224, as train)")
     p.add_argument("--gyro-mode", default="slerp")

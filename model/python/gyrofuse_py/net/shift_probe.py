@@ -26,7 +26,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 import torch  # noqa: E402
 import torch.nn.functional as F  # noqa: E402
 
-from .config import override_argument, preset  # noqa: E402
+from .config import add_override_argument, preset  # noqa: E402
 from .data import read_rgb, select, to_tensor  # noqa: E402
 from .layers import resize, warp  # noqa: E402
 from .model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
@@ -67,8 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--split", default="train")
     p.add_argument("--limit", type=int, default=300, help="pairs of --frames to use")
     p.add_argument("--size", default="mobile")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", type=override_argument,
-                   help="change one field of the size's NetConfig (config.OVERRIDABLE), e.g. cost_normalisation=image")
+    add_override_argument(p)
     p.add_argument("--crop", type=parse_size, default=(224, 320), help="WIDTHxHEIGHT (default 320x224, as train)")
     p.add_argument("--max-shift", type=float, default=4.0, help="input pixels on each axis")
     p.add_argument("--weight-init", choices=WEIGHT_INITS, default="he")

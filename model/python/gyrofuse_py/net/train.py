@@ -36,7 +36,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from .config import override_argument, preset
+from .config import add_override_argument, preset
 from .data import GYRO_MODES, PairSet
 from .losses import CENSUS, NORMALISED, STAGE3, LossWeights, total_loss
 from .model import WEIGHT_INITS, GyroFlowPlus, parameter_count, split_outputs
@@ -82,8 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--val-limit", type=int, help="score only the first N validation samples")
     p.add_argument("--out", required=True, help="run folder: checkpoint.pt, log.jsonl, config.json")
     p.add_argument("--size", default="mobile", help="network size: mobile or full")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", type=override_argument,
-                   help="change one field of the size's NetConfig (config.OVERRIDABLE), e.g. cost_normalisation=image")
+    add_override_argument(p)
     p.add_argument("--input-size", type=parse_size, help="network input WIDTHxHEIGHT (default: the size's)")
     p.add_argument("--crop", type=parse_size, help="random training crop WIDTHxHEIGHT (default: 5/6 of the input, multiples of 32)")
     p.add_argument("--gyro-mode", default="slerp", choices=GYRO_MODES, help="gyro field the network sees (gyrofuse-core)")
