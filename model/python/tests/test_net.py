@@ -126,8 +126,9 @@ class ExportableReplacements(unittest.TestCase):
     def test_the_replacement_changes_the_homography_field_by_almost_nothing(self):
         """The whole network with the graph's Gram–Schmidt projection (f32) against BasesHomo's
         inverse form in f64: measured 0.0013 px on an HD correction of 2.5 px; bar 0.1 % of the
-        correction."""
-        net = perturbed(GyroFlowPlus(preset("mobile", SMALL)), scale=0.05)
+        correction. Without the registration step, which has its own test (test_registration)
+        and whose float32 solve alone moves the field by 10⁻³ px."""
+        net = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["hd_solver=false"])), scale=0.05)
         h, w = SMALL
         torch.manual_seed(4)
         inputs = (torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w))
@@ -246,10 +247,14 @@ class Layers(unittest.TestCase):
             preset("mobile", overrides=["cost_normalisation=channel"])
         self.assertEqual(preset("mobile", overrides=["cost_normalisation=image"]).cost_normalisation, "image")
         old = preset("mobile").to_dict()
-        for key in ("cost_readout", "cost_normalisation", "input_normalisation"):
+        for key in ("cost_readout", "cost_normalisation", "input_normalisation", "hd_solver"):
             del old[key]
         cfg = NetConfig.from_dict(old)
         self.assertEqual((cfg.cost_readout, cfg.cost_normalisation, cfg.input_normalisation), (False, "image", "none"))
+        self.assertFalse(cfg.hd_solver)
+        self.assertEqual(parse_override("hd_solver=true"), ("hd_solver", True))
+        with self.assertRaises(ValueError):
+            preset("mobile", overrides=["hd_solver_trust_px=0"])
 
     def test_resize_flow_scales_the_values(self):
         flow = torch.ones(1, 2, 10, 20)
@@ -559,13 +564,14 @@ class Export(unittest.TestCase):
     def test_onnxruntime_matches_pytorch(self):
         """Outside reference: onnxruntime 1.32 on the exported graph (warps as gathers) against
         PyTorch (warps by grid_sample); tolerance 1e-4 px on the flows (measured 2e-6 on the
-        384×288 mobile graph with GridSample exported) and 1e-5 on the fusion map."""
+        384×288 mobile graph with GridSample exported) and 1e-5 on the fusion map. Without the
+        registration step, whose float32 solve has its own parity test (test_registration)."""
         import onnx
         import onnxruntime as ort
 
         from gyrofuse_py.net.export import export
 
-        net = perturbed(GyroFlowPlus(preset("mobile", SMALL)))
+        net = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["hd_solver=false"])))
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "m.onnx"
             export(net, path, "slerp")

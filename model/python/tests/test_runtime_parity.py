@@ -18,6 +18,16 @@ contrast, down to 0.01 of full scale, so the runtimes' different summation of th
 (about 1e-7 relative) comes out up to 100× larger. Measured here (x86-64), with it: tract vs
 onnxruntime 2.3e-4 px (flow), 7.6e-6 px (homography field), 8.8e-6 px (H); vs PyTorch 3.6e-4,
 1.3e-5, 1.7e-5 px (without it, the shipped graph: 2.5e-5 px and 1.7e-5 px for the flow).
+
+The registration step of the homography decoder (``hd_solver``, gyrofuse_py.net.registration)
+is left out of that perturbed graph: its float32 Gauss–Newton solve divides the rounding of
+sums over the frame by the frame's contrast, and with random weights its start is pixels off.
+The second test runs the shipped f32 model (model/weights/, the step on) on a synthetic pair
+with moving objects: flow and homography field within 2e-2 px of onnxruntime and of PyTorch,
+the fitted homography within 2e-2 px at the corners. Measured here (x86-64, seeds 5 and 6):
+4.4e-3 and 1.9e-3 px vs onnxruntime, 8.0e-3 and 2.1e-3 px vs PyTorch; PyTorch in float64 against
+float32 differs by 0.5–2·10⁻³ px at the input size. The shipped graph without the step agreed
+to 2.5e-5 px.
 Skipped when torch or onnxruntime is not installed.
 """
 
@@ -41,6 +51,8 @@ from gyrofuse_py.flo import read_flo
 
 FLOW_TOL_PX = 1e-3
 POINT_TOL_PX = 2e-4
+SOLVER_TOL_PX = 2e-2
+"""Flow, homography field and corner tolerance of the shipped graph, registration step on."""
 
 
 class OrtNet:
@@ -69,57 +81,71 @@ def apply(h: np.ndarray, x: float, y: float) -> np.ndarray:
 class RuntimeParity(unittest.TestCase):
     def test_gyrofuse_flow_matches_onnxruntime_and_pytorch(self):
         from gyrofuse_py.net.config import preset
-        from gyrofuse_py.net.data import gyro_fields, gyrofuse_binary, read_rgb, select
         from gyrofuse_py.net.export import export
         from gyrofuse_py.net.model import GyroFlowPlus
-        from gyrofuse_py.net.predict import run_pair
 
         with tempfile.TemporaryDirectory(prefix="gyrofuse-parity-") as tmp:
             tmp = Path(tmp)
             torch.manual_seed(11)
-            net = GyroFlowPlus(preset("mobile"))
+            net = GyroFlowPlus(preset("mobile", overrides=["hd_solver=false"]))
             with torch.no_grad():
                 for p in net.parameters():
                     p.add_(torch.randn_like(p) * 0.02)
             net.eval()
             model = tmp / "mobile.onnx"
             export(net, model, "slerp")
+            self.check(tmp, model, net, ["--no-movers"], FLOW_TOL_PX, POINT_TOL_PX)
 
-            data = tmp / "synth"
-            run = subprocess.run(
-                [gyrofuse_binary(), "synth", "--out", str(data), "--count", "1", "--no-movers", "--supersample", "1", "--seed", "5"],
-                capture_output=True, text=True,
-            )
-            self.assertEqual(run.returncode, 0, run.stderr)
-            (sample,) = select(data, "all")
-            _, gyro, _ = next(gyro_fields([sample], "slerp", keep=True))
-            a, b = read_rgb(sample.folder / "img1.png"), read_rgb(sample.folder / "img2.png")
+    def test_the_shipped_graph_with_its_registration_step(self):
+        from gyrofuse_py.net.train import load_network
 
-            out, hfield = tmp / "flow.flo", tmp / "hfield.flo"
-            run = subprocess.run(
-                [gyrofuse_binary(), "flow", "--model", str(model), "--log", str(sample.folder / "recording.txt"),
-                 "--frames", str(sample.folder), "--pair", "1", "--out", str(out), "--homography-field", str(hfield)],
-                capture_output=True, text=True,
-            )
-            self.assertEqual(run.returncode, 0, run.stderr)
-            rows = [line for line in run.stdout.splitlines() if line.startswith("[")]
-            h_tract = np.array([[float(v) for v in r.strip("[]").split(",")] for r in rows])
-            flow_tract, hfield_tract = read_flo(out), read_flo(hfield)
+        root = Path(__file__).resolve().parents[3]
+        net, _ = load_network(root / "model" / "weights" / "gyroflow-mobile.pt")
+        self.assertTrue(net.cfg.hd_solver)
+        with tempfile.TemporaryDirectory(prefix="gyrofuse-parity-") as tmp:
+            self.check(Path(tmp), root / "model" / "weights" / "gyroflow-mobile-f32.onnx", net, [], SOLVER_TOL_PX, SOLVER_TOL_PX)
 
-            refs = {"onnxruntime": run_pair(OrtNet(model, net.cfg), a, b, gyro), "pytorch": run_pair(net, a, b, gyro)}
-            h, w = gyro.shape[:2]
-            for name, ref in refs.items():
-                with self.subTest(reference=name):
-                    d_flow = float(np.abs(flow_tract - ref["flow"]).max())
-                    d_hfield = float(np.abs(hfield_tract - ref["homography_field"]).max())
-                    corners = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1), (w / 2, h / 2)]
-                    d_h = max(float(np.linalg.norm(apply(h_tract, x, y) - apply(ref["homography"], x, y))) for x, y in corners)
-                    print(f"tract vs {name}: flow {d_flow:.2e} px, homography field {d_hfield:.2e} px, H corners {d_h:.2e} px")
-                    # The network changes the flow (it is not the gyro field), so agreement is not trivial.
-                    self.assertGreater(float(np.abs(ref["flow"] - gyro).max()), 0.1)
-                    self.assertLess(d_flow, FLOW_TOL_PX)
-                    self.assertLess(d_hfield, FLOW_TOL_PX)
-                    self.assertLess(d_h, POINT_TOL_PX)
+    def check(self, tmp: Path, model: Path, net, synth_flags: list, flow_tol: float, point_tol: float):
+        """``gyrofuse flow`` on ``model`` against onnxruntime and PyTorch (``net``) on one fresh
+        ``gyrofuse synth`` pair (seed 5, ``synth_flags``)."""
+        from gyrofuse_py.net.data import gyro_fields, gyrofuse_binary, read_rgb, select
+        from gyrofuse_py.net.predict import run_pair
+
+        data = tmp / "synth"
+        run = subprocess.run(
+            [gyrofuse_binary(), "synth", "--out", str(data), "--count", "1", *synth_flags, "--supersample", "1", "--seed", "5"],
+            capture_output=True, text=True,
+        )
+        self.assertEqual(run.returncode, 0, run.stderr)
+        (sample,) = select(data, "all")
+        _, gyro, _ = next(gyro_fields([sample], "slerp", keep=True))
+        a, b = read_rgb(sample.folder / "img1.png"), read_rgb(sample.folder / "img2.png")
+
+        out, hfield = tmp / "flow.flo", tmp / "hfield.flo"
+        run = subprocess.run(
+            [gyrofuse_binary(), "flow", "--model", str(model), "--log", str(sample.folder / "recording.txt"),
+             "--frames", str(sample.folder), "--pair", "1", "--out", str(out), "--homography-field", str(hfield)],
+            capture_output=True, text=True,
+        )
+        self.assertEqual(run.returncode, 0, run.stderr)
+        rows = [line for line in run.stdout.splitlines() if line.startswith("[")]
+        h_tract = np.array([[float(v) for v in r.strip("[]").split(",")] for r in rows])
+        flow_tract, hfield_tract = read_flo(out), read_flo(hfield)
+
+        refs = {"onnxruntime": run_pair(OrtNet(model, net.cfg), a, b, gyro), "pytorch": run_pair(net, a, b, gyro)}
+        h, w = gyro.shape[:2]
+        for name, ref in refs.items():
+            with self.subTest(reference=name):
+                d_flow = float(np.abs(flow_tract - ref["flow"]).max())
+                d_hfield = float(np.abs(hfield_tract - ref["homography_field"]).max())
+                corners = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1), (w / 2, h / 2)]
+                d_h = max(float(np.linalg.norm(apply(h_tract, x, y) - apply(ref["homography"], x, y))) for x, y in corners)
+                print(f"tract vs {name}: flow {d_flow:.2e} px, homography field {d_hfield:.2e} px, H corners {d_h:.2e} px")
+                # The network changes the flow (it is not the gyro field), so agreement is not trivial.
+                self.assertGreater(float(np.abs(ref["flow"] - gyro).max()), 0.1)
+                self.assertLess(d_flow, flow_tol)
+                self.assertLess(d_hfield, flow_tol)
+                self.assertLess(d_h, point_tol)
 
 
 if __name__ == "__main__":

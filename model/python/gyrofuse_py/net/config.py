@@ -27,6 +27,10 @@ class NetConfig:
     checkpoints were trained with.
     ``hd_level`` is the decoded level (index from coarse, 0-based) where the homography decoder
     runs; its homography field replaces the gyro field at the finer levels, as in the paper.
+    ``hd_solver`` adds to the HD's learned weights the registration step of
+    :mod:`gyrofuse_py.net.registration` (robust Gauss–Newton on the frames at the input size,
+    no weights), whose correction moves the pixels by at most ``hd_solver_trust_px`` px RMS at
+    the input size; checkpoints from before it existed load with it off.
     """
 
     name: str
@@ -48,6 +52,8 @@ class NetConfig:
     cost_readout: bool = False
     cost_normalisation: str = "image"
     input_normalisation: str = "none"
+    hd_solver: bool = False
+    hd_solver_trust_px: float = 0.5
     extra: dict = field(default_factory=dict)
 
     @property
@@ -81,6 +87,8 @@ class NetConfig:
             raise ValueError(f"{self.name}: cost_normalisation {self.cost_normalisation!r} not in {COST_NORMALISATIONS}")
         if self.input_normalisation not in INPUT_NORMALISATIONS:
             raise ValueError(f"{self.name}: input_normalisation {self.input_normalisation!r} not in {INPUT_NORMALISATIONS}")
+        if not self.hd_solver_trust_px > 0.0:
+            raise ValueError(f"{self.name}: hd_solver_trust_px must be > 0, not {self.hd_solver_trust_px}")
         if any(not 0.0 <= s < 1.0 for s in self.fused_floor):
             raise ValueError(f"{self.name}: fused_floor values must lie in [0, 1)")
 
@@ -101,9 +109,12 @@ FULL = NetConfig(
     input_size=(576, 768),
     fused_floor=(0.0, 0.0, 0.0, 0.0, 0.75),
     hd_level=2,
+    hd_solver=True,
+    hd_solver_trust_px=1.0,
 )
 """The authors' widths (REFERENCE §3): 6 encoder levels, dense estimator 128-128-96-64-32, context
-128-128-128-96-64-32, SGF fusion/map blocks as released, HD at 1/16, input 768×576."""
+128-128-128-96-64-32, SGF fusion/map blocks as released, HD at 1/16, input 768×576; the HD's
+registration step on, its trust region 1 px (the mobile's 0.5 px at twice the width)."""
 
 MOBILE = NetConfig(
     name="mobile",
@@ -119,16 +130,20 @@ MOBILE = NetConfig(
     hd_level=1,
     hd_rank=16,
     input_normalisation="local",
+    hd_solver=True,
+    hd_solver_trust_px=0.5,
 )
 """The phone size: 5 encoder levels (to 1/32), 24 decoder channels, a plain (not dense)
 estimator, bilinear upsampling, input 384×288 (0.48 of 800×600), the frames' local contrast as
-the encoder's input; see docs/network.md for the measurements these choices rest on."""
+the encoder's input, the HD's registration step (trust region 0.5 px at 384×288, chosen on the
+validation split); see docs/network.md for the measurements these choices rest on."""
 
 PRESETS = {c.name: c for c in (FULL, MOBILE)}
 """Presets by name."""
 
 
-OVERRIDABLE = ("cost_readout", "cost_normalisation", "input_normalisation", "search_range", "hd_mask_refine")
+OVERRIDABLE = ("cost_readout", "cost_normalisation", "input_normalisation", "search_range", "hd_mask_refine",
+               "hd_solver", "hd_solver_trust_px")
 """The fields ``--set KEY=VALUE`` may change (scalars whose change keeps the preset's shapes
 consistent)."""
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import onnx
 import torch
 
+from .config import add_override_argument
 from .layers import gather_warp
 from .model import ExportWrapper, GyroFlowPlus
 
@@ -68,10 +69,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--checkpoint", required=True, help="checkpoint.pt of a training run")
     p.add_argument("--out", required=True, help="the .onnx file to write")
     p.add_argument("--save-weights", help="also write the checkpoint's weights alone (no optimiser state) to this .pt")
+    add_override_argument(p)
     args = p.parse_args(argv)
     from .train import load_network
 
-    net, ckpt = load_network(args.checkpoint)
+    net, ckpt = load_network(args.checkpoint, overrides=args.set)
     export(net, args.out, ckpt.get("gyro_mode", "slerp"))
     print(f"wrote {args.out} ({Path(args.out).stat().st_size / 1e6:.2f} MB)")
     if args.save_weights:

@@ -16,7 +16,9 @@ homography field at the levels finer than the HD's, as in the paper):
    fusion map ``M = s_i + (1 − s_i)·sigmoid(h)`` (``s_i`` = ``fused_floor[i]``, the paper's
    constrained interval); ``V ← M·O + (1 − M)·G``;
 3. HD (one level): mask ``1 − M`` refined by ``± hd_mask_refine``, masked features projected on a
-   rank-``k`` subspace, pooled into 8 weights on the orthonormal motion bases; homography field
+   rank-``k`` subspace, pooled into 8 weights on the orthonormal motion bases; with
+   ``hd_solver`` (the presets') the registration step of :mod:`.registration` adds the weights
+   that align the frames at the input size around that field; homography field
    ``H = G + Σ w_j B_j``.
 
 Two deviations from the released code, both to make a short CPU training start from the gyro
@@ -44,6 +46,7 @@ import torch
 from torch import nn
 
 from . import homography
+from .registration import Registration
 from .config import NetConfig
 from .layers import conv, cost_volume, he_initialise, local_contrast, resize, resize_flow, warp
 
@@ -257,6 +260,7 @@ class GyroFlowPlus(nn.Module):
         )
         self.hd = HomographyDecoder(cfg, act)
         self.readout = CostReadout(cfg.search_range, cfg.decoded_levels) if cfg.cost_readout else None
+        self.registration = Registration(cfg.input_size, cfg.hd_solver_trust_px) if cfg.hd_solver else None
         if weight_init == "he":
             he_initialise(self, act)
             for module in self.modules():
@@ -304,6 +308,10 @@ class GyroFlowPlus(nn.Module):
             residual = flow - gyro
             if i == cfg.hd_level:
                 coeffs, _ = self.hd(fa, fb, gyro, fusion_map)
+                if self.registration is not None:
+                    with torch.no_grad():
+                        solved = self.registration(frame_a, frame_b, gyro_field, coeffs.detach())
+                    coeffs = coeffs + (solved - coeffs.detach())
                 use_homography = True
             levels.append(flow)
         quarter = flow.shape[-2:]
@@ -352,12 +360,17 @@ def parameter_count(net: nn.Module) -> int:
 
 
 def untrained_is_gyro(net: GyroFlowPlus, seed: int = 0) -> float:
-    """Max |flow − gyro| of a network on random inputs: 0 for a freshly built one (its last
-    layers start at zero), what the tests check."""
+    """Max |flow − gyro| of a network on random inputs with its registration step (which has
+    no weights and moves the field wherever the frames say) left out: 0 for a freshly built one
+    (its last layers start at zero), what the tests check."""
     torch.manual_seed(seed)
     h, w = net.cfg.input_size
     a, b = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w)
     g = torch.randn(1, 2, h, w)
-    with torch.no_grad():
-        out = net(a, b, g)
+    step, net.registration = net.registration, None
+    try:
+        with torch.no_grad():
+            out = net(a, b, g)
+    finally:
+        net.registration = step
     return float(np.abs((out.flow - g).numpy()).max())

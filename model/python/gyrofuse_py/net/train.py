@@ -257,12 +257,21 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def load_network(path: str | Path, device: str = "cpu") -> tuple[GyroFlowPlus, dict]:
-    """A network and its checkpoint dict from ``checkpoint.pt``."""
-    from .config import NetConfig
+def load_network(path: str | Path, device: str = "cpu", overrides: list[str] | None = None) -> tuple[GyroFlowPlus, dict]:
+    """A network and its checkpoint dict from ``checkpoint.pt``; ``overrides`` (``KEY=VALUE``,
+    :func:`config.parse_override`) change its config first (for fields without weights, such
+    as ``hd_solver``), and the returned dict's ``config`` says what was built."""
+    from .config import NetConfig, parse_override
 
     ckpt = torch.load(path, map_location=device, weights_only=False)
-    net = GyroFlowPlus(NetConfig.from_dict(ckpt["config"]))
+    values = dict(ckpt["config"])
+    for text in overrides or []:
+        key, value = parse_override(text)
+        values[key] = value
+    cfg = NetConfig.from_dict(values)
+    cfg.validate()
+    ckpt["config"] = cfg.to_dict()
+    net = GyroFlowPlus(cfg)
     net.load_state_dict(ckpt["model"])
     net.eval()
     return net, ckpt
