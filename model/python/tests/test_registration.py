@@ -111,6 +111,16 @@ class Registration(unittest.TestCase):
         self.assertGreater(rms_px(clean), 0.8 * rms_px(correction))
         self.assertLess(rms_px(noisy), 0.5 * rms_px(correction))
 
+    def test_a_training_crop_is_registered_as_the_same_frame(self):
+        # Frames of another size than the module's (a training crop) get their own bases.
+        a, b, gyro, correction = frames_for(CORRECTION)
+        step = registration.Registration((2 * SIZE[0], 2 * SIZE[1]), 5.0)
+        with torch.no_grad():
+            coeffs = step(a, b, gyro, torch.zeros(1, 8))
+        found = homography.coefficient_field(coeffs, *SIZE, step.scale)
+        self.assertEqual(step.scale, 2 * homography.basis_scale(SIZE))
+        self.assertLess(rms_px(found - correction), 0.1 * rms_px(correction))
+
     def test_a_textureless_pair_gets_no_correction(self):
         h, w = SIZE
         flat = torch.full((1, 3, h, w), 0.4)

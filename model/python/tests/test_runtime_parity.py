@@ -23,11 +23,14 @@ The registration step of the homography decoder (``hd_solver``, gyrofuse_py.net.
 is left out of that perturbed graph: its float32 Gauss–Newton solve divides the rounding of
 sums over the frame by the frame's contrast, and with random weights its start is pixels off.
 The second test runs the shipped f32 model (model/weights/, the step on) on a synthetic pair
-with moving objects: flow and homography field within 2e-2 px of onnxruntime and of PyTorch,
-the fitted homography within 2e-2 px at the corners. Measured here (x86-64, seeds 5 and 6):
-4.4e-3 and 1.9e-3 px vs onnxruntime, 8.0e-3 and 2.1e-3 px vs PyTorch; PyTorch in float64 against
-float32 differs by 0.5–2·10⁻³ px at the input size. The shipped graph without the step agreed
-to 2.5e-5 px.
+with moving objects: flow, homography field and the fitted homography's corners within 5e-2 px
+of onnxruntime and of PyTorch. Measured here (x86-64) on the pairs of seeds 5–9: 5.4e-4 to
+1.6e-2 px against onnxruntime and 4.8e-4 to 6.3e-3 px against PyTorch, the largest on seed 5's
+(the test's; 1.1e-2 and 1.6e-2 px in two runs, as PyTorch's thread count changed); PyTorch in
+float64 against float32 differs by 0.5–2·10⁻³ px at the input size. The solve's four
+iteratively reweighted steps do not converge to their fixed point (they stop early on purpose,
+docs/network.md), so a last-bit difference in the first step comes out of the fourth larger.
+The shipped graph without the step agreed to 2.5e-5 px.
 Skipped when torch or onnxruntime is not installed.
 """
 
@@ -51,7 +54,7 @@ from gyrofuse_py.flo import read_flo
 
 FLOW_TOL_PX = 1e-3
 POINT_TOL_PX = 2e-4
-SOLVER_TOL_PX = 2e-2
+SOLVER_TOL_PX = 5e-2
 """Flow, homography field and corner tolerance of the shipped graph, registration step on."""
 
 

@@ -49,15 +49,19 @@ class ShippedModels(unittest.TestCase):
 
     def test_checkpoint_and_f32_onnx_agree_on_a_real_pair(self):
         """PyTorch (the shipped checkpoint) against onnxruntime on the shipped f32 ONNX, on the
-        real recording's pair 120 → 121 at 800×600: tolerance 1e-3 px (f32 rounding through
-        two runtimes, resized ×2.08)."""
+        real recording's pair 120 → 121 at 800×600: tolerance 5e-2 px for the flow and the
+        homography field, whose registration step (net/registration.py) carries float32
+        rounding from its first Gauss–Newton step to its fourth larger (measured 7.5e-3 px;
+        before the step, 1e-3 px held; see test_runtime_parity), 1e-4 for the fusion map."""
         net, _ = load_network(WEIGHTS / "gyroflow-mobile.pt")
         a, b, gyro = real_pair()
         torch.set_num_threads(2)
         ours = run_pair(net, a, b, gyro)
         theirs = run_pair(OnnxNetwork(WEIGHTS / "gyroflow-mobile-f32.onnx"), a, b, gyro)
-        self.assertLess(np.abs(ours["flow"] - theirs["flow"]).max(), 1e-3)
-        self.assertLess(np.abs(ours["homography_field"] - theirs["homography_field"]).max(), 1e-3)
+        print(f"PyTorch vs onnxruntime: flow {np.abs(ours['flow'] - theirs['flow']).max():.2e} px, "
+              f"fusion map {np.abs(ours['fusion_map'] - theirs['fusion_map']).max():.2e}")
+        self.assertLess(np.abs(ours["flow"] - theirs["flow"]).max(), 5e-2)
+        self.assertLess(np.abs(ours["homography_field"] - theirs["homography_field"]).max(), 5e-2)
         self.assertLess(np.abs(ours["fusion_map"] - theirs["fusion_map"]).max(), 1e-4)
 
     def test_int8_stays_close_to_f32_on_a_real_pair(self):

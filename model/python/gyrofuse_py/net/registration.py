@@ -71,7 +71,8 @@ FLOOR = 1e-6
 SNR_HALF = 5.0
 """The signal-to-noise ratio ``mean |∇Ĩ_a|² / σ²`` at which the correction is halved (step 6).
 Chosen on the 100 validation pairs (camera-motion EPE, SNR_HALF 2 / 5 / 10 / 20 / none: 0.284,
-0.283, 0.283, 0.287, 0.298 px); what it is for is Dark (0.280 with 5, 0.340 without)."""
+0.283, 0.283, 0.287, 0.298 px, the factor applied to the solved correction); what it is for
+is Dark (0.278 with 5, 0.340 without)."""
 
 
 def smooth(image: torch.Tensor) -> torch.Tensor:
@@ -150,20 +151,32 @@ class Registration(torch.nn.Module):
 
     def __init__(self, input_size: tuple[int, int], trust_px: float):
         super().__init__()
-        h, w = input_size
+        self.size = tuple(input_size)
         self.scale = homography.basis_scale(input_size)
         self.trust_px = float(trust_px)
+        transform, x, y = self.grid(*self.size)
+        self.register_buffer("transform", transform, persistent=False)
+        self.register_buffer("x", x, persistent=False)
+        self.register_buffer("y", y, persistent=False)
+
+    def grid(self, h: int, w: int):
+        """``(c·T, x̂, ŷ)`` for an ``h × w`` frame: the orthonormalising transform over its
+        pixels and its normalised coordinates (centred on it, in units of the input size's
+        ``s``, as the HD's field on a training crop)."""
         transform = homography.orthonormalising_transform(h, w, self.scale) * np.sqrt(h * w)
-        self.register_buffer("transform", torch.tensor(transform, dtype=torch.float32), persistent=False)
-        self.register_buffer("x", ((torch.arange(w, dtype=torch.float32) - (w - 1) / 2.0) / self.scale).view(1, 1, 1, w), persistent=False)
-        self.register_buffer("y", ((torch.arange(h, dtype=torch.float32) - (h - 1) / 2.0) / self.scale).view(1, 1, h, 1), persistent=False)
+        x = ((torch.arange(w, dtype=torch.float32) - (w - 1) / 2.0) / self.scale).view(1, 1, 1, w)
+        y = ((torch.arange(h, dtype=torch.float32) - (h - 1) / 2.0) / self.scale).view(1, 1, h, 1)
+        return torch.tensor(transform, dtype=torch.float32), x, y
 
     def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, gyro: torch.Tensor, start: torch.Tensor) -> torch.Tensor:
         h, w = frame_a.shape[-2:]
+        if (h, w) == self.size:
+            t, xs, ys = self.transform, self.x, self.y
+        else:  # a training crop: computed here (the exported graph has the input size)
+            t, xs, ys = (v.to(frame_a.device) for v in self.grid(h, w))
         grey_a = smooth(frame_a.mean(dim=1, keepdim=True))
         grey_b = smooth(frame_b.mean(dim=1, keepdim=True))
         ax, ay = central_differences(grey_a)
-        t = self.transform
         weights = torch.zeros_like(start)  # orthonormal-basis weights of the correction
         coeffs = start
         for _ in range(ITERATIONS):
@@ -175,7 +188,7 @@ class Registration(torch.nn.Module):
             sigma = 1.4826 * masked_median(r.abs(), inside) + 1e-9
             rho = inside / (1.0 + (r / (CAUCHY_SCALE * sigma)) ** 2)
             normal, gradient = _normal_equations(
-                _raw_jacobian(0.5 * (ax + bx), 0.5 * (ay + by), self.x, self.y, self.scale), rho, r, t
+                _raw_jacobian(0.5 * (ax + bx), 0.5 * (ay + by), xs, ys, self.scale), rho, r, t
             )
             n = normal.shape[0]
             diagonal = (normal * torch.eye(8, dtype=normal.dtype, device=normal.device)).sum(dim=(1, 2)) / 8.0
