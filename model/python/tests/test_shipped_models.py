@@ -51,7 +51,8 @@ class ShippedModels(unittest.TestCase):
         """PyTorch (the shipped checkpoint) against onnxruntime on the shipped f32 ONNX, on the
         real recording's pair 120 → 121 at 800×600: tolerance 5e-2 px for the flow and the
         homography field, whose registration step (net/registration.py) carries float32
-        rounding from its first Gauss–Newton step to its fourth larger (measured 7.5e-3 px;
+        rounding from its first Gauss–Newton step to its fourth larger (measured 7.5e-3 and
+        1.3e-2 px, two exports of the same weights;
         before the step, 1e-3 px held; see test_runtime_parity), 1e-4 for the fusion map."""
         net, _ = load_network(WEIGHTS / "gyroflow-mobile.pt")
         a, b, gyro = real_pair()

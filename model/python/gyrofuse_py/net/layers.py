@@ -96,29 +96,49 @@ def warp_by_gather(image: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
     """:func:`warp` written as four gathers: the taps ``(⌊x⌋ + i, ⌊y⌋ + j)``, i, j ∈ {0, 1}, of
     ``(x, y) = p + flow(p)`` weighted bilinearly, a tap outside the image weighing 0 — what
     ``grid_sample(mode="bilinear", padding_mode="zeros", align_corners=True)`` computes, without
-    its round trip through normalised coordinates (they agree to float rounding; tested)."""
+    its round trip through normalised coordinates (they agree to float rounding; tested).
+
+    Written for tract's cost: the pixel coordinates are a row and a column broadcast (no
+    frame-size constant in the graph), each axis's two taps are masked with two comparisons, and
+    one gather reads all four taps from the image's 2×2 neighbourhoods stacked as channels
+    (bordered with zeros), so one index is cast once (four indices, their casts and the Ands of
+    their masks took 30 ms of a 290 ms run; int64 offsets added to one index, 2.4 ms each)."""
     n, c, h, w = image.shape
-    pos = pixel_grid(h, w, image.device, image.dtype) + flow
-    x, y = pos[:, 0:1], pos[:, 1:2]
+    xs = torch.arange(w, device=image.device, dtype=image.dtype).view(1, 1, 1, w)
+    ys = torch.arange(h, device=image.device, dtype=image.dtype).view(1, 1, h, 1)
+    x, y = xs + flow[:, 0:1], ys + flow[:, 1:2]
     x0, y0 = torch.floor(x), torch.floor(y)
     fx, fy = x - x0, y - y0
-    flat = image.reshape(n, c, h * w)
-    out = torch.zeros_like(flat)
-    for dx, dy, weight in ((0, 0, (1 - fx) * (1 - fy)), (1, 0, fx * (1 - fy)), (0, 1, (1 - fx) * fy), (1, 1, fx * fy)):
-        xi, yi = x0 + dx, y0 + dy
-        inside = (xi >= 0) & (xi <= w - 1) & (yi >= 0) & (yi <= h - 1)
-        index = (yi.clamp(0, h - 1) * w + xi.clamp(0, w - 1)).to(torch.int64).reshape(n, 1, h * w)
-        # One image (the exported graph): ONNX Gather of the pixels, no index per channel.
-        taps = flat.index_select(2, index.reshape(-1)) if n == 1 else torch.gather(flat, 2, index.expand(n, c, h * w))
-        out = out + taps * (weight * inside.to(image.dtype)).reshape(n, 1, h * w)
+    wx = (torch.where((x0 >= 0) & (x0 <= w - 1), 1 - fx, 0.0), torch.where((x0 >= -1) & (x0 <= w - 2), fx, 0.0))
+    wy = (torch.where((y0 >= 0) & (y0 <= h - 1), 1 - fy, 0.0), torch.where((y0 >= -1) & (y0 <= h - 2), fy, 0.0))
+    taps = ((0, 0), (1, 0), (0, 1), (1, 1))
+    padded = F.pad(image, (1, 1, 1, 1))
+    # Channel block k of `corners` at (i, j) is the bordered image at (i + dy_k, j + dx_k).
+    corners = torch.cat([padded[..., dy : dy + h + 1, dx : dx + w + 1] for dx, dy in taps], dim=1)
+    corners = corners.reshape(n, 4 * c, (h + 1) * (w + 1))
+    # Where some tap is inside, ⌊x⌋ is in [−1, w − 1]: clamped there, the index is in bounds and
+    # the inside taps are the right pixels (the outside ones weigh 0).
+    index = ((y0.clamp(-1, h - 1) + 1) * (w + 1) + (x0.clamp(-1, w - 1) + 1)).to(torch.int64).reshape(n, 1, h * w)
+    # One image (the exported graph): ONNX Gather of the pixels, no index per channel.
+    if n == 1:
+        values = corners.index_select(2, index.reshape(-1))
+    else:
+        values = torch.gather(corners, 2, index.expand(n, 4 * c, h * w))
+    values = values.reshape(n, 4, c, h * w)
+    out = None
+    for k, (dx, dy) in enumerate(taps):
+        term = values[:, k] * (wx[dx] * wy[dy]).reshape(n, 1, h * w)
+        out = term if out is None else out + term
     return out.reshape(n, c, h, w)
 
 
 def in_view(flow: torch.Tensor) -> torch.Tensor:
-    """``(N, 1, H, W)``: 1 where ``p + flow(p)`` lands inside the image, else 0."""
+    """``(N, 1, H, W)``: 1 where ``p + flow(p)`` lands inside the image, else 0 (the pixel
+    coordinates as a broadcast row and column, as :func:`warp_by_gather`)."""
     _, _, h, w = flow.shape
-    pos = pixel_grid(h, w, flow.device, flow.dtype) + flow
-    inside = (pos[:, 0:1] >= 0) & (pos[:, 0:1] <= w - 1) & (pos[:, 1:2] >= 0) & (pos[:, 1:2] <= h - 1)
+    x = torch.arange(w, device=flow.device, dtype=flow.dtype).view(1, 1, 1, w) + flow[:, 0:1]
+    y = torch.arange(h, device=flow.device, dtype=flow.dtype).view(1, 1, h, 1) + flow[:, 1:2]
+    inside = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
     return inside.to(flow.dtype)
 
 

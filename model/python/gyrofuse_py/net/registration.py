@@ -20,9 +20,9 @@ squares) from the gyro field plus the learned HD field, :data:`ITERATIONS` steps
    :func:`homography.orthonormalising_transform`, ``c = √(H·W)``, so that a unit weight moves
    the pixels by ``s`` px RMS);
 3. Cauchy weights ``ρ = 1 / (1 + (r / (CAUCHY_SCALE · σ))²)`` with ``σ = 1.4826 · median |r|``
-   over the pixels that land inside frame b (the median by :data:`MEDIAN_STEPS` steps of
-   bisection, as ONNX has no median): moving objects, rain streaks, snowflakes and occlusions
-   weigh little;
+   over the pixels that land inside frame b (on a grid of every :data:`MEDIAN_STRIDE`-th pixel;
+   the median by :data:`MEDIAN_STEPS` steps of bisection, as ONNX has no median): moving
+   objects, rain streaks, snowflakes and occlusions weigh little;
 4. ``Δw = −(JᵀρJ + λI)⁻¹ Jᵀρr`` by Gauss–Jordan elimination of the 8×8 system (SPD, no pivot;
    tract has no matrix inverse), ``λ = DAMPING · mean diag + FLOOR · H·W`` (a frame without
    texture gets no correction);
@@ -62,6 +62,10 @@ CAUCHY_SCALE = 2.0
 MEDIAN_STEPS = 16
 """Bisection steps of the median of ``|r|`` (precision: the largest ``|r|`` over 2^16)."""
 
+MEDIAN_STRIDE = 2
+"""The median of ``|r|`` is taken over every ``MEDIAN_STRIDE``-th pixel of every
+``MEDIAN_STRIDE``-th row (a scale for the weights, not a statistic of its own)."""
+
 DAMPING = 1e-4
 """Levenberg damping, relative to the mean diagonal of ``JᵀρJ``."""
 
@@ -95,14 +99,15 @@ def central_differences(image: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor
 
 def masked_median(values: torch.Tensor, mask: torch.Tensor, steps: int = MEDIAN_STEPS) -> torch.Tensor:
     """``(N, 1, 1, 1)``: the median of non-negative ``values`` over the pixels where ``mask`` is 1,
-    per item, by bisection on ``[0, max]`` (0 where the mask is empty)."""
+    per item, by bisection on ``[0, max]`` (0 where the mask is empty). Counts with ``Where``,
+    not a cast of the comparison (tract's Cast took 0.2 ms a step at 384×288)."""
     dims = tuple(range(1, values.dim()))
     hi = (values * mask).amax(dim=dims, keepdim=True)
     lo = torch.zeros_like(hi)
     half = 0.5 * mask.sum(dim=dims, keepdim=True)
     for _ in range(steps):
         mid = 0.5 * (lo + hi)
-        below = ((values <= mid).to(values.dtype) * mask).sum(dim=dims, keepdim=True)
+        below = torch.where(values <= mid, mask, 0.0).sum(dim=dims, keepdim=True)
         up = below < half
         lo = torch.where(up, mid, lo)
         hi = torch.where(up, hi, mid)
@@ -185,7 +190,8 @@ class Registration(torch.nn.Module):
             inside = in_view(flow)
             bx, by = central_differences(seen)
             r = seen - grey_a
-            sigma = 1.4826 * masked_median(r.abs(), inside) + 1e-9
+            # The scale from every other pixel of every other row: a quarter of the bisection's cost.
+            sigma = 1.4826 * masked_median(r[..., ::MEDIAN_STRIDE, ::MEDIAN_STRIDE].abs(), inside[..., ::MEDIAN_STRIDE, ::MEDIAN_STRIDE]) + 1e-9
             rho = inside / (1.0 + (r / (CAUCHY_SCALE * sigma)) ** 2)
             normal, gradient = _normal_equations(
                 _raw_jacobian(0.5 * (ax + bx), 0.5 * (ay + by), xs, ys, self.scale), rho, r, t
