@@ -43,4 +43,5 @@ export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /us
 cargo build --release --target aarch64-unknown-linux-gnu -p gyrofuse-model --locked
 GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_REFERENCE="$dir/x86_64.f32" \
     cargo test --release --target aarch64-unknown-linux-gnu -p gyrofuse-model --test runtime --locked -- \
-    --nocapture --skip flow_with_a_gyro --skip align_by_gyro --skip bad_models_and_arguments --skip bench_network
+    --nocapture --skip flow_with_a_gyro --skip align_by_gyro --skip bad_models_and_arguments --skip bench_network \
+    --skip the_shipped_network_aligns

@@ -418,6 +418,43 @@ fn align_by_gyro_beats_no_alignment_and_the_flow_of_the_gyro_field_agrees() {
     assert!(psnr("homography") > psnr("none"), "{stdout}");
 }
 
+/// The real recording (`$GYROFUSE_DATA`, else `../shared/data/xiaomi-cc9-20200109`).
+fn real_data() -> PathBuf {
+    std::env::var_os("GYROFUSE_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/xiaomi-cc9-20200109"))
+}
+
+/// The shipped int8 network on the real recording through `gyrofuse align`: on pairs 100 → 101
+/// and 140 → 141 the fused flow aligns frame b onto frame a with a PSNR at least 0.2 dB above the
+/// gyro field's. The outside reference is the gyro field of gyrofuse-core (the core's own
+/// per-row warp); measured with `gyrofuse eval --real` over pairs 99–149: +0.59 to +1.86 dB,
+/// every pair (docs/network.md), and here +0.99 and +0.94 dB. The network shipped before the
+/// homography decoder's registration step returned the gyro field and fails (pair 100: 20.748
+/// against 20.752 dB).
+#[test]
+fn the_shipped_network_aligns_the_real_recording_better_than_the_gyro_field() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let model = root.join("weights/gyroflow-mobile-int8.onnx");
+    let camera = root.join("cameras/xiaomi-mi-cc9-pro.toml");
+    let data = real_data();
+    let (log, frames) = (data.join("gyro_dump.txt"), data.join("frames"));
+    for pair in ["100", "140"] {
+        let out = scratch(&format!("real-{pair}"));
+        let args = ["align", "--model", s(&model), "--log", s(&log), "--camera", s(&camera), "--frames", s(&frames)];
+        let run = gyrofuse(&[&args[..], &["--pair", pair, "--by", "all", "--out", s(&out)]].concat());
+        assert!(run.status.success(), "pair {pair}: {}", String::from_utf8_lossy(&run.stderr));
+        let stdout = String::from_utf8_lossy(&run.stdout).to_string();
+        let psnr = |method: &str| -> f64 {
+            let line = stdout.lines().find(|l| l.trim_start().starts_with(&format!("{method}:"))).expect(method);
+            line.split("PSNR").nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap()
+        };
+        let (gyro, flow) = (psnr("gyro"), psnr("flow"));
+        eprintln!("pair {pair}: PSNR gyro field {gyro:.3} dB, fused flow {flow:.3} dB");
+        assert!(flow > gyro + 0.2, "pair {pair}: fused flow {flow} dB against the gyro field's {gyro} dB\n{stdout}");
+    }
+}
+
 #[test]
 fn bad_models_and_arguments_are_named_and_exit_non_zero() {
     let (_, sample) = tiny_sample("bad");

@@ -54,7 +54,8 @@ from . import homography
 from .layers import in_view, warp
 
 ITERATIONS = 4
-"""Gauss–Newton steps (the gyro field starts within a pixel: the linearisation holds)."""
+"""Gauss–Newton steps (the gyro field starts within a pixel: the linearisation holds). They stop
+short of the fixed point on purpose: eight did worse in Dark on validation (docs/network.md)."""
 
 CAUCHY_SCALE = 2.0
 """Cauchy weight scale, in units of the robust residual scale ``σ``."""
