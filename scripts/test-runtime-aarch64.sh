@@ -7,7 +7,10 @@
 # scripts/test-python.sh --setup-only). Its outputs on x86-64 are written first and the aarch64
 # run compares with them: flow and homography field within 1e-4 px, fusion map within 1e-5
 # (different SIMD kernels sum in other orders; measured 9.5e-6 px, 9.1e-6 px, 1.8e-7). The command-line tests are skipped under qemu
-# (they spawn the aarch64 `gyrofuse`, which needs binfmt_misc); they run on the host.
+# (they spawn the aarch64 `gyrofuse`, which needs binfmt_misc); they run on the host. Then the
+# shipped f32 and int8 networks (with the HD's registration step, which the tiny graph leaves
+# out): `gyrofuse flow` on the real recording's pair 100 built for aarch64 and run under
+# qemu-user against the x86-64 build, within 5e-2 px.
 #
 #   ./scripts/test-runtime-aarch64.sh
 set -euo pipefail
@@ -45,3 +48,28 @@ GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_REFERENCE="$dir/x86_64.f32" \
     cargo test --release --target aarch64-unknown-linux-gnu -p gyrofuse-model --test runtime --locked -- \
     --nocapture --skip flow_with_a_gyro --skip align_by_gyro --skip bad_models_and_arguments --skip bench_network \
     --skip the_shipped_network_aligns
+
+echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against x86-64 on a real pair"
+# The shipped graphs have the HD's registration step, which the tiny graph leaves out: its
+# float32 solve carries last-bit differences of its first step into its fourth larger, so the
+# tolerance is the parity tests' 5e-2 px (model/python/tests/test_runtime_parity.py).
+data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
+cargo build --release -p gyrofuse-model --bin gyrofuse --locked -q
+for precision in f32 int8; do
+    args=(flow --model "model/weights/gyroflow-mobile-$precision.onnx" --log "$data/gyro_dump.txt"
+          --camera model/cameras/xiaomi-mi-cc9-pro.toml --frames "$data/frames" --pair 100 --threads 1)
+    target/release/gyrofuse "${args[@]}" --out "$dir/x86_64-$precision.flo" >/dev/null
+    qemu-aarch64-static -L /usr/aarch64-linux-gnu target/aarch64-unknown-linux-gnu/release/gyrofuse \
+        "${args[@]}" --out "$dir/aarch64-$precision.flo" >/dev/null
+    (cd model/python && PYTHONPATH=. ../../target/python-venv/bin/python - "$dir/x86_64-$precision.flo" \
+        "$dir/aarch64-$precision.flo" "$precision" <<'PY'
+import sys
+import numpy as np
+from gyrofuse_py.flo import read_flo
+x86, arm = read_flo(sys.argv[1]), read_flo(sys.argv[2])
+gap = float(np.abs(x86 - arm).max())
+print(f"{sys.argv[3]}: aarch64 vs x86-64 flow, max {gap:.2e} px over {x86.size} values")
+sys.exit(0 if np.isfinite(gap) and gap < 5e-2 else 1)
+PY
+    )
+done
