@@ -10,8 +10,9 @@
 //!   features `jni` and `model`: `FlowModel.load(byte[])`, `GyroFuse.fusedFlow`.
 //!
 //! C and the JVM make the same engine calls: the same bits. The command line's replay keeps the
-//! recording's float64 gyro rates where the C API takes float32, so its flow differs from C's
-//! in the last bits (tolerance 1e-3 px per value; the measured gap is printed). The frames are the recording's JPEGs,
+//! recording's float64 gyro rates where the C API takes float32, so its gyro field differs from
+//! C's in the last bits, and its flow by what the HD's registration step makes of them
+//! (tolerance 5e-2 px per value; the measured gap is printed). The frames are the recording's JPEGs,
 //! decoded here by the tool's own reader (C and Java get the RGB8 bytes). Each client also
 //! checks its own refused input. Then one outside check: the flow is the gyro field of
 //! gyrofuse-core plus a residual of the network, so it must differ from the field, but by less
@@ -183,18 +184,29 @@ fn end_to_end() {
     let (c_h, java_h) = (homography_line(&c_bytes, w, h, "C"), homography_line(&java_bytes, w, h, "Java"));
     assert_eq!(c_h.map(f64::to_bits), java_h.map(f64::to_bits), "C and Java homographies");
     // The command line against C: the C API takes gyro rates as float32 while the tool's
-    // replay keeps the recording's float64 rates, so the gyro fields (and the flows) differ in
-    // their last bits; measured here 1.4e-6 px at most. Tolerance 1e-3 px per value, and the
-    // printed homography (10 significant digits) to 1e-6 relative.
+    // replay keeps the recording's float64 rates, so the gyro fields differ in their last bits
+    // (the flows by 1.4e-6 px at most before the network had the HD's registration step). That
+    // step's float32 Gauss–Newton solve carries such a difference of its first step into its
+    // fourth larger (measured 2.1e-2 px here), so the tolerance is the parity tests' 5e-2 px
+    // per value (model/python/tests/test_runtime_parity.py), and the printed homography must
+    // map the frame's corners within 5e-2 px of where C's does.
     let max_diff = cli_flow.iter().zip(&c_flow).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
     println!(
         "command line vs C: {} of {} values differ, by {max_diff:e} px at most",
         differ(&cli_flow, &c_flow),
         c_flow.len()
     );
-    assert!(max_diff <= 1e-3, "command line vs C: {max_diff} px");
-    for (printed, exact) in printed_homography(&cli_stdout).iter().zip(c_h) {
-        assert!((printed - exact).abs() <= 1e-6 * exact.abs().max(1e-2), "printed {printed} vs C's {exact}");
+    assert!(max_diff <= 5e-2, "command line vs C: {max_diff} px");
+    let printed = printed_homography(&cli_stdout);
+    let apply = |m: &[f64; 9], x: f64, y: f64| {
+        let d = m[6] * x + m[7] * y + m[8];
+        ((m[0] * x + m[1] * y + m[2]) / d, (m[3] * x + m[4] * y + m[5]) / d)
+    };
+    let (wf, hf) = ((w - 1) as f64, (h - 1) as f64);
+    for (x, y) in [(0.0, 0.0), (wf, 0.0), (0.0, hf), (wf, hf)] {
+        let (p, q) = (apply(&printed, x, y), apply(&c_h, x, y));
+        let gap = (p.0 - q.0).hypot(p.1 - q.1);
+        assert!(gap <= 5e-2, "corner ({x}, {y}): the printed homography maps it {gap} px from C's");
     }
     println!("{}", String::from_utf8_lossy(&c_run.stdout));
 
