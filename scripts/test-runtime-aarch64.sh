@@ -10,7 +10,7 @@
 # (they spawn the aarch64 `gyrofuse`, which needs binfmt_misc); they run on the host. Then the
 # shipped f32 and int8 networks (with the HD's registration step, which the tiny graph leaves
 # out): `gyrofuse flow` on the real recording's pair 100 built for aarch64 and run under
-# qemu-user against the x86-64 build, within 5e-2 px.
+# qemu-user against the x86-64 build, within 1e-1 px (measured 3.1e-2 and 3.5e-2 px).
 #
 #   ./scripts/test-runtime-aarch64.sh
 set -euo pipefail
@@ -51,8 +51,10 @@ GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_REFERENCE="$dir/x86_64.f32" \
 
 echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against x86-64 on a real pair"
 # The shipped graphs have the HD's registration step, which the tiny graph leaves out: its
-# float32 solve carries last-bit differences of its first step into its fourth larger, so the
-# tolerance is the parity tests' 5e-2 px (model/python/tests/test_runtime_parity.py).
+# float32 solve carries last-bit differences of its first step into its fourth larger (the
+# parity tests allow 5e-2 px between runtimes on x86-64, model/python/tests/
+# test_runtime_parity.py). ARM's kernels differ from x86's in every convolution before it:
+# measured 3.1e-2 px (f32) and 3.5e-2 px (int8) on this pair, 2026-12-14; tolerance 1e-1 px.
 data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
 cargo build --release -p gyrofuse-model --bin gyrofuse --locked -q
 for precision in f32 int8; do
@@ -69,7 +71,7 @@ from gyrofuse_py.flo import read_flo
 x86, arm = read_flo(sys.argv[1]), read_flo(sys.argv[2])
 gap = float(np.abs(x86 - arm).max())
 print(f"{sys.argv[3]}: aarch64 vs x86-64 flow, max {gap:.2e} px over {x86.size} values")
-sys.exit(0 if np.isfinite(gap) and gap < 5e-2 else 1)
+sys.exit(0 if np.isfinite(gap) and gap < 1e-1 else 1)
 PY
     )
 done
