@@ -185,13 +185,19 @@ def preset(name: str, input_size: tuple[int, int] | None = None, overrides: list
     ``overrides`` (``KEY=VALUE`` strings, :func:`parse_override`)."""
     if name not in PRESETS:
         raise ValueError(f"unknown network size {name!r} (known: {', '.join(PRESETS)})")
-    base = PRESETS[name]
-    values = base.to_dict()
+    values = PRESETS[name].to_dict()
     if input_size is not None:
         values["input_size"] = tuple(input_size)
+    return with_overrides(values, overrides)
+
+
+def with_overrides(values: dict, overrides: list[str] | None) -> NetConfig:
+    """The validated config of ``values`` (a :meth:`NetConfig.to_dict`, e.g. a checkpoint's)
+    with ``overrides`` (``KEY=VALUE`` strings, :func:`parse_override`) applied."""
+    values = dict(values)
     for text in overrides or []:
         key, value = parse_override(text)
         values[key] = value
-    base = NetConfig.from_dict(values)
-    base.validate()
-    return base
+    cfg = NetConfig.from_dict(values)
+    cfg.validate()
+    return cfg

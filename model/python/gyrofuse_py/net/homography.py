@@ -53,11 +53,17 @@ def orthonormalising_transform(height: int, width: int, scale: float) -> np.ndar
     return np.linalg.inv(r).T
 
 
-def coefficient_field(coeffs: torch.Tensor, height: int, width: int, scale: float) -> torch.Tensor:
-    """``(N, 2, H, W)`` px: ``s · Σ a_j b_j`` for polynomial coefficients ``coeffs`` (N, 8)."""
-    dtype, device = coeffs.dtype, coeffs.device
+def normalised_coordinates(height: int, width: int, scale: float, dtype=torch.float32, device=None):
+    """``(x̂, ŷ)``: the 1-D normalised coordinates ``(x − cx)/s`` of the ``width`` columns and
+    ``(y − cy)/s`` of the ``height`` rows of a grid centred on itself."""
     xs = (torch.arange(width, dtype=dtype, device=device) - (width - 1) / 2.0) / scale
     ys = (torch.arange(height, dtype=dtype, device=device) - (height - 1) / 2.0) / scale
+    return xs, ys
+
+
+def coefficient_field(coeffs: torch.Tensor, height: int, width: int, scale: float) -> torch.Tensor:
+    """``(N, 2, H, W)`` px: ``s · Σ a_j b_j`` for polynomial coefficients ``coeffs`` (N, 8)."""
+    xs, ys = normalised_coordinates(height, width, scale, coeffs.dtype, coeffs.device)
     x = xs.view(1, 1, width)
     y = ys.view(1, height, 1)
     a = [coeffs[:, j].view(-1, 1, 1) for j in range(BASES)]

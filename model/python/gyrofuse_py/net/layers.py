@@ -92,6 +92,15 @@ def warp(image: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
     return F.grid_sample(image, grid, mode="bilinear", padding_mode="zeros", align_corners=True)
 
 
+def landing(flow: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(x, y)``, each ``(N, 1, H, W)``: where ``p + flow(p)`` lands, the pixel coordinates a
+    broadcast row and column (no frame-size constant in an exported graph)."""
+    _, _, h, w = flow.shape
+    xs = torch.arange(w, device=flow.device, dtype=flow.dtype).view(1, 1, 1, w)
+    ys = torch.arange(h, device=flow.device, dtype=flow.dtype).view(1, 1, h, 1)
+    return xs + flow[:, 0:1], ys + flow[:, 1:2]
+
+
 def warp_by_gather(image: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
     """:func:`warp` written as four gathers: the taps ``(⌊x⌋ + i, ⌊y⌋ + j)``, i, j ∈ {0, 1}, of
     ``(x, y) = p + flow(p)`` weighted bilinearly, a tap outside the image weighing 0 — what
@@ -104,9 +113,7 @@ def warp_by_gather(image: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
     (bordered with zeros), so one index is cast once (four indices, their casts and the Ands of
     their masks took 30 ms of a 290 ms run; int64 offsets added to one index, 2.4 ms each)."""
     n, c, h, w = image.shape
-    xs = torch.arange(w, device=image.device, dtype=image.dtype).view(1, 1, 1, w)
-    ys = torch.arange(h, device=image.device, dtype=image.dtype).view(1, 1, h, 1)
-    x, y = xs + flow[:, 0:1], ys + flow[:, 1:2]
+    x, y = landing(flow)
     x0, y0 = torch.floor(x), torch.floor(y)
     fx, fy = x - x0, y - y0
     wx = (torch.where((x0 >= 0) & (x0 <= w - 1), 1 - fx, 0.0), torch.where((x0 >= -1) & (x0 <= w - 2), fx, 0.0))
@@ -133,11 +140,9 @@ def warp_by_gather(image: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
 
 
 def in_view(flow: torch.Tensor) -> torch.Tensor:
-    """``(N, 1, H, W)``: 1 where ``p + flow(p)`` lands inside the image, else 0 (the pixel
-    coordinates as a broadcast row and column, as :func:`warp_by_gather`)."""
+    """``(N, 1, H, W)``: 1 where ``p + flow(p)`` (:func:`landing`) is inside the image, else 0."""
     _, _, h, w = flow.shape
-    x = torch.arange(w, device=flow.device, dtype=flow.dtype).view(1, 1, 1, w) + flow[:, 0:1]
-    y = torch.arange(h, device=flow.device, dtype=flow.dtype).view(1, 1, h, 1) + flow[:, 1:2]
+    x, y = landing(flow)
     inside = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
     return inside.to(flow.dtype)
 

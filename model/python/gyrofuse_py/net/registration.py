@@ -170,9 +170,8 @@ class Registration(torch.nn.Module):
         pixels and its normalised coordinates (centred on it, in units of the input size's
         ``s``, as the HD's field on a training crop)."""
         transform = homography.orthonormalising_transform(h, w, self.scale) * np.sqrt(h * w)
-        x = ((torch.arange(w, dtype=torch.float32) - (w - 1) / 2.0) / self.scale).view(1, 1, 1, w)
-        y = ((torch.arange(h, dtype=torch.float32) - (h - 1) / 2.0) / self.scale).view(1, 1, h, 1)
-        return torch.tensor(transform, dtype=torch.float32), x, y
+        x, y = homography.normalised_coordinates(h, w, self.scale)
+        return torch.tensor(transform, dtype=torch.float32), x.view(1, 1, 1, w), y.view(1, 1, h, 1)
 
     def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, gyro: torch.Tensor, start: torch.Tensor) -> torch.Tensor:
         h, w = frame_a.shape[-2:]
@@ -183,6 +182,7 @@ class Registration(torch.nn.Module):
         grey_a = smooth(frame_a.mean(dim=1, keepdim=True))
         grey_b = smooth(frame_b.mean(dim=1, keepdim=True))
         ax, ay = central_differences(grey_a)
+        eye = torch.eye(8, dtype=start.dtype, device=start.device)
         weights = torch.zeros_like(start)  # orthonormal-basis weights of the correction
         coeffs = start
         for _ in range(ITERATIONS):
@@ -198,9 +198,9 @@ class Registration(torch.nn.Module):
                 _raw_jacobian(0.5 * (ax + bx), 0.5 * (ay + by), xs, ys, self.scale), rho, r, t
             )
             n = normal.shape[0]
-            diagonal = (normal * torch.eye(8, dtype=normal.dtype, device=normal.device)).sum(dim=(1, 2)) / 8.0
+            diagonal = (normal * eye).sum(dim=(1, 2)) / 8.0
             damping = (DAMPING * diagonal + FLOOR * h * w).view(n, 1, 1)
-            weights = weights - solve_spd(normal + damping * torch.eye(8, dtype=normal.dtype, device=normal.device), gradient)
+            weights = weights - solve_spd(normal + damping * eye, gradient)
             length = torch.sqrt((weights * weights).sum(dim=1, keepdim=True)) * self.scale
             weights = weights * torch.clamp(self.trust_px / (length + 1e-12), max=1.0)
             coeffs = start + torch.matmul(weights, t)

@@ -261,15 +261,10 @@ def load_network(path: str | Path, device: str = "cpu", overrides: list[str] | N
     """A network and its checkpoint dict from ``checkpoint.pt``; ``overrides`` (``KEY=VALUE``,
     :func:`config.parse_override`) change its config first (for fields without weights, such
     as ``hd_solver``), and the returned dict's ``config`` says what was built."""
-    from .config import NetConfig, parse_override
+    from .config import with_overrides
 
     ckpt = torch.load(path, map_location=device, weights_only=False)
-    values = dict(ckpt["config"])
-    for text in overrides or []:
-        key, value = parse_override(text)
-        values[key] = value
-    cfg = NetConfig.from_dict(values)
-    cfg.validate()
+    cfg = with_overrides(ckpt["config"], overrides)
     ckpt["config"] = cfg.to_dict()
     net = GyroFlowPlus(cfg)
     net.load_state_dict(ckpt["model"])
