@@ -8,9 +8,11 @@
 #      (stage 1: 1000 steps, stage 2: 100 steps, stage 3: 400 steps of which the first 200 are run —
 #      the shipped weights are step 1300 of that schedule, stopped for time on 2 cores — batch 4 pairs run both ways, 2 CPU threads;
 #      PyTorch's default initialisation, which the shipped weights were trained from: `train`'s default is He's now;
-#      the frames as the encoder's input and no registration step, as then: the mobile preset has both now);
-#   3. export to ONNX (f32) with the homography decoder's registration step switched on (it has
-#      no weights: `--set hd_solver=true`, net/registration.py) and int8 quantization calibrated
+#      the frames as the encoder's input, no registration step and no motion search, as then: the
+#      mobile preset has all three now);
+#   3. export to ONNX (f32) with the homography decoder's registration step and the motion search
+#      switched on (neither has weights: `--set hd_solver=true --set motion_search=true`,
+#      net/registration.py, net/motion_search.py) and int8 quantization calibrated
 #      on 40 synthetic pairs and 5 pairs of the real recording;
 #   4. predictions of both ONNX files (onnxruntime) on the benchmark's test split (the 500 pairs
 #      of scripts/synth-baselines.sh) and on the real recording, scored by `gyrofuse eval`.
@@ -68,13 +70,13 @@ else
         --gyro-mode "$GYRO_MODE" --stage1-steps "$STAGE1" --stage2-steps "$STAGE2" \
         --stage3-steps "$STAGE3" --stop-after "$STOP_AFTER" --threads "$THREADS" \
         --val-every 250 --checkpoint-every 100 --weight-init pytorch --set input_normalisation=none \
-        --set hd_solver=false "${resume[@]}"
+        --set hd_solver=false --set motion_search=false "${resume[@]}"
 fi
 
 step "export and int8 quantization"
 mkdir -p model/weights
 PY export --checkpoint "$RUN/checkpoint.pt" --out model/weights/gyroflow-mobile-f32.onnx \
-    --save-weights model/weights/gyroflow-mobile.pt --set hd_solver=true
+    --save-weights model/weights/gyroflow-mobile.pt --set hd_solver=true --set motion_search=true
 PY quantize --model model/weights/gyroflow-mobile-f32.onnx --out model/weights/gyroflow-mobile-int8.onnx \
     --calibrate "$WORK/train" --count 40 --real-frames "$DATA/frames" --real-log "$DATA/gyro_dump.txt" \
     --real-camera model/cameras/xiaomi-mi-cc9-pro.toml --real-pairs 100,110,120,130,140 \

@@ -31,6 +31,9 @@ class NetConfig:
     :mod:`gyrofuse_py.net.registration` (robust Gauss–Newton on the frames at the input size,
     no weights), whose correction moves the pixels by at most ``hd_solver_trust_px`` px RMS at
     the input size; checkpoints from before it existed load with it off.
+    ``motion_search`` runs the motion search of :mod:`gyrofuse_py.net.motion_search` on the
+    output flow (matching the frames around it for the independently moving objects, no
+    weights); checkpoints from before it existed load with it off.
     """
 
     name: str
@@ -54,6 +57,7 @@ class NetConfig:
     input_normalisation: str = "none"
     hd_solver: bool = False
     hd_solver_trust_px: float = 0.5
+    motion_search: bool = False
     extra: dict = field(default_factory=dict)
 
     @property
@@ -111,10 +115,12 @@ FULL = NetConfig(
     hd_level=2,
     hd_solver=True,
     hd_solver_trust_px=1.0,
+    motion_search=True,
 )
 """The authors' widths (REFERENCE §3): 6 encoder levels, dense estimator 128-128-96-64-32, context
 128-128-128-96-64-32, SGF fusion/map blocks as released, HD at 1/16, input 768×576; the HD's
-registration step on, its trust region 1 px (the mobile's 0.5 px at twice the width)."""
+registration step on, its trust region 1 px (the mobile's 0.5 px at twice the width); the
+motion search on (at 1/4 of the input, about the mobile's 192 px width)."""
 
 MOBILE = NetConfig(
     name="mobile",
@@ -132,18 +138,19 @@ MOBILE = NetConfig(
     input_normalisation="local",
     hd_solver=True,
     hd_solver_trust_px=0.5,
+    motion_search=True,
 )
 """The phone size: 5 encoder levels (to 1/32), 24 decoder channels, a plain (not dense)
 estimator, bilinear upsampling, input 384×288 (0.48 of 800×600), the frames' local contrast as
 the encoder's input, the HD's registration step (trust region 0.5 px at 384×288, chosen on the
-validation split); see docs/network.md for the measurements these choices rest on."""
+validation split), the motion search; see docs/network.md for the measurements these choices rest on."""
 
 PRESETS = {c.name: c for c in (FULL, MOBILE)}
 """Presets by name."""
 
 
 OVERRIDABLE = ("cost_readout", "cost_normalisation", "input_normalisation", "search_range", "hd_mask_refine",
-               "hd_solver", "hd_solver_trust_px")
+               "hd_solver", "hd_solver_trust_px", "motion_search")
 """The fields ``--set KEY=VALUE`` may change (scalars whose change keeps the preset's shapes
 consistent)."""
 

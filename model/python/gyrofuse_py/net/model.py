@@ -19,7 +19,10 @@ homography field at the levels finer than the HD's, as in the paper):
    rank-``k`` subspace, pooled into 8 weights on the orthonormal motion bases; with
    ``hd_solver`` (the presets') the registration step of :mod:`.registration` adds the weights
    that align the frames at the input size around that field; homography field
-   ``H = G + Σ w_j B_j``.
+   ``H = G + Σ w_j B_j``;
+4. with ``motion_search`` (the presets'), the motion search of :mod:`.motion_search` on the
+   output flow at the input size: the frames matched around it, and the independently moving
+   objects' motion taken where the frames prove it (no weights; detached in training).
 
 Two deviations from the released code, both to make a short CPU training start from the gyro
 field instead of from nothing: the state carried from level to level is the residual over the
@@ -46,6 +49,7 @@ import torch
 from torch import nn
 
 from . import homography
+from .motion_search import MotionSearch
 from .registration import Registration
 from .config import NetConfig
 from .layers import conv, cost_volume, he_initialise, local_contrast, resize, resize_flow, warp
@@ -261,6 +265,7 @@ class GyroFlowPlus(nn.Module):
         self.hd = HomographyDecoder(cfg, act)
         self.readout = CostReadout(cfg.search_range, cfg.decoded_levels) if cfg.cost_readout else None
         self.registration = Registration(cfg.input_size, cfg.hd_solver_trust_px) if cfg.hd_solver else None
+        self.motion_search = MotionSearch(cfg.input_size) if cfg.motion_search else None
         if weight_init == "he":
             he_initialise(self, act)
             for module in self.modules():
@@ -316,6 +321,11 @@ class GyroFlowPlus(nn.Module):
             levels.append(flow)
         quarter = flow.shape[-2:]
         full_flow = gyro_field + resize_flow(flow - resize_flow(gyro_field, quarter), (height, width))
+        if self.motion_search is not None:
+            # No weights: its correction is detached, the gradient reaches the network's flow.
+            with torch.no_grad():
+                searched, _ = self.motion_search(frame_a, frame_b, full_flow.detach())
+            full_flow = full_flow + (searched - full_flow.detach())
         homography_field = gyro_field + self.hd.field(coeffs, height, width, 1.0)
         return Outputs(
             flow=full_flow,
@@ -360,17 +370,19 @@ def parameter_count(net: nn.Module) -> int:
 
 
 def untrained_is_gyro(net: GyroFlowPlus, seed: int = 0) -> float:
-    """Max |flow − gyro| of a network on random inputs with its registration step (which has
-    no weights and moves the field wherever the frames say) left out: 0 for a freshly built one
-    (its last layers start at zero), what the tests check."""
+    """Max |flow − gyro| of a network on random inputs with its registration step and motion
+    search (which have no weights and move the flow wherever the frames say) left out: 0 for a
+    freshly built one (its last layers start at zero), what the tests check."""
     torch.manual_seed(seed)
     h, w = net.cfg.input_size
     a, b = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w)
     g = torch.randn(1, 2, h, w)
     step, net.registration = net.registration, None
+    search, net.motion_search = net.motion_search, None
     try:
         with torch.no_grad():
             out = net(a, b, g)
     finally:
         net.registration = step
+        net.motion_search = search
     return float(np.abs((out.flow - g).numpy()).max())

@@ -1,0 +1,216 @@
+"""The motion search (``NetConfig.motion_search``): the flow of the independently moving
+objects, found by matching the frames around the network's flow, and taken only where the
+frames prove it.
+
+The gyro field (and the registered camera motion of :mod:`.registration`) is right wherever the
+scene is static; what it misses are the independently moving objects, most of its error on the
+benchmark (docs/network.md, "Where the gyro field's error is"). The learned decoder has not
+learned to find them in the CPU training budgets measured so far, so this step finds them with
+no weights, after the network, as a Bayesian choice between "the network's flow is right here"
+and "this pixel moved by ``d`` more":
+
+1. Both frames to grey (mean of R, G, B) at the input size; a 3×3 grey opening (erosion then
+   dilation) takes out the bright specks narrower than 3 px — snowflakes and rain streaks,
+   which otherwise match each other and look like motion; two 3×3 box filters; the local mean
+   over :data:`HIGH_PASS` px taken away (fog's veil and the light's slow changes).
+2. Frame b warped by the network's flow ``f`` onto frame a, both halved by 2×2 means to the
+   search level (``1/2^level`` of the input: 192×144 at the mobile size).
+3. For every integer displacement ``d`` in ``[−R, R]²`` (:data:`SEARCH_RADIUS` = 5 search-level
+   pixels, 10 px at the input size, 21 px at 800×600), the residual ``r_d = b̃(p + d) − ã(p)``
+   (replicated at the border), truncated as ``min(r_d², (TRUNCATION·σ)²)`` (an occlusion or a
+   speck weighs at most that), summed over a :data:`WINDOW`-square box twice (a tent 2·WINDOW − 1
+   wide; the box's edge pixels count the part inside the image) and scaled to the evidence
+   ``E_d = WINDOW² · box(box(·)) / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median
+   ``|r_0|`` over every other pixel (the residual of the network's own flow: sensor noise and
+   what the flow leaves), at least :data:`SIGMA_FLOOR` × the frame's own standard deviation at
+   that level (a fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for
+   the box's pixels not being independent.
+4. Posterior over the displacements, ``p_d ∝ exp(−E_d + prior_d)`` with ``prior_0 = 0`` and
+   ``prior_d = −PRIOR`` for ``d ≠ 0``: the network's flow is kept unless a displacement
+   explains the window better by :data:`PRIOR` units; the displacement ``u = Σ p_d d``.
+5. Filling the uniform insides of moving objects, whose motion shows only at their edges: the
+   confidence ``c = clamp((mean_d E_d − min_d E_d) / FILL_CONTRAST, 0, 1)`` (0 where no
+   displacement is better than another), and :data:`FILL_ITERATIONS` times
+   ``u ← c u + (1 − c) Σ_j w_j u_j / Σ_j w_j`` over the offsets ``j`` of a
+   :data:`FILL_STEP`-spaced grid within ±:data:`FILL_RADIUS`, ``w_j = c_j exp(−|a_j − a|² /
+   (2 FILL_COLOUR²))`` with ``a`` frame a's colour at the search level (normalised convolution
+   with colour weights: a pixel without evidence takes the motion of the confident pixels of its
+   colour around it, moving or static).
+6. The flow ``f + u`` at the input size (``u`` bilinearly resized and scaled).
+
+The constants were chosen on the validation split (docs/network.md, "The motion search"). It
+has no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
+AveragePool, Gather (the warp), Softmax, ReduceMin/Mean/Sum, Where, Exp and element-wise ops.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+
+from .layers import resize_flow, warp
+from .registration import masked_median
+
+SEARCH_RADIUS = 5
+"""Displacements searched, search-level pixels either way on each axis ((2R + 1)² of them)."""
+
+WINDOW = 13
+"""Side of the box the residuals are summed over, search-level pixels (applied twice)."""
+
+TRUNCATION = 2.0
+"""A residual counts at most ``(TRUNCATION·σ)²``."""
+
+TEMPERATURE = 4.0
+"""Divides the evidence: the residuals of a box are correlated (smoothed frames)."""
+
+PRIOR = 10.0
+"""Evidence (log-odds) a displacement needs over the network's flow."""
+
+SIGMA_FLOOR = 0.02
+"""``σ`` is at least this times the standard deviation of the search-level frame a."""
+
+HIGH_PASS = 9
+"""Side of the box mean taken away from the grey frames, input pixels."""
+
+EVIDENCE_POOL = 2
+"""The truncated residuals are averaged over this many pixels on each axis before the boxes
+(the evidence, the posterior and the filling then run at that coarser grid)."""
+
+FILL_CONTRAST = 50.0
+"""Evidence contrast (``mean_d E − min_d E``) at which a pixel's own match is fully trusted."""
+
+FILL_RADIUS = 16
+"""Reach of one filling pass, search-level pixels."""
+
+FILL_STEP = 4
+"""Spacing of the filling pass's offsets, search-level pixels."""
+
+FILL_ITERATIONS = 4
+"""Filling passes."""
+
+FILL_PROPAGATION = 0.9
+"""A filled pixel's confidence for the next pass: this times the colour-weighted mean confidence
+of the pixels it was filled from (0: every pass fills from the pixels with evidence only)."""
+
+FILL_COLOUR = 0.03
+"""Colour distance scale of the filling weights (RGB in [0, 1])."""
+
+
+def search_level(input_size: tuple[int, int]) -> int:
+    """The pyramid level of the search: 1 (half the input) for the mobile size's 384 px width,
+    so that the search level is about 192 px wide for any input (2 for the full size's 768)."""
+    return max(1, int(round(math.log2(input_size[1] / 192.0))))
+
+
+def box(x: torch.Tensor, k: int) -> torch.Tensor:
+    """Mean over the part inside the image of a ``k × k`` box (``k`` odd), as two 1-D passes."""
+    x = F.avg_pool2d(x, (1, k), 1, (0, k // 2), count_include_pad=False)
+    return F.avg_pool2d(x, (k, 1), 1, (k // 2, 0), count_include_pad=False)
+
+
+def grey_opening(x: torch.Tensor) -> torch.Tensor:
+    """3×3 grey erosion then dilation: removes bright details narrower than 3 px."""
+    x = -F.max_pool2d(-x, 3, 1, 1)
+    return F.max_pool2d(x, 3, 1, 1)
+
+
+def prepare(frame: torch.Tensor) -> torch.Tensor:
+    """Step 1 of the module docs: ``(N, 3, H, W)`` RGB → ``(N, 1, H, W)`` high-passed grey."""
+    g = grey_opening(frame.mean(dim=1, keepdim=True))
+    for _ in range(2):
+        g = F.avg_pool2d(g, 3, 1, 1, count_include_pad=False)
+    return g - F.avg_pool2d(g, HIGH_PASS, 1, HIGH_PASS // 2, count_include_pad=False)
+
+
+def shifted(x: torch.Tensor, radius: int, step: int = 1) -> tuple[torch.Tensor, list[tuple[int, int]]]:
+    """``(N, C·K, H, W)``: ``x(p + d)`` for the ``K`` offsets ``d`` of a ``step``-spaced grid in
+    ``[−radius, radius]²`` (row-major, dy outer; channel block ``k`` is offset ``k``), the border
+    replicated; and the offsets ``(dx, dy)``."""
+    h, w = x.shape[-2:]
+    padded = F.pad(x, (radius, radius, radius, radius), mode="replicate")
+    planes, offsets = [], []
+    for dy in range(-radius, radius + 1, step):
+        for dx in range(-radius, radius + 1, step):
+            planes.append(padded[..., radius + dy : radius + dy + h, radius + dx : radius + dx + w])
+            offsets.append((dx, dy))
+    return torch.cat(planes, dim=1), offsets
+
+
+class MotionSearch(torch.nn.Module):
+    """``forward(frame_a, frame_b, flow) -> (flow, moved)``: frames (N, 3, H, W) in ``[0, 1]``
+    and the network's flow (N, 2, H, W) px at the input size; returns the searched flow and the
+    probability (N, 1, H, W) that a pixel moved by more than the network's flow (``1 − p_0``,
+    before filling). No weights; its constants are buffers outside the state dict."""
+
+    def __init__(self, input_size: tuple[int, int]):
+        super().__init__()
+        self.level = search_level(input_size)
+        self.offsets = shifted(torch.zeros(1, 1, 1, 1), SEARCH_RADIUS)[1]
+        dx = torch.tensor([float(d[0]) for d in self.offsets]).view(1, -1, 1, 1)
+        dy = torch.tensor([float(d[1]) for d in self.offsets]).view(1, -1, 1, 1)
+        prior = torch.full_like(dx, -PRIOR)
+        self.zero = len(self.offsets) // 2
+        prior[:, self.zero] = 0.0
+        self.register_buffer("dx", dx, persistent=False)
+        self.register_buffer("dy", dy, persistent=False)
+        self.register_buffer("prior", prior, persistent=False)
+
+    def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, flow: torch.Tensor):
+        size = flow.shape[-2:]
+        a = prepare(frame_a)
+        seen = warp(prepare(frame_b), flow)
+        colour = frame_a
+        for _ in range(self.level):
+            a, seen, colour = F.avg_pool2d(a, 2), F.avg_pool2d(seen, 2), F.avg_pool2d(colour, 2)
+        n = a.shape[0]
+        dims = (1, 2, 3)
+        residual = shifted(seen, SEARCH_RADIUS)[0] - a
+        r0 = residual[:, self.zero : self.zero + 1]
+        sub = r0[..., ::2, ::2].abs()
+        sigma = 1.4826 * masked_median(sub, torch.ones_like(sub))
+        centred = a - a.mean(dim=dims, keepdim=True)
+        spread = torch.sqrt((centred * centred).mean(dim=dims, keepdim=True))
+        sigma = torch.maximum(sigma, SIGMA_FLOOR * spread) + 1e-6
+        cap = (TRUNCATION * sigma) ** 2
+        truncated = torch.minimum(residual * residual, cap)
+        if EVIDENCE_POOL > 1:
+            truncated = F.avg_pool2d(truncated, EVIDENCE_POOL)
+            colour = F.avg_pool2d(colour, EVIDENCE_POOL)
+        k = WINDOW // EVIDENCE_POOL | 1
+        evidence = box(box(truncated, k), k)
+        evidence = evidence * (WINDOW * WINDOW / (2.0 * TEMPERATURE)) / (sigma * sigma)
+        # The softmax written out (tract's Softmax over the channels took 0.4 s at 192×144).
+        logits = self.prior - evidence
+        e = torch.exp(logits - logits.amax(dim=1, keepdim=True))
+        total = e.sum(dim=1, keepdim=True)
+        u = torch.cat([(e * self.dx).sum(dim=1, keepdim=True), (e * self.dy).sum(dim=1, keepdim=True)], dim=1) / total
+        moved = 1.0 - e[:, self.zero : self.zero + 1] / total
+        contrast = evidence.mean(dim=1, keepdim=True) - evidence.amin(dim=1, keepdim=True)
+        confidence = torch.clamp(contrast / FILL_CONTRAST, 0.0, 1.0)
+        u = self.fill(u, confidence, colour, n)
+        # u is in search-level pixels; resize_flow scales by the grid's size ratio.
+        return flow + resize_flow(u / EVIDENCE_POOL, size), moved
+
+    def fill(self, u: torch.Tensor, confidence: torch.Tensor, colour: torch.Tensor, n: int) -> torch.Tensor:
+        """Step 5 of the module docs."""
+        h, w = u.shape[-2:]
+        radius, step = FILL_RADIUS // EVIDENCE_POOL, max(1, FILL_STEP // EVIDENCE_POOL)
+        others, offsets = shifted(colour, radius, step)  # (N, 3·K, H, W)
+        k = len(offsets)
+        distance = ((others.reshape(n, k, 3, h, w) - colour.unsqueeze(1)) ** 2).sum(dim=2)
+        alike = torch.exp(distance * (-0.5 / FILL_COLOUR**2))  # (N, K, H, W)
+        alike_total = alike.sum(dim=1, keepdim=True)
+        own = confidence  # the evidence's: how much of a pixel's own match it keeps
+        for _ in range(FILL_ITERATIONS):
+            weights = shifted(confidence, radius, step)[0] * alike
+            total = weights.sum(dim=1, keepdim=True) + 1e-6
+            ux = (shifted(u[:, 0:1], radius, step)[0] * weights).sum(dim=1, keepdim=True)
+            uy = (shifted(u[:, 1:2], radius, step)[0] * weights).sum(dim=1, keepdim=True)
+            u = own * u + (1.0 - own) * torch.cat([ux, uy], dim=1) / total
+            if FILL_PROPAGATION > 0.0:
+                # A filled pixel is as sure as the like-coloured pixels it was filled from, a
+                # little less: the next pass carries the motion on from it.
+                confidence = torch.maximum(confidence, FILL_PROPAGATION * (total - 1e-6) / alike_total)
+        return u

@@ -1,0 +1,175 @@
+"""Tests of the motion search (``gyrofuse_py.net.motion_search``) on frames made from a known
+flow at the mobile input size: a textured moving square gets its motion and the background
+keeps the given flow; the uniform part of a square, whose motion shows only at its edges and
+in a faint band, is filled from them; falling specks (snow) and sensor noise are not taken for motion; the network runs it,
+and it has no weights."""
+
+from __future__ import annotations
+
+import unittest
+
+import numpy as np
+import torch
+
+from gyrofuse_py.net import motion_search
+from gyrofuse_py.net.config import preset
+from gyrofuse_py.net.layers import warp
+from gyrofuse_py.net.model import GyroFlowPlus
+
+from .helpers import texture
+
+SIZE = (288, 384)
+"""Height, width: the mobile input size (the search runs at half of it)."""
+
+CAMERA = (1.3, -0.6)
+"""The camera's flow (px), uniform; the flow the search is given is exactly this."""
+
+SQUARE = (slice(100, 180), slice(140, 250))
+"""Rows and columns of the moving square in frame a."""
+
+MOTION = (6.0, -4.0)
+"""The square's own motion over the camera's (px)."""
+
+
+def background(seed: int = 3, contrast: float = 0.6) -> torch.Tensor:
+    """(1, 3, H, W) in [0, 1]: a smooth random colour texture."""
+    h, w = SIZE
+    rgb = np.stack([texture(h, w, seed + k, sigma=2.0) for k in range(3)]).astype(np.float64) / 255.0
+    return torch.from_numpy(0.5 + contrast * (rgb - 0.5))[None]
+
+
+def uniform_flow(dx: float, dy: float) -> torch.Tensor:
+    flow = torch.zeros(1, 2, *SIZE, dtype=torch.float64)
+    flow[:, 0], flow[:, 1] = dx, dy
+    return flow
+
+
+def mean_error(flow: torch.Tensor, truth: torch.Tensor, mask: torch.Tensor) -> float:
+    """Mean end-point error (px) over the pixels where ``mask`` is true."""
+    err = (flow.double() - truth.double()).pow(2).sum(dim=1).sqrt()[0]
+    return float(err[mask].mean())
+
+
+def square_mask(shrink: int = 0) -> torch.Tensor:
+    m = torch.zeros(SIZE, dtype=torch.bool)
+    rows, cols = SQUARE
+    m[rows.start + shrink : rows.stop - shrink, cols.start + shrink : cols.stop - shrink] = True
+    return m
+
+
+def far_from_square(margin: int = 32) -> torch.Tensor:
+    """Pixels more than ``margin`` px from the square and from the frame's border."""
+    m = torch.ones(SIZE, dtype=torch.bool)
+    rows, cols = SQUARE
+    m[max(rows.start - margin, 0) : rows.stop + margin, max(cols.start - margin, 0) : cols.stop + margin] = False
+    m[:margin], m[-margin:], m[:, :margin], m[:, -margin:] = False, False, False, False
+    return m
+
+
+def search(a: torch.Tensor, b: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
+    with torch.no_grad():
+        out, _ = motion_search.MotionSearch(SIZE)(a.float(), b.float(), flow.float())
+    return out
+
+
+class MovingObjects(unittest.TestCase):
+    def test_a_textured_square_gets_its_motion_and_the_background_keeps_its_flow(self):
+        b = background()
+        camera = uniform_flow(*CAMERA)
+        truth = camera.clone()
+        rows, cols = SQUARE
+        truth[:, 0, rows, cols] += MOTION[0]
+        truth[:, 1, rows, cols] += MOTION[1]
+        a = warp(b, truth)  # a(p) = b(p + truth(p))
+        out = search(a, b, camera)
+        inside = mean_error(out, truth, square_mask(shrink=12))
+        given = mean_error(camera, truth, square_mask(shrink=12))
+        static = mean_error(out, truth, far_from_square())
+        print(f"textured square: {given:.2f} px given, {inside:.3f} px searched; background {static:.4f} px")
+        self.assertLess(inside, 0.1 * given)
+        self.assertLess(static, 0.02)
+
+    def test_the_uniform_part_of_a_square_is_filled_from_its_textured_part(self):
+        # The square: a uniform colour but for a faint textured band on its left (mean that
+        # colour): only the band and the edges show the motion; the rest has no evidence.
+        camera_px, motion_px = (1, -1), (6, -4)
+        base = background(seed=7)
+        rows, cols = SQUARE
+        h, w = rows.stop - rows.start, cols.stop - cols.start
+        colour = torch.tensor([0.85, 0.35, 0.3], dtype=torch.float64).view(1, 3, 1, 1)
+        patch = colour.expand(1, 3, h, w).clone()
+        band = slice(0, 24)
+        faint = torch.from_numpy(texture(h, 24, 21, sigma=1.5).astype(np.float64) / 255.0 - 0.5)
+        patch[:, :, :, band] += 0.1 * faint
+        a = warp(base, uniform_flow(*camera_px))
+        a[:, :, rows, cols] = patch
+        dx, dy = camera_px[0] + motion_px[0], camera_px[1] + motion_px[1]
+        b = base.clone()
+        b[:, :, rows.start + dy : rows.stop + dy, cols.start + dx : cols.stop + dx] = patch
+        truth = uniform_flow(*camera_px)
+        truth[:, 0, rows, cols], truth[:, 1, rows, cols] = float(dx), float(dy)
+        uniform = square_mask(shrink=12)
+        uniform[:, : cols.start + 40] = False  # away from the band
+        out = search(a, b, uniform_flow(*camera_px))
+        inside = mean_error(out, truth, uniform)
+        given = mean_error(uniform_flow(*camera_px), truth, uniform)
+        static = mean_error(out, truth, far_from_square())
+        print(f"uniform part: {given:.2f} px given, {inside:.3f} px searched; background {static:.4f} px")
+        self.assertLess(inside, 0.5 * given)
+        self.assertLess(static, 0.02)
+
+
+class NotMotion(unittest.TestCase):
+    def test_falling_specks_are_not_taken_for_motion(self):
+        # Snow: 1-px bright specks falling 6 px between the frames over a static scene of little
+        # texture (a sky), where they are most of what there is to match.
+        b = background(seed=11, contrast=0.05)
+        camera = uniform_flow(*CAMERA)
+        a = warp(b, camera)
+        rng = np.random.default_rng(5)
+        h, w = SIZE
+        ys, xs = rng.integers(8, h - 16, 1500), rng.integers(8, w - 8, 1500)
+        a[:, :, ys, xs] = 1.0
+        b[:, :, ys + 6, xs] = 1.0
+        out = search(a, b, camera)
+        moved = (out.double() - camera).pow(2).sum(dim=1).sqrt()[0]
+        print(f"specks: mean change {float(moved.mean()):.4f} px, largest {float(moved.max()):.3f} px")
+        self.assertLess(float(moved.mean()), 0.02)
+
+    def test_sensor_noise_alone_is_not_taken_for_motion(self):
+        # Dark: the noise independent per frame, its deviation 0.03 (of 1) against a texture's
+        # 0.02 (contrast 0.1).
+        b0 = background(seed=13, contrast=0.1)
+        camera = uniform_flow(*CAMERA)
+        rng = torch.Generator().manual_seed(1)
+        a = warp(b0, camera) + 0.03 * torch.randn(b0.shape, generator=rng, dtype=torch.float64)
+        b = b0 + 0.03 * torch.randn(b0.shape, generator=rng, dtype=torch.float64)
+        out = search(a, b, camera)
+        moved = (out.double() - camera).pow(2).sum(dim=1).sqrt()[0]
+        print(f"noise: mean change {float(moved.mean()):.4f} px, largest {float(moved.max()):.3f} px")
+        self.assertLess(float(moved.mean()), 0.02)
+
+
+class InTheNetwork(unittest.TestCase):
+    def test_the_network_runs_it_and_it_has_no_weights(self):
+        torch.manual_seed(0)
+        on = GyroFlowPlus(preset("mobile"))
+        off = GyroFlowPlus(preset("mobile", overrides=["motion_search=false"]))
+        self.assertIsNotNone(on.motion_search)
+        self.assertIsNone(off.motion_search)
+        self.assertEqual(set(on.state_dict()), set(off.state_dict()))
+        off.load_state_dict(on.state_dict())
+        b = background().float()
+        truth = uniform_flow(0.0, 0.0)
+        rows, cols = SQUARE
+        truth[:, 0, rows, cols], truth[:, 1, rows, cols] = MOTION
+        a = warp(b.double(), truth).float()
+        with torch.no_grad():
+            flow_on = on(a, b, torch.zeros(1, 2, *SIZE)).flow
+            flow_off = off(a, b, torch.zeros(1, 2, *SIZE)).flow
+        inside = square_mask(shrink=12)
+        self.assertLess(mean_error(flow_on, truth, inside), 0.5 * mean_error(flow_off, truth, inside))
+
+
+if __name__ == "__main__":
+    unittest.main()
