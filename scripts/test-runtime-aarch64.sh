@@ -8,9 +8,10 @@
 # run compares with them: flow and homography field within 1e-4 px, fusion map within 1e-5
 # (different SIMD kernels sum in other orders; measured 9.5e-6 px, 9.1e-6 px, 1.8e-7). The command-line tests are skipped under qemu
 # (they spawn the aarch64 `gyrofuse`, which needs binfmt_misc); they run on the host. Then the
-# shipped f32 and int8 networks (with the HD's registration step, which the tiny graph leaves
-# out): `gyrofuse flow` on the real recording's pair 100 built for aarch64 and run under
-# qemu-user against the x86-64 build, within 1e-1 px (measured 3.1e-2 and 3.5e-2 px).
+# shipped f32 and int8 networks (with the HD's registration step and the motion search, which the
+# tiny graph leaves out): `gyrofuse flow` on the real recording's pair 100 built for aarch64 and
+# run under qemu-user against the x86-64 build, within 2e-2 px on average, 1e-1 px at the 99th
+# percentile and 1 px at most (measured before the search: 3.1e-2 and 3.5e-2 px at most).
 #
 #   ./scripts/test-runtime-aarch64.sh
 set -euo pipefail
@@ -54,7 +55,9 @@ echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against
 # float32 solve carries last-bit differences of its first step into its fourth larger (the
 # parity tests allow 5e-2 px between runtimes on x86-64, model/python/tests/
 # test_runtime_parity.py). ARM's kernels differ from x86's in every convolution before it:
-# measured 3.1e-2 px (f32) and 3.5e-2 px (int8) on this pair, 2026-12-14; tolerance 1e-1 px.
+# measured 3.1e-2 px (f32) and 3.5e-2 px (int8) on this pair, 2026-12-14, before the motion
+# search (net/motion_search.py), whose posterior is steep where two displacements nearly tie: the
+# flows must agree within 2e-2 px on average, 1e-1 px at the 99th percentile and 1 px at most.
 data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
 cargo build --release -p gyrofuse-model --bin gyrofuse --locked -q
 for precision in f32 int8; do
@@ -69,9 +72,10 @@ import sys
 import numpy as np
 from gyrofuse_py.flo import read_flo
 x86, arm = read_flo(sys.argv[1]), read_flo(sys.argv[2])
-gap = float(np.abs(x86 - arm).max())
-print(f"{sys.argv[3]}: aarch64 vs x86-64 flow, max {gap:.2e} px over {x86.size} values")
-sys.exit(0 if np.isfinite(gap) and gap < 1e-1 else 1)
+gap = np.abs(x86 - arm)
+mean, p99, top = float(gap.mean()), float(np.percentile(gap, 99)), float(gap.max())
+print(f"{sys.argv[3]}: aarch64 vs x86-64 flow over {x86.size} values: mean {mean:.2e}, p99 {p99:.2e}, max {top:.2e} px")
+sys.exit(0 if np.isfinite(top) and mean < 2e-2 and p99 < 1e-1 and top < 1.0 else 1)
 PY
     )
 done

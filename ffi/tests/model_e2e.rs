@@ -11,12 +11,13 @@
 //!
 //! C and the JVM make the same engine calls: the same bits. The command line's replay keeps the
 //! recording's float64 gyro rates where the C API takes float32, so its gyro field differs from
-//! C's in the last bits, and its flow by what the HD's registration step makes of them
-//! (tolerance 5e-2 px per value; the measured gap is printed). The frames are the recording's JPEGs,
+//! C's in the last bits, and its flow by what the HD's registration step and the motion search
+//! make of them (per value: 2e-2 px on average, 1e-1 px at the 99th percentile, 1 px at most;
+//! the measured gaps are printed). The frames are the recording's JPEGs,
 //! decoded here by the tool's own reader (C and Java get the RGB8 bytes). Each client also
 //! checks its own refused input. Then one outside check: the flow is the gyro field of
 //! gyrofuse-core plus a residual of the network, so it must differ from the field, but by less
-//! than the camera's motion (a network output that is noise or zeros fails).
+//! than the motion search can reach (a network output of zeros or of unbounded noise fails).
 //!
 //! The library and the tool are built here in a target folder of their own (tract included:
 //! minutes the first time). Needs gcc with libasan/libubsan and a JDK.
@@ -187,16 +188,25 @@ fn end_to_end() {
     // replay keeps the recording's float64 rates, so the gyro fields differ in their last bits
     // (the flows by 1.4e-6 px at most before the network had the HD's registration step). That
     // step's float32 Gauss–Newton solve carries such a difference of its first step into its
-    // fourth larger (measured 2.1e-2 px here), so the tolerance is the parity tests' 5e-2 px
-    // per value (model/python/tests/test_runtime_parity.py), and the printed homography must
-    // map the frame's corners within 5e-2 px of where C's does.
-    let max_diff = cli_flow.iter().zip(&c_flow).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    // fourth larger (measured 2.1e-2 px here before the motion search), and the motion search's
+    // posterior over 121 displacements is steep where two of them nearly tie, which moves a few
+    // pixels by a tenth of a pixel (net/motion_search.py; the parity tests of
+    // model/python/tests/ measure the same between PyTorch and onnxruntime). So the values must
+    // agree within 2e-2 px on average, 1e-1 px at the 99th percentile and 1 px at most, and the
+    // printed homography (no search) must map the frame's corners within 5e-2 px of C's.
+    let mut gaps: Vec<f32> = cli_flow.iter().zip(&c_flow).map(|(a, b)| (a - b).abs()).collect();
+    gaps.sort_by(f32::total_cmp);
+    let mean_gap = gaps.iter().map(|&g| f64::from(g)).sum::<f64>() / gaps.len() as f64;
+    let p99 = gaps[(gaps.len() * 99) / 100];
+    let max_diff = gaps[gaps.len() - 1];
     println!(
-        "command line vs C: {} of {} values differ, by {max_diff:e} px at most",
+        "command line vs C: {} of {} values differ, by {mean_gap:e} px on average, {p99:e} px at the 99th percentile, {max_diff:e} px at most",
         differ(&cli_flow, &c_flow),
         c_flow.len()
     );
-    assert!(max_diff <= 5e-2, "command line vs C: {max_diff} px");
+    assert!(mean_gap <= 2e-2, "command line vs C: {mean_gap} px on average");
+    assert!(p99 <= 1e-1, "command line vs C: {p99} px at the 99th percentile");
+    assert!(max_diff <= 1.0, "command line vs C: {max_diff} px at most");
     let printed = printed_homography(&cli_stdout);
     let apply = |m: &[f64; 9], x: f64, y: f64| {
         let d = m[6] * x + m[7] * y + m[8];
@@ -226,5 +236,8 @@ fn end_to_end() {
     println!("mean |gyro field| {motion:.3} px, mean |fused flow - gyro field| {residual:.4} px");
     assert!(motion > 1.0, "the camera turned between frames 100 and 101 ({motion} px)");
     assert!(residual > 1e-4, "the network adds a residual to the gyro field ({residual} px)");
-    assert!(residual < 0.5 * motion, "the residual ({residual} px) is a correction, not the motion ({motion} px)");
+    // The motion search moves what the gyro field misses (this pair: 2.5 px on average, the
+    // moving and near things), within its reach of 10 px per axis at the input size (21 px
+    // here); whether that aligns the frames better is model/tests/runtime.rs's check.
+    assert!(residual < 10.0, "the residual ({residual} px) is beyond the motion search's reach");
 }

@@ -57,12 +57,12 @@ def square_mask(shrink: int = 0) -> torch.Tensor:
     return m
 
 
-def far_from_square(margin: int = 32) -> torch.Tensor:
-    """Pixels more than ``margin`` px from the square and from the frame's border."""
+def far_from_square(margin: int = 32, square=SQUARE, border: int = 32) -> torch.Tensor:
+    """Pixels more than ``margin`` px from the square and ``border`` px from the frame's edge."""
     m = torch.ones(SIZE, dtype=torch.bool)
-    rows, cols = SQUARE
+    rows, cols = square
     m[max(rows.start - margin, 0) : rows.stop + margin, max(cols.start - margin, 0) : cols.stop + margin] = False
-    m[:margin], m[-margin:], m[:, :margin], m[:, -margin:] = False, False, False, False
+    m[:border], m[-border:], m[:, :border], m[:, -border:] = False, False, False, False
     return m
 
 
@@ -117,6 +117,33 @@ class MovingObjects(unittest.TestCase):
         print(f"uniform part: {given:.2f} px given, {inside:.3f} px searched; background {static:.4f} px")
         self.assertLess(inside, 0.5 * given)
         self.assertLess(static, 0.02)
+
+
+    def test_a_flat_background_does_not_take_the_motion_of_an_object_of_its_colour(self):
+        # Fog: a flat veil and, in it, a small faint textured square of nearly the veil's colour
+        # moving. The veil shows no motion of its own: beyond the reach of the evidence's
+        # boxes around the square (about 25 px at the input size, plus the filling's 32 px),
+        # it must keep the given flow; within it, it takes the square's (the halo documented
+        # in docs/network.md).
+        veil = torch.full((1, 3, *SIZE), 0.87, dtype=torch.float64)
+        rows, cols = slice(120, 160), slice(170, 220)
+        faint = background(seed=17, contrast=0.15)[:, :, rows, cols] - 0.5 + 0.84
+        camera = uniform_flow(0.0, 0.0)
+        a = veil.clone()
+        a[:, :, rows, cols] = faint
+        dx, dy = 6, -4
+        b = veil.clone()
+        b[:, :, rows.start + dy : rows.stop + dy, cols.start + dx : cols.stop + dx] = faint
+        out = search(a, b, camera)
+        truth = camera.clone()
+        truth[:, 0, rows, cols], truth[:, 1, rows, cols] = float(dx), float(dy)
+        inner = torch.zeros(SIZE, dtype=torch.bool)
+        inner[rows.start + 8 : rows.stop - 8, cols.start + 8 : cols.stop - 8] = True
+        inside = mean_error(out, truth, inner)
+        static = mean_error(out, truth, far_from_square(margin=64, square=(rows, cols), border=16))
+        print(f"veil: square {inside:.3f} px, veil beyond 64 px {static:.4f} px")
+        self.assertLess(inside, 1.0)
+        self.assertLess(static, 0.2)
 
 
 class NotMotion(unittest.TestCase):

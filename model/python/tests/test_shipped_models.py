@@ -1,6 +1,6 @@
 """Tests of the shipped weights (model/weights/): sizes, metadata, the checkpoint against its ONNX
-export through onnxruntime (the outside reference), and the int8 graph against the f32 one on a
-pair of the real recording (``$GYROFUSE_DATA`` or ../shared/data/xiaomi-cc9-20200109)."""
+export through onnxruntime (the outside reference) on a pair of the real recording, and the
+int8 graph against the f32 one on fresh benchmark pairs (``$GYROFUSE_DATA`` or ../shared/data/xiaomi-cc9-20200109)."""
 
 from __future__ import annotations
 
@@ -49,33 +49,61 @@ class ShippedModels(unittest.TestCase):
 
     def test_checkpoint_and_f32_onnx_agree_on_a_real_pair(self):
         """PyTorch (the shipped checkpoint) against onnxruntime on the shipped f32 ONNX, on the
-        real recording's pair 120 → 121 at 800×600: tolerance 5e-2 px for the flow and the
-        homography field, whose registration step (net/registration.py) carries float32
+        real recording's pair 120 → 121 at 800×600: tolerance 5e-2 px (largest difference) for
+        the homography field, whose registration step (net/registration.py) carries float32
         rounding from its first Gauss–Newton step to its fourth larger (measured 7.5e-3 and
-        1.3e-2 px, two exports of the same weights;
-        before the step, 1e-3 px held; see test_runtime_parity), 1e-4 for the fusion map."""
+        1.3e-2 px, two exports of the same weights; before the step, 1e-3 px held; see
+        test_runtime_parity), 1e-4 for the fusion map. The flow goes on through the motion
+        search (net/motion_search.py), whose posterior over 121 displacements is steep where two
+        of them nearly tie, so a last-bit difference moves a few pixels by a tenth of a pixel
+        (measured: mean 9.5e-3, 99th percentile 4.4e-2, largest 0.26 px, while the search moves
+        this pair's flow by 2.2 px on average): the flow's end-point differences must be under
+        2e-2 px on average, 1e-1 px at the 99th percentile and 1 px everywhere."""
         net, _ = load_network(WEIGHTS / "gyroflow-mobile.pt")
         a, b, gyro = real_pair()
         torch.set_num_threads(2)
         ours = run_pair(net, a, b, gyro)
         theirs = run_pair(OnnxNetwork(WEIGHTS / "gyroflow-mobile-f32.onnx"), a, b, gyro)
-        print(f"PyTorch vs onnxruntime: flow {np.abs(ours['flow'] - theirs['flow']).max():.2e} px, "
-              f"fusion map {np.abs(ours['fusion_map'] - theirs['fusion_map']).max():.2e}")
-        self.assertLess(np.abs(ours["flow"] - theirs["flow"]).max(), 5e-2)
+        gap = np.linalg.norm(ours["flow"] - theirs["flow"], axis=-1)
+        print(f"PyTorch vs onnxruntime: flow mean {gap.mean():.2e}, p99 {np.percentile(gap, 99):.2e}, "
+              f"max {gap.max():.2e} px; fusion map {np.abs(ours['fusion_map'] - theirs['fusion_map']).max():.2e}")
+        self.assertLess(gap.mean(), 2e-2)
+        self.assertLess(np.percentile(gap, 99), 1e-1)
+        self.assertLess(gap.max(), 1.0)
         self.assertLess(np.abs(ours["homography_field"] - theirs["homography_field"]).max(), 5e-2)
         self.assertLess(np.abs(ours["fusion_map"] - theirs["fusion_map"]).max(), 1e-4)
 
-    def test_int8_stays_close_to_f32_on_a_real_pair(self):
-        """onnxruntime on both shipped files, real pair 120 → 121 at 800×600: the int8 flow's
-        mean distance to the f32 flow bounds how much int8 can change an AEPE (triangle
-        inequality); the bar, 0.05 px, is 5 % of the gyro field's AEPE on the benchmark (0.99 px),
-        the issue's int8 budget. Measured 0.037 px with the last convolution of every block kept
-        in f32, 0.080 px with every convolution in int8."""
-        a, b, gyro = real_pair()
-        f32 = run_pair(OnnxNetwork(WEIGHTS / "gyroflow-mobile-f32.onnx"), a, b, gyro)
-        int8 = run_pair(OnnxNetwork(WEIGHTS / "gyroflow-mobile-int8.onnx"), a, b, gyro)
-        gap = np.linalg.norm(int8["flow"] - f32["flow"], axis=-1).mean()
-        self.assertLess(gap, 0.05, f"int8 vs f32 {gap:.4f} px")
+    def test_int8_loses_at_most_five_percent_aepe_on_fresh_benchmark_pairs(self):
+        """onnxruntime on both shipped files, on 10 pairs rendered here by ``gyrofuse synth``
+        (seed 31, every category; ground truth only scores): the int8 flow's AEPE at most 5 %
+        above the f32 flow's (the issue's int8 budget; the test split's 500 pairs: +1.1 %).
+        Until the motion search a bound was checked instead, the mean distance between the two
+        flows on a real pair (0.037 px against 0.05); the search carries int8's small changes of
+        the network's flow into its choices (0.058 px on that pair), so the AEPE is what is
+        compared now."""
+        import subprocess
+        import tempfile
+
+        from gyrofuse_py.flo import read_flo
+        from gyrofuse_py.net.data import gyro_fields, gyrofuse_binary, read_rgb, select
+        from gyrofuse_py.net.predict import aepe, read_mask
+
+        f32, int8 = (OnnxNetwork(WEIGHTS / f"gyroflow-mobile-{p}.onnx") for p in ("f32", "int8"))
+        with tempfile.TemporaryDirectory() as tmp:
+            data = Path(tmp) / "synth"
+            run = subprocess.run([gyrofuse_binary(), "synth", "--out", str(data), "--count", "10", "--seed", "31", "--split", "test"],
+                                 capture_output=True, text=True)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            scores = {"f32": [], "int8": []}
+            for s, gyro, _ in gyro_fields(select(data, "all"), "slerp", keep=True):
+                a, b = read_rgb(s.folder / "img1.png"), read_rgb(s.folder / "img2.png")
+                truth, valid = read_flo(s.folder / "flow.flo"), read_mask(s.folder / "valid.png")
+                for name, net in (("f32", f32), ("int8", int8)):
+                    scores[name].append(aepe(run_pair(net, a, b, gyro)["flow"], truth, valid))
+        f, i = float(np.mean(scores["f32"])), float(np.mean(scores["int8"]))
+        print(f"AEPE over 10 fresh pairs: f32 {f:.4f}, int8 {i:.4f} px ({100 * (i / f - 1):+.2f} %)")
+        self.assertLess(i, 1.05 * f)
+
 
 if __name__ == "__main__":
     unittest.main()

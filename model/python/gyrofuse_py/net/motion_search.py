@@ -18,29 +18,39 @@ and "this pixel moved by ``d`` more":
 3. For every integer displacement ``d`` in ``[−R, R]²`` (:data:`SEARCH_RADIUS` = 5 search-level
    pixels, 10 px at the input size, 21 px at 800×600), the residual ``r_d = b̃(p + d) − ã(p)``
    (replicated at the border), truncated as ``min(r_d², (TRUNCATION·σ)²)`` (an occlusion or a
-   speck weighs at most that), summed over a :data:`WINDOW`-square box twice (a tent 2·WINDOW − 1
-   wide; the box's edge pixels count the part inside the image) and scaled to the evidence
-   ``E_d = WINDOW² · box(box(·)) / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median
-   ``|r_0|`` over every other pixel (the residual of the network's own flow: sensor noise and
-   what the flow leaves), at least :data:`SIGMA_FLOOR` × the frame's own standard deviation at
-   that level (a fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for
-   the box's pixels not being independent.
+   speck weighs at most that), averaged over 2×2 (:data:`EVIDENCE_POOL`: the evidence, the
+   posterior and the filling run on a grid of a quarter of the input, 96×72 at the mobile size)
+   and over a box of about :data:`WINDOW` search-level pixels, twice (a tent about
+   2·WINDOW wide; a box's edge pixels count the part inside the image), and scaled to the evidence
+   ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median ``|r_0|`` over
+   every other pixel (the residual of the network's own flow: sensor noise and what the flow
+   leaves), at least :data:`SIGMA_FLOOR` × the frame's own standard deviation at that level (a
+   fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for the box's
+   pixels not being independent.
 4. Posterior over the displacements, ``p_d ∝ exp(−E_d + prior_d)`` with ``prior_0 = 0`` and
    ``prior_d = −PRIOR`` for ``d ≠ 0``: the network's flow is kept unless a displacement
    explains the window better by :data:`PRIOR` units; the displacement ``u = Σ p_d d``.
 5. Filling the uniform insides of moving objects, whose motion shows only at their edges: the
    confidence ``c = clamp((mean_d E_d − min_d E_d) / FILL_CONTRAST, 0, 1)`` (0 where no
    displacement is better than another), and :data:`FILL_ITERATIONS` times
-   ``u ← c u + (1 − c) Σ_j w_j u_j / Σ_j w_j`` over the offsets ``j`` of a
-   :data:`FILL_STEP`-spaced grid within ±:data:`FILL_RADIUS`, ``w_j = c_j exp(−|a_j − a|² /
-   (2 FILL_COLOUR²))`` with ``a`` frame a's colour at the search level (normalised convolution
-   with colour weights: a pixel without evidence takes the motion of the confident pixels of its
-   colour around it, moving or static).
+   ``u ← c u + (1 − c) (s ū + (1 − s) u)`` with ``ū = Σ_j w_j u_j / Σ_j w_j`` over the offsets
+   ``j`` of a :data:`FILL_STEP`-spaced grid within ±:data:`FILL_RADIUS`, ``w_j = c_j exp(−|a_j −
+   a|² / (2 FILL_COLOUR²))`` with ``a`` frame a's colour, and the certainty ``s = Σ w / (Σ w +
+   FILL_SUPPORT)`` (normalised convolution with colour weights: a pixel without evidence takes
+   the motion of the confident pixels of its colour around it, moving or static; with none
+   around, it keeps its own).
 6. The flow ``f + u`` at the input size (``u`` bilinearly resized and scaled).
+
+What it cannot do: a flat region next to a textured mover takes the mover's motion out to the
+reach of the boxes (about 25 px at the input size) and of the filling (32 px), and a uniform
+mover on a textured background keeps the background's flow near its edges (the boxes are
+dominated by the texture): windowed matching's "fattening", which an edge-aware aggregation
+would reduce. Dark's sensor noise raises ``σ`` and with it the evidence a mover needs.
 
 The constants were chosen on the validation split (docs/network.md, "The motion search"). It
 has no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
-AveragePool, Gather (the warp), Softmax, ReduceMin/Mean/Sum, Where, Exp and element-wise ops.
+AveragePool, Gather (the warp), ReduceMin/Max/Mean/Sum, Where, Exp and element-wise ops (the
+softmax written out: tract's Softmax over the channels took 0.4 s at 192×144).
 """
 
 from __future__ import annotations
@@ -68,7 +78,7 @@ TEMPERATURE = 4.0
 PRIOR = 10.0
 """Evidence (log-odds) a displacement needs over the network's flow."""
 
-SIGMA_FLOOR = 0.02
+SIGMA_FLOOR = 0.035
 """``σ`` is at least this times the standard deviation of the search-level frame a."""
 
 HIGH_PASS = 9
@@ -90,9 +100,9 @@ FILL_STEP = 4
 FILL_ITERATIONS = 4
 """Filling passes."""
 
-FILL_PROPAGATION = 0.9
-"""A filled pixel's confidence for the next pass: this times the colour-weighted mean confidence
-of the pixels it was filled from (0: every pass fills from the pixels with evidence only)."""
+FILL_SUPPORT = 1.0
+"""Summed filling weight (in like-coloured, fully confident pixels) at which a pixel takes half
+of the filled motion: fewer, and it keeps more of its own."""
 
 FILL_COLOUR = 0.03
 """Colour distance scale of the filling weights (RGB in [0, 1])."""
@@ -200,17 +210,15 @@ class MotionSearch(torch.nn.Module):
         others, offsets = shifted(colour, radius, step)  # (N, 3·K, H, W)
         k = len(offsets)
         distance = ((others.reshape(n, k, 3, h, w) - colour.unsqueeze(1)) ** 2).sum(dim=2)
-        alike = torch.exp(distance * (-0.5 / FILL_COLOUR**2))  # (N, K, H, W)
-        alike_total = alike.sum(dim=1, keepdim=True)
-        own = confidence  # the evidence's: how much of a pixel's own match it keeps
+        weights = shifted(confidence, radius, step)[0] * torch.exp(distance * (-0.5 / FILL_COLOUR**2))
+        total = weights.sum(dim=1, keepdim=True)
+        # Normalised convolution's certainty: with no confident like-coloured pixel around, the
+        # filled value is a ratio of nothings, and the pixel keeps its own.
+        support = total / (total + FILL_SUPPORT)
+        total = total + 1e-6
         for _ in range(FILL_ITERATIONS):
-            weights = shifted(confidence, radius, step)[0] * alike
-            total = weights.sum(dim=1, keepdim=True) + 1e-6
             ux = (shifted(u[:, 0:1], radius, step)[0] * weights).sum(dim=1, keepdim=True)
             uy = (shifted(u[:, 1:2], radius, step)[0] * weights).sum(dim=1, keepdim=True)
-            u = own * u + (1.0 - own) * torch.cat([ux, uy], dim=1) / total
-            if FILL_PROPAGATION > 0.0:
-                # A filled pixel is as sure as the like-coloured pixels it was filled from, a
-                # little less: the next pass carries the motion on from it.
-                confidence = torch.maximum(confidence, FILL_PROPAGATION * (total - 1e-6) / alike_total)
+            filled = support * torch.cat([ux, uy], dim=1) / total + (1.0 - support) * u
+            u = confidence * u + (1.0 - confidence) * filled
         return u
