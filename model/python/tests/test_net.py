@@ -371,7 +371,8 @@ class Training(unittest.TestCase):
 
     def few_steps(self, w):
         torch.manual_seed(0)
-        net = GyroFlowPlus(preset("mobile", SMALL))
+        # The learned layers' training: the motion search (no weights, detached) left out.
+        net = GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false"]))
         a, b, gyro, truth = textured_batch()
         opt = torch.optim.Adam(net.parameters(), lr=2e-3)
 
@@ -565,13 +566,15 @@ class Export(unittest.TestCase):
         """Outside reference: onnxruntime 1.32 on the exported graph (warps as gathers) against
         PyTorch (warps by grid_sample); tolerance 1e-4 px on the flows (measured 2e-6 on the
         384×288 mobile graph with GridSample exported) and 1e-5 on the fusion map. Without the
-        registration step, whose float32 solve has its own parity test (test_registration)."""
+        registration step, whose float32 solve has its own parity test (test_registration), and
+        without the motion search, whose export the shipped graph's parity tests check
+        (test_runtime_parity, test_shipped_models)."""
         import onnx
         import onnxruntime as ort
 
         from gyrofuse_py.net.export import export
 
-        net = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["hd_solver=false"])))
+        net = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["hd_solver=false", "motion_search=false"])))
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "m.onnx"
             export(net, path, "slerp")
@@ -612,7 +615,8 @@ class Quantize(unittest.TestCase):
         from gyrofuse_py.net.export import export
         from gyrofuse_py.net.quantize import quantize
 
-        net = perturbed(GyroFlowPlus(preset("mobile", SMALL)))
+        # The convolutions' quantisation: the motion search (no convolution) left out.
+        net = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false"])))
         h, w = SMALL
         torch.manual_seed(11)
         calib = [{"frame_a": torch.rand(1, 3, h, w).numpy(), "frame_b": torch.rand(1, 3, h, w).numpy(),

@@ -89,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
         torch.set_num_threads(args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    cfg = preset(args.size, args.input_size, args.set)
+    # What the learned layers learn: the motion search (no weights) off unless --set turns it on.
+    cfg = preset(args.size, args.input_size, ["motion_search=false", *(args.set or [])])
     (out / "config.json").write_text(json.dumps({"ORACLE": "trained on the ground truth: a diagnosis, never shipped",
                                                  "network": cfg.to_dict(), "settings": json_settings(args)}, indent=2) + "\n")
     torch.manual_seed(args.seed)

@@ -80,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.threads:
         torch.set_num_threads(args.threads)
-    cfg = preset(args.size, overrides=args.set)
+    # What the learned layers learn: the motion search (no weights) off unless --set turns it on.
+    cfg = preset(args.size, overrides=["motion_search=false", *(args.set or [])])
     torch.manual_seed(args.seed)
     net = GyroFlowPlus(cfg, args.weight_init)
     gen = torch.Generator().manual_seed(args.seed + 1)
