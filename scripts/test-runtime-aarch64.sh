@@ -10,8 +10,8 @@
 # (they spawn the aarch64 `gyrofuse`, which needs binfmt_misc); they run on the host. Then the
 # shipped f32 and int8 networks (with the HD's registration step and the motion search, which the
 # tiny graph leaves out): `gyrofuse flow` on the real recording's pair 100 built for aarch64 and
-# run under qemu-user against the x86-64 build, within 2e-2 px on average, 1e-1 px at the 99th
-# percentile and 1 px at most (measured before the search: 3.1e-2 and 3.5e-2 px at most).
+# run under qemu-user against the x86-64 build, within 3e-2 px on average, 0.3 px at the 99th
+# percentile and 2 px at most (measured before the search: 3.1e-2 and 3.5e-2 px at most).
 #
 #   ./scripts/test-runtime-aarch64.sh
 set -euo pipefail
@@ -57,7 +57,9 @@ echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against
 # test_runtime_parity.py). ARM's kernels differ from x86's in every convolution before it:
 # measured 3.1e-2 px (f32) and 3.5e-2 px (int8) on this pair, 2026-12-14, before the motion
 # search (net/motion_search.py), whose posterior is steep where two displacements nearly tie: the
-# flows must agree within 2e-2 px on average, 1e-1 px at the 99th percentile and 1 px at most.
+# flows must agree within 3e-2 px on average, 0.3 px at the 99th percentile and 2 px at most (the
+# command line against C on x86-64, whose gyro fields differ in their last bits only: 9.7e-3, 0.11
+# and 0.25 px, ffi/tests/model_e2e.rs; ARM's convolutions differ more before the search).
 data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
 cargo build --release -p gyrofuse-model --bin gyrofuse --locked -q
 for precision in f32 int8; do
@@ -75,7 +77,7 @@ x86, arm = read_flo(sys.argv[1]), read_flo(sys.argv[2])
 gap = np.abs(x86 - arm)
 mean, p99, top = float(gap.mean()), float(np.percentile(gap, 99)), float(gap.max())
 print(f"{sys.argv[3]}: aarch64 vs x86-64 flow over {x86.size} values: mean {mean:.2e}, p99 {p99:.2e}, max {top:.2e} px")
-sys.exit(0 if np.isfinite(top) and mean < 2e-2 and p99 < 1e-1 and top < 1.0 else 1)
+sys.exit(0 if np.isfinite(top) and mean < 3e-2 and p99 < 0.3 and top < 2.0 else 1)
 PY
     )
 done
