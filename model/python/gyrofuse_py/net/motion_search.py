@@ -134,17 +134,20 @@ def prepare(frame: torch.Tensor) -> torch.Tensor:
     return g - F.avg_pool2d(g, HIGH_PASS, 1, HIGH_PASS // 2, count_include_pad=False)
 
 
+def grid_offsets(radius: int, step: int = 1) -> list[tuple[int, int]]:
+    """The offsets ``(dx, dy)`` of a ``step``-spaced grid in ``[−radius, radius]²``, row-major
+    (dy outer)."""
+    return [(dx, dy) for dy in range(-radius, radius + 1, step) for dx in range(-radius, radius + 1, step)]
+
+
 def shifted(x: torch.Tensor, radius: int, step: int = 1) -> tuple[torch.Tensor, list[tuple[int, int]]]:
     """``(N, C·K, H, W)``: ``x(p + d)`` for the ``K`` offsets ``d`` of a ``step``-spaced grid in
     ``[−radius, radius]²`` (row-major, dy outer; channel block ``k`` is offset ``k``), the border
     replicated; and the offsets ``(dx, dy)``."""
     h, w = x.shape[-2:]
     padded = F.pad(x, (radius, radius, radius, radius), mode="replicate")
-    planes, offsets = [], []
-    for dy in range(-radius, radius + 1, step):
-        for dx in range(-radius, radius + 1, step):
-            planes.append(padded[..., radius + dy : radius + dy + h, radius + dx : radius + dx + w])
-            offsets.append((dx, dy))
+    offsets = grid_offsets(radius, step)
+    planes = [padded[..., radius + dy : radius + dy + h, radius + dx : radius + dx + w] for dx, dy in offsets]
     return torch.cat(planes, dim=1), offsets
 
 
@@ -157,7 +160,7 @@ class MotionSearch(torch.nn.Module):
     def __init__(self, input_size: tuple[int, int]):
         super().__init__()
         self.level = search_level(input_size)
-        self.offsets = shifted(torch.zeros(1, 1, 1, 1), SEARCH_RADIUS)[1]
+        self.offsets = grid_offsets(SEARCH_RADIUS)
         dx = torch.tensor([float(d[0]) for d in self.offsets]).view(1, -1, 1, 1)
         dy = torch.tensor([float(d[1]) for d in self.offsets]).view(1, -1, 1, 1)
         prior = torch.full_like(dx, -PRIOR)
@@ -174,7 +177,6 @@ class MotionSearch(torch.nn.Module):
         colour = frame_a
         for _ in range(self.level):
             a, seen, colour = F.avg_pool2d(a, 2), F.avg_pool2d(seen, 2), F.avg_pool2d(colour, 2)
-        n = a.shape[0]
         dims = (1, 2, 3)
         residual = shifted(seen, SEARCH_RADIUS)[0] - a
         r0 = residual[:, self.zero : self.zero + 1]
@@ -199,13 +201,13 @@ class MotionSearch(torch.nn.Module):
         moved = 1.0 - e[:, self.zero : self.zero + 1] / total
         contrast = evidence.mean(dim=1, keepdim=True) - evidence.amin(dim=1, keepdim=True)
         confidence = torch.clamp(contrast / FILL_CONTRAST, 0.0, 1.0)
-        u = self.fill(u, confidence, colour, n)
+        u = self.fill(u, confidence, colour)
         # u is in search-level pixels; resize_flow scales by the grid's size ratio.
         return flow + resize_flow(u / EVIDENCE_POOL, size), moved
 
-    def fill(self, u: torch.Tensor, confidence: torch.Tensor, colour: torch.Tensor, n: int) -> torch.Tensor:
+    def fill(self, u: torch.Tensor, confidence: torch.Tensor, colour: torch.Tensor) -> torch.Tensor:
         """Step 5 of the module docs."""
-        h, w = u.shape[-2:]
+        n, _, h, w = u.shape
         radius, step = FILL_RADIUS // EVIDENCE_POOL, max(1, FILL_STEP // EVIDENCE_POOL)
         others, offsets = shifted(colour, radius, step)  # (N, 3·K, H, W)
         k = len(offsets)
