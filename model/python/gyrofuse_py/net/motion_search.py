@@ -20,13 +20,15 @@ and "this pixel moved by ``d`` more":
    (replicated at the border), truncated as ``min(r_d², (TRUNCATION·σ)²)`` (an occlusion or a
    speck weighs at most that), averaged over 2×2 (:data:`EVIDENCE_POOL`: the evidence, the
    posterior and the filling run on a grid of a quarter of the input, 96×72 at the mobile size)
-   and over a box of about :data:`WINDOW` search-level pixels, twice (a tent about
-   2·WINDOW wide; a box's edge pixels count the part inside the image), and scaled to the evidence
-   ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median ``|r_0|`` over
-   every other pixel (the residual of the network's own flow: sensor noise and what the flow
-   leaves), at least :data:`SIGMA_FLOOR` × the frame's own standard deviation at that level (a
-   fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for the box's
-   pixels not being independent.
+   and then over the pixel's own colour (:func:`colour_aggregate`: the adaptive support weights
+   ``exp(−|a_q − a_p|² / (2 AGGREGATION_COLOUR²))`` of frame a's colours, within
+   ±:data:`AGGREGATION_RADIUS` cells along rows, then along columns, :data:`AGGREGATION_PASSES`
+   times: a window that stops at the edges of what the pixel belongs to), and scaled to the
+   evidence ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median
+   ``|r_0|`` over every other pixel (the residual of the network's own flow: sensor noise and
+   what the flow leaves), at least :data:`SIGMA_FLOOR` × the frame's own standard deviation at
+   that level (a fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for
+   the window's pixels not being independent.
 4. Posterior over the displacements, ``p_d ∝ exp(−E_d + prior_d)`` with ``prior_0 = 0`` and
    ``prior_d = −PRIOR`` for ``d ≠ 0``: the network's flow is kept unless a displacement
    explains the window better by :data:`PRIOR` units; the displacement ``u = Σ p_d d``.
@@ -41,11 +43,13 @@ and "this pixel moved by ``d`` more":
    around, it keeps its own).
 6. The flow ``f + u`` at the input size (``u`` bilinearly resized and scaled).
 
-What it cannot do: a flat region next to a textured mover takes the mover's motion out to the
-reach of the boxes (about 25 px at the input size) and of the filling (32 px), and a uniform
-mover on a textured background keeps the background's flow near its edges (the boxes are
-dominated by the texture): windowed matching's "fattening", which an edge-aware aggregation
-would reduce. Dark's sensor noise raises ``σ`` and with it the evidence a mover needs.
+What it cannot do: a flat region next to a textured mover of a similar colour takes the
+mover's motion out to the reach of the aggregation (about 3 × 4 cells, 50 px at the input size
+along an axis at most, less where the colours differ) and of the filling (32 px); a uniform
+mover keeps the background's flow near its edges where its colour is close to the
+background's; colour aggregation cannot tell apart two surfaces of one colour (a
+windowed matcher's "fattening", reduced by the colour weights, not removed). Dark's sensor
+noise raises ``σ`` and with it the evidence a mover needs.
 
 The constants were chosen on the validation split (docs/network.md, "The motion search"). It
 has no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
@@ -55,6 +59,7 @@ softmax written out: tract's Softmax over the channels took 0.4 s at 192×144).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import torch
@@ -67,13 +72,14 @@ SEARCH_RADIUS = 5
 """Displacements searched, search-level pixels either way on each axis ((2R + 1)² of them)."""
 
 WINDOW = 13
-"""Side of the box the residuals are summed over, search-level pixels (applied twice)."""
+"""Nominal side of the window the evidence counts, search-level pixels: the evidence is the
+aggregated mean residual times ``WINDOW²`` (see :data:`TEMPERATURE`)."""
 
 TRUNCATION = 2.0
 """A residual counts at most ``(TRUNCATION·σ)²``."""
 
 TEMPERATURE = 4.0
-"""Divides the evidence: the residuals of a box are correlated (smoothed frames)."""
+"""Divides the evidence: the residuals of a window are correlated (smoothed frames)."""
 
 PRIOR = 10.0
 """Evidence (log-odds) a displacement needs over the network's flow."""
@@ -85,8 +91,19 @@ HIGH_PASS = 9
 """Side of the box mean taken away from the grey frames, input pixels."""
 
 EVIDENCE_POOL = 2
-"""The truncated residuals are averaged over this many pixels on each axis before the boxes
-(the evidence, the posterior and the filling then run at that coarser grid)."""
+"""The truncated residuals are averaged over this many pixels on each axis before the
+aggregation (the evidence, the posterior and the filling then run at that coarser grid)."""
+
+AGGREGATION_RADIUS = 4
+"""Reach of one 1-D pass of the colour aggregation, cells of the evidence grid
+(:data:`EVIDENCE_POOL` search-level pixels each: ±8 search-level pixels, ±16 px at the input
+size)."""
+
+AGGREGATION_PASSES = 3
+"""Row-then-column passes of the colour aggregation."""
+
+AGGREGATION_COLOUR = 0.06
+"""Colour distance scale of the aggregation's weights (RGB in [0, 1])."""
 
 FILL_CONTRAST = 50.0
 """Evidence contrast (``mean_d E − min_d E``) at which a pixel's own match is fully trusted."""
@@ -114,10 +131,41 @@ def search_level(input_size: tuple[int, int]) -> int:
     return max(1, int(round(math.log2(input_size[1] / 192.0))))
 
 
-def box(x: torch.Tensor, k: int) -> torch.Tensor:
-    """Mean over the part inside the image of a ``k × k`` box (``k`` odd), as two 1-D passes."""
-    x = F.avg_pool2d(x, (1, k), 1, (0, k // 2), count_include_pad=False)
-    return F.avg_pool2d(x, (k, 1), 1, (k // 2, 0), count_include_pad=False)
+def line_shifts(x: torch.Tensor, radius: int, along_rows: bool) -> list[torch.Tensor]:
+    """``x(p + o)`` for the offsets ``o`` in ``[−radius, radius]`` along the rows (x) or the
+    columns (y), the border replicated."""
+    h, w = x.shape[-2:]
+    if along_rows:
+        padded = F.pad(x, (radius, radius, 0, 0), mode="replicate")
+        return [padded[..., :, o : o + w] for o in range(2 * radius + 1)]
+    padded = F.pad(x, (0, 0, radius, radius), mode="replicate")
+    return [padded[..., o : o + h, :] for o in range(2 * radius + 1)]
+
+
+def weighted_sum(weights: list[torch.Tensor], values: list[torch.Tensor]) -> torch.Tensor:
+    """``Σ_j weights[j] · values[j]`` (no constant zero to start from in the exported graph)."""
+    total = weights[0] * values[0]
+    for w, v in zip(weights[1:], values[1:]):
+        total = total + w * v
+    return total
+
+
+def colour_aggregate(x: torch.Tensor, colour: torch.Tensor, radius: int, passes: int, scale: float) -> torch.Tensor:
+    """Adaptive-support-weight mean of ``x`` (N, C, H, W): each pixel ``p`` averages the ``x(q)``
+    within ``±radius`` along its row and then along its column, weighted by
+    ``exp(−|colour(q) − colour(p)|² / (2 scale²))``, ``passes`` times (a separable
+    approximation of the 2-D colour-weighted window; the weights are computed once)."""
+    weights = []
+    for along_rows in (True, False):
+        w = [
+            torch.exp(((q - colour) ** 2).sum(dim=1, keepdim=True) * (-0.5 / scale**2))
+            for q in line_shifts(colour, radius, along_rows)
+        ]
+        weights.append((along_rows, w, functools.reduce(torch.add, w)))
+    for _ in range(passes):
+        for along_rows, w, total in weights:
+            x = weighted_sum(w, line_shifts(x, radius, along_rows)) / total
+    return x
 
 
 def grey_opening(x: torch.Tensor) -> torch.Tensor:
@@ -190,8 +238,7 @@ class MotionSearch(torch.nn.Module):
         if EVIDENCE_POOL > 1:
             truncated = F.avg_pool2d(truncated, EVIDENCE_POOL)
             colour = F.avg_pool2d(colour, EVIDENCE_POOL)
-        k = WINDOW // EVIDENCE_POOL | 1
-        evidence = box(box(truncated, k), k)
+        evidence = colour_aggregate(truncated, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)
         evidence = evidence * (WINDOW * WINDOW / (2.0 * TEMPERATURE)) / (sigma * sigma)
         # The softmax written out (tract's Softmax over the channels took 0.4 s at 192×144).
         logits = self.prior - evidence
