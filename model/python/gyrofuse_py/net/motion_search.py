@@ -59,7 +59,6 @@ softmax written out: tract's Softmax over the channels took 0.4 s at 192×144).
 
 from __future__ import annotations
 
-import functools
 import math
 
 import torch
@@ -142,29 +141,46 @@ def line_shifts(x: torch.Tensor, radius: int, along_rows: bool) -> list[torch.Te
     return [padded[..., o : o + h, :] for o in range(2 * radius + 1)]
 
 
-def weighted_sum(weights: list[torch.Tensor], values: list[torch.Tensor]) -> torch.Tensor:
-    """``Σ_j weights[j] · values[j]`` (no constant zero to start from in the exported graph)."""
-    total = weights[0] * values[0]
-    for w, v in zip(weights[1:], values[1:]):
-        total = total + w * v
-    return total
+def tap_matrix(length: int, radius: int, dtype: torch.dtype) -> torch.Tensor:
+    """``(2·radius + 1, length, length)``: ``E[o, a, x] = 1`` where ``a`` is the index that
+    offset ``o − radius`` from ``x`` reads, the border replicated (``clamp(x + o − radius)``)."""
+    x = torch.arange(length).view(1, 1, length)
+    o = torch.arange(2 * radius + 1).view(-1, 1, 1) - radius
+    a = torch.arange(length).view(1, length, 1)
+    return (a == (x + o).clamp(0, length - 1)).to(dtype)
 
 
 def colour_aggregate(x: torch.Tensor, colour: torch.Tensor, radius: int, passes: int, scale: float) -> torch.Tensor:
     """Adaptive-support-weight mean of ``x`` (N, C, H, W): each pixel ``p`` averages the ``x(q)``
-    within ``±radius`` along its row and then along its column, weighted by
-    ``exp(−|colour(q) − colour(p)|² / (2 scale²))``, ``passes`` times (a separable
-    approximation of the 2-D colour-weighted window; the weights are computed once)."""
-    weights = []
+    within ``±radius`` along its row and then along its column (the border replicated),
+    weighted by ``exp(−|colour(q) − colour(p)|² / (2 scale²))``, ``passes`` times (a separable
+    approximation of the 2-D colour-weighted window).
+
+    Each 1-D pass is one batched matrix product: the normalised weights of a row (column) are
+    laid into a banded ``W × W`` (``H × H``) matrix once, and every channel of that row is
+    multiplied by it (a graph of shifted slices instead took 3 ms per weighted slice in tract)."""
+    _, _, h, w = x.shape
+    bands = []
     for along_rows in (True, False):
-        w = [
-            torch.exp(((q - colour) ** 2).sum(dim=1, keepdim=True) * (-0.5 / scale**2))
-            for q in line_shifts(colour, radius, along_rows)
-        ]
-        weights.append((along_rows, w, functools.reduce(torch.add, w)))
+        weights = torch.cat(
+            [
+                torch.exp(((q - colour) ** 2).sum(dim=1, keepdim=True) * (-0.5 / scale**2))
+                for q in line_shifts(colour, radius, along_rows)
+            ],
+            dim=1,
+        )
+        weights = weights / weights.sum(dim=1, keepdim=True)  # (N, K, H, W)
+        if along_rows:  # band[n, y, a, x]: the weight row y's pixel x gives to pixel a
+            band = (weights.permute(0, 2, 1, 3).unsqueeze(3) * tap_matrix(w, radius, x.dtype)).sum(dim=2)
+        else:  # band[n, x, a, y]
+            band = (weights.permute(0, 3, 1, 2).unsqueeze(3) * tap_matrix(h, radius, x.dtype)).sum(dim=2)
+        bands.append((along_rows, band))
     for _ in range(passes):
-        for along_rows, w, total in weights:
-            x = weighted_sum(w, line_shifts(x, radius, along_rows)) / total
+        for along_rows, band in bands:
+            if along_rows:
+                x = torch.matmul(x.permute(0, 2, 1, 3), band).permute(0, 2, 1, 3)
+            else:
+                x = torch.matmul(x.permute(0, 3, 1, 2), band).permute(0, 2, 3, 1)
     return x
 
 
