@@ -53,8 +53,9 @@ noise raises ``σ`` and with it the evidence a mover needs.
 
 The constants were chosen on the validation split (docs/network.md, "The motion search"). It
 has no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
-AveragePool, Gather (the warp), ReduceMin/Max/Mean/Sum, Where, Exp and element-wise ops (the
-softmax written out: tract's Softmax over the channels took 0.4 s at 192×144).
+AveragePool, Gather (the warp), MatMul and Transpose (the aggregation), ReduceMin/Max/Mean/Sum,
+Where, Exp and element-wise ops (the softmax written out: tract's Softmax over the channels took
+0.4 s at 192×144).
 """
 
 from __future__ import annotations
