@@ -135,7 +135,7 @@ class MovingObjects(unittest.TestCase):
         # moving (so that the colour weights do not stop anything). The veil shows no motion of
         # its own: beyond the reach of the evidence's aggregation around the square and of the
         # filling (REACH_PX), it must keep the given flow; within it, it takes the square's
-        # (the halo documented in docs/network.md).
+        # (the fattening documented in docs/network.md).
         veil = torch.full((1, 3, *SIZE), 0.87, dtype=torch.float64)
         rows, cols = slice(120, 160), slice(170, 220)
         faint = background(seed=17, contrast=0.15)[:, :, rows, cols] - 0.5 + 0.84
@@ -155,6 +155,48 @@ class MovingObjects(unittest.TestCase):
         print(f"veil: square {inside:.3f} px, veil beyond {REACH_PX} px {static:.4f} px")
         self.assertLess(inside, 1.0)
         self.assertLess(static, 0.2)
+
+
+class ColourAggregation(unittest.TestCase):
+    def test_it_is_the_colour_weighted_mean_along_rows_then_columns(self):
+        # The definition written out pixel by pixel (numpy, float64), against the banded
+        # matrix products of colour_aggregate: each pass averages x over ±radius along the row
+        # and then along the column, the border replicated, weighted by the colour distance.
+        rng = np.random.default_rng(5)
+        x = rng.standard_normal((1, 4, 9, 11))
+        colour = rng.uniform(0.0, 1.0, (1, 3, 9, 11))
+        radius, passes, scale = 2, 2, 0.3
+        h, w = x.shape[-2:]
+
+        def one_axis(values, along_rows):
+            out = np.zeros_like(values)
+            for y in range(h):
+                for c in range(w):
+                    total, weight = 0.0, 0.0
+                    for o in range(-radius, radius + 1):
+                        qy, qx = (y, min(max(c + o, 0), w - 1)) if along_rows else (min(max(y + o, 0), h - 1), c)
+                        wq = np.exp(-((colour[0, :, qy, qx] - colour[0, :, y, c]) ** 2).sum() / (2 * scale**2))
+                        total = total + wq * values[0, :, qy, qx]
+                        weight += wq
+                    out[0, :, y, c] = total / weight
+            return out
+
+        expected = x
+        for _ in range(passes):
+            expected = one_axis(one_axis(expected, True), False)
+        got = motion_search.colour_aggregate(torch.from_numpy(x), torch.from_numpy(colour), radius, passes, scale)
+        np.testing.assert_allclose(got.numpy(), expected, rtol=0, atol=1e-12)
+        # Colour weights matter: a plain box mean would differ.
+        self.assertGreater(np.abs(expected - one_axis_box(x, radius, passes)).max(), 1e-2)
+
+
+def one_axis_box(x: np.ndarray, radius: int, passes: int) -> np.ndarray:
+    """The same passes with equal weights (replicated border), for the test above."""
+    out = torch.from_numpy(x)
+    for _ in range(passes):
+        for along_rows in (True, False):
+            out = torch.stack(motion_search.line_shifts(out, radius, along_rows)).mean(dim=0)
+    return out.numpy()
 
 
 class NotMotion(unittest.TestCase):

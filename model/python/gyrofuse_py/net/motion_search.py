@@ -44,8 +44,8 @@ and "this pixel moved by ``d`` more":
 6. The flow ``f + u`` at the input size (``u`` bilinearly resized and scaled).
 
 What it cannot do: a flat region next to a textured mover of a similar colour takes the
-mover's motion out to the reach of the aggregation (about 3 × 4 cells, 50 px at the input size
-along an axis at most, less where the colours differ) and of the filling (32 px); a uniform
+mover's motion out to the reach of the aggregation (3 passes × 4 cells, 48 px at the mobile
+input size along an axis at most, less where the colours differ) and of the filling (32 px); a uniform
 mover keeps the background's flow near its edges where its colour is close to the
 background's; colour aggregation cannot tell apart two surfaces of one colour (a
 windowed matcher's "fattening", reduced by the colour weights, not removed). Dark's sensor
@@ -96,8 +96,8 @@ aggregation (the evidence, the posterior and the filling then run at that coarse
 
 AGGREGATION_RADIUS = 4
 """Reach of one 1-D pass of the colour aggregation, cells of the evidence grid
-(:data:`EVIDENCE_POOL` search-level pixels each: ±8 search-level pixels, ±16 px at the input
-size)."""
+(:data:`EVIDENCE_POOL` search-level pixels each: ±8 search-level pixels, ±16 px at the mobile
+input size)."""
 
 AGGREGATION_PASSES = 3
 """Row-then-column passes of the colour aggregation."""
@@ -142,13 +142,13 @@ def line_shifts(x: torch.Tensor, radius: int, along_rows: bool) -> list[torch.Te
     return [padded[..., o : o + h, :] for o in range(2 * radius + 1)]
 
 
-def tap_matrix(length: int, radius: int, dtype: torch.dtype) -> torch.Tensor:
-    """``(2·radius + 1, length, length)``: ``E[o, a, x] = 1`` where ``a`` is the index that
-    offset ``o − radius`` from ``x`` reads, the border replicated (``clamp(x + o − radius)``)."""
-    x = torch.arange(length).view(1, 1, length)
-    o = torch.arange(2 * radius + 1).view(-1, 1, 1) - radius
-    a = torch.arange(length).view(1, length, 1)
-    return (a == (x + o).clamp(0, length - 1)).to(dtype)
+def tap_matrix(length: int, radius: int, like: torch.Tensor) -> torch.Tensor:
+    """``(2·radius + 1, length, length)``, on ``like``'s device and of its dtype: ``E[o, a, x] =
+    1`` where ``a`` is the index that offset ``o − radius`` from ``x`` reads, the border
+    replicated (``clamp(x + o − radius)``)."""
+    index = torch.arange(length, device=like.device)
+    o = torch.arange(2 * radius + 1, device=like.device).view(-1, 1, 1) - radius
+    return (index.view(1, length, 1) == (index.view(1, 1, length) + o).clamp(0, length - 1)).to(like.dtype)
 
 
 def colour_aggregate(x: torch.Tensor, colour: torch.Tensor, radius: int, passes: int, scale: float) -> torch.Tensor:
@@ -172,9 +172,9 @@ def colour_aggregate(x: torch.Tensor, colour: torch.Tensor, radius: int, passes:
         )
         weights = weights / weights.sum(dim=1, keepdim=True)  # (N, K, H, W)
         if along_rows:  # band[n, y, a, x]: the weight row y's pixel x gives to pixel a
-            band = (weights.permute(0, 2, 1, 3).unsqueeze(3) * tap_matrix(w, radius, x.dtype)).sum(dim=2)
+            band = (weights.permute(0, 2, 1, 3).unsqueeze(3) * tap_matrix(w, radius, x)).sum(dim=2)
         else:  # band[n, x, a, y]
-            band = (weights.permute(0, 3, 1, 2).unsqueeze(3) * tap_matrix(h, radius, x.dtype)).sum(dim=2)
+            band = (weights.permute(0, 3, 1, 2).unsqueeze(3) * tap_matrix(h, radius, x)).sum(dim=2)
         bands.append((along_rows, band))
     for _ in range(passes):
         for along_rows, band in bands:
