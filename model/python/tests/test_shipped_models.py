@@ -76,7 +76,7 @@ class ShippedModels(unittest.TestCase):
     def test_int8_loses_at_most_five_percent_aepe_on_fresh_benchmark_pairs(self):
         """onnxruntime on both shipped files, on 10 pairs rendered here by ``gyrofuse synth``
         (seed 31, every category; ground truth only scores): the int8 flow's AEPE at most 5 %
-        above the f32 flow's (the issue's int8 budget; the test split's 500 pairs: +1.2 %).
+        above the f32 flow's (the issue's int8 budget; the test split's 500 pairs: +1.1 %).
         Until the motion search a bound was checked instead, the mean distance between the two
         flows on a real pair (0.037 px against 0.05); the search carries int8's small changes of
         the network's flow into its choices (0.058 px on that pair), so the AEPE is what is

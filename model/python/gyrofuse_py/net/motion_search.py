@@ -20,11 +20,13 @@ and "this pixel moved by ``d`` more":
    (replicated at the border), truncated as ``min(r_d², (TRUNCATION·σ)²)`` (an occlusion or a
    speck weighs at most that), averaged over 2×2 (:data:`EVIDENCE_POOL`: the evidence, the
    posterior and the filling run on a grid of a quarter of the input, 96×72 at the mobile size)
-   and then over the pixel's own colour (:func:`colour_aggregate`: the adaptive support weights
-   ``exp(−|a_q − a_p|² / (2 AGGREGATION_COLOUR²))`` of frame a's colours, within
-   ±:data:`AGGREGATION_RADIUS` cells along rows, then along columns, :data:`AGGREGATION_PASSES`
-   times: a window that stops at the edges of what the pixel belongs to), and scaled to the
-   evidence ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median
+   and over a box of about :data:`WINDOW` search-level pixels, twice (a tent about 2·WINDOW
+   wide; a box's edge pixels count the part inside the image) — or, with :data:`AGGREGATION`
+   ``"colour"`` (not shipped), over the pixel's own colour (:func:`colour_aggregate`: the
+   adaptive support weights ``exp(−|a_q − a_p|² / (2 AGGREGATION_COLOUR²))`` of frame a's
+   colours, within ±:data:`AGGREGATION_RADIUS` cells along rows, then along columns,
+   :data:`AGGREGATION_PASSES` times: a window that stops at the edges of what the pixel belongs
+   to) — and scaled to the evidence ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median
    ``|r_0|`` over every other pixel (the residual of the network's own flow: sensor noise and
    what the flow leaves), at least :data:`SIGMA_FLOOR` × the frame's own standard deviation at
    that level (a fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for
@@ -43,17 +45,18 @@ and "this pixel moved by ``d`` more":
    around, it keeps its own).
 6. The flow ``f + u`` at the input size (``u`` bilinearly resized and scaled).
 
-What it cannot do: a flat region next to a textured mover of a similar colour takes the
-mover's motion out to the reach of the aggregation (3 passes × 4 cells, 48 px at the mobile
-input size along an axis at most, less where the colours differ) and of the filling (32 px); a uniform
-mover keeps the background's flow near its edges where its colour is close to the
-background's; colour aggregation cannot tell apart two surfaces of one colour (a
-windowed matcher's "fattening", reduced by the colour weights, not removed). Dark's sensor
-noise raises ``σ`` and with it the evidence a mover needs.
+What it cannot do: a flat region next to a textured mover takes the mover's motion out to the
+reach of the boxes (about 25 px at the input size) and of the filling (32 px), and a uniform
+mover on a textured background keeps the background's flow near its edges (the boxes are
+dominated by the texture): windowed matching's "fattening". The colour aggregation stops that
+where the colours differ (its reach, 48 px at the mobile size, is longer where they do not),
+but the posterior then flips between displacements at a few pixels for the small differences
+between runtimes (up to 2.5–3.5 px there, against 0.26 px with the boxes). Dark's sensor noise
+raises ``σ`` and with it the evidence a mover needs.
 
 The constants were chosen on the validation split (docs/network.md, "The motion search"). It
 has no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
-AveragePool, Gather (the warp), MatMul and Transpose (the aggregation), ReduceMin/Max/Mean/Sum,
+AveragePool, Gather (the warp), MatMul and Transpose (the colour aggregation), ReduceMin/Max/Mean/Sum,
 Where, Exp and element-wise ops (the softmax written out: tract's Softmax over the channels took
 0.4 s at 192×144).
 """
@@ -94,6 +97,13 @@ EVIDENCE_POOL = 2
 """The truncated residuals are averaged over this many pixels on each axis before the
 aggregation (the evidence, the posterior and the filling then run at that coarser grid)."""
 
+AGGREGATION = "boxes"
+"""How the truncated residuals are aggregated: ``"boxes"`` (shipped: a box of about
+:data:`WINDOW` search-level pixels, twice) or ``"colour"`` (:func:`colour_aggregate`, adaptive
+support weights: 0.714 against 0.745 px AEPE on the test split, but not shipped, because it
+makes the runtimes disagree by up to a few pixels at a few pixels; docs/network.md, "The
+colour-weighted aggregation")."""
+
 AGGREGATION_RADIUS = 4
 """Reach of one 1-D pass of the colour aggregation, cells of the evidence grid
 (:data:`EVIDENCE_POOL` search-level pixels each: ±8 search-level pixels, ±16 px at the mobile
@@ -129,6 +139,12 @@ def search_level(input_size: tuple[int, int]) -> int:
     """The pyramid level of the search: 1 (half the input) for the mobile size's 384 px width,
     so that the search level is about 192 px wide for any input (2 for the full size's 768)."""
     return max(1, int(round(math.log2(input_size[1] / 192.0))))
+
+
+def box(x: torch.Tensor, k: int) -> torch.Tensor:
+    """Mean over the part inside the image of a ``k × k`` box (``k`` odd), as two 1-D passes."""
+    x = F.avg_pool2d(x, (1, k), 1, (0, k // 2), count_include_pad=False)
+    return F.avg_pool2d(x, (k, 1), 1, (k // 2, 0), count_include_pad=False)
 
 
 def line_shifts(x: torch.Tensor, radius: int, along_rows: bool) -> list[torch.Tensor]:
@@ -255,7 +271,11 @@ class MotionSearch(torch.nn.Module):
         if EVIDENCE_POOL > 1:
             truncated = F.avg_pool2d(truncated, EVIDENCE_POOL)
             colour = F.avg_pool2d(colour, EVIDENCE_POOL)
-        evidence = colour_aggregate(truncated, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)
+        if AGGREGATION == "colour":
+            evidence = colour_aggregate(truncated, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)
+        else:
+            k = WINDOW // EVIDENCE_POOL | 1
+            evidence = box(box(truncated, k), k)
         evidence = evidence * (WINDOW * WINDOW / (2.0 * TEMPERATURE)) / (sigma * sigma)
         # The softmax written out (tract's Softmax over the channels took 0.4 s at 192×144).
         logits = self.prior - evidence
