@@ -26,10 +26,10 @@ and "this pixel moved by ``d`` more":
    adaptive support weights ``exp(−|a_q − a_p|² / (2 AGGREGATION_COLOUR²))`` of frame a's
    colours, within ±:data:`AGGREGATION_RADIUS` cells along rows, then along columns,
    :data:`AGGREGATION_PASSES` times: a window that stops at the edges of what the pixel belongs
-   to) — and scaled to the evidence ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median
-   ``|r_0|`` over every other pixel (the residual of the network's own flow: sensor noise and
-   what the flow leaves), at least :data:`SIGMA_FLOOR` × the frame's own standard deviation at
-   that level (a fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for
+   to) — and scaled to the evidence ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is
+   1.4826 × the median ``|r_0|`` over every other pixel (the residual of the network's own
+   flow: sensor noise and what the flow leaves), at least :data:`SIGMA_FLOOR` × the frame's own
+   standard deviation at that level (a fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for
    the window's pixels not being independent.
 4. Posterior over the displacements, ``p_d ∝ exp(−E_d + prior_d)`` with ``prior_0 = 0`` and
    ``prior_d = −PRIOR`` for ``d ≠ 0``: the network's flow is kept unless a displacement
@@ -50,8 +50,9 @@ reach of the boxes (about 25 px at the input size) and of the filling (32 px), a
 mover on a textured background keeps the background's flow near its edges (the boxes are
 dominated by the texture): windowed matching's "fattening". The colour aggregation stops that
 where the colours differ (its reach, 48 px at the mobile size, is longer where they do not),
-but the posterior then flips between displacements at a few pixels for the small differences
-between runtimes (up to 2.5–3.5 px there, against 0.26 px with the boxes). Dark's sensor noise
+but on the parity tests' pairs the posterior then flips between displacements at a few pixels
+for the small differences between runtimes (up to 2.5–3.5 px there, against 0.26 px with the
+boxes, which flip as readily elsewhere: docs/network.md). Dark's sensor noise
 raises ``σ`` and with it the evidence a mover needs.
 
 The constants were chosen on the validation split (docs/network.md, "The motion search"). It
@@ -75,8 +76,9 @@ SEARCH_RADIUS = 5
 """Displacements searched, search-level pixels either way on each axis ((2R + 1)² of them)."""
 
 WINDOW = 13
-"""Nominal side of the window the evidence counts, search-level pixels: the evidence is the
-aggregated mean residual times ``WINDOW²`` (see :data:`TEMPERATURE`)."""
+"""Side of the box the residuals are summed over, search-level pixels (applied twice), and the
+evidence's scale with either aggregation: the aggregated mean residual times ``WINDOW²`` (see
+:data:`TEMPERATURE`)."""
 
 TRUNCATION = 2.0
 """A residual counts at most ``(TRUNCATION·σ)²``."""
