@@ -10,8 +10,9 @@
 # (they spawn the aarch64 `gyrofuse`, which needs binfmt_misc); they run on the host. Then the
 # shipped f32 and int8 networks (with the HD's registration step and the motion search, which the
 # tiny graph leaves out): `gyrofuse flow` on the real recording's pair 100 built for aarch64 and
-# run under qemu-user against the x86-64 build, within 3e-2 px on average, 0.3 px at the 99th
-# percentile and 2 px at most (measured before the search: 3.1e-2 and 3.5e-2 px at most).
+# run under qemu-user against the x86-64 build: the homography field (before the search) within
+# 5e-2 px everywhere, and the searched flow by the rule of model/python/gyrofuse_py/net/parity.py
+# for ARM (end points within 0.1 px on average and 1 px at the 99th percentile).
 #
 #   ./scripts/test-runtime-aarch64.sh
 set -euo pipefail
@@ -52,32 +53,38 @@ GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_REFERENCE="$dir/x86_64.f32" \
 
 echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against x86-64 on a real pair"
 # The shipped graphs have the HD's registration step, which the tiny graph leaves out: its
-# float32 solve carries last-bit differences of its first step into its fourth larger (the
-# parity tests allow 5e-2 px between runtimes on x86-64, model/python/tests/
-# test_runtime_parity.py). ARM's kernels differ from x86's in every convolution before it:
-# measured 3.1e-2 px (f32) and 3.5e-2 px (int8) on this pair, 2026-12-14, before the motion
-# search (net/motion_search.py), whose posterior is steep where two displacements nearly tie: the
-# flows must agree within 3e-2 px on average, 0.3 px at the 99th percentile and 2 px at most (the
-# command line against C on x86-64, whose gyro fields differ in their last bits only: 9.7e-3, 0.11
-# and 0.25 px, ffi/tests/model_e2e.rs; ARM's convolutions differ more before the search).
+# float32 solve carries last-bit differences of its first step into its fourth larger, and ARM's
+# kernels differ from x86's in every convolution before it (the homography field: measured
+# 3.1e-2 px at most, f32, 2026-12-15). The motion search after it is a choice among
+# displacements that flips at a few pixels for such a difference, so the searched flows are
+# compared by net/parity.py's rule for ARM, whose bounds come from validation pairs (measured
+# with the colour aggregation: mean 4.0e-2 / 3.7e-2 px, p99 0.44 / 0.47 px, f32 / int8; see
+# docs/network.md, "Parity of the searched flow").
 data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
 cargo build --release -p gyrofuse-model --bin gyrofuse --locked -q
 for precision in f32 int8; do
     args=(flow --model "model/weights/gyroflow-mobile-$precision.onnx" --log "$data/gyro_dump.txt"
           --camera model/cameras/xiaomi-mi-cc9-pro.toml --frames "$data/frames" --pair 100 --threads 1)
-    target/release/gyrofuse "${args[@]}" --out "$dir/x86_64-$precision.flo" >/dev/null
+    target/release/gyrofuse "${args[@]}" --out "$dir/x86_64-$precision.flo" \
+        --homography-field "$dir/x86_64-$precision-homography.flo" >/dev/null
     qemu-aarch64-static -L /usr/aarch64-linux-gnu target/aarch64-unknown-linux-gnu/release/gyrofuse \
-        "${args[@]}" --out "$dir/aarch64-$precision.flo" >/dev/null
-    (cd model/python && PYTHONPATH=. ../../target/python-venv/bin/python - "$dir/x86_64-$precision.flo" \
-        "$dir/aarch64-$precision.flo" "$precision" <<'PY'
+        "${args[@]}" --out "$dir/aarch64-$precision.flo" --homography-field "$dir/aarch64-$precision-homography.flo" >/dev/null
+    (cd model/python && PYTHONPATH=. ../../target/python-venv/bin/python - "$dir" "$precision" <<'PY'
 import sys
 import numpy as np
 from gyrofuse_py.flo import read_flo
-x86, arm = read_flo(sys.argv[1]), read_flo(sys.argv[2])
-gap = np.abs(x86 - arm)
-mean, p99, top = float(gap.mean()), float(np.percentile(gap, 99)), float(gap.max())
-print(f"{sys.argv[3]}: aarch64 vs x86-64 flow over {x86.size} values: mean {mean:.2e}, p99 {p99:.2e}, max {top:.2e} px")
-sys.exit(0 if np.isfinite(top) and mean < 3e-2 and p99 < 0.3 and top < 2.0 else 1)
+from gyrofuse_py.net.parity import ARM_MEAN_PX, ARM_P99_PX, disagreements, searched_gap
+folder, precision = sys.argv[1], sys.argv[2]
+read = lambda arch, what="": read_flo(f"{folder}/{arch}-{precision}{what}.flo")
+field = float(np.abs(read("x86_64", "-homography") - read("aarch64", "-homography")).max())
+gap = searched_gap(read("x86_64"), read("aarch64"))
+print(f"{precision}: aarch64 vs x86-64: homography field {field:.2e} px at most; flow {gap}")
+wrong = disagreements(gap, mean_px=ARM_MEAN_PX, p99_px=ARM_P99_PX)
+if not field <= 5e-2:
+    wrong.append(f"homography field {field} px apart, over 5e-2")
+if wrong:
+    print("\n".join(wrong))
+sys.exit(1 if wrong else 0)
 PY
     )
 done

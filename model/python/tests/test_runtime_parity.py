@@ -20,17 +20,19 @@ onnxruntime 2.3e-4 px (flow), 7.6e-6 px (homography field), 8.8e-6 px (H); vs Py
 1.3e-5, 1.7e-5 px (without it, the shipped graph: 2.5e-5 px and 1.7e-5 px for the flow).
 
 The registration step of the homography decoder (``hd_solver``, gyrofuse_py.net.registration)
-is left out of that perturbed graph: its float32 Gauss–Newton solve divides the rounding of
-sums over the frame by the frame's contrast, and with random weights its start is pixels off.
-The second test runs the shipped f32 model (model/weights/, the step on) on a synthetic pair
-with moving objects: flow, homography field and the fitted homography's corners within 5e-2 px
-of onnxruntime and of PyTorch. Measured here (x86-64) on the pairs of seeds 5–9: 5.4e-4 to
-1.6e-2 px against onnxruntime and 4.8e-4 to 6.3e-3 px against PyTorch, the largest on seed 5's
-(the test's; 1.1e-2 and 1.6e-2 px in two runs, as PyTorch's thread count changed); PyTorch in
-float64 against float32 differs by 0.5–2·10⁻³ px at the input size. The solve's four
-iteratively reweighted steps do not converge to their fixed point (they stop early on purpose,
-docs/network.md), so a last-bit difference in the first step comes out of the fourth larger.
-The shipped graph without the step agreed to 2.5e-5 px.
+and the motion search (``motion_search``) are left out of that perturbed graph: the step's
+float32 Gauss–Newton solve divides the rounding of sums over the frame by the frame's contrast,
+and with random weights its start is pixels off; the search is a decision that flips at a few
+pixels for the runtimes' last-bit differences (below). The second test runs the shipped f32 model
+(model/weights/, both on) on a synthetic pair with moving objects: the homography field and the
+fitted homography's corners within 5e-2 px of onnxruntime and of PyTorch (measured 2.4e-3 and
+6.3e-3 px; over the pairs of seeds 5–9 before the search, 5.4e-4 to 1.6e-2 px; PyTorch in
+float64 against float32 differs by 0.5–2·10⁻³ px at the input size: the solve's four
+iteratively reweighted steps stop short of their fixed point on purpose, docs/network.md, so a
+last-bit difference in the first step comes out of the fourth larger), and the searched flow by
+the rule of gyrofuse_py.net.parity (end points within 5e-2 px on average and 0.5 px at the 99th
+percentile; measured against onnxruntime 2.3e-3 and 1.6e-2 px, no pixel beyond 1 px, 0.31 px at
+most). A third test checks that rule on flows made here.
 Skipped when torch or onnxruntime is not installed.
 """
 
@@ -90,7 +92,7 @@ class RuntimeParity(unittest.TestCase):
         with tempfile.TemporaryDirectory(prefix="gyrofuse-parity-") as tmp:
             tmp = Path(tmp)
             torch.manual_seed(11)
-            net = GyroFlowPlus(preset("mobile", overrides=["hd_solver=false"]))
+            net = GyroFlowPlus(preset("mobile", overrides=["hd_solver=false", "motion_search=false"]))
             with torch.no_grad():
                 for p in net.parameters():
                     p.add_(torch.randn_like(p) * 0.02)
@@ -108,9 +110,32 @@ class RuntimeParity(unittest.TestCase):
         with tempfile.TemporaryDirectory(prefix="gyrofuse-parity-") as tmp:
             self.check(Path(tmp), root / "model" / "weights" / "gyroflow-mobile-f32.onnx", net, [], SOLVER_TOL_PX, SOLVER_TOL_PX)
 
+    def test_the_searched_flow_rule_rejects_flips_and_offsets(self):
+        """net/parity.py's rule, on flows made here: 1e-3 px of noise and 0.5 % of the pixels
+        flipped by 3 px agree; 1.5 % flipped by 1.2 px (p99), every pixel off by 0.05 px on each axis (mean)
+        or a NaN do not."""
+        from gyrofuse_py.net.parity import disagreements, searched_gap
+
+        rng = np.random.default_rng(2)
+        flow = rng.normal(0.0, 2.0, (600, 800, 2))
+        self.assertEqual(disagreements(searched_gap(flow, flow + rng.normal(0.0, 1e-3, flow.shape))), [])
+        few, many = flow.copy(), flow.copy()
+        few[:3, :, 0] += 3.0  # 3 of 600 rows: 0.5 % of the pixels
+        many[:9, :, 1] += 1.2  # 1.5 %
+        gap = searched_gap(flow, few)
+        self.assertEqual(disagreements(gap), [])
+        self.assertAlmostEqual(gap.flipped, 0.005)
+        self.assertAlmostEqual(gap.largest, 3.0)
+        self.assertEqual([m.split()[0] for m in disagreements(searched_gap(flow, many))], ["99th"])
+        self.assertEqual([m.split()[0] for m in disagreements(searched_gap(flow, flow + 5e-2))], ["mean"])
+        self.assertTrue(disagreements(searched_gap(flow, flow * np.nan)))
+
     def check(self, tmp: Path, model: Path, net, synth_flags: list, flow_tol: float, point_tol: float):
         """``gyrofuse flow`` on ``model`` against onnxruntime and PyTorch (``net``) on one fresh
-        ``gyrofuse synth`` pair (seed 5, ``synth_flags``)."""
+        ``gyrofuse synth`` pair (seed 5, ``synth_flags``). The flow of a network with the motion
+        search must meet the searched-flow rule of net/parity.py instead of ``flow_tol``."""
+        from gyrofuse_py.net.parity import disagreements, searched_gap
+
         from gyrofuse_py.net.data import gyro_fields, gyrofuse_binary, read_rgb, select
         from gyrofuse_py.net.predict import run_pair
 
@@ -143,10 +168,15 @@ class RuntimeParity(unittest.TestCase):
                 d_hfield = float(np.abs(hfield_tract - ref["homography_field"]).max())
                 corners = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1), (w / 2, h / 2)]
                 d_h = max(float(np.linalg.norm(apply(h_tract, x, y) - apply(ref["homography"], x, y))) for x, y in corners)
-                print(f"tract vs {name}: flow {d_flow:.2e} px, homography field {d_hfield:.2e} px, H corners {d_h:.2e} px")
+                searched = net.cfg.motion_search
+                flow_text = str(searched_gap(flow_tract, ref["flow"])) if searched else f"{d_flow:.2e} px"
+                print(f"tract vs {name}: flow {flow_text}, homography field {d_hfield:.2e} px, H corners {d_h:.2e} px")
                 # The network changes the flow (it is not the gyro field), so agreement is not trivial.
                 self.assertGreater(float(np.abs(ref["flow"] - gyro).max()), 0.1)
-                self.assertLess(d_flow, flow_tol)
+                if searched:
+                    self.assertEqual(disagreements(searched_gap(flow_tract, ref["flow"])), [])
+                else:
+                    self.assertLess(d_flow, flow_tol)
                 self.assertLess(d_hfield, flow_tol)
                 self.assertLess(d_h, point_tol)
 

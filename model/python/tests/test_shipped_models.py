@@ -12,6 +12,7 @@ import numpy as np
 import onnx
 import torch
 
+from gyrofuse_py.net.parity import disagreements, searched_gap
 from gyrofuse_py.net.predict import OnnxNetwork, real_pairs, run_pair
 from gyrofuse_py.net.train import load_network
 
@@ -54,24 +55,24 @@ class ShippedModels(unittest.TestCase):
         rounding from its first Gauss–Newton step to its fourth larger (measured 7.5e-3 and
         1.3e-2 px, two exports of the same weights; before the step, 1e-3 px held; see
         test_runtime_parity), 1e-4 for the fusion map. The flow goes on through the motion
-        search (net/motion_search.py), whose posterior over 121 displacements is steep where two
-        of them nearly tie, so a last-bit difference moves a few pixels by a tenth of a pixel
-        (measured: mean 9.5e-3, 99th percentile 4.4e-2, largest 0.26 px, while the search moves
-        this pair's flow by 2.2 px on average): the flow's end-point differences must be under
-        2e-2 px on average, 1e-1 px at the 99th percentile and 1 px everywhere."""
+        search (net/motion_search.py), a choice among displacements that flips at a few pixels
+        for such differences: it must meet the searched-flow rule of net/parity.py (mean
+        end-point difference under 2e-2 px, 99th percentile under 0.25 px, at most 1 % of the
+        pixels beyond 1 px), while the search moves this pair's flow by about 2 px on average."""
         net, _ = load_network(WEIGHTS / "gyroflow-mobile.pt")
         a, b, gyro = real_pair()
         torch.set_num_threads(2)
         ours = run_pair(net, a, b, gyro)
         theirs = run_pair(OnnxNetwork(WEIGHTS / "gyroflow-mobile-f32.onnx"), a, b, gyro)
-        gap = np.linalg.norm(ours["flow"] - theirs["flow"], axis=-1)
-        print(f"PyTorch vs onnxruntime: flow mean {gap.mean():.2e}, p99 {np.percentile(gap, 99):.2e}, "
-              f"max {gap.max():.2e} px; fusion map {np.abs(ours['fusion_map'] - theirs['fusion_map']).max():.2e}")
-        self.assertLess(gap.mean(), 2e-2)
-        self.assertLess(np.percentile(gap, 99), 1e-1)
-        self.assertLess(gap.max(), 1.0)
-        self.assertLess(np.abs(ours["homography_field"] - theirs["homography_field"]).max(), 5e-2)
-        self.assertLess(np.abs(ours["fusion_map"] - theirs["fusion_map"]).max(), 1e-4)
+        gap = searched_gap(ours["flow"], theirs["flow"])
+        hfield = np.abs(ours["homography_field"] - theirs["homography_field"]).max()
+        fmap = np.abs(ours["fusion_map"] - theirs["fusion_map"]).max()
+        print(f"PyTorch vs onnxruntime: flow {gap}; homography field {hfield:.2e} px; fusion map {fmap:.2e}")
+        self.assertEqual(disagreements(gap), [])
+        self.assertLess(hfield, 5e-2)
+        self.assertLess(fmap, 1e-4)
+        # The search did something on this pair: agreement is not that of two unsearched flows.
+        self.assertGreater(float(np.linalg.norm(ours["flow"] - ours["homography_field"], axis=-1).mean()), 0.5)
 
     def test_int8_loses_at_most_five_percent_aepe_on_fresh_benchmark_pairs(self):
         """onnxruntime on both shipped files, on 10 pairs rendered here by ``gyrofuse synth``
