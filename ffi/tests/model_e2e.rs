@@ -204,7 +204,7 @@ fn end_to_end() {
     let mean_gap = gaps.iter().sum::<f64>() / gaps.len() as f64;
     let p99 = gaps[(gaps.len() * 99) / 100];
     let max_diff = gaps[gaps.len() - 1];
-    let flipped = gaps.iter().filter(|&&g| !(g <= 1.0)).count() as f64 / gaps.len() as f64;
+    let flipped = gaps.iter().filter(|&&g| g > 1.0 || g.is_nan()).count() as f64 / gaps.len() as f64;
     println!(
         "command line vs C: {} of {} values differ; end points {mean_gap:e} px apart on average, {p99:e} px at the 99th percentile, {max_diff:e} px at most, {flipped:e} of the pixels beyond 1 px",
         differ(&cli_flow, &c_flow),
