@@ -31,17 +31,6 @@ MOTION = (6.0, -4.0)
 """The square's own motion over the camera's (px)."""
 
 
-LEVEL_PX = 2 ** motion_search.search_level(SIZE)
-"""Input pixels per search-level pixel."""
-
-REACH_PX = LEVEL_PX * (
-    motion_search.EVIDENCE_POOL * motion_search.AGGREGATION_RADIUS * motion_search.AGGREGATION_PASSES
-    + motion_search.FILL_RADIUS
-)
-"""How far (input px, along an axis) a mover's evidence reaches through the aggregation's
-passes and one filling pass: 80 px at the mobile size."""
-
-
 def background(seed: int = 3, contrast: float = 0.6) -> torch.Tensor:
     """(1, 3, H, W) in [0, 1]: a smooth random colour texture."""
     h, w = SIZE
@@ -132,10 +121,10 @@ class MovingObjects(unittest.TestCase):
 
     def test_a_flat_background_does_not_take_the_motion_of_an_object_of_its_colour(self):
         # Fog: a flat veil and, in it, a small faint textured square of nearly the veil's colour
-        # moving (so that the colour weights do not stop anything). The veil shows no motion of
-        # its own: beyond the reach of the evidence's aggregation around the square and of the
-        # filling (REACH_PX), it must keep the given flow; within it, it takes the square's
-        # (the fattening documented in docs/network.md).
+        # moving. The veil shows no motion of its own: beyond the reach of the evidence's
+        # boxes around the square (about 25 px at the input size, plus the filling's 32 px),
+        # it must keep the given flow; within it, it takes the square's (the halo documented
+        # in docs/network.md).
         veil = torch.full((1, 3, *SIZE), 0.87, dtype=torch.float64)
         rows, cols = slice(120, 160), slice(170, 220)
         faint = background(seed=17, contrast=0.15)[:, :, rows, cols] - 0.5 + 0.84
@@ -151,8 +140,8 @@ class MovingObjects(unittest.TestCase):
         inner = torch.zeros(SIZE, dtype=torch.bool)
         inner[rows.start + 8 : rows.stop - 8, cols.start + 8 : cols.stop - 8] = True
         inside = mean_error(out, truth, inner)
-        static = mean_error(out, truth, far_from_square(margin=REACH_PX, square=(rows, cols), border=16))
-        print(f"veil: square {inside:.3f} px, veil beyond {REACH_PX} px {static:.4f} px")
+        static = mean_error(out, truth, far_from_square(margin=64, square=(rows, cols), border=16))
+        print(f"veil: square {inside:.3f} px, veil beyond 64 px {static:.4f} px")
         self.assertLess(inside, 1.0)
         self.assertLess(static, 0.2)
 

@@ -20,15 +20,15 @@ and "this pixel moved by ``d`` more":
    (replicated at the border), truncated as ``min(r_d², (TRUNCATION·σ)²)`` (an occlusion or a
    speck weighs at most that), averaged over 2×2 (:data:`EVIDENCE_POOL`: the evidence, the
    posterior and the filling run on a grid of a quarter of the input, 96×72 at the mobile size)
-   and over the pixel's own colour (:func:`colour_aggregate`: the adaptive support weights
-   ``exp(−|a_q − a_p|² / (2 AGGREGATION_COLOUR²))`` of frame a's colours, within
-   ±:data:`AGGREGATION_RADIUS` cells along rows, then along columns, :data:`AGGREGATION_PASSES`
-   times: a window that stops at the edges of what the pixel belongs to) — or, with
-   :data:`AGGREGATION` ``"boxes"`` (the graphs shipped before), over a box of about
-   :data:`WINDOW` search-level pixels, twice (a tent about 2·WINDOW wide; a box's edge pixels
-   count the part inside the image) — and scaled to the evidence ``E_d = WINDOW² · mean / (2 σ²
-   TEMPERATURE)``. ``σ`` is 1.4826 × the median ``|r_0|`` over every other pixel (the residual
-   of the network's own flow: sensor noise and what the flow leaves), at least
+   and over a box of about :data:`WINDOW` search-level pixels, twice (a tent about 2·WINDOW
+   wide; a box's edge pixels count the part inside the image) — or, with :data:`AGGREGATION`
+   ``"colour"`` (not shipped), over the pixel's own colour (:func:`colour_aggregate`: the
+   adaptive support weights ``exp(−|a_q − a_p|² / (2 AGGREGATION_COLOUR²))`` of frame a's
+   colours, within ±:data:`AGGREGATION_RADIUS` cells along rows, then along columns,
+   :data:`AGGREGATION_PASSES` times: a window that stops at the edges of what the pixel belongs
+   to) — and scaled to the evidence ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is
+   1.4826 × the median ``|r_0|`` over every other pixel (the residual of the network's own
+   flow: sensor noise and what the flow leaves), at least
    :data:`SIGMA_FLOOR` × the frame's own standard deviation at that level (a fogged frame whose
    residual is mostly exact zeros). ``TEMPERATURE`` stands for the window's pixels not being
    independent.
@@ -46,16 +46,16 @@ and "this pixel moved by ``d`` more":
    around, it keeps its own).
 6. The flow ``f + u`` at the input size (``u`` bilinearly resized and scaled).
 
-What it cannot do: a flat region next to a textured mover of a similar colour takes the
-mover's motion out to the reach of the aggregation (3 passes × 4 cells, 48 px at the mobile
-input size along an axis at most, less where the colours differ) and of the filling (32 px); a
-uniform mover keeps the background's flow near its edges where its colour is close to the
-background's; colour aggregation cannot tell apart two surfaces of one colour (a windowed
-matcher's "fattening", reduced by the colour weights, not removed; the boxes fatten by about
-25 px whatever the colours). Dark's sensor noise raises ``σ`` and with it the evidence a mover
-needs. The posterior is a decision: where two displacements nearly tie, a change of the
-network's flow far below a pixel flips it, so two runtimes' searched flows differ at a few
-pixels (with either aggregation; :mod:`.parity` states how they are compared).
+What it cannot do: a flat region next to a textured mover takes the mover's motion out to the
+reach of the boxes (about 25 px at the input size) and of the filling (32 px), and a uniform
+mover on a textured background keeps the background's flow near its edges (the boxes are
+dominated by the texture): windowed matching's "fattening". The colour aggregation stops that
+where the colours differ, but on a finely textured colourful surface each cell then weighs its
+own few residuals as a whole window's, and a residual misalignment of 0.2 px gave false motions
+of up to 10 px there (docs/network.md). Dark's sensor noise raises ``σ`` and with it the
+evidence a mover needs. The posterior is a decision: where two displacements nearly tie, a
+change of the network's flow far below a pixel flips it, so two runtimes' searched flows differ
+at a few pixels (with either aggregation; :mod:`.parity` states how they are compared).
 
 The constants were chosen on the validation split (docs/network.md, "The motion search"). It
 has no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
@@ -101,11 +101,12 @@ EVIDENCE_POOL = 2
 """The truncated residuals are averaged over this many pixels on each axis before the
 aggregation (the evidence, the posterior and the filling then run at that coarser grid)."""
 
-AGGREGATION = "colour"
-"""How the truncated residuals are aggregated: ``"colour"`` (shipped, :func:`colour_aggregate`,
-adaptive support weights: 0.714 px AEPE on the test split) or ``"boxes"`` (a box of about
-:data:`WINDOW` search-level pixels, twice: the graphs shipped before, 0.745 px;
-docs/network.md, "The motion search")."""
+AGGREGATION = "boxes"
+"""How the truncated residuals are aggregated: ``"boxes"`` (shipped: a box of about
+:data:`WINDOW` search-level pixels, twice) or ``"colour"`` (:func:`colour_aggregate`, adaptive
+support weights: 0.714 against 0.745 px AEPE on the test split, but not shipped: on a finely
+textured colourful surface it takes a residual misalignment of 0.2 px for motions of up to
+10 px; docs/network.md, "The colour-weighted aggregation")."""
 
 AGGREGATION_RADIUS = 4
 """Reach of one 1-D pass of the colour aggregation, cells of the evidence grid
