@@ -56,9 +56,10 @@ class ShippedModels(unittest.TestCase):
         1.3e-2 px, two exports of the same weights; before the step, 1e-3 px held; see
         test_runtime_parity), 1e-4 for the fusion map. The flow goes on through the motion
         search (net/motion_search.py), a choice among displacements that flips at a few pixels
-        for such differences: it must meet the searched-flow rule of net/parity.py (mean
-        end-point difference under 2e-2 px, 99th percentile under 0.25 px, at most 1 % of the
-        pixels beyond 1 px), while the search moves this pair's flow by about 2 px on average."""
+        for such differences: it must meet the searched-flow rule of net/parity.py (end points
+        within 5e-2 px on average and 0.5 px at the 99th percentile; measured 9.5e-3 and
+        4.4e-2 px, 0.26 px at most), while the search moves this pair's flow by about 2 px on
+        average."""
         net, _ = load_network(WEIGHTS / "gyroflow-mobile.pt")
         a, b, gyro = real_pair()
         torch.set_num_threads(2)
