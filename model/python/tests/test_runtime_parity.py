@@ -32,7 +32,8 @@ iteratively reweighted steps stop short of their fixed point on purpose, docs/ne
 last-bit difference in the first step comes out of the fourth larger), and the searched flow by
 the rule of gyrofuse_py.net.parity (end points within 5e-2 px on average and 0.5 px at the 99th
 percentile; measured against onnxruntime 1.7e-3 and 2.4e-3 px, no pixel beyond 1 px; with the
-colour aggregation 2.3e-3 and 1.6e-2 px, 0.31 px at most). A third test checks that rule on flows made here.
+colour aggregation 2.3e-3 and 1.6e-2 px, 0.31 px at most). A third test checks that rule on
+flows made here.
 Skipped when torch or onnxruntime is not installed.
 """
 
@@ -112,8 +113,8 @@ class RuntimeParity(unittest.TestCase):
 
     def test_the_searched_flow_rule_rejects_flips_and_offsets(self):
         """net/parity.py's rule, on flows made here: 1e-3 px of noise and 0.5 % of the pixels
-        flipped by 3 px agree; 1.5 % flipped by 1.2 px (p99), every pixel off by 0.05 px on each axis (mean)
-        or a NaN do not."""
+        flipped by 3 px agree; 1.5 % flipped by 1.2 px (p99), every pixel off by 0.05 px on
+        each axis (mean) or a NaN do not."""
         from gyrofuse_py.net.parity import disagreements, searched_gap
 
         rng = np.random.default_rng(2)
@@ -134,9 +135,8 @@ class RuntimeParity(unittest.TestCase):
         """``gyrofuse flow`` on ``model`` against onnxruntime and PyTorch (``net``) on one fresh
         ``gyrofuse synth`` pair (seed 5, ``synth_flags``). The flow of a network with the motion
         search must meet the searched-flow rule of net/parity.py instead of ``flow_tol``."""
-        from gyrofuse_py.net.parity import disagreements, searched_gap
-
         from gyrofuse_py.net.data import gyro_fields, gyrofuse_binary, read_rgb, select
+        from gyrofuse_py.net.parity import disagreements, searched_gap
         from gyrofuse_py.net.predict import run_pair
 
         data = tmp / "synth"
@@ -168,15 +168,15 @@ class RuntimeParity(unittest.TestCase):
                 d_hfield = float(np.abs(hfield_tract - ref["homography_field"]).max())
                 corners = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1), (w / 2, h / 2)]
                 d_h = max(float(np.linalg.norm(apply(h_tract, x, y) - apply(ref["homography"], x, y))) for x, y in corners)
-                searched = net.cfg.motion_search
-                flow_text = str(searched_gap(flow_tract, ref["flow"])) if searched else f"{d_flow:.2e} px"
+                gap = searched_gap(flow_tract, ref["flow"]) if net.cfg.motion_search else None
+                flow_text = f"{d_flow:.2e} px" if gap is None else str(gap)
                 print(f"tract vs {name}: flow {flow_text}, homography field {d_hfield:.2e} px, H corners {d_h:.2e} px")
                 # The network changes the flow (it is not the gyro field), so agreement is not trivial.
                 self.assertGreater(float(np.abs(ref["flow"] - gyro).max()), 0.1)
-                if searched:
-                    self.assertEqual(disagreements(searched_gap(flow_tract, ref["flow"])), [])
-                else:
+                if gap is None:
                     self.assertLess(d_flow, flow_tol)
+                else:
+                    self.assertEqual(disagreements(gap), [])
                 self.assertLess(d_hfield, flow_tol)
                 self.assertLess(d_h, point_tol)
 

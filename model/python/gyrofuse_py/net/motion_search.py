@@ -28,10 +28,9 @@ and "this pixel moved by ``d`` more":
    :data:`AGGREGATION_PASSES` times: a window that stops at the edges of what the pixel belongs
    to) — and scaled to the evidence ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is
    1.4826 × the median ``|r_0|`` over every other pixel (the residual of the network's own
-   flow: sensor noise and what the flow leaves), at least
-   :data:`SIGMA_FLOOR` × the frame's own standard deviation at that level (a fogged frame whose
-   residual is mostly exact zeros). ``TEMPERATURE`` stands for the window's pixels not being
-   independent.
+   flow: sensor noise and what the flow leaves), at least :data:`SIGMA_FLOOR` × the frame's own
+   standard deviation at that level (a fogged frame whose residual is mostly exact zeros).
+   ``TEMPERATURE`` stands for the window's pixels not being independent.
 4. Posterior over the displacements, ``p_d ∝ exp(−E_d + prior_d)`` with ``prior_0 = 0`` and
    ``prior_d = −PRIOR`` for ``d ≠ 0``: the network's flow is kept unless a displacement
    explains the window better by :data:`PRIOR` units; the displacement ``u = Σ p_d d``.
