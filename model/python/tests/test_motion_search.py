@@ -1,8 +1,9 @@
 """Tests of the motion search (``gyrofuse_py.net.motion_search``) on frames made from a known
 flow at the mobile input size: a textured moving square gets its motion and the background
 keeps the given flow; the uniform part of a square, whose motion shows only at its edges and
-in a faint band, is filled from them; falling specks (snow) and sensor noise are not taken for motion; the network runs it,
-and it has no weights."""
+in a faint band, is filled from them; falling specks (snow), sensor noise and a slightly
+misaligned fine colourful texture are not taken for motion; the colour aggregation is its
+definition written out; the network runs it, and it has no weights."""
 
 from __future__ import annotations
 
@@ -29,6 +30,17 @@ SQUARE = (slice(100, 180), slice(140, 250))
 
 MOTION = (6.0, -4.0)
 """The square's own motion over the camera's (px)."""
+
+
+LEVEL_PX = 2 ** motion_search.search_level(SIZE)
+"""Input pixels per search-level pixel."""
+
+REACH_PX = LEVEL_PX * (
+    motion_search.EVIDENCE_POOL * motion_search.AGGREGATION_RADIUS * motion_search.AGGREGATION_PASSES
+    + motion_search.FILL_RADIUS
+)
+"""How far (input px, along an axis) a mover's evidence reaches through the colour-weighted
+aggregation's passes and one filling pass: 80 px at the mobile size."""
 
 
 def background(seed: int = 3, contrast: float = 0.6) -> torch.Tensor:
@@ -121,10 +133,11 @@ class MovingObjects(unittest.TestCase):
 
     def test_a_flat_background_does_not_take_the_motion_of_an_object_of_its_colour(self):
         # Fog: a flat veil and, in it, a small faint textured square of nearly the veil's colour
-        # moving. The veil shows no motion of its own: beyond the reach of the evidence's
-        # boxes around the square (about 25 px at the input size, plus the filling's 32 px),
-        # it must keep the given flow; within it, it takes the square's (the halo documented
-        # in docs/network.md).
+        # moving (so that the colour weights do not stop anything, and the uniform veil takes
+        # the colour-weighted evidence in full). The veil shows no motion of its own: beyond the
+        # reach of the evidence's aggregation around the square and of the filling (REACH_PX),
+        # it must keep the given flow; within it, it takes the square's (the fattening
+        # documented in docs/network.md).
         veil = torch.full((1, 3, *SIZE), 0.87, dtype=torch.float64)
         rows, cols = slice(120, 160), slice(170, 220)
         faint = background(seed=17, contrast=0.15)[:, :, rows, cols] - 0.5 + 0.84
@@ -140,8 +153,8 @@ class MovingObjects(unittest.TestCase):
         inner = torch.zeros(SIZE, dtype=torch.bool)
         inner[rows.start + 8 : rows.stop - 8, cols.start + 8 : cols.stop - 8] = True
         inside = mean_error(out, truth, inner)
-        static = mean_error(out, truth, far_from_square(margin=64, square=(rows, cols), border=16))
-        print(f"veil: square {inside:.3f} px, veil beyond 64 px {static:.4f} px")
+        static = mean_error(out, truth, far_from_square(margin=REACH_PX, square=(rows, cols), border=16))
+        print(f"veil: square {inside:.3f} px, veil beyond {REACH_PX} px {static:.4f} px")
         self.assertLess(inside, 1.0)
         self.assertLess(static, 0.2)
 
@@ -157,6 +170,8 @@ class ColourAggregation(unittest.TestCase):
         radius, passes, scale = 2, 2, 0.3
         h, w = x.shape[-2:]
 
+        mass = {True: np.zeros((h, w)), False: np.zeros((h, w))}
+
         def one_axis(values, along_rows):
             out = np.zeros_like(values)
             for y in range(h):
@@ -168,13 +183,18 @@ class ColourAggregation(unittest.TestCase):
                         total = total + wq * values[0, :, qy, qx]
                         weight += wq
                     out[0, :, y, c] = total / weight
+                    mass[along_rows][y, c] = weight
             return out
 
         expected = x
         for _ in range(passes):
             expected = one_axis(one_axis(expected, True), False)
-        got = motion_search.colour_aggregate(torch.from_numpy(x), torch.from_numpy(colour), radius, passes, scale)
+        got, support = motion_search.colour_aggregate(
+            torch.from_numpy(x), torch.from_numpy(colour), radius, passes, scale
+        )
         np.testing.assert_allclose(got.numpy(), expected, rtol=0, atol=1e-12)
+        # The support: the summed row weights times the summed column weights.
+        np.testing.assert_allclose(support.numpy()[0, 0], mass[True] * mass[False], rtol=1e-12, atol=0)
         # Colour weights matter: a plain box mean would differ.
         self.assertGreater(np.abs(expected - one_axis_box(x, radius, passes)).max(), 1e-2)
 
@@ -217,6 +237,20 @@ class NotMotion(unittest.TestCase):
         moved = (out.double() - camera).pow(2).sum(dim=1).sqrt()[0]
         print(f"noise: mean change {float(moved.mean()):.4f} px, largest {float(moved.max()):.3f} px")
         self.assertLess(float(moved.mean()), 0.02)
+
+    def test_a_slightly_misaligned_fine_colourful_texture_is_not_taken_for_motion(self):
+        # Patterned fabric or foliage: a texture fine in each colour channel independently (so
+        # that hardly a cell has a neighbour of its colour), and a residual misalignment of
+        # (0.2, -0.15) px that the given flow misses (parallax, a gyro bias). No displacement of
+        # a whole pixel or more explains the frames better than the given flow.
+        h, w = SIZE
+        b = torch.from_numpy(np.stack([texture(h, w, 40 + k) for k in range(3)]).astype(np.float64) / 255.0)[None]
+        camera = uniform_flow(*CAMERA)
+        a = warp(b, camera + uniform_flow(0.2, -0.15))
+        out = search(a, b, camera)
+        moved = (out.double() - camera).pow(2).sum(dim=1).sqrt()[0]
+        print(f"fine colourful texture: share moved > 0.5 px {float((moved > 0.5).double().mean()):.2e}, largest {float(moved.max()):.3f} px")
+        self.assertLess(float(moved.max()), 0.5)
 
 
 class InTheNetwork(unittest.TestCase):

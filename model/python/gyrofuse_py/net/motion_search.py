@@ -20,13 +20,18 @@ and "this pixel moved by ``d`` more":
    (replicated at the border), truncated as ``min(r_d², (TRUNCATION·σ)²)`` (an occlusion or a
    speck weighs at most that), averaged over 2×2 (:data:`EVIDENCE_POOL`: the evidence, the
    posterior and the filling run on a grid of a quarter of the input, 96×72 at the mobile size)
-   and over a box of about :data:`WINDOW` search-level pixels, twice (a tent about 2·WINDOW
-   wide; a box's edge pixels count the part inside the image) — or, with :data:`AGGREGATION`
-   ``"colour"`` (not shipped), over the pixel's own colour (:func:`colour_aggregate`: the
+   and then aggregated (:data:`AGGREGATION`; shipped: ``"blend"``, :func:`blend_aggregate`).
+   Two means are blended. One is over the pixel's own colour (:func:`colour_aggregate`: the
    adaptive support weights ``exp(−|a_q − a_p|² / (2 AGGREGATION_COLOUR²))`` of frame a's
    colours, within ±:data:`AGGREGATION_RADIUS` cells along rows, then along columns,
    :data:`AGGREGATION_PASSES` times: a window that stops at the edges of what the pixel belongs
-   to) — and scaled to the evidence ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is
+   to). The other is over a box of about :data:`WINDOW` search-level pixels, twice (a tent
+   about 2·WINDOW wide; a box's edge pixels count the part inside the image). The colour mean
+   counts as much as the pixel has like-coloured neighbours:
+   ``α = m_row · m_col / (2·AGGREGATION_RADIUS + 1)²``, with ``m_row`` (``m_col``) the summed
+   colour weights of its row (column) pass, so 1 on a uniform surface and about 1/81 on a cell
+   whose colour is its own. The mean is scaled to the evidence
+   ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is
    1.4826 × the median ``|r_0|`` over every other pixel (the residual of the network's own
    flow: sensor noise and what the flow leaves), at least :data:`SIGMA_FLOOR` × the frame's own
    standard deviation at that level (a fogged frame whose residual is mostly exact zeros).
@@ -45,13 +50,19 @@ and "this pixel moved by ``d`` more":
    around, it keeps its own).
 6. The flow ``f + u`` at the input size (``u`` bilinearly resized and scaled).
 
-What it cannot do: a flat region next to a textured mover takes the mover's motion out to the
-reach of the boxes (about 25 px at the input size) and of the filling (32 px), and a uniform
-mover on a textured background keeps the background's flow near its edges (the boxes are
-dominated by the texture): windowed matching's "fattening". The colour aggregation stops that
-where the colours differ, but on a finely textured colourful surface each cell then weighs its
-own few residuals as a whole window's, and a residual misalignment of 0.2 px gave false motions
-of up to 10 px there (docs/network.md). Dark's sensor noise raises ``σ`` and with it the
+Why the blend: with boxes alone, a flat region next to a textured mover takes the mover's
+motion out to the reach of the boxes (about 25 px at the input size) and of the filling
+(32 px), and a uniform mover on a textured background keeps the background's flow near its
+edges (the boxes are dominated by the texture): windowed matching's "fattening". The colour
+weights stop that where the colours differ. With colour alone, though, a cell of a finely
+textured colourful surface weighs its own few residuals as a whole window's, and a residual
+misalignment of 0.2 px gave false motions of up to 10 px there. The blend gives such a cell
+the boxes' evidence (docs/network.md, "The blended aggregation").
+
+What it cannot do: a uniform region next to a mover of a similar colour takes the mover's
+motion out to the reach of the colour aggregation (3 passes × 4 cells, 48 px at the mobile
+input size along an axis) and of the filling (32 px); two surfaces of one colour cannot be
+told apart (the fattening is reduced by the colour weights, not removed). Dark's sensor noise raises ``σ`` and with it the
 evidence a mover needs. The posterior is a decision: where two displacements nearly tie, a
 change of the network's flow far below a pixel flips it, so two runtimes' searched flows differ
 at a few pixels (with either aggregation; :mod:`.parity` states how they are compared).
@@ -100,12 +111,12 @@ EVIDENCE_POOL = 2
 """The truncated residuals are averaged over this many pixels on each axis before the
 aggregation (the evidence, the posterior and the filling then run at that coarser grid)."""
 
-AGGREGATION = "boxes"
-"""How the truncated residuals are aggregated: ``"boxes"`` (shipped: a box of about
-:data:`WINDOW` search-level pixels, twice) or ``"colour"`` (:func:`colour_aggregate`, adaptive
-support weights: 0.714 against 0.745 px AEPE on the test split, but not shipped: on a finely
+AGGREGATION = "blend"
+"""How the truncated residuals are aggregated: ``"blend"`` (shipped, :func:`blend_aggregate`),
+``"boxes"`` (a box of about :data:`WINDOW` search-level pixels, twice: the whole window's mean
+everywhere, and the fattening) or ``"colour"`` (:func:`colour_aggregate` alone: on a finely
 textured colourful surface it takes a residual misalignment of 0.2 px for motions of up to
-10 px; docs/network.md, "The colour-weighted aggregation")."""
+10 px). docs/network.md, "The blended aggregation", compares the three."""
 
 AGGREGATION_RADIUS = 4
 """Reach of one 1-D pass of the colour aggregation, cells of the evidence grid
@@ -170,17 +181,21 @@ def tap_matrix(length: int, radius: int, like: torch.Tensor) -> torch.Tensor:
     return (index.view(1, length, 1) == (index.view(1, 1, length) + o).clamp(0, length - 1)).to(like.dtype)
 
 
-def colour_aggregate(x: torch.Tensor, colour: torch.Tensor, radius: int, passes: int, scale: float) -> torch.Tensor:
+def colour_aggregate(
+    x: torch.Tensor, colour: torch.Tensor, radius: int, passes: int, scale: float
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Adaptive-support-weight mean of ``x`` (N, C, H, W): each pixel ``p`` averages the ``x(q)``
     within ``±radius`` along its row and then along its column (the border replicated),
     weighted by ``exp(−|colour(q) − colour(p)|² / (2 scale²))``, ``passes`` times (a separable
-    approximation of the 2-D colour-weighted window).
+    approximation of the 2-D colour-weighted window). Returns that mean and its support
+    (N, 1, H, W): the product of a pixel's summed row weights and summed column weights (its
+    like-coloured pixels along each line, itself counting 1), from 1 to ``(2·radius + 1)²``.
 
     Each 1-D pass is one batched matrix product: the normalised weights of a row (column) are
     laid into a banded ``W × W`` (``H × H``) matrix once, and every channel of that row is
     multiplied by it (a graph of shifted slices instead took 3 ms per weighted slice in tract)."""
     _, _, h, w = x.shape
-    bands = []
+    bands, masses = [], []
     for along_rows in (True, False):
         weights = torch.cat(
             [
@@ -189,7 +204,9 @@ def colour_aggregate(x: torch.Tensor, colour: torch.Tensor, radius: int, passes:
             ],
             dim=1,
         )
-        weights = weights / weights.sum(dim=1, keepdim=True)  # (N, K, H, W)
+        mass = weights.sum(dim=1, keepdim=True)
+        masses.append(mass)
+        weights = weights / mass  # (N, K, H, W)
         if along_rows:  # band[n, y, a, x]: the weight row y's pixel x gives to pixel a
             band = (weights.permute(0, 2, 1, 3).unsqueeze(3) * tap_matrix(w, radius, x)).sum(dim=2)
         else:  # band[n, x, a, y]
@@ -201,7 +218,24 @@ def colour_aggregate(x: torch.Tensor, colour: torch.Tensor, radius: int, passes:
                 x = torch.matmul(x.permute(0, 2, 1, 3), band).permute(0, 2, 1, 3)
             else:
                 x = torch.matmul(x.permute(0, 3, 1, 2), band).permute(0, 2, 3, 1)
-    return x
+    return x, masses[0] * masses[1]
+
+
+def blend_aggregate(x: torch.Tensor, colour: torch.Tensor) -> torch.Tensor:
+    """Step 3's blended mean of ``x`` (N, C, H, W) on the evidence grid, ``colour`` (N, 3, H, W)
+    frame a's there: ``α · colour_mean + (1 − α) · box_mean`` with the colour mean's support
+    ``α = m_row · m_col / (2·AGGREGATION_RADIUS + 1)²`` (1 where a whole line each way is of the
+    pixel's colour, about 1/81 where none is)."""
+    coloured, support = colour_aggregate(x, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)
+    alpha = support / float((2 * AGGREGATION_RADIUS + 1) ** 2)
+    return alpha * coloured + (1.0 - alpha) * box_aggregate(x)
+
+
+def box_aggregate(x: torch.Tensor) -> torch.Tensor:
+    """Step 3's box mean of ``x`` on the evidence grid: a box of about :data:`WINDOW`
+    search-level pixels, twice."""
+    k = WINDOW // EVIDENCE_POOL | 1
+    return box(box(x, k), k)
 
 
 def grey_opening(x: torch.Tensor) -> torch.Tensor:
@@ -274,11 +308,12 @@ class MotionSearch(torch.nn.Module):
         if EVIDENCE_POOL > 1:
             truncated = F.avg_pool2d(truncated, EVIDENCE_POOL)
             colour = F.avg_pool2d(colour, EVIDENCE_POOL)
-        if AGGREGATION == "colour":
-            evidence = colour_aggregate(truncated, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)
+        if AGGREGATION == "blend":
+            evidence = blend_aggregate(truncated, colour)
+        elif AGGREGATION == "colour":
+            evidence = colour_aggregate(truncated, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)[0]
         else:
-            k = WINDOW // EVIDENCE_POOL | 1
-            evidence = box(box(truncated, k), k)
+            evidence = box_aggregate(truncated)
         evidence = evidence * (WINDOW * WINDOW / (2.0 * TEMPERATURE)) / (sigma * sigma)
         # The softmax written out (tract's Softmax over the channels took 0.4 s at 192×144).
         logits = self.prior - evidence
