@@ -58,8 +58,9 @@ echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against
 # 3.1e-2 px at most, f32, 2026-12-15). The motion search after it is a choice among
 # displacements that flips at a few pixels for such a difference, so the searched flows are
 # compared by net/parity.py's rule for ARM, whose bounds come from validation pairs (measured:
-# mean 2.8e-2 / 2.3e-2 px, p99 0.22 / 0.18 px, f32 / int8; with the colour aggregation 4.0e-2 /
-# 3.7e-2 px, 0.44 / 0.47 px; docs/network.md, "Parity of the searched flow").
+# mean 2.6e-2 / 2.1e-2 px, p99 0.21 / 0.17 px, f32 / int8, 2026-12-15; with the colour
+# aggregation alone 4.0e-2 / 3.7e-2 px, 0.44 / 0.47 px; docs/network.md, "Parity of the searched
+# flow").
 data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
 cargo build --release -p gyrofuse-model --bin gyrofuse --locked -q
 for precision in f32 int8; do

@@ -13,8 +13,8 @@
 //! recording's float64 gyro rates where the C API takes float32, so its gyro field differs from
 //! C's in the last bits, and its flow by what the HD's registration step and the motion search
 //! make of them (the searched-flow rule of model/python/gyrofuse_py/net/parity.py: end points
-//! 5e-2 px apart on average and 0.5 px at the 99th percentile at most; measured 1.6e-2 px,
-//! 0.13 px, none more than 1 px apart; the gaps are printed). The frames are the recording's
+//! 5e-2 px apart on average and 0.5 px at the 99th percentile at most; measured 1.4e-2 px,
+//! 0.11 px, none more than 1 px apart; the gaps are printed). The frames are the recording's
 //! JPEGs, decoded here by the tool's own reader (C and Java get the RGB8 bytes). Each client
 //! also checks its own refused input. Then one outside check: the flow is the gyro field of
 //! gyrofuse-core plus a residual of the network, so it must differ from the field, but by less

@@ -31,8 +31,9 @@ float64 against float32 differs by 0.5–2·10⁻³ px at the input size: the so
 iteratively reweighted steps stop short of their fixed point on purpose, docs/network.md, so a
 last-bit difference in the first step comes out of the fourth larger), and the searched flow by
 the rule of gyrofuse_py.net.parity (end points within 5e-2 px on average and 0.5 px at the 99th
-percentile; measured against onnxruntime 1.7e-3 and 2.4e-3 px, no pixel beyond 1 px; with the
-colour aggregation 2.3e-3 and 1.6e-2 px, 0.31 px at most). A third test checks that rule on
+percentile; measured against onnxruntime 1.7e-3 and 2.4e-3 px, no pixel beyond 1 px, with the
+shipped blend as with the boxes before it; with the colour aggregation alone 2.3e-3 and
+1.6e-2 px, 0.31 px at most). A third test checks that rule on
 flows made here.
 Skipped when torch or onnxruntime is not installed.
 """

@@ -57,8 +57,8 @@ class ShippedModels(unittest.TestCase):
         test_runtime_parity), 1e-4 for the fusion map. The flow goes on through the motion
         search (net/motion_search.py), a choice among displacements that flips at a few pixels
         for such differences: it must meet the searched-flow rule of net/parity.py (end points
-        within 5e-2 px on average and 0.5 px at the 99th percentile; measured 9.5e-3 and
-        4.4e-2 px, 0.26 px at most), while the search moves this pair's flow by about 2 px on
+        within 5e-2 px on average and 0.5 px at the 99th percentile; measured 8.5e-3 and
+        3.7e-2 px, 0.27 px at most), while the search moves this pair's flow by about 2 px on
         average."""
         net, _ = load_network(WEIGHTS / "gyroflow-mobile.pt")
         a, b, gyro = real_pair()
