@@ -62,15 +62,16 @@ the boxes' evidence (docs/network.md, "The blended aggregation").
 What it cannot do: a uniform region next to a mover of a similar colour takes the mover's
 motion out to the reach of the colour aggregation (3 passes × 4 cells, 48 px at the mobile
 input size along an axis) and of the filling (32 px); two surfaces of one colour cannot be
-told apart (the fattening is reduced by the colour weights, not removed). Dark's sensor noise raises ``σ`` and with it the
-evidence a mover needs. The posterior is a decision: where two displacements nearly tie, a
-change of the network's flow far below a pixel flips it, so two runtimes' searched flows differ
-at a few pixels (with either aggregation; :mod:`.parity` states how they are compared).
+told apart (the fattening is reduced by the colour weights, not removed). Dark's sensor noise
+raises ``σ`` and with it the evidence a mover needs. The posterior is a decision: where two
+displacements nearly tie, a change of the network's flow far below a pixel flips it, so two
+runtimes' searched flows differ at a few pixels (with any aggregation; :mod:`.parity` states
+how they are compared).
 
 The constants were chosen on the validation split (docs/network.md, "The motion search"). It
 has no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
-AveragePool, Gather (the warp), MatMul and Transpose (the colour aggregation), ReduceMin/Max/Mean/Sum,
-Where, Exp and element-wise ops (the softmax written out: tract's Softmax over the channels took
+AveragePool, Gather (the warp), MatMul and Transpose (the colour aggregation),
+ReduceMin/Max/Mean/Sum, Where, Exp and element-wise ops (the softmax written out: tract's Softmax over the channels took
 0.4 s at 192×144).
 """
 
