@@ -33,8 +33,7 @@ last-bit difference in the first step comes out of the fourth larger), and the s
 the rule of gyrofuse_py.net.parity (end points within 5e-2 px on average and 0.5 px at the 99th
 percentile; measured against onnxruntime 1.7e-3 and 2.4e-3 px, no pixel beyond 1 px, with the
 shipped blend as with the boxes before it; with the colour aggregation alone 2.3e-3 and
-1.6e-2 px, 0.31 px at most). A third test checks that rule on
-flows made here.
+1.6e-2 px, 0.31 px at most). A third test checks that rule on flows made here.
 Skipped when torch or onnxruntime is not installed.
 """
 

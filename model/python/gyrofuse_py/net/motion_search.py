@@ -20,7 +20,7 @@ and "this pixel moved by ``d`` more":
    (replicated at the border), truncated as ``min(r_d², (TRUNCATION·σ)²)`` (an occlusion or a
    speck weighs at most that), averaged over 2×2 (:data:`EVIDENCE_POOL`: the evidence, the
    posterior and the filling run on a grid of a quarter of the input, 96×72 at the mobile size)
-   and then aggregated (:data:`AGGREGATION`; shipped: ``"blend"``, :func:`blend_aggregate`).
+   and then aggregated (:data:`AGGREGATION`; shipped: ``"blend"``, :func:`aggregate`).
    Two means are blended. One is over the pixel's own colour (:func:`colour_aggregate`: the
    adaptive support weights ``exp(−|a_q − a_p|² / (2 AGGREGATION_COLOUR²))`` of frame a's
    colours, within ±:data:`AGGREGATION_RADIUS` cells along rows, then along columns,
@@ -31,11 +31,11 @@ and "this pixel moved by ``d`` more":
    ``α = m_row · m_col / (2·AGGREGATION_RADIUS + 1)²``, with ``m_row`` (``m_col``) the summed
    colour weights of its row (column) pass, so 1 on a uniform surface and about 1/81 on a cell
    whose colour is its own. The mean is scaled to the evidence
-   ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is
-   1.4826 × the median ``|r_0|`` over every other pixel (the residual of the network's own
-   flow: sensor noise and what the flow leaves), at least :data:`SIGMA_FLOOR` × the frame's own
-   standard deviation at that level (a fogged frame whose residual is mostly exact zeros).
-   ``TEMPERATURE`` stands for the window's pixels not being independent.
+   ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median ``|r_0|`` over
+   every other pixel (the residual of the network's own flow: sensor noise and what the flow
+   leaves), at least :data:`SIGMA_FLOOR` × the frame's own standard deviation at that level (a
+   fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for the window's
+   pixels not being independent.
 4. Posterior over the displacements, ``p_d ∝ exp(−E_d + prior_d)`` with ``prior_0 = 0`` and
    ``prior_d = −PRIOR`` for ``d ≠ 0``: the network's flow is kept unless a displacement
    explains the window better by :data:`PRIOR` units; the displacement ``u = Σ p_d d``.
@@ -71,8 +71,8 @@ how they are compared).
 The constants were chosen on the validation split (docs/network.md, "The motion search"). It
 has no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
 AveragePool, Gather (the warp), MatMul and Transpose (the colour aggregation),
-ReduceMin/Max/Mean/Sum, Where, Exp and element-wise ops (the softmax written out: tract's Softmax over the channels took
-0.4 s at 192×144).
+ReduceMin/Max/Mean/Sum, Where, Exp and element-wise ops (the softmax written out: tract's
+Softmax over the channels took 0.4 s at 192×144).
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ EVIDENCE_POOL = 2
 aggregation (the evidence, the posterior and the filling then run at that coarser grid)."""
 
 AGGREGATION = "blend"
-"""How the truncated residuals are aggregated: ``"blend"`` (shipped, :func:`blend_aggregate`),
+"""How the truncated residuals are aggregated: ``"blend"`` (shipped, :func:`aggregate`),
 ``"boxes"`` (a box of about :data:`WINDOW` search-level pixels, twice: the whole window's mean
 everywhere, and the fattening) or ``"colour"`` (:func:`colour_aggregate` alone: on a finely
 textured colourful surface it takes a residual misalignment of 0.2 px for motions of up to
@@ -222,21 +222,21 @@ def colour_aggregate(
     return x, masses[0] * masses[1]
 
 
-def blend_aggregate(x: torch.Tensor, colour: torch.Tensor) -> torch.Tensor:
-    """Step 3's blended mean of ``x`` (N, C, H, W) on the evidence grid, ``colour`` (N, 3, H, W)
-    frame a's there: ``α · colour_mean + (1 − α) · box_mean`` with the colour mean's support
+def aggregate(x: torch.Tensor, colour: torch.Tensor) -> torch.Tensor:
+    """Step 3's mean of ``x`` (N, C, H, W) on the evidence grid, as :data:`AGGREGATION` says;
+    ``colour`` (N, 3, H, W) is frame a's there. ``"blend"`` is
+    ``α · colour_mean + (1 − α) · box_mean`` with the colour mean's support
     ``α = m_row · m_col / (2·AGGREGATION_RADIUS + 1)²`` (1 where a whole line each way is of the
-    pixel's colour, about 1/81 where none is)."""
-    coloured, support = colour_aggregate(x, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)
-    alpha = support / float((2 * AGGREGATION_RADIUS + 1) ** 2)
-    return alpha * coloured + (1.0 - alpha) * box_aggregate(x)
-
-
-def box_aggregate(x: torch.Tensor) -> torch.Tensor:
-    """Step 3's box mean of ``x`` on the evidence grid: a box of about :data:`WINDOW`
+    pixel's colour, about 1/81 where none is); the box mean is a box of about :data:`WINDOW`
     search-level pixels, twice."""
     k = WINDOW // EVIDENCE_POOL | 1
-    return box(box(x, k), k)
+    if AGGREGATION == "boxes":
+        return box(box(x, k), k)
+    coloured, support = colour_aggregate(x, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)
+    if AGGREGATION == "colour":
+        return coloured
+    alpha = support / float((2 * AGGREGATION_RADIUS + 1) ** 2)
+    return alpha * coloured + (1.0 - alpha) * box(box(x, k), k)
 
 
 def grey_opening(x: torch.Tensor) -> torch.Tensor:
@@ -309,13 +309,7 @@ class MotionSearch(torch.nn.Module):
         if EVIDENCE_POOL > 1:
             truncated = F.avg_pool2d(truncated, EVIDENCE_POOL)
             colour = F.avg_pool2d(colour, EVIDENCE_POOL)
-        if AGGREGATION == "blend":
-            evidence = blend_aggregate(truncated, colour)
-        elif AGGREGATION == "colour":
-            evidence = colour_aggregate(truncated, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)[0]
-        else:
-            evidence = box_aggregate(truncated)
-        evidence = evidence * (WINDOW * WINDOW / (2.0 * TEMPERATURE)) / (sigma * sigma)
+        evidence = aggregate(truncated, colour) * (WINDOW * WINDOW / (2.0 * TEMPERATURE)) / (sigma * sigma)
         # The softmax written out (tract's Softmax over the channels took 0.4 s at 192×144).
         logits = self.prior - evidence
         e = torch.exp(logits - logits.amax(dim=1, keepdim=True))
