@@ -33,6 +33,11 @@ impl<const N: usize> Engine<N> {
         self.history.push(sample)
     }
 
+    /// Forgets every held gyro sample (after a clock jump); the counters stay.
+    pub fn clear_history(&mut self) {
+        self.history.clear();
+    }
+
     /// The gyro history.
     pub fn history(&self) -> &GyroHistory<N> {
         &self.history

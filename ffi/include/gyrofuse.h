@@ -90,6 +90,14 @@
 // `direction`: the forward field negated (the authors' convention).
 #define GYROFUSE_DIRECTION_NEGATED_FORWARD 2
 
+// The plausibility window at push: a gyro sample may lead the newest sample pushed (or the
+// newest frame, on the gyro clock) by at most this much, ns (1 s).
+#define GYROFUSE_MAX_SAMPLE_LEAD_NS 1000000000
+
+// The largest |`gyro_time_offset_ns`| a configuration may have, ns (2^62, about 146 years):
+// a larger offset overflows every frame's window (`GYROFUSE_BAD_FRAME` forever).
+#define GYROFUSE_MAX_TIME_OFFSET_NS 4611686018427387904
+
 // `border`: a tap outside the source reads `border_value` in every channel.
 #define GYROFUSE_BORDER_CONSTANT 0
 
@@ -102,7 +110,7 @@
 // `gyrofuse_model_info.precision`: int8 (quantised) weights; inputs and outputs stay float.
 #define GYROFUSE_PRECISION_INT8 1
 
-// Samples the ring holds: 4 s of a 1 kHz gyroscope between two compute-side calls.
+// Samples the engine's ring holds: 4 s of a 1 kHz gyroscope between two compute-side calls.
 #define GYROFUSE_QUEUE_CAPACITY 4096
 
 // Outcome of a gyrofuse call. `GYROFUSE_OK` (0) is success; every other value is an error
@@ -133,6 +141,9 @@ typedef enum {
   // A buffer is unusable: misaligned for its element type, or overlapping another buffer of
   // the same call (JNI: also not direct, read-only, or not in native byte order).
   GYROFUSE_BAD_BUFFER = 110,
+  // The engine pointer is not a live engine: freed already, or not from
+  // `gyrofuse_engine_new` (its magic word is missing; a best-effort check, docs/c-api.md).
+  GYROFUSE_BAD_HANDLE = 111,
   // A gyro sample has a negative timestamp.
   GYROFUSE_GYRO_NEGATIVE_TIMESTAMP = 200,
   // A gyro sample has a NaN or infinite rate.
@@ -147,6 +158,12 @@ typedef enum {
   GYROFUSE_GYRO_QUEUE_FULL = 205,
   // A sensor event record's `version` field is not 104.
   GYROFUSE_GYRO_BAD_EVENT = 206,
+  // Another thread was pushing gyro samples into this engine at the same moment: this push
+  // queued nothing (one producer at a time; the call may be retried).
+  GYROFUSE_GYRO_CONCURRENT_PRODUCER = 207,
+  // A gyro sample's time is more than `GYROFUSE_MAX_SAMPLE_LEAD_NS` after the newest sample
+  // or frame pushed (for example t = INT64_MAX); after a clock jump, reset the engine.
+  GYROFUSE_GYRO_IMPLAUSIBLE_TIME = 208,
   // A frame number of the pair is not among the last 64 frames pushed.
   GYROFUSE_UNKNOWN_FRAME = 300,
   // The gyro samples held do not cover the pair's exposure window (yet, or any more).
@@ -176,6 +193,8 @@ typedef enum {
   GYROFUSE_PANIC = 900,
   // An error gyrofuse does not know how to classify (a bug).
   GYROFUSE_INTERNAL = 901,
+  // An allocation failed (nothing was changed).
+  GYROFUSE_OUT_OF_MEMORY = 902,
 } gyrofuse_result;
 
 // An engine: gyro history, camera model, field settings and the last 64 frames. Opaque; made by
@@ -186,9 +205,10 @@ typedef enum {
 // time, typically the sensor thread; they never block on the compute calls. Every other call
 // on the engine may come from any number of threads at once: they are serialized by a lock
 // inside the engine that the push calls never take, and each first moves the queued samples
-// into the history. `gyrofuse_engine_free` must not race with any other call. No call
-// allocates after `gyrofuse_engine_new`, and none lets a panic escape: a bug is reported as
-// `GYROFUSE_PANIC`.
+// into the history. A push from a second thread while one is in progress is refused with
+// `GYROFUSE_GYRO_CONCURRENT_PRODUCER` (nothing queued). `gyrofuse_engine_free` must not race
+// with any other call. No call allocates after `gyrofuse_engine_new`, and none lets a panic
+// escape: a bug is reported as `GYROFUSE_PANIC`.
 typedef struct gyrofuse_engine gyrofuse_engine;
 
 // A loaded GyroFlow+ model. Opaque; made by `gyrofuse_flow_model_load_file` or
@@ -264,8 +284,8 @@ typedef struct {
   uint64_t accepted;
   // Exact repeats of a held sample, ignored.
   uint64_t duplicates;
-  // Samples refused: at push (negative time, non-finite or absurd rate, bad event record)
-  // or at drain (out of order, conflicting duplicate).
+  // Samples refused: at push (negative time, non-finite or absurd rate, implausible time,
+  // bad event record) or at drain (out of order, conflicting duplicate).
   uint64_t rejected;
   // Oldest samples overwritten by the full history.
   uint64_t dropped_oldest;
@@ -279,6 +299,16 @@ typedef struct {
   uint64_t held;
   // Frames remembered now (at most 64).
   uint64_t frames_held;
+  // Push calls refused because another thread was pushing at the same time (nothing of
+  // them was queued, so they are in no other counter).
+  uint64_t concurrent_pushes;
+  // Samples refused as outside the plausibility window (also counted in `rejected`).
+  uint64_t implausible;
+  // Times the drain found the sensor queue's indices impossible and emptied it (a bug or
+  // memory corruption; the queued samples are lost, uncounted elsewhere).
+  uint64_t queue_resets;
+  // `gyrofuse_engine_reset` calls.
+  uint64_t resets;
 } gyrofuse_stats;
 
 // What a loaded model is: its metadata and threads.
@@ -359,19 +389,34 @@ gyrofuse_config gyrofuse_config_default(void);
 // `config` and `out` are NULL or valid for reading / writing.
 gyrofuse_result gyrofuse_engine_new(const gyrofuse_config *config, gyrofuse_engine **out);
 
-// Frees an engine; NULL is a no-op. No other call on it may run or follow.
+// Frees an engine: `GYROFUSE_OK`; NULL is a no-op (`GYROFUSE_OK`). No other call on it may
+// run or follow. A second free, or a pointer that is no engine, is caught at best effort by
+// the magic word and returns `GYROFUSE_BAD_HANDLE`, freeing nothing.
 //
 // # Safety
 // `engine` is NULL or came from `gyrofuse_engine_new` and was not freed.
-void gyrofuse_engine_free(gyrofuse_engine *engine);
+gyrofuse_result gyrofuse_engine_free(gyrofuse_engine *engine);
+
+// Starts the engine over, for example after the gyro clock jumped: forgets the queued and
+// held gyro samples, the frames and the plausibility window's references (counters stay;
+// `resets` counts the calls). Compute side: takes the engine's lock. A push racing the reset
+// may land on either side of it.
+//
+// # Safety
+// `engine` is NULL or live.
+gyrofuse_result gyrofuse_engine_reset(const gyrofuse_engine *engine);
 
 // Sensor thread: queues `count` gyro samples, `t_ns[i]` (ns, CLOCK_BOOTTIME) with rates
 // `rates_xyz[3i..3i+3]` (rad/s, Android device axes). Wait-free, takes no lock, allocates
-// nothing; one producer thread at a time. Samples with a negative time or a non-finite or
-// absurd rate are refused and counted; when the queue (4096 samples) is full the rest are
-// dropped and counted. Every other sample is queued, whatever the result, which is the code
-// of the first sample not queued (`GYROFUSE_GYRO_*`) or `GYROFUSE_OK`. Ordering and
-// duplicates are checked when a compute-side call drains the queue (see the statistics).
+// nothing; one producer thread at a time: while another thread is inside a push on this
+// engine, the call queues nothing and returns `GYROFUSE_GYRO_CONCURRENT_PRODUCER` (counted in
+// `concurrent_pushes`). Samples with a negative time, a non-finite or absurd rate, or a time
+// more than `GYROFUSE_MAX_SAMPLE_LEAD_NS` after the newest sample or frame pushed
+// (`GYROFUSE_GYRO_IMPLAUSIBLE_TIME`, docs/c-api.md) are refused and counted; when the queue
+// (4096 samples) is full the rest are dropped and counted. Every other sample is queued,
+// whatever the result, which is the code of the first sample not queued (`GYROFUSE_GYRO_*`)
+// or `GYROFUSE_OK`. Ordering and duplicates are checked when a compute-side call drains the
+// queue (see the statistics).
 // Pointers must be non-NULL even when `count` is 0 (then nothing happens).
 //
 // # Safety
@@ -410,7 +455,7 @@ gyrofuse_result gyrofuse_engine_push_frame(const gyrofuse_engine *engine,
 // Per-patch homographies of frame `frame_a` → `frame_b` (pixels of a to pixels of b): for each
 // of the configured patches, top to bottom, 9 doubles row-major with `H[2][2] = 1`, into
 // `out` (`out_len` doubles, at least `9 * patches`); `*written` = values written. On error
-// neither `out` nor `*written` is touched.
+// neither `out` nor `*written` is touched; `written` inside `out` is `GYROFUSE_BAD_BUFFER`.
 //
 // # Safety
 // `engine` is NULL or live; `out` holds `out_len` writable doubles; `written` is writable.
@@ -487,7 +532,8 @@ gyrofuse_result gyrofuse_engine_warp_f32(const gyrofuse_engine *engine,
                                          int32_t border,
                                          float border_value);
 
-// The push and history counters into `*out`, after draining the gyro queue.
+// The push and history counters into `*out`, after draining the gyro queue. `out` inside
+// the engine is `GYROFUSE_BAD_BUFFER`.
 //
 // # Safety
 // `engine` is NULL or live; `out` is NULL or writable.

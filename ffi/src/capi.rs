@@ -4,9 +4,15 @@
 //! [`crate::engine`]; this module only turns pointers into references and slices.
 //!
 //! Threads: `gyrofuse_engine_push_gyro` and `gyrofuse_engine_push_sensor_events` are wait-free
-//! and must be called from one producer thread at a time (the sensor thread). Every other
+//! and meant for one producer thread at a time (the sensor thread); a push that overlaps another
+//! is refused with `GYROFUSE_GYRO_CONCURRENT_PRODUCER`, never corrupting or hanging. Every other
 //! engine call may come from any number of threads: they are serialized by the engine's lock,
 //! which the push calls never take. `gyrofuse_engine_free` must not race with any other call.
+//!
+//! Handles: every call checks the engine's magic word on entry, and `gyrofuse_engine_free`
+//! clears it, so that a second free or a call after free is, at best effort, refused with
+//! `GYROFUSE_BAD_HANDLE` (reading freed memory is still undefined behaviour in C's terms: the
+//! check catches the common case, it cannot promise; docs/c-api.md).
 #![allow(unsafe_code)] // Reason: the C ABI must dereference the pointers C passes in.
 
 use core::ffi::{c_char, c_int, c_void};
@@ -25,9 +31,10 @@ use gyrofuse_core::warp::{Pixel, Plane, PlaneMut};
 /// time, typically the sensor thread; they never block on the compute calls. Every other call
 /// on the engine may come from any number of threads at once: they are serialized by a lock
 /// inside the engine that the push calls never take, and each first moves the queued samples
-/// into the history. `gyrofuse_engine_free` must not race with any other call. No call
-/// allocates after `gyrofuse_engine_new`, and none lets a panic escape: a bug is reported as
-/// `GYROFUSE_PANIC`.
+/// into the history. A push from a second thread while one is in progress is refused with
+/// `GYROFUSE_GYRO_CONCURRENT_PRODUCER` (nothing queued). `gyrofuse_engine_free` must not race
+/// with any other call. No call allocates after `gyrofuse_engine_new`, and none lets a panic
+/// escape: a bug is reported as `GYROFUSE_PANIC`.
 #[allow(non_camel_case_types)] // The C name.
 pub struct gyrofuse_engine {
     _private: [u8; 0],
@@ -125,17 +132,33 @@ fn span<T>(p: *const T, len: usize) -> (usize, usize) {
     (start, start.saturating_add(len.saturating_mul(size_of::<T>())))
 }
 
-fn engine<'a>(e: *const gyrofuse_engine) -> Option<&'a Engine> {
+/// The engine behind a handle: `GYROFUSE_NULL_POINTER` for NULL, `GYROFUSE_BAD_HANDLE` for a
+/// misaligned pointer or one without the live magic word (freed, or never an engine).
+fn engine<'a>(e: *const gyrofuse_engine) -> Result<&'a Engine, gyrofuse_result> {
+    let e = e.cast::<Engine>();
+    if e.is_null() {
+        return Err(GYROFUSE_NULL_POINTER);
+    }
+    if !e.is_aligned() {
+        return Err(GYROFUSE_BAD_HANDLE);
+    }
     // SAFETY: a non-NULL handle came from gyrofuse_engine_new and is not yet freed (caller's
-    // promise); it is a `Box<Engine>` cast to the opaque type.
-    (!e.is_null()).then(|| unsafe { &*e.cast::<Engine>() })
+    // promise); it is a `Box<Engine>` cast to the opaque type. The magic word, read alone
+    // (the engine's first field, no reference to the rest), catches a broken promise in the
+    // common cases only (docs/c-api.md).
+    let magic = unsafe { (*e).magic.load(std::sync::atomic::Ordering::Acquire) };
+    if magic != crate::engine::MAGIC {
+        return Err(GYROFUSE_BAD_HANDLE);
+    }
+    // SAFETY: as above; the magic word says it is a live engine.
+    Ok(unsafe { &*e })
 }
 
 macro_rules! try_engine {
     ($e:expr) => {
         match engine($e) {
-            Some(e) => e,
-            None => return GYROFUSE_NULL_POINTER,
+            Ok(e) => e,
+            Err(code) => return code,
         }
     };
 }
@@ -182,8 +205,12 @@ pub unsafe extern "C" fn gyrofuse_engine_new(
     out: *mut *mut gyrofuse_engine,
 ) -> gyrofuse_result {
     boundary(GYROFUSE_PANIC, || {
-        let config = try_ref!(config);
         check_out!(out);
+        if overlap(config.cast::<u8>(), size_of::<gyrofuse_config>(), out.cast_const().cast::<u8>(), size_of::<usize>())
+        {
+            return GYROFUSE_BAD_BUFFER;
+        }
+        let config = try_ref!(config);
         match Engine::new(config) {
             Ok(e) => {
                 // SAFETY: `out` is non-NULL and writable (caller's promise).
@@ -195,27 +222,55 @@ pub unsafe extern "C" fn gyrofuse_engine_new(
     })
 }
 
-/// Frees an engine; NULL is a no-op. No other call on it may run or follow.
+/// Frees an engine: `GYROFUSE_OK`; NULL is a no-op (`GYROFUSE_OK`). No other call on it may
+/// run or follow. A second free, or a pointer that is no engine, is caught at best effort by
+/// the magic word and returns `GYROFUSE_BAD_HANDLE`, freeing nothing.
 ///
 /// # Safety
 /// `engine` is NULL or came from `gyrofuse_engine_new` and was not freed.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn gyrofuse_engine_free(engine: *mut gyrofuse_engine) {
-    boundary((), || {
-        if !engine.is_null() {
-            // SAFETY: it is the box gyrofuse_engine_new leaked (caller's promise).
-            drop(unsafe { Box::from_raw(engine.cast::<Engine>()) });
+pub unsafe extern "C" fn gyrofuse_engine_free(engine: *mut gyrofuse_engine) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        if engine.is_null() {
+            return GYROFUSE_OK;
         }
+        let e = try_engine!(engine);
+        if !e.retire() {
+            return GYROFUSE_BAD_HANDLE; // another free got there first
+        }
+        // SAFETY: it is the box gyrofuse_engine_new leaked (caller's promise), live until now
+        // (its magic word), and this call retired it, so no other free drops it.
+        drop(unsafe { Box::from_raw(engine.cast::<Engine>()) });
+        GYROFUSE_OK
+    })
+}
+
+/// Starts the engine over, for example after the gyro clock jumped: forgets the queued and
+/// held gyro samples, the frames and the plausibility window's references (counters stay;
+/// `resets` counts the calls). Compute side: takes the engine's lock. A push racing the reset
+/// may land on either side of it.
+///
+/// # Safety
+/// `engine` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gyrofuse_engine_reset(engine: *const gyrofuse_engine) -> gyrofuse_result {
+    boundary(GYROFUSE_PANIC, || {
+        try_engine!(engine).reset();
+        GYROFUSE_OK
     })
 }
 
 /// Sensor thread: queues `count` gyro samples, `t_ns[i]` (ns, CLOCK_BOOTTIME) with rates
 /// `rates_xyz[3i..3i+3]` (rad/s, Android device axes). Wait-free, takes no lock, allocates
-/// nothing; one producer thread at a time. Samples with a negative time or a non-finite or
-/// absurd rate are refused and counted; when the queue (4096 samples) is full the rest are
-/// dropped and counted. Every other sample is queued, whatever the result, which is the code
-/// of the first sample not queued (`GYROFUSE_GYRO_*`) or `GYROFUSE_OK`. Ordering and
-/// duplicates are checked when a compute-side call drains the queue (see the statistics).
+/// nothing; one producer thread at a time: while another thread is inside a push on this
+/// engine, the call queues nothing and returns `GYROFUSE_GYRO_CONCURRENT_PRODUCER` (counted in
+/// `concurrent_pushes`). Samples with a negative time, a non-finite or absurd rate, or a time
+/// more than `GYROFUSE_MAX_SAMPLE_LEAD_NS` after the newest sample or frame pushed
+/// (`GYROFUSE_GYRO_IMPLAUSIBLE_TIME`, docs/c-api.md) are refused and counted; when the queue
+/// (4096 samples) is full the rest are dropped and counted. Every other sample is queued,
+/// whatever the result, which is the code of the first sample not queued (`GYROFUSE_GYRO_*`)
+/// or `GYROFUSE_OK`. Ordering and duplicates are checked when a compute-side call drains the
+/// queue (see the statistics).
 /// Pointers must be non-NULL even when `count` is 0 (then nothing happens).
 ///
 /// # Safety
@@ -282,7 +337,7 @@ pub unsafe extern "C" fn gyrofuse_engine_push_frame(
 /// Per-patch homographies of frame `frame_a` → `frame_b` (pixels of a to pixels of b): for each
 /// of the configured patches, top to bottom, 9 doubles row-major with `H[2][2] = 1`, into
 /// `out` (`out_len` doubles, at least `9 * patches`); `*written` = values written. On error
-/// neither `out` nor `*written` is touched.
+/// neither `out` nor `*written` is touched; `written` inside `out` is `GYROFUSE_BAD_BUFFER`.
 ///
 /// # Safety
 /// `engine` is NULL or live; `out` holds `out_len` writable doubles; `written` is writable.
@@ -298,6 +353,9 @@ pub unsafe extern "C" fn gyrofuse_engine_homographies(
     boundary(GYROFUSE_PANIC, || {
         let e = try_engine!(engine);
         check_out!(written);
+        if overlap(out.cast_const().cast::<u8>(), out_len.saturating_mul(8), written.cast_const().cast::<u8>(), 8) {
+            return GYROFUSE_BAD_BUFFER;
+        }
         let out = try_slice!(mut out, out_len);
         match e.homographies(frame_a, frame_b, out) {
             Ok(n) => {
@@ -484,7 +542,8 @@ pub unsafe extern "C" fn gyrofuse_engine_warp_f32(
     })
 }
 
-/// The push and history counters into `*out`, after draining the gyro queue.
+/// The push and history counters into `*out`, after draining the gyro queue. `out` inside
+/// the engine is `GYROFUSE_BAD_BUFFER`.
 ///
 /// # Safety
 /// `engine` is NULL or live; `out` is NULL or writable.
@@ -496,6 +555,10 @@ pub unsafe extern "C" fn gyrofuse_engine_stats(
     boundary(GYROFUSE_PANIC, || {
         let e = try_engine!(engine);
         check_out!(out);
+        let e_bytes = (e as *const Engine).cast::<u8>();
+        if overlap(e_bytes, size_of::<Engine>(), out.cast_const().cast::<u8>(), size_of::<gyrofuse_stats>()) {
+            return GYROFUSE_BAD_BUFFER;
+        }
         let s = e.stats();
         // SAFETY: non-NULL and writable (caller's promise).
         unsafe { out.write(s) };
@@ -588,6 +651,81 @@ mod tests {
             assert_eq!(stats.accepted, 0, "nothing refused was pushed");
             gyrofuse_engine_free(e);
         }
+    }
+
+    /// Issue 24: `written` inside `out` returned 0 and corrupted `out[5]`.
+    #[test]
+    #[cfg_attr(miri, ignore = "builds an engine and computes homographies: minutes under Miri")]
+    fn written_inside_out_is_a_bad_buffer() {
+        let e = test_engine();
+        let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
+        let r = vec![0.1f32; 3 * t.len()];
+        let mut out = [7.0f64; 14 * 9];
+        // SAFETY: valid pointers; `written` points into `out` on purpose.
+        unsafe {
+            assert_eq!(gyrofuse_engine_push_gyro(e, t.as_ptr(), r.as_ptr(), t.len()), GYROFUSE_OK);
+            assert_eq!(gyrofuse_engine_push_frame(e, 1, 10_000_000, 5_000_000, -1), GYROFUSE_OK);
+            assert_eq!(gyrofuse_engine_push_frame(e, 2, 43_333_333, 5_000_000, -1), GYROFUSE_OK);
+            let written = out.as_mut_ptr().add(5).cast::<usize>();
+            let code = gyrofuse_engine_homographies(e, 1, 2, out.as_mut_ptr(), out.len(), written);
+            assert_eq!(code, GYROFUSE_BAD_BUFFER);
+            assert!(out.iter().all(|v| *v == 7.0), "untouched");
+            let mut n = 0;
+            assert_eq!(gyrofuse_engine_homographies(e, 1, 2, out.as_mut_ptr(), out.len(), &mut n), GYROFUSE_OK);
+            assert_eq!(n, 14 * 9);
+            let mut stats = crate::engine::gyrofuse_stats::default();
+            let inside = e.cast::<crate::engine::gyrofuse_stats>();
+            assert_eq!(gyrofuse_engine_stats(e, inside), GYROFUSE_BAD_BUFFER, "stats over the engine");
+            assert_eq!(gyrofuse_engine_stats(e, &mut stats), GYROFUSE_OK);
+            assert_eq!(gyrofuse_engine_free(e), GYROFUSE_OK);
+        }
+    }
+
+    /// A pointer that is no engine (here zeroed memory) is refused, never used; NULL frees
+    /// nothing. (A second free of a real engine is the C test's, tests/c_abuse.rs: in Rust it
+    /// would read freed memory.)
+    #[test]
+    fn a_pointer_that_is_no_engine_is_a_bad_handle() {
+        // Writable memory, as an engine's is: its magic word is read with an atomic load.
+        let mut fake = [0u64; 8];
+        let p = fake.as_mut_ptr().cast::<gyrofuse_engine>().cast_const();
+        let misaligned = p.cast::<u8>().wrapping_add(1).cast::<gyrofuse_engine>();
+        let (t, r) = ([1i64], [0f32; 3]);
+        let mut stats = crate::engine::gyrofuse_stats::default();
+        // SAFETY: `fake` is readable; the calls refuse it before reading anything but its first word.
+        unsafe {
+            assert_eq!(gyrofuse_engine_push_gyro(p, t.as_ptr(), r.as_ptr(), 1), GYROFUSE_BAD_HANDLE);
+            assert_eq!(gyrofuse_engine_stats(p, &mut stats), GYROFUSE_BAD_HANDLE);
+            assert_eq!(gyrofuse_engine_reset(p), GYROFUSE_BAD_HANDLE);
+            assert_eq!(gyrofuse_engine_stats(misaligned, &mut stats), GYROFUSE_BAD_HANDLE);
+            assert_eq!(gyrofuse_engine_free(p.cast_mut()), GYROFUSE_BAD_HANDLE);
+            assert_eq!(gyrofuse_engine_free(core::ptr::null_mut()), GYROFUSE_OK);
+        }
+        assert_eq!(fake, [0; 8], "nothing written");
+    }
+
+    #[test]
+    fn new_refuses_an_out_inside_the_config() {
+        let mut config = [crate::config::gyrofuse_config::DEFAULT];
+        let out = config.as_mut_ptr().cast::<*mut gyrofuse_engine>();
+        // SAFETY: valid pointers; `out` overlaps `config` on purpose.
+        assert_eq!(unsafe { gyrofuse_engine_new(config.as_ptr(), out) }, GYROFUSE_BAD_BUFFER);
+    }
+
+    fn test_engine() -> *mut gyrofuse_engine {
+        let config = crate::config::gyrofuse_config {
+            stream_width: 800,
+            stream_height: 600,
+            intrinsics_at_stream_size: 1,
+            stream_intrinsics: [573.8534, 575.0448, 406.0101, 309.0112, -0.6974],
+            sensor_orientation: 90,
+            readout_ns: 33_312_000,
+            ..gyrofuse_config::DEFAULT
+        };
+        let mut e = core::ptr::null_mut();
+        // SAFETY: valid pointers.
+        assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut e) }, GYROFUSE_OK);
+        e
     }
 
     #[test]

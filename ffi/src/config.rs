@@ -244,6 +244,11 @@ impl gyrofuse_config {
             GYROFUSE_INTEGRATOR_OFFICIAL => Integrator::Official,
             _ => return Err(GYROFUSE_BAD_CONFIG),
         };
+        // An offset this large overflows every frame's window: every frame would be refused.
+        let max_offset = crate::engine::GYROFUSE_MAX_TIME_OFFSET_NS;
+        if !(-max_offset..=max_offset).contains(&self.gyro_time_offset_ns) {
+            return Err(GYROFUSE_BAD_CONFIG);
+        }
         if !(0..=gyrofuse_core::frame::MAX_SKEW_NS).contains(&self.readout_ns) {
             return Err(GYROFUSE_BAD_CONFIG);
         }
@@ -308,5 +313,25 @@ mod tests {
         assert_eq!(c.check().unwrap().history_capacity, 16384);
         c.field_mode = 7;
         assert_eq!(c.check().unwrap_err(), GYROFUSE_BAD_CONFIG);
+    }
+
+    /// Issue 24: an offset of INT64_MAX was taken, and then every frame was refused.
+    #[test]
+    fn an_offset_that_overflows_every_frame_is_refused() {
+        let mut c = gyrofuse_config {
+            stream_width: 800,
+            stream_height: 600,
+            intrinsics_at_stream_size: 1,
+            stream_intrinsics: [500.0, 500.0, 400.0, 300.0, 0.0],
+            ..gyrofuse_config::DEFAULT
+        };
+        for bad in [i64::MAX, i64::MIN, (1 << 62) + 1, -(1 << 62) - 1] {
+            c.gyro_time_offset_ns = bad;
+            assert_eq!(c.check().unwrap_err(), GYROFUSE_BAD_CONFIG, "{bad}");
+        }
+        for good in [1 << 62, -(1 << 62), 0, -5_000_000] {
+            c.gyro_time_offset_ns = good;
+            assert!(c.check().is_ok(), "{good}");
+        }
     }
 }

@@ -10,19 +10,32 @@
 //! bytes = 96 KiB, 64 frames × 40 bytes, and a few hundred bytes of camera model and counters:
 //! about 163, 355 or 611 KiB.
 //!
-//! Checks that need no history (negative time, non-finite or absurd rate) happen at push time
-//! and are reported to the pusher; ordering and duplicate checks need the history and happen
-//! at drain time: they appear in the statistics only.
+//! Checks that need no history (negative time, non-finite or absurd rate, a time outside the
+//! plausibility window) happen at push time and are reported to the pusher; ordering and
+//! duplicate checks need the history and happen at drain time: they appear in the statistics
+//! only.
+//!
+//! One producer at a time is enforced: a push while another thread is inside a push on the same
+//! engine queues nothing and returns `GYROFUSE_GYRO_CONCURRENT_PRODUCER` (see [`crate::queue`]).
+//!
+//! The plausibility window: a sample more than [`GYROFUSE_MAX_SAMPLE_LEAD_NS`] after the
+//! reference (the newest plausible sample pushed, queued or dropped for a full queue, or the newest frame on the gyro clock, whichever is
+//! later) is refused with `GYROFUSE_GYRO_IMPLAUSIBLE_TIME`, unless it follows, by at most that
+//! lead, a sample refused that way just before it: one far-future sample (t = INT64_MAX) is
+//! refused alone, while a real jump (a sensor paused for a minute) costs one sample. Before the
+//! first sample and the first frame there is no reference. A clock that jumps is
+//! [`Engine::reset`]'s case.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use gyrofuse_core::log::{GyroKind, sensor_event};
 use gyrofuse_core::warp::{Border, Pixel, Plane, PlaneMut};
 use gyrofuse_core::{FieldDirection, Frame, GyroRejectReason, GyroSample, PatchHomographies};
 
+use crate::alloc::{try_box, try_zeroed};
 use crate::config::gyrofuse_config;
-use crate::queue::{GyroQueue, QUEUE_CAPACITY, RawSample};
+use crate::queue::{GyroQueue, Pop, Producer, QUEUE_CAPACITY, RawSample};
 use crate::result::gyrofuse_result::{self, *};
 
 /// Frames remembered for pairs: the last 64 pushed (2 s at 30 fps).
@@ -34,6 +47,21 @@ pub const GYROFUSE_DIRECTION_FORWARD: i32 = 0;
 pub const GYROFUSE_DIRECTION_BACKWARD: i32 = 1;
 /// `direction`: the forward field negated (the authors' convention).
 pub const GYROFUSE_DIRECTION_NEGATED_FORWARD: i32 = 2;
+
+/// The plausibility window at push: a gyro sample may lead the newest sample pushed (or the
+/// newest frame, on the gyro clock) by at most this much, ns (1 s).
+pub const GYROFUSE_MAX_SAMPLE_LEAD_NS: i64 = 1_000_000_000;
+
+/// The largest |`gyro_time_offset_ns`| a configuration may have, ns (2^62, about 146 years):
+/// a larger offset overflows every frame's window (`GYROFUSE_BAD_FRAME` forever).
+pub const GYROFUSE_MAX_TIME_OFFSET_NS: i64 = 4_611_686_018_427_387_904;
+
+/// The engine's magic word while it is live; cleared by `gyrofuse_engine_free`.
+pub(crate) const MAGIC: u64 = u64::from_le_bytes(*b"gyrofuse");
+/// The word `gyrofuse_engine_free` leaves behind.
+const FREED: u64 = u64::from_le_bytes(*b"freed!!!");
+/// No time yet (producer reference, frame reference, refused candidate).
+const NO_TIME: i64 = i64::MIN;
 
 /// `border`: a tap outside the source reads `border_value` in every channel.
 pub const GYROFUSE_BORDER_CONSTANT: i32 = 0;
@@ -49,8 +77,8 @@ pub struct gyrofuse_stats {
     pub accepted: u64,
     /// Exact repeats of a held sample, ignored.
     pub duplicates: u64,
-    /// Samples refused: at push (negative time, non-finite or absurd rate, bad event record)
-    /// or at drain (out of order, conflicting duplicate).
+    /// Samples refused: at push (negative time, non-finite or absurd rate, implausible time,
+    /// bad event record) or at drain (out of order, conflicting duplicate).
     pub rejected: u64,
     /// Oldest samples overwritten by the full history.
     pub dropped_oldest: u64,
@@ -64,17 +92,51 @@ pub struct gyrofuse_stats {
     pub held: u64,
     /// Frames remembered now (at most 64).
     pub frames_held: u64,
+    /// Push calls refused because another thread was pushing at the same time (nothing of
+    /// them was queued, so they are in no other counter).
+    pub concurrent_pushes: u64,
+    /// Samples refused as outside the plausibility window (also counted in `rejected`).
+    pub implausible: u64,
+    /// Times the drain found the sensor queue's indices impossible and emptied it (a bug or
+    /// memory corruption; the queued samples are lost, uncounted elsewhere).
+    pub queue_resets: u64,
+    /// `gyrofuse_engine_reset` calls.
+    pub resets: u64,
 }
 
-/// The engine. `Sync`: push calls from one producer thread, compute calls from any threads.
+/// The engine. `Sync`: push calls from one producer thread at a time (a second is refused),
+/// compute calls from any threads.
 #[derive(Debug)]
+#[repr(C)] // `magic` first, where a freed block's first word is.
 pub struct Engine {
+    /// [`MAGIC`] while live: what `gyrofuse_engine_*` check on entry (best effort). First, so
+    /// that it can be read through a raw pointer without a reference to the whole engine.
+    pub(crate) magic: AtomicU64,
     queue: GyroQueue,
     max_abs_rate: f64,
     uncalibrated: bool,
     push_rejected: AtomicU64,
     queue_dropped: AtomicU64,
+    concurrent_pushes: AtomicU64,
+    implausible: AtomicU64,
+    queue_resets: AtomicU64,
+    resets: AtomicU64,
+    /// Bumped by every reset; the producer forgets its references when it sees a new value.
+    reset_epoch: AtomicU64,
+    /// The newest frame's start on the gyro clock, ns, or [`NO_TIME`] (compute side writes).
+    newest_frame_ns: AtomicI64,
+    /// The producer's own state; only the holder of the queue's producer flag touches it.
+    window: Window,
     compute: Mutex<Compute>,
+}
+
+/// The plausibility window's producer-side state (atomics only so that `Engine` is `Sync`;
+/// the producer flag orders every access).
+#[derive(Debug)]
+struct Window {
+    epoch: AtomicU64,
+    newest_ns: AtomicI64,
+    candidate_ns: AtomicI64,
 }
 
 /// The core engine at the configured history capacity (a const generic in the core).
@@ -100,7 +162,8 @@ impl CoreEngine {
     fn new(c: &crate::config::Checked) -> Result<Self, gyrofuse_result> {
         // Boxed at once, so the moves below are small.
         fn boxed<const N: usize>(c: &crate::config::Checked) -> Result<Box<gyrofuse_core::Engine<N>>, gyrofuse_result> {
-            gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map(Box::new).map_err(|_| GYROFUSE_BAD_CONFIG)
+            let e = gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(|_| GYROFUSE_BAD_CONFIG)?;
+            try_box(e).ok_or(GYROFUSE_OUT_OF_MEMORY)
         }
         Ok(match c.history_capacity {
             2048 => Self::Small(boxed(c)?),
@@ -159,12 +222,25 @@ impl Engine {
     fn build(config: &gyrofuse_config) -> Result<Box<Self>, gyrofuse_result> {
         let c = config.check()?;
         let core = CoreEngine::new(&c)?;
-        Ok(Box::new(Self {
-            queue: GyroQueue::new(),
+        let queue = GyroQueue::try_new().ok_or(GYROFUSE_OUT_OF_MEMORY)?;
+        try_box(Self {
+            magic: AtomicU64::new(MAGIC),
+            queue,
             max_abs_rate: c.history.max_abs_rate,
             uncalibrated: c.uncalibrated,
             push_rejected: AtomicU64::new(0),
             queue_dropped: AtomicU64::new(0),
+            concurrent_pushes: AtomicU64::new(0),
+            implausible: AtomicU64::new(0),
+            queue_resets: AtomicU64::new(0),
+            resets: AtomicU64::new(0),
+            reset_epoch: AtomicU64::new(0),
+            newest_frame_ns: AtomicI64::new(NO_TIME),
+            window: Window {
+                epoch: AtomicU64::new(0),
+                newest_ns: AtomicI64::new(NO_TIME),
+                candidate_ns: AtomicI64::new(NO_TIME),
+            },
             compute: Mutex::new(Compute {
                 core,
                 frames: [None; FRAME_HISTORY],
@@ -172,7 +248,48 @@ impl Engine {
                 readout_ns: c.readout_ns,
                 patches: c.settings.layout.count(),
             }),
-        }))
+        })
+        .ok_or(GYROFUSE_OUT_OF_MEMORY)
+    }
+
+    /// Whether this is a live engine: its magic word is there. Best effort: a freed engine's
+    /// memory may have been reused and hold anything (docs/c-api.md).
+    pub fn is_live(&self) -> bool {
+        self.magic.load(Ordering::Acquire) == MAGIC
+    }
+
+    /// Clears the magic word before the engine is freed; `false` if it was not live (a second
+    /// free), in which case the caller must not free it.
+    pub fn retire(&self) -> bool {
+        self.magic.compare_exchange(MAGIC, FREED, Ordering::AcqRel, Ordering::Acquire).is_ok()
+    }
+
+    /// The right to push, or the code that refuses a second concurrent producer (counted).
+    fn producer(&self) -> Result<Producer<'_, QUEUE_CAPACITY>, gyrofuse_result> {
+        let Some(p) = self.queue.producer() else {
+            self.concurrent_pushes.fetch_add(1, Ordering::Relaxed);
+            return Err(GYROFUSE_GYRO_CONCURRENT_PRODUCER);
+        };
+        let epoch = self.reset_epoch.load(Ordering::Acquire);
+        if self.window.epoch.load(Ordering::Relaxed) != epoch {
+            self.window.epoch.store(epoch, Ordering::Relaxed);
+            self.window.newest_ns.store(NO_TIME, Ordering::Relaxed);
+            self.window.candidate_ns.store(NO_TIME, Ordering::Relaxed);
+        }
+        Ok(p)
+    }
+
+    /// Whether a sample at `t` (>= 0) is inside the plausibility window (module docs); notes
+    /// a refused time as the candidate a following sample may confirm. Producer side.
+    fn plausible(&self, t: i64) -> bool {
+        let w = &self.window;
+        let reference = w.newest_ns.load(Ordering::Relaxed).max(self.newest_frame_ns.load(Ordering::Relaxed));
+        let candidate = w.candidate_ns.load(Ordering::Relaxed);
+        let ok = reference == NO_TIME
+            || t <= reference.saturating_add(GYROFUSE_MAX_SAMPLE_LEAD_NS)
+            || (candidate != NO_TIME && t > candidate && t <= candidate.saturating_add(GYROFUSE_MAX_SAMPLE_LEAD_NS));
+        w.candidate_ns.store(if ok { NO_TIME } else { t }, Ordering::Relaxed);
+        ok
     }
 
     /// Producer side: queues gyro samples `t_ns[i]` (ns, CLOCK_BOOTTIME) with rates
@@ -182,10 +299,14 @@ impl Engine {
         if rates_xyz.len() != t_ns.len().saturating_mul(3) {
             return GYROFUSE_BAD_LENGTH;
         }
+        let p = match self.producer() {
+            Ok(p) => p,
+            Err(code) => return code,
+        };
         let mut first = GYROFUSE_OK;
         for (t, r) in t_ns.iter().zip(rates_xyz.chunks_exact(3)) {
             let rate = [r.first(), r.get(1), r.get(2)].map(|v| v.copied().unwrap_or(f32::NAN));
-            let code = self.push_one(RawSample { t_ns: *t, rate });
+            let code = self.push_one(&p, RawSample { t_ns: *t, rate });
             if first.is_ok() {
                 first = code;
             }
@@ -200,12 +321,16 @@ impl Engine {
             return GYROFUSE_BAD_LENGTH;
         }
         let wanted = if self.uncalibrated { GyroKind::Uncalibrated } else { GyroKind::Calibrated };
+        let p = match self.producer() {
+            Ok(p) => p,
+            Err(code) => return code,
+        };
         let mut first = GYROFUSE_OK;
         for chunk in bytes.chunks_exact(sensor_event::RECORD_LEN) {
             let code = match chunk.first_chunk::<{ sensor_event::RECORD_LEN }>().map(sensor_event::decode) {
                 Some(Ok(Some((s, kind)))) if kind == wanted => {
                     // The rates were f32 in the record; the cast back is exact.
-                    self.push_one(RawSample { t_ns: s.t_ns, rate: s.rate.map(|v| v as f32) })
+                    self.push_one(&p, RawSample { t_ns: s.t_ns, rate: s.rate.map(|v| v as f32) })
                 }
                 Some(Ok(_)) => GYROFUSE_OK,
                 Some(Err(_)) | None => {
@@ -236,8 +361,25 @@ impl Engine {
             *slot = Some(frame);
         }
         c.next_frame = (at + 1) % FRAME_HISTORY;
+        // Validated above: the sum does not overflow.
+        self.newest_frame_ns.fetch_max(timestamp_ns.saturating_add(offset), Ordering::Relaxed);
         self.drain(&mut c);
         GYROFUSE_OK
+    }
+
+    /// Compute side: starts over after a clock jump: forgets the queued and held gyro samples,
+    /// the frames and the plausibility window's references. The counters stay, and count the
+    /// queued samples too (they are drained into the history before it is cleared). A push
+    /// racing the reset may land on either side of it.
+    pub fn reset(&self) {
+        let mut c = self.lock();
+        self.reset_epoch.fetch_add(1, Ordering::Release);
+        self.newest_frame_ns.store(NO_TIME, Ordering::Relaxed);
+        self.drain(&mut c);
+        with_core!(&mut c.core, e => e.clear_history());
+        c.frames = [None; FRAME_HISTORY];
+        c.next_frame = 0;
+        self.resets.fetch_add(1, Ordering::Relaxed);
     }
 
     /// Compute side: the per-patch homographies of frames `a` → `b` into `out`, 9 per patch,
@@ -337,7 +479,9 @@ impl Engine {
         }
         frame_a.check("frame a")?;
         let (w, h) = (frame_a.width, frame_a.height);
-        let mut gyro = vec![0.0f32; 2 * w * h];
+        let Some(mut gyro) = w.checked_mul(h).and_then(|n| n.checked_mul(2)).and_then(try_zeroed::<f32>) else {
+            return Err(ModelError::new(GYROFUSE_OUT_OF_MEMORY, format!("the gyro field of {w}×{h} pixels")));
+        };
         let (wu, hu) = (u32::try_from(w), u32::try_from(h));
         let (Ok(wu), Ok(hu)) = (wu, hu) else {
             return Err(ModelError::new(GYROFUSE_SIZE_MISMATCH, format!("a frame of {w}×{h} pixels")));
@@ -364,10 +508,14 @@ impl Engine {
             longest_spacing_ns: s.longest_spacing_ns,
             held: held as u64,
             frames_held: c.frames.iter().flatten().count() as u64,
+            concurrent_pushes: self.concurrent_pushes.load(Ordering::Relaxed),
+            implausible: self.implausible.load(Ordering::Relaxed),
+            queue_resets: self.queue_resets.load(Ordering::Relaxed),
+            resets: self.resets.load(Ordering::Relaxed),
         }
     }
 
-    fn push_one(&self, s: RawSample) -> gyrofuse_result {
+    fn push_one(&self, p: &Producer<'_, QUEUE_CAPACITY>, s: RawSample) -> gyrofuse_result {
         let reason = if s.t_ns < 0 {
             Some(GyroRejectReason::NegativeTimestamp)
         } else if !s.rate.iter().all(|r| r.is_finite()) {
@@ -381,7 +529,16 @@ impl Engine {
             self.push_rejected.fetch_add(1, Ordering::Relaxed);
             return reason.into();
         }
-        match self.queue.push(s) {
+        if !self.plausible(s.t_ns) {
+            self.push_rejected.fetch_add(1, Ordering::Relaxed);
+            self.implausible.fetch_add(1, Ordering::Relaxed);
+            return GYROFUSE_GYRO_IMPLAUSIBLE_TIME;
+        }
+        // The reference moves with every plausible sample, queued or not: a stream that went on
+        // while the queue was full is still the same stream.
+        let newest = &self.window.newest_ns;
+        newest.store(newest.load(Ordering::Relaxed).max(s.t_ns), Ordering::Relaxed);
+        match p.push(s) {
             Ok(()) => GYROFUSE_OK,
             Err(_) => {
                 self.queue_dropped.fetch_add(1, Ordering::Relaxed);
@@ -396,12 +553,22 @@ impl Engine {
         self.compute.lock().unwrap_or_else(PoisonError::into_inner)
     }
 
-    /// Moves every queued sample into the history (the queue's one consumer: under the lock).
+    /// Moves the queued samples into the history (the queue's one consumer: under the lock).
+    /// At most one queue's worth per call, whatever the indices say: it cannot loop.
     fn drain(&self, c: &mut Compute) {
-        while let Some(s) = self.queue.pop() {
-            // Rejections are counted by the history's statistics.
-            let sample = GyroSample::new(s.t_ns, s.rate.map(f64::from));
-            let _ = with_core!(&mut c.core, e => e.push_gyro(sample).map(|_| ()));
+        for _ in 0..QUEUE_CAPACITY {
+            match self.queue.pop() {
+                Pop::Sample(s) => {
+                    // Rejections are counted by the history's statistics.
+                    let sample = GyroSample::new(s.t_ns, s.rate.map(f64::from));
+                    let _ = with_core!(&mut c.core, e => e.push_gyro(sample).map(|_| ()));
+                }
+                Pop::Empty => return,
+                Pop::Corrupt => {
+                    self.queue_resets.fetch_add(1, Ordering::Relaxed);
+                    return;
+                }
+            }
         }
     }
 }
@@ -448,6 +615,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg_attr(miri, ignore = "4106 pushes and their drain: minutes under Miri")]
     fn queue_full_is_counted_and_keeps_what_fit() {
         let e = Engine::new(&config()).unwrap();
         let n = QUEUE_CAPACITY + 10;
@@ -457,7 +625,103 @@ mod tests {
         assert_eq!((s.accepted, s.queue_dropped), (QUEUE_CAPACITY as u64, 10));
     }
 
+    /// Issue 24: two threads pushing at once could leave `head` behind `tail`, after which the
+    /// drain looped about 2^64 times under the lock. Now one of two overlapping pushes is
+    /// refused, whole, and everything queued is accounted for.
     #[test]
+    #[cfg_attr(miri, ignore = "thousands of pushes and drains: minutes under Miri")]
+    fn a_second_concurrent_producer_is_refused_and_nothing_hangs() {
+        let e = Engine::new(&config()).unwrap();
+        let per_thread = 20_000i64;
+        let (queued, refused) = std::thread::scope(|scope| {
+            let producers: Vec<_> = (0..2i64)
+                .map(|k| {
+                    let e = &e;
+                    scope.spawn(move || {
+                        let (mut queued, mut refused) = (0u64, 0u64);
+                        for i in 0..per_thread {
+                            match e.push_gyro(&[(2 * i + k) * 500_000], &[0.0, 0.1, 0.0]) {
+                                GYROFUSE_OK => queued += 1,
+                                GYROFUSE_GYRO_CONCURRENT_PRODUCER => refused += 1,
+                                GYROFUSE_GYRO_QUEUE_FULL => {}
+                                other => panic!("{other:?}"),
+                            }
+                        }
+                        (queued, refused)
+                    })
+                })
+                .collect();
+            let consumer = scope.spawn(|| {
+                for _ in 0..2000 {
+                    let _ = e.stats();
+                }
+            });
+            consumer.join().unwrap();
+            producers.into_iter().map(|p| p.join().unwrap()).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+        });
+        let s = e.stats();
+        assert_eq!(s.concurrent_pushes, refused);
+        assert_eq!(s.accepted + s.duplicates + s.rejected, queued, "{s:?}");
+        assert_eq!(s.queue_dropped + queued + refused, 2 * per_thread as u64, "{s:?}");
+        assert_eq!(s.queue_resets, 0);
+        // The engine still works: a fresh, later sample is taken.
+        assert_eq!(e.push_gyro(&[per_thread * 1_000_000], &[0.0; 3]), GYROFUSE_OK);
+        assert_eq!(e.stats().accepted, s.accepted + 1);
+    }
+
+    /// Issue 24: one sample at t = INT64_MAX was queued with GYROFUSE_OK, and every later
+    /// sample was then out of order. Now it is refused at push, and a reset starts over after
+    /// a real clock jump.
+    #[test]
+    fn a_far_future_sample_is_refused_and_reset_starts_over() {
+        let e = Engine::new(&config()).unwrap();
+        let ms = |i: i64| i * 1_000_000;
+        let push = |from: i64, to: i64| {
+            let t: Vec<i64> = (from..to).map(ms).collect();
+            e.push_gyro(&t, &vec![0.0; 3 * t.len()])
+        };
+        assert_eq!(push(0, 100), GYROFUSE_OK);
+        assert_eq!(e.push_gyro(&[i64::MAX], &[0.0; 3]), GYROFUSE_GYRO_IMPLAUSIBLE_TIME);
+        assert_eq!(push(100, 300), GYROFUSE_OK);
+        let s = e.stats();
+        assert_eq!((s.accepted, s.rejected, s.implausible), (300, 1, 1), "{s:?}");
+        assert_eq!(e.push_frame(1, ms(50), 5_000_000, -1), GYROFUSE_OK);
+        assert_eq!(e.push_frame(2, ms(83), 5_000_000, -1), GYROFUSE_OK);
+        let mut h = [0.0; 14 * 9];
+        assert_eq!(e.homographies(1, 2, &mut h), Ok(14 * 9), "not a GAP");
+
+        // A real jump (a sensor paused for 5 s) costs one sample: the next one confirms it.
+        assert_eq!(push(5300, 5301), GYROFUSE_GYRO_IMPLAUSIBLE_TIME);
+        assert_eq!(push(5301, 5400), GYROFUSE_OK);
+        // A frame moves the reference too: a sample 1.5 s after the last one but 0.5 s after
+        // the frame is taken.
+        assert_eq!(e.push_frame(3, ms(6400), 5_000_000, -1), GYROFUSE_OK);
+        assert_eq!(push(6900, 6901), GYROFUSE_OK);
+
+        // The clock jumps back: everything is out of order until a reset.
+        assert_eq!(push(10, 20), GYROFUSE_OK);
+        let before = e.stats();
+        assert_eq!(before.accepted, 300 + 99 + 1);
+        e.reset();
+        let s = e.stats();
+        assert_eq!((s.held, s.frames_held, s.resets, s.accepted), (0, 0, 1, before.accepted), "{s:?}");
+        assert_eq!(push(10, 200), GYROFUSE_OK);
+        assert_eq!(e.stats().held, 190);
+        assert_eq!(e.push_frame(1, ms(50), 5_000_000, -1), GYROFUSE_OK);
+        assert_eq!(e.push_frame(2, ms(83), 5_000_000, -1), GYROFUSE_OK);
+        assert_eq!(e.homographies(1, 2, &mut h), Ok(14 * 9));
+    }
+
+    #[test]
+    fn the_magic_word_goes_with_the_first_free() {
+        let e = Engine::new(&config()).unwrap();
+        assert!(e.is_live());
+        assert!(e.retire());
+        assert!(!e.is_live() && !e.retire(), "a second free is refused");
+    }
+
+    #[test]
+    #[cfg_attr(miri, ignore = "a 400×300 field: minutes under Miri")]
     fn frames_and_pairs() {
         let e = Engine::new(&config()).unwrap();
         let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
@@ -483,6 +747,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg_attr(miri, ignore = "200×150 warps: minutes under Miri")]
     fn warp_checks_then_matches_the_core() {
         let e = Engine::new(&config()).unwrap();
         let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
@@ -514,6 +779,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg_attr(miri, ignore = "two 200×150 fields: minutes under Miri")]
     fn the_landing_row_setting_reaches_the_field() {
         let solved = gyrofuse_config { landing_row: crate::config::GYROFUSE_LANDING_ROW_SOLVED, ..config() };
         let fields = [config(), solved].map(|c| {
@@ -538,6 +804,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg_attr(miri, ignore = "60 000 samples: minutes under Miri")]
     fn the_history_holds_the_configured_capacity() {
         for capacity in [2048u32, 8192, 16384] {
             let e = Engine::new(&gyrofuse_config { history_capacity: capacity, ..config() }).unwrap();

@@ -16,6 +16,16 @@
 //!
 //! Image warping (`gyrofuse_engine_warp_u8` / `_f32`) goes through [`engine::Engine::warp`].
 
+// The C ABI's promise that no bug takes the host down rests on catching panics at every entry
+// point; with `panic = "abort"` each caught panic would abort the camera HAL process instead.
+#[cfg(all(panic = "abort", not(feature = "accept-panic-abort")))]
+compile_error!(
+    "gyrofuse-ffi is built with panic = \"abort\": a bug would then abort the host process instead of \
+     returning GYROFUSE_PANIC. Build with panic = \"unwind\" (the default), or enable the feature \
+     `accept-panic-abort` to accept that (docs/c-api.md, 'What never crash covers')."
+);
+
+pub mod alloc;
 pub mod capi;
 pub mod config;
 pub mod engine;

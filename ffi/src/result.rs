@@ -40,6 +40,9 @@ pub enum gyrofuse_result {
     /// A buffer is unusable: misaligned for its element type, or overlapping another buffer of
     /// the same call (JNI: also not direct, read-only, or not in native byte order).
     GYROFUSE_BAD_BUFFER = 110,
+    /// The engine pointer is not a live engine: freed already, or not from
+    /// `gyrofuse_engine_new` (its magic word is missing; a best-effort check, docs/c-api.md).
+    GYROFUSE_BAD_HANDLE = 111,
     /// A gyro sample has a negative timestamp.
     GYROFUSE_GYRO_NEGATIVE_TIMESTAMP = 200,
     /// A gyro sample has a NaN or infinite rate.
@@ -54,6 +57,12 @@ pub enum gyrofuse_result {
     GYROFUSE_GYRO_QUEUE_FULL = 205,
     /// A sensor event record's `version` field is not 104.
     GYROFUSE_GYRO_BAD_EVENT = 206,
+    /// Another thread was pushing gyro samples into this engine at the same moment: this push
+    /// queued nothing (one producer at a time; the call may be retried).
+    GYROFUSE_GYRO_CONCURRENT_PRODUCER = 207,
+    /// A gyro sample's time is more than `GYROFUSE_MAX_SAMPLE_LEAD_NS` after the newest sample
+    /// or frame pushed (for example t = INT64_MAX); after a clock jump, reset the engine.
+    GYROFUSE_GYRO_IMPLAUSIBLE_TIME = 208,
     /// A frame number of the pair is not among the last 64 frames pushed.
     GYROFUSE_UNKNOWN_FRAME = 300,
     /// The gyro samples held do not cover the pair's exposure window (yet, or any more).
@@ -83,13 +92,15 @@ pub enum gyrofuse_result {
     GYROFUSE_PANIC = 900,
     /// An error gyrofuse does not know how to classify (a bug).
     GYROFUSE_INTERNAL = 901,
+    /// An allocation failed (nothing was changed).
+    GYROFUSE_OUT_OF_MEMORY = 902,
 }
 
 use gyrofuse_result::*;
 
 impl gyrofuse_result {
     /// Every code, in numeric order.
-    pub(crate) const ALL: [Self; 33] = [
+    pub(crate) const ALL: [Self; 37] = [
         GYROFUSE_OK,
         GYROFUSE_NULL_POINTER,
         GYROFUSE_BAD_LENGTH,
@@ -102,6 +113,7 @@ impl gyrofuse_result {
         GYROFUSE_BAD_CHANNELS,
         GYROFUSE_BAD_BORDER,
         GYROFUSE_BAD_BUFFER,
+        GYROFUSE_BAD_HANDLE,
         GYROFUSE_GYRO_NEGATIVE_TIMESTAMP,
         GYROFUSE_GYRO_NON_FINITE_RATE,
         GYROFUSE_GYRO_ABSURD_RATE,
@@ -109,6 +121,8 @@ impl gyrofuse_result {
         GYROFUSE_GYRO_CONFLICTING_DUPLICATE,
         GYROFUSE_GYRO_QUEUE_FULL,
         GYROFUSE_GYRO_BAD_EVENT,
+        GYROFUSE_GYRO_CONCURRENT_PRODUCER,
+        GYROFUSE_GYRO_IMPLAUSIBLE_TIME,
         GYROFUSE_UNKNOWN_FRAME,
         GYROFUSE_NOT_COVERED,
         GYROFUSE_GAP,
@@ -123,6 +137,7 @@ impl gyrofuse_result {
         GYROFUSE_MODEL_NOT_BUILT,
         GYROFUSE_PANIC,
         GYROFUSE_INTERNAL,
+        GYROFUSE_OUT_OF_MEMORY,
     ];
 
     /// The code with number `n`, if there is one (C may pass any int).
@@ -145,6 +160,7 @@ impl gyrofuse_result {
             GYROFUSE_BAD_CHANNELS => c"image planes need 1..=4 channels",
             GYROFUSE_BAD_BORDER => c"warp border is not a GYROFUSE_BORDER_* value",
             GYROFUSE_BAD_BUFFER => c"a buffer is misaligned, overlaps another, or is not a usable direct buffer",
+            GYROFUSE_BAD_HANDLE => c"the engine pointer is not a live engine (freed, or not from gyrofuse_engine_new)",
             GYROFUSE_GYRO_NEGATIVE_TIMESTAMP => c"gyro sample has a negative timestamp",
             GYROFUSE_GYRO_NON_FINITE_RATE => c"gyro sample has a non-finite rate",
             GYROFUSE_GYRO_ABSURD_RATE => c"gyro rate beyond the configured limit",
@@ -152,6 +168,10 @@ impl gyrofuse_result {
             GYROFUSE_GYRO_CONFLICTING_DUPLICATE => c"gyro sample repeats a held time with other rates",
             GYROFUSE_GYRO_QUEUE_FULL => c"sensor queue full: samples dropped and counted",
             GYROFUSE_GYRO_BAD_EVENT => c"sensor event record version is not 104",
+            GYROFUSE_GYRO_CONCURRENT_PRODUCER => {
+                c"another thread was pushing gyro samples at the same time: nothing queued"
+            }
+            GYROFUSE_GYRO_IMPLAUSIBLE_TIME => c"gyro sample time too far after the newest sample or frame",
             GYROFUSE_UNKNOWN_FRAME => c"frame number not among the last 64 frames pushed",
             GYROFUSE_NOT_COVERED => c"gyro samples do not cover the frame pair's window",
             GYROFUSE_GAP => c"gyro gap inside the frame pair's window",
@@ -166,6 +186,7 @@ impl gyrofuse_result {
             GYROFUSE_MODEL_NOT_BUILT => c"the library was built without the model feature",
             GYROFUSE_PANIC => c"internal error: a panic was caught",
             GYROFUSE_INTERNAL => c"internal error: unclassified failure",
+            GYROFUSE_OUT_OF_MEMORY => c"an allocation failed",
         }
     }
 
@@ -226,6 +247,10 @@ mod tests {
         assert_eq!(GYROFUSE_MODEL_UNREADABLE as i32, 400);
         assert_eq!(GYROFUSE_MODEL_NOT_BUILT as i32, 407);
         assert_eq!(GYROFUSE_PANIC as i32, 900);
+        assert_eq!(GYROFUSE_BAD_HANDLE as i32, 111);
+        assert_eq!(GYROFUSE_GYRO_CONCURRENT_PRODUCER as i32, 207);
+        assert_eq!(GYROFUSE_GYRO_IMPLAUSIBLE_TIME as i32, 208);
+        assert_eq!(GYROFUSE_OUT_OF_MEMORY as i32, 902);
         for c in gyrofuse_result::ALL {
             assert_eq!(gyrofuse_result::from_number(c as i64), Some(c));
             assert!(!c.message().to_bytes().is_empty());

@@ -8,7 +8,9 @@
 //! exception, then closes engines from other threads while a thread pushes and one drains (the
 //! in-flight guard of `close()`); its homographies, field and warps must equal, bit for bit,
 //! gyrofuse_core's computed here from the same samples (reference: gyrofuse_core's `Engine`;
-//! tolerance: none). CheckJNI must print no warning.
+//! tolerance: none). Then `AbuseTest.java`: two Java producers at once with a watchdog,
+//! `close()` racing them, a far-future sample and `reset()` (issue 24). CheckJNI must print no
+//! warning.
 //!
 //! Needs a JDK (`javac`, `java` on the PATH or under `$JAVA_HOME/bin`).
 
@@ -97,6 +99,20 @@ fn replay() {
     assert!(printed.contains("ReplayTest: every check passed"), "{printed}");
 
     check_output(&rec_path, &std::fs::read_to_string(&out_path).unwrap());
+
+    // AbuseTest.java (issue 24): two Java producers at once with a watchdog, close() racing
+    // them, a far-future sample and reset().
+    let abused = run(Command::new(jdk_tool("java"))
+        .arg("-Xcheck:jni")
+        .arg(format!("-Djava.library.path={}", lib_dir.display()))
+        .arg("-cp")
+        .arg(&classes)
+        .arg("dev.gyrofuse.AbuseTest"));
+    let printed = [String::from_utf8_lossy(&abused.stdout), String::from_utf8_lossy(&abused.stderr)].concat();
+    let warnings: Vec<&str> = printed.lines().filter(|l| l.contains("WARNING")).collect();
+    assert!(warnings.is_empty(), "-Xcheck:jni warned:\n{}", warnings.join("\n"));
+    assert!(printed.contains("AbuseTest: every check passed"), "{printed}");
+    eprint!("{printed}");
 }
 
 /// ReplayTest's output against gyrofuse_core fed the same samples and frames, bit for bit.

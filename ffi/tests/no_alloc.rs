@@ -1,7 +1,8 @@
 //! No call after `gyrofuse_engine_new` allocates: a counting global allocator counts this
-//! thread's allocations around pushes, frames, homographies, fields, warps and statistics made through
-//! the C API. And creation keeps what the docs say: the bytes it leaves allocated, counted over
-//! every thread (the engine is built on a helper thread), are the documented footprint.
+//! thread's allocations around pushes (a refused far-future one included), frames, homographies,
+//! fields, warps, statistics and a reset made through the C API. And creation keeps what the
+//! docs say: the bytes it leaves allocated, counted over every thread (the engine is built on a
+//! helper thread), are the documented footprint.
 #![allow(unsafe_code)] // Reason: a global allocator is an `unsafe impl` by definition.
 
 mod common;
@@ -168,6 +169,8 @@ fn nothing_allocates_after_creation() {
                 ),
                 gyrofuse_engine_homographies(engine, 1, 99, h.as_mut_ptr(), h.len(), &mut written),
                 gyrofuse_engine_stats(engine, &mut stats),
+                gyrofuse_engine_push_gyro(engine, [i64::MAX].as_ptr(), r.as_ptr(), 1),
+                gyrofuse_engine_reset(engine),
             ]
         }
     });
@@ -176,6 +179,8 @@ fn nothing_allocates_after_creation() {
     assert_eq!(&codes[..9], &[GYROFUSE_OK; 9]);
     assert_eq!(codes[9], gyrofuse::gyrofuse_result::GYROFUSE_UNKNOWN_FRAME);
     assert_eq!(codes[10], GYROFUSE_OK);
+    assert_eq!(codes[11], gyrofuse::gyrofuse_result::GYROFUSE_GYRO_IMPLAUSIBLE_TIME);
+    assert_eq!(codes[12], GYROFUSE_OK);
     assert!(dst.iter().any(|v| *v != 0) && dst_f.iter().any(|v| *v != 0.0), "the warps wrote");
     assert_eq!((written, stats.accepted), (14 * 9, 301));
     // SAFETY: from gyrofuse_engine_new.

@@ -388,9 +388,8 @@ pub unsafe extern "C" fn gyrofuse_engine_fused_flow(
     boundary(GYROFUSE_PANIC, || {
         // SAFETY: the caller's promises, as documented; each helper checks before it reads.
         let run = || unsafe {
-            let Some(e) = super::engine(engine) else {
-                return Err(ModelError::new(GYROFUSE_NULL_POINTER, "the engine is NULL"));
-            };
+            let e = super::engine(engine)
+                .map_err(|code| ModelError::new(code, "the engine is NULL, or not a live engine"))?;
             let (ia, ib, o) =
                 (handle_ref(image_a, "image_a")?, handle_ref(image_b, "image_b")?, handle_ref(outputs, "outputs")?);
             let (a, b) = (frame(ia, "image a")?, frame(ib, "image b")?);

@@ -77,7 +77,11 @@ fn engine<'a>(handle: jlong) -> Result<&'a Engine, Error> {
     // SAFETY: a non-zero handle came from `nativeNew` (GyroFuse.java keeps it private) and is
     // freed only by `nativeFree`, from `close()`, which first refuses new calls and waits for
     // every call in flight (GyroFuse.java's in-flight guard), so no native call outlives it.
-    Ok(unsafe { &*(handle as *const Engine) })
+    let e = unsafe { &*(handle as *const Engine) };
+    if !e.is_live() {
+        return Err(Error::detail(GYROFUSE_BAD_HANDLE, "the engine handle is not a live engine"));
+    }
+    Ok(e)
 }
 
 /// `v` as a u32, or `code`.
@@ -112,9 +116,10 @@ fn new(env: &mut Env<'_>, scalars: &JLongArray<'_>, reals: &JDoubleArray<'_>) ->
 #[unsafe(no_mangle)]
 extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeFree<'l>(mut env: EnvUnowned<'l>, _: JClass<'l>, handle: jlong) {
     env.with_env(|_| -> Result<(), Error> {
-        if handle != 0 {
-            // SAFETY: from `nativeNew`, freed once (`close()` frees behind a compare-and-set),
-            // after every other call on it has returned (its in-flight guard).
+        if handle != 0 && engine(handle)?.retire() {
+            // SAFETY: from `nativeNew`, freed once (`close()` frees behind a compare-and-set,
+            // and `retire` refuses a second time), after every other call on it has returned
+            // (its in-flight guard).
             drop(unsafe { Box::from_raw(handle as *mut Engine) });
         }
         Ok(())
@@ -208,6 +213,15 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativePushFrame<'l>(
     skew_ns: jlong,
 ) {
     env.with_env(|_| check(engine(handle)?.push_frame(number, t_ns, exposure_ns, skew_ns))).resolve::<ProjectPolicy>()
+}
+
+#[unsafe(no_mangle)]
+extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeReset<'l>(mut env: EnvUnowned<'l>, _: JClass<'l>, handle: jlong) {
+    env.with_env(|_| -> Result<(), Error> {
+        engine(handle)?.reset();
+        Ok(())
+    })
+    .resolve::<ProjectPolicy>()
 }
 
 #[unsafe(no_mangle)]
@@ -368,8 +382,8 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeStats<'l>(
 ) {
     env.with_env(|env| {
         let s = engine(handle)?.stats();
-        if out.is_null() || out.len(env)? < 9 {
-            return Err(Error::detail(GYROFUSE_BUFFER_TOO_SMALL, "stats need a long[9]"));
+        if out.is_null() || out.len(env)? < 13 {
+            return Err(Error::detail(GYROFUSE_BUFFER_TOO_SMALL, "stats need a long[13]"));
         }
         // The order of Stats.java's constructor (keep in sync).
         let count = |c: u64| i64::try_from(c).unwrap_or(i64::MAX);
@@ -383,6 +397,10 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeStats<'l>(
             s.longest_spacing_ns,
             count(s.held),
             count(s.frames_held),
+            count(s.concurrent_pushes),
+            count(s.implausible),
+            count(s.queue_resets),
+            count(s.resets),
         ];
         out.set_region(env, 0, &v)?;
         Ok(())

@@ -129,8 +129,11 @@ public final class GyroFuse implements AutoCloseable {
      * Sensor thread: queues one gyro sample, {@code timestampNs} (ns, CLOCK_BOOTTIME, the
      * {@code SensorEvent.timestamp}) with rates x, y, z (rad/s, device axes). Wait-free.
      *
-     * @throws GyroRejectedException for a negative time, a non-finite or absurd rate, or a
-     *     full queue (the sample is counted in {@link #stats()})
+     * @throws GyroRejectedException for a negative time, a non-finite or absurd rate, a time
+     *     more than 1 s after the newest sample or frame ({@link Result#GYRO_IMPLAUSIBLE_TIME}),
+     *     or a full queue (the sample is counted in {@link #stats()}); and
+     *     {@link Result#GYRO_CONCURRENT_PRODUCER} when another thread is pushing into this engine
+     *     at the same moment (nothing is queued then; one producer thread at a time)
      */
     public void pushGyro(long timestampNs, float x, float y, float z) {
         long h = enter();
@@ -310,6 +313,20 @@ public final class GyroFuse implements AutoCloseable {
         }
     }
 
+    /**
+     * Starts over, for example after the gyro clock jumped: forgets the queued and held gyro
+     * samples, the frames and the plausibility window's references; the counters stay. Any
+     * thread; a push racing it may land on either side.
+     */
+    public void reset() {
+        long h = enter();
+        try {
+            nativeReset(h);
+        } finally {
+            exit();
+        }
+    }
+
     /** The push and history counters, after moving the queued samples into the history. */
     public Stats stats() {
         long h = enter();
@@ -435,6 +452,8 @@ public final class GyroFuse implements AutoCloseable {
             int border, float borderValue);
 
     private static native void nativeStats(long handle, long[] out);
+
+    private static native void nativeReset(long handle);
 
     private static native void nativeFusedFlow(long engine, long model, long frameA, long frameB, ByteBuffer imageA,
             ByteBuffer imageB, int width, int height, int strideBytes, FloatBuffer flowOut, FloatBuffer fusionMapOut,

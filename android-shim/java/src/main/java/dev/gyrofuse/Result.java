@@ -36,6 +36,8 @@ public enum Result {
      * order, misaligned for its elements, or overlapping another buffer of the same call.
      */
     BAD_BUFFER(110),
+    /** The engine handle is not a live engine (freed already); a best-effort check. */
+    BAD_HANDLE(111),
     /** A gyro sample has a negative timestamp. */
     GYRO_NEGATIVE_TIMESTAMP(200),
     /** A gyro sample has a NaN or infinite rate. */
@@ -50,6 +52,16 @@ public enum Result {
     GYRO_QUEUE_FULL(205),
     /** A sensor event record's {@code version} field is not 104. */
     GYRO_BAD_EVENT(206),
+    /**
+     * Another thread was pushing gyro samples into this engine at the same moment: this push
+     * queued nothing (one producer at a time; it may be retried).
+     */
+    GYRO_CONCURRENT_PRODUCER(207),
+    /**
+     * A gyro sample's time is more than 1 s after the newest sample queued or frame pushed
+     * (for example {@code Long.MAX_VALUE}); after a clock jump, {@link GyroFuse#reset()}.
+     */
+    GYRO_IMPLAUSIBLE_TIME(208),
     /** A frame number of the pair is not among the last 64 frames pushed. */
     UNKNOWN_FRAME(300),
     /** The gyro samples held do not cover the pair's exposure window (yet, or any more). */
@@ -80,7 +92,9 @@ public enum Result {
     /** A bug in gyrofuse was caught (a Rust panic); the engine is still usable. */
     PANIC(900),
     /** An error gyrofuse does not know how to classify (a bug), or a failed JNI call. */
-    INTERNAL(901);
+    INTERNAL(901),
+    /** An allocation failed (nothing was changed). */
+    OUT_OF_MEMORY(902);
 
     private final int code;
 
