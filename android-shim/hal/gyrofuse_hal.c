@@ -35,14 +35,13 @@ int gyrofuse_hal_session_new(const gyrofuse_config *config, const gyrofuse_recor
     return GYROFUSE_OK;
 }
 
-void gyrofuse_hal_session_free(gyrofuse_hal_session *session) {
-    if (!session) return;
-    if (session->recorder) {
-        (void)gyrofuse_recorder_flush(session->recorder);
-        gyrofuse_recorder_free(session->recorder);
-    }
-    gyrofuse_engine_free(session->engine);
+int gyrofuse_hal_session_free(gyrofuse_hal_session *session) {
+    int code = GYROFUSE_OK;
+    if (!session) return GYROFUSE_OK;
+    if (session->recorder) code = gyrofuse_recorder_free(session->recorder); /* flushes */
+    (void)gyrofuse_engine_free(session->engine);
     free(session);
+    return code;
 }
 
 int gyrofuse_hal_on_sensor_events(gyrofuse_hal_session *session, const ASensorEvent *events, size_t count) {

@@ -46,9 +46,10 @@ typedef struct gyrofuse_hal_session gyrofuse_hal_session;
 int gyrofuse_hal_session_new(const gyrofuse_config *config, const gyrofuse_recorder_options *recording,
                              gyrofuse_hal_session **out);
 
-/* Flushes the recorder one last time (may block on the disk), then frees everything; NULL is a
- * no-op. No other call on the session may run or follow. */
-void gyrofuse_hal_session_free(gyrofuse_hal_session *session);
+/* Flushes the recorder one last time (may block on the disk), then frees everything; returns
+ * that flush's code (GYROFUSE_OK without a recorder; NULL is a no-op, GYROFUSE_OK). No other
+ * call on the session may run or follow. */
+int gyrofuse_hal_session_free(gyrofuse_hal_session *session);
 
 /* Sensor thread: `count` events as ASensorEventQueue_getEvents gives them (any sensor types;
  * the engine takes the configured gyroscope, the recorder both gyroscopes, the rest are

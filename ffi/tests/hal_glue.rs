@@ -383,6 +383,29 @@ fn recorder_under_pressure_drops_and_counts_but_never_corrupts() {
     run(sanitized(Command::new(&tsan).arg(tmp().join("stress-tsan.txt")).arg(tmp().join("stress-tsan-results.txt"))));
 }
 
+/// Issue 24: a full disk (RLIMIT_FSIZE), a pipe whose reader is gone, a descriptor that would
+/// block, two producers at once, the frees' flushes (recorder_abuse.c checks each). The file the
+/// full disk cut short must read back, every line, with the host's parser: a last line cut
+/// mid-number used to read back as another value.
+#[test]
+fn recorder_survives_a_full_disk_a_closed_pipe_eagain_and_two_producers() {
+    let exe = build_c("recorder_abuse", ASAN_UBSAN);
+    let dir = tmp().join("abuse");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = run(sanitized(Command::new(&exe).arg(&dir)));
+    let printed = String::from_utf8_lossy(&out.stdout);
+    assert!(printed.contains("recorder_abuse ok"), "{printed}");
+    eprint!("{printed}");
+    let records = read_recording(&dir.join("full-disk.txt"));
+    let gyro = gyro_of(&records);
+    assert!(gyro.len() > 100, "{}", gyro.len());
+    for (i, (_, s)) in gyro.iter().enumerate() {
+        let want = i as u64 + if i < gyro.len() - 100 { 0 } else { 500 - (gyro.len() as u64 - 100) };
+        assert_eq!(s.t_ns, T0 + want as i64 * 1000, "line {i}");
+        assert_eq!(s.rate[1].to_bits(), f64::from(-1.0f32 / 3.0).to_bits(), "line {i}: every digit");
+    }
+}
+
 fn syntax_check(compiler: &str, std: &str, lang: &str, extra: &[&str], header: &Path) -> Output {
     output(
         Command::new(compiler)

@@ -234,11 +234,11 @@ static void bad_input(void) {
     CHECK(st.events_dropped == 0);
     CHECK(st.lines_lost == 201 && st.lines_written == 0);
     CHECK(st.bytes_written == m->len && m->len > 0);
-    gyrofuse_hal_session_free(s); /* flushes once more: still failed, nothing written */
+    EXPECT(gyrofuse_hal_session_free(s), GYROFUSE_HAL_SINK_FAILED); /* flushes once more: still failed */
     CHECK(strncmp(m->text, "gyrofuse-recording 1\n", 21) == 0);
 
     CHECK(strcmp(gyrofuse_hal_result_message(GYROFUSE_OK), gyrofuse_result_message(GYROFUSE_OK)) == 0);
-    for (code = GYROFUSE_HAL_RECORDER_FULL; code <= GYROFUSE_HAL_BAD_SENSOR_TYPE; code++) {
+    for (code = GYROFUSE_HAL_RECORDER_FULL; code <= GYROFUSE_HAL_SINK_STALLED; code++) {
         CHECK(strcmp(gyrofuse_hal_result_message(code), "unknown result code") != 0);
     }
     CHECK(strcmp(gyrofuse_hal_result_message(1099), "unknown result code") == 0);
