@@ -277,9 +277,11 @@ pub fn round_trip(ns: i64) {
     }
 }
 
+pub mod capi;
 pub mod ingest;
 pub mod recording;
 pub mod sensor_events;
+pub use capi::fuzz_capi;
 pub use ingest::fuzz_ingest;
 pub use recording::fuzz_recording_roundtrip;
 pub use sensor_events::fuzz_sensor_events;
@@ -303,6 +305,23 @@ mod tests {
         }
         assert!(seeds > 0, "no seeds in {}", dir.display());
         entry(&[]);
+    }
+
+    #[test]
+    fn capi_seeds() {
+        run_corpus("capi", fuzz_capi);
+    }
+
+    /// 300 deterministic random call sequences of 2 to 400 calls, so that the model meets more
+    /// than the seeds on stable too (the fuzzer itself needs nightly).
+    #[test]
+    fn capi_random_sequences() {
+        let mut rng = SplitMix(24);
+        for _ in 0..300 {
+            let len = 4 + (rng.next() % 800) as usize;
+            let data: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+            fuzz_capi(&data);
+        }
     }
 
     #[test]
