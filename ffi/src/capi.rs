@@ -713,15 +713,7 @@ mod tests {
     }
 
     fn test_engine() -> *mut gyrofuse_engine {
-        let config = crate::config::gyrofuse_config {
-            stream_width: 800,
-            stream_height: 600,
-            intrinsics_at_stream_size: 1,
-            stream_intrinsics: [573.8534, 575.0448, 406.0101, 309.0112, -0.6974],
-            sensor_orientation: 90,
-            readout_ns: 33_312_000,
-            ..gyrofuse_config::DEFAULT
-        };
+        let config = crate::engine::tests::config();
         let mut e = core::ptr::null_mut();
         // SAFETY: valid pointers.
         assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut e) }, GYROFUSE_OK);

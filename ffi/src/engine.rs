@@ -587,10 +587,11 @@ impl Compute {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn config() -> gyrofuse_config {
+    /// The Mi CC9's camera at 800×600 (also the C entry points' tests').
+    pub(crate) fn config() -> gyrofuse_config {
         gyrofuse_config {
             stream_width: 800,
             stream_height: 600,
@@ -673,6 +674,7 @@ mod tests {
     /// sample was then out of order. Now it is refused at push, and a reset starts over after
     /// a real clock jump.
     #[test]
+    #[cfg_attr(miri, ignore = "600 pushes, four drains and two pairs: over 5 minutes under Miri")]
     fn a_far_future_sample_is_refused_and_reset_starts_over() {
         let e = Engine::new(&config()).unwrap();
         let ms = |i: i64| i * 1_000_000;

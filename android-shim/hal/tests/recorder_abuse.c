@@ -20,7 +20,7 @@
  *    gyrofuse_hal_session_free returns its last flush's code; the fsync policies fsync.
  * Exit status 0 = every check passed; prints "recorder_abuse ok" last. */
 #define _GNU_SOURCE /* F_SETPIPE_SZ */
-#include "gyrofuse_hal.h"
+#include "check.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -39,25 +39,6 @@
 #define T0 1000000000LL
 #define DT 1000LL
 
-static atomic_int failures;
-
-#define CHECK(cond)                                                                  \
-    do {                                                                             \
-        if (!(cond)) {                                                               \
-            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
-            failures++;                                                              \
-        }                                                                            \
-    } while (0)
-
-#define EXPECT(call, code)                                                                          \
-    do {                                                                                            \
-        int r_ = (call);                                                                            \
-        if (r_ != (code)) {                                                                         \
-            fprintf(stderr, "%s:%d: %s gave %d (%s), expected %d\n", __FILE__, __LINE__, #call, r_, \
-                    gyrofuse_hal_result_message(r_), (int)(code));                                 \
-            failures++;                                                                             \
-        }                                                                                           \
-    } while (0)
 
 static const gyrofuse_config *camera(void) {
     static gyrofuse_config c;

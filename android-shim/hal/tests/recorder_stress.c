@@ -16,7 +16,7 @@
  *    and checks every line against the generator below (rate_bits, frame values).
  * Exit status 0 = every check here passed. */
 #define _POSIX_C_SOURCE 200809L /* nanosleep, alarm, open under -std=c11 */
-#include "gyrofuse_hal.h"
+#include "check.h"
 
 #include <fcntl.h>
 #include <inttypes.h>
@@ -34,25 +34,6 @@
 #define T0 1000000000LL
 #define DT 1000LL
 
-static atomic_int failures;
-
-#define CHECK(cond)                                                                  \
-    do {                                                                             \
-        if (!(cond)) {                                                               \
-            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
-            failures++;                                                              \
-        }                                                                            \
-    } while (0)
-
-#define EXPECT(call, code)                                                                          \
-    do {                                                                                            \
-        int r_ = (call);                                                                            \
-        if (r_ != (code)) {                                                                         \
-            fprintf(stderr, "%s:%d: %s gave %d (%s), expected %d\n", __FILE__, __LINE__, #call, r_, \
-                    gyrofuse_hal_result_message(r_), (int)(code));                                 \
-            failures++;                                                                             \
-        }                                                                                           \
-    } while (0)
 
 /* The generator, mirrored in tests/hal_glue.rs: event i is at T0 + i * DT, of type 16 when
  * i % 3 == 1 (else 4), and its rate k has the bits rate_bits(i, k). */
@@ -457,6 +438,6 @@ int main(int argc, char **argv) {
     add_gyro_lines();
     threads(argv[1], results);
     fclose(results);
-    if (failures) fprintf(stderr, "%d checks failed\n", failures);
+    if (failures) fprintf(stderr, "%d checks failed\n", (int)failures);
     return failures ? 1 : 0;
 }

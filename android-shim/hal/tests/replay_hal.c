@@ -14,7 +14,7 @@
  * and the homographies of pairs PAIR_FROM..PAIR_TO from the session's engine as hex bits.
  * tests/hal_glue.rs reads OUT_RECORDING with gyrofuse_core's RecordingParser and compares. */
 #define _POSIX_C_SOURCE 200809L /* nanosleep, open, write under -std=c11 */
-#include "gyrofuse_hal.h"
+#include "check.h"
 
 #include <fcntl.h>
 #include <inttypes.h>
@@ -36,25 +36,6 @@
 static const float BIAS[3] = {1e-3f, -2e-3f, 5e-4f};
 static const size_t BATCHES[] = {1, 7, 3, 16, 2, 33, 5, 12, 64, 4};
 
-static int failures = 0;
-
-#define CHECK(cond)                                                                  \
-    do {                                                                             \
-        if (!(cond)) {                                                               \
-            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
-            failures++;                                                              \
-        }                                                                            \
-    } while (0)
-
-#define EXPECT(call, code)                                                                          \
-    do {                                                                                            \
-        int r_ = (call);                                                                            \
-        if (r_ != (code)) {                                                                         \
-            fprintf(stderr, "%s:%d: %s gave %d (%s), expected %d\n", __FILE__, __LINE__, #call, r_, \
-                    gyrofuse_hal_result_message(r_), (int)(code));                                 \
-            failures++;                                                                             \
-        }                                                                                           \
-    } while (0)
 
 typedef struct {
     int64_t t;
@@ -273,6 +254,6 @@ int main(int argc, char **argv) {
     gyrofuse_hal_session_free(s);
     close(fd);
     fclose(out);
-    if (failures) fprintf(stderr, "%d checks failed\n", failures);
+    if (failures) fprintf(stderr, "%d checks failed\n", (int)failures);
     return failures ? 1 : 0;
 }

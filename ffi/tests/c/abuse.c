@@ -18,7 +18,7 @@
  *    magic word is cleared on free and the freed block is not reused here).
  * Exit status 0 = every check passed; prints "abuse ok" last. */
 #define _POSIX_C_SOURCE 200809L
-#include "gyrofuse.h"
+#include "recording.h" /* CHECK, EXPECT, failures */
 
 #include <pthread.h>
 #include <sched.h>
@@ -32,26 +32,8 @@
 #define PUSHES 20000
 #define WATCHDOG_S 120
 
-static atomic_int failures;
 
-#define CHECK(cond)                                                                  \
-    do {                                                                             \
-        if (!(cond)) {                                                               \
-            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
-            failures++;                                                              \
-        }                                                                            \
-    } while (0)
-
-#define EXPECT(call, code)                                                                         \
-    do {                                                                                           \
-        int r_ = (int)(call);                                                                      \
-        if (r_ != (int)(code)) {                                                                   \
-            fprintf(stderr, "%s:%d: %s gave %d (%s), expected %d\n", __FILE__, __LINE__, #call, r_, \
-                    gyrofuse_result_message(r_), (int)(code));                                    \
-            failures++;                                                                            \
-        }                                                                                          \
-    } while (0)
-
+/* The Mi CC9's camera, as stress.c's mi_cc9_config. */
 static gyrofuse_config config(void) {
     gyrofuse_config c = gyrofuse_config_default();
     const double k[5] = {573.8534, 575.0448, 406.0101, 309.0112, -0.6974};
