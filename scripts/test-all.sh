@@ -8,7 +8,8 @@
 #      criterion benches run once each as tests; the C clients of the C ABI under ASan+UBSan,
 #      the HAL glue, the JVM test of the JNI binding under -Xcheck:jni; the shipped int8
 #      network through the command line, C and the JVM giving the same flow); gyrofuse-ffi's
-#      unit tests with the feature `model`
+#      unit tests with the feature `model`; the sensor queue's loom model (one and two
+#      producers, `--cfg loom`); Miri on gyrofuse-ffi's unit tests (nightly)
 #   3. gyrofuse-core built for thumbv7em-none-eabihf: proof that it is no_std without alloc
 #   4. gyrofuse-core's tests, and the C clients of the C ABI, for aarch64-unknown-linux-gnu under
 #      qemu-user (phones are ARM); the network runtime on aarch64 against x86-64's outputs
@@ -61,6 +62,19 @@ step "workspace tests (host)"
 cargo test --workspace --all-targets --locked
 cargo test --workspace --doc --locked
 cargo test -p gyrofuse-ffi --features model --lib --locked
+
+step "the sensor queue's loom model: every interleaving of one and of two producers"
+# Its own target folder: --cfg loom rebuilds every crate. About 2 min to build here, 0.1 s to run.
+RUSTFLAGS="--cfg loom" CARGO_TARGET_DIR=target/loom \
+    cargo test -p gyrofuse-ffi --lib --release --locked queue::loom_model
+
+step "Miri on gyrofuse-ffi's unit tests (nightly; tests that need minutes under Miri say why they are ignored)"
+rustup run nightly rustc --version >/dev/null 2>&1 || rustup toolchain install nightly --profile minimal --no-self-update
+rustup component add --toolchain nightly miri rust-src >/dev/null
+# About 35 s here once the sysroot is built, 1-2 min from nothing (20 tests, 9 ignored).
+CARGO_TARGET_DIR=target/miri cargo +nightly miri test -p gyrofuse-ffi --lib --locked
+rm -rf target/loom target/miri # their own builds of every crate: the disk is needed below
+
 # The end-to-end test's own build of the library and tool with tract (about 5 GB): not needed
 # by the steps below, whose release and aarch64 builds and Python venv need the disk.
 rm -rf target/tmp/model_e2e/target
