@@ -12,8 +12,10 @@ import java.nio.FloatBuffer;
  *
  * <p>Threads: {@link #pushGyro(long, float, float, float)}, {@link #pushGyro(long[], float[])}
  * and {@link #pushSensorEvents(ByteBuffer)} are wait-free on the native side (no lock, no
- * allocation) and must be called from one producer thread at a time, typically the sensor
- * thread. Every other call may come from any thread. {@link #close()} may be called from any
+ * allocation) and are meant for one producer thread at a time, typically the sensor thread: a
+ * push from a second thread while one is in progress queues nothing and throws
+ * {@link GyroRejectedException} with {@link Result#GYRO_CONCURRENT_PRODUCER} (it never corrupts
+ * or hangs the engine). Every other call may come from any thread. {@link #close()} may be called from any
  * thread, also while other threads are inside calls on the same engine: it refuses new calls,
  * waits for the calls in flight to return, then frees the native engine, so a push racing a
  * close never touches freed memory. Each call passes a lock-free guard (an atomic increment
