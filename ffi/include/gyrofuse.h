@@ -455,7 +455,8 @@ gyrofuse_result gyrofuse_engine_push_frame(const gyrofuse_engine *engine,
 // Per-patch homographies of frame `frame_a` → `frame_b` (pixels of a to pixels of b): for each
 // of the configured patches, top to bottom, 9 doubles row-major with `H[2][2] = 1`, into
 // `out` (`out_len` doubles, at least `9 * patches`); `*written` = values written. On error
-// neither `out` nor `*written` is touched; `written` inside `out` is `GYROFUSE_BAD_BUFFER`.
+// neither `out` nor `*written` is touched; `written` inside `out`, or either over the engine's
+// own memory, is `GYROFUSE_BAD_BUFFER`.
 //
 // # Safety
 // `engine` is NULL or live; `out` holds `out_len` writable doubles; `written` is writable.
@@ -469,7 +470,8 @@ gyrofuse_result gyrofuse_engine_homographies(const gyrofuse_engine *engine,
 // Dense field of frame `frame_a` → `frame_b` at pyramid `level` (0 = stream size, each level
 // halves it) in `direction` (`GYROFUSE_DIRECTION_*`): interleaved (u, v) float displacements,
 // px of that level, `width × height` = the level's size, `stride_floats` floats per row (at
-// least `2 * width`), into `out` of `out_len` floats. `out` is untouched on error.
+// least `2 * width`), into `out` of `out_len` floats. `out` is untouched on error; an `out` over
+// the engine's own memory is `GYROFUSE_BAD_BUFFER`.
 //
 // # Safety
 // `engine` is NULL or live; `out` holds `out_len` writable floats.
@@ -491,7 +493,7 @@ gyrofuse_result gyrofuse_engine_field(const gyrofuse_engine *engine,
 // pixel, rows `src_stride` / `dst_stride` bytes apart, in buffers of `src_len` / `dst_len`
 // bytes. A tap outside `src` reads `border_value` (`GYROFUSE_BORDER_CONSTANT`) or the nearest
 // edge pixel (`GYROFUSE_BORDER_REPLICATE`). `dst` is untouched on error; overlapping `src`
-// and `dst` are `GYROFUSE_BAD_BUFFER`.
+// and `dst`, or a `dst` over the engine's own memory, are `GYROFUSE_BAD_BUFFER`.
 //
 // # Safety
 // `engine` is NULL or live; `src` holds `src_len` readable bytes, `dst` `dst_len` writable ones.

@@ -126,6 +126,13 @@ fn overlap<T>(a: *const T, a_len: usize, b: *const T, b_len: usize) -> bool {
     a0 < b1 && b0 < a1
 }
 
+/// Whether an output of `len` elements at `p` lies over the engine `e` itself (writing it
+/// would corrupt the engine under the call).
+fn over_engine<T>(e: &Engine, p: *const T, len: usize) -> bool {
+    let engine = (e as *const Engine).cast::<u8>();
+    overlap(engine, size_of::<Engine>(), p.cast::<u8>(), len.saturating_mul(size_of::<T>()))
+}
+
 /// The byte range `[start, end)` of `len` elements at `p`.
 fn span<T>(p: *const T, len: usize) -> (usize, usize) {
     let start = p as usize;
@@ -337,7 +344,8 @@ pub unsafe extern "C" fn gyrofuse_engine_push_frame(
 /// Per-patch homographies of frame `frame_a` → `frame_b` (pixels of a to pixels of b): for each
 /// of the configured patches, top to bottom, 9 doubles row-major with `H[2][2] = 1`, into
 /// `out` (`out_len` doubles, at least `9 * patches`); `*written` = values written. On error
-/// neither `out` nor `*written` is touched; `written` inside `out` is `GYROFUSE_BAD_BUFFER`.
+/// neither `out` nor `*written` is touched; `written` inside `out`, or either over the engine's
+/// own memory, is `GYROFUSE_BAD_BUFFER`.
 ///
 /// # Safety
 /// `engine` is NULL or live; `out` holds `out_len` writable doubles; `written` is writable.
@@ -353,7 +361,11 @@ pub unsafe extern "C" fn gyrofuse_engine_homographies(
     boundary(GYROFUSE_PANIC, || {
         let e = try_engine!(engine);
         check_out!(written);
-        if overlap(out.cast_const().cast::<u8>(), out_len.saturating_mul(8), written.cast_const().cast::<u8>(), 8) {
+        let (out_c, written_c) = (out.cast_const(), written.cast_const());
+        if overlap(out_c.cast::<u8>(), out_len.saturating_mul(8), written_c.cast::<u8>(), 8)
+            || over_engine(e, out_c, out_len)
+            || over_engine(e, written_c, 1)
+        {
             return GYROFUSE_BAD_BUFFER;
         }
         let out = try_slice!(mut out, out_len);
@@ -371,7 +383,8 @@ pub unsafe extern "C" fn gyrofuse_engine_homographies(
 /// Dense field of frame `frame_a` → `frame_b` at pyramid `level` (0 = stream size, each level
 /// halves it) in `direction` (`GYROFUSE_DIRECTION_*`): interleaved (u, v) float displacements,
 /// px of that level, `width × height` = the level's size, `stride_floats` floats per row (at
-/// least `2 * width`), into `out` of `out_len` floats. `out` is untouched on error.
+/// least `2 * width`), into `out` of `out_len` floats. `out` is untouched on error; an `out` over
+/// the engine's own memory is `GYROFUSE_BAD_BUFFER`.
 ///
 /// # Safety
 /// `engine` is NULL or live; `out` holds `out_len` writable floats.
@@ -391,6 +404,9 @@ pub unsafe extern "C" fn gyrofuse_engine_field(
 ) -> gyrofuse_result {
     boundary(GYROFUSE_PANIC, || {
         let e = try_engine!(engine);
+        if over_engine(e, out.cast_const(), out_len) {
+            return GYROFUSE_BAD_BUFFER;
+        }
         let out = try_slice!(mut out, out_len);
         match e.field(frame_a, frame_b, level, direction, out, width, height, stride_floats) {
             Ok(()) => GYROFUSE_OK,
@@ -426,7 +442,7 @@ unsafe fn warp<T: Pixel>(
     if src.is_null() || dst.is_null() {
         return GYROFUSE_NULL_POINTER;
     }
-    if overlap(src, src_len, dst.cast_const(), dst_len) {
+    if overlap(src, src_len, dst.cast_const(), dst_len) || over_engine(e, dst.cast_const(), dst_len) {
         return GYROFUSE_BAD_BUFFER;
     }
     let src = try_slice!(src, src_len);
@@ -447,7 +463,7 @@ unsafe fn warp<T: Pixel>(
 /// pixel, rows `src_stride` / `dst_stride` bytes apart, in buffers of `src_len` / `dst_len`
 /// bytes. A tap outside `src` reads `border_value` (`GYROFUSE_BORDER_CONSTANT`) or the nearest
 /// edge pixel (`GYROFUSE_BORDER_REPLICATE`). `dst` is untouched on error; overlapping `src`
-/// and `dst` are `GYROFUSE_BAD_BUFFER`.
+/// and `dst`, or a `dst` over the engine's own memory, are `GYROFUSE_BAD_BUFFER`.
 ///
 /// # Safety
 /// `engine` is NULL or live; `src` holds `src_len` readable bytes, `dst` `dst_len` writable ones.
@@ -555,8 +571,7 @@ pub unsafe extern "C" fn gyrofuse_engine_stats(
     boundary(GYROFUSE_PANIC, || {
         let e = try_engine!(engine);
         check_out!(out);
-        let e_bytes = (e as *const Engine).cast::<u8>();
-        if overlap(e_bytes, size_of::<Engine>(), out.cast_const().cast::<u8>(), size_of::<gyrofuse_stats>()) {
+        if over_engine(e, out.cast_const(), 1) {
             return GYROFUSE_BAD_BUFFER;
         }
         let s = e.stats();
@@ -676,6 +691,11 @@ mod tests {
             let mut stats = crate::engine::gyrofuse_stats::default();
             let inside = e.cast::<crate::engine::gyrofuse_stats>();
             assert_eq!(gyrofuse_engine_stats(e, inside), GYROFUSE_BAD_BUFFER, "stats over the engine");
+            let (over, len) = (e.cast::<f32>(), size_of::<crate::engine::Engine>() / 4);
+            assert_eq!(gyrofuse_engine_field(e, 1, 2, 4, 0, over, len, 50, 37, 100), GYROFUSE_BAD_BUFFER);
+            let h = e.cast::<f64>();
+            assert_eq!(gyrofuse_engine_homographies(e, 1, 2, h, 14 * 9, &mut n), GYROFUSE_BAD_BUFFER);
+            assert!(gyrofuse_engine_stats(e, &mut stats) == GYROFUSE_OK, "the engine is intact");
             assert_eq!(gyrofuse_engine_stats(e, &mut stats), GYROFUSE_OK);
             assert_eq!(gyrofuse_engine_free(e), GYROFUSE_OK);
         }
