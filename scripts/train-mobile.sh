@@ -8,8 +8,9 @@
 #      (stage 1: 1000 steps, stage 2: 100 steps, stage 3: 400 steps of which the first 200 are run —
 #      the shipped weights are step 1300 of that schedule, stopped for time on 2 cores — batch 4 pairs run both ways, 2 CPU threads;
 #      PyTorch's default initialisation, which the shipped weights were trained from: `train`'s default is He's now;
-#      the frames as the encoder's input, no registration step and no motion search, as then: the
-#      mobile preset has all three now);
+#      the frames as the encoder's input, no registration step and no motion search, one flow
+#      estimator shared by every level, a fusion map drawn at random and last layers that start
+#      at zero, as then: the mobile preset has changed each of these since);
 #   3. export to ONNX (f32) with the homography decoder's registration step and the motion search
 #      switched on (neither has weights: `--set hd_solver=true --set motion_search=true`,
 #      net/registration.py, net/motion_search.py) and int8 quantization calibrated
@@ -70,7 +71,8 @@ else
         --gyro-mode "$GYRO_MODE" --stage1-steps "$STAGE1" --stage2-steps "$STAGE2" \
         --stage3-steps "$STAGE3" --stop-after "$STOP_AFTER" --threads "$THREADS" \
         --val-every 250 --checkpoint-every 100 --weight-init pytorch --set input_normalisation=none \
-        --set hd_solver=false --set motion_search=false "${resume[@]}"
+        --set hd_solver=false --set motion_search=false --set shared_estimator=true --set map_gain=1 \
+        --set head_gain=0 "${resume[@]}"
 fi
 
 step "export and int8 quantization"

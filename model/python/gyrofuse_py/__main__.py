@@ -1,4 +1,4 @@
-"""``python -m gyrofuse_py {baselines,ghof,train,export,quantize,predict,sizes,loss-ceiling,oracle,shift-probe} ...``: the commands of this package."""
+"""``python -m gyrofuse_py {baselines,ghof,train,export,quantize,predict,sizes,loss-ceiling,oracle,shift-probe,brakes} ...``: the commands of this package."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 def main(argv: list[str] | None = None) -> int:
     """Dispatches to the subcommand named by the first argument; returns the exit status."""
     args = sys.argv[1:] if argv is None else argv
-    usage = "usage: python -m gyrofuse_py {baselines,ghof,train,export,quantize,predict,sizes,loss-ceiling,oracle,shift-probe} [options]  (-h after a command for help)"
+    usage = "usage: python -m gyrofuse_py {baselines,ghof,train,export,quantize,predict,sizes,loss-ceiling,oracle,shift-probe,brakes} [options]  (-h after a command for help)"
     if not args or args[0] in ("-h", "--help"):
         print(usage)
         return 0 if args else 2
@@ -25,6 +25,10 @@ def main(argv: list[str] | None = None) -> int:
         from .net import ceiling
 
         return ceiling.main(rest)
+    if command == "brakes":
+        from .diagnostics import brakes
+
+        return brakes.main(rest)
     if command == "shift-probe":
         from .net import shift_probe
 

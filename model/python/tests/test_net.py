@@ -107,6 +107,33 @@ class NetworkShapes(unittest.TestCase):
         self.assertLess(untrained_is_gyro(net), 1e-5)
         self.assertGreater(untrained_is_gyro(perturbed(net)), 1e-3)
 
+    def test_the_diagnosis_switches_take_their_part_out(self):
+        h, w = SMALL
+        a, b, g = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w)
+
+        def run(*overrides):
+            torch.manual_seed(3)
+            net = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false", "hd_solver=false", *overrides])))
+            with torch.no_grad():
+                return net(a, b, g)
+
+        no_sgf = run("sgf=false")
+        self.assertEqual(float(no_sgf.fusion_map.min()), 1.0)
+        no_hd = run("hd=false")
+        self.assertEqual(float(no_hd.coefficients.abs().max()), 0.0)
+        self.assertTrue(torch.equal(no_hd.homography_field, g))
+        self.assertGreater(float(run().coefficients.abs().max()), 0.0)
+        # The flow carried instead of the residual: the same weights give another flow where the
+        # gyro field is not zero, and the same where it is.
+        self.assertGreater(float((run("state=flow").flow - run().flow).abs().max()), 1e-3)
+        torch.manual_seed(3)
+        net = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false", "hd_solver=false", "hd=false"])))
+        state_flow = GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false", "hd_solver=false", "hd=false", "state=flow"]))
+        state_flow.load_state_dict(net.state_dict())
+        zero = torch.zeros_like(g)
+        with torch.no_grad():
+            self.assertLess(float((net(a, b, zero).flow - state_flow(a, b, zero).flow).abs().max()), 1e-5)
+
     def test_the_finest_fusion_map_respects_its_floor(self):
         net = perturbed(GyroFlowPlus(preset("mobile", SMALL)), scale=0.5)
         h, w = SMALL
@@ -255,6 +282,20 @@ class Layers(unittest.TestCase):
         self.assertEqual(parse_override("hd_solver=true"), ("hd_solver", True))
         with self.assertRaises(ValueError):
             preset("mobile", overrides=["hd_solver_trust_px=0"])
+        # The parts of the learning diagnosis: a checkpoint from before them has one shared
+        # estimator, the fusion and the HD, zero-start last layers and a map drawn at random.
+        old = preset("mobile").to_dict()
+        for key in ("shared_estimator", "sgf", "hd", "head_gain", "map_gain", "state"):
+            del old[key]
+        cfg = NetConfig.from_dict(old)
+        self.assertEqual((cfg.shared_estimator, cfg.sgf, cfg.hd, cfg.head_gain, cfg.map_gain, cfg.state),
+                         (True, True, True, 0.0, 1.0, "residual"))
+        with self.assertRaises(ValueError):
+            preset("mobile", overrides=["state=absolute"])
+        shared = GyroFlowPlus(preset("mobile", SMALL, ["shared_estimator=true"]))
+        own = GyroFlowPlus(preset("mobile", SMALL, ["shared_estimator=false"]))
+        self.assertTrue(hasattr(shared, "estimator") and not hasattr(shared, "estimators"))
+        self.assertEqual(len(own.estimators), own.cfg.decoded_levels)
 
     def test_resize_flow_scales_the_values(self):
         flow = torch.ones(1, 2, 10, 20)

@@ -9,6 +9,10 @@ from dataclasses import asdict, dataclass, field
 from .layers import COST_NORMALISATIONS, INPUT_NORMALISATIONS
 
 
+STATES = ("residual", "flow")
+"""What :class:`NetConfig` ``state`` may be."""
+
+
 @dataclass(frozen=True)
 class NetConfig:
     """Every shape choice of :class:`gyrofuse_py.net.model.GyroFlowPlus`.
@@ -34,6 +38,20 @@ class NetConfig:
     ``motion_search`` runs the motion search of :mod:`gyrofuse_py.net.motion_search` on the
     output flow (matching the frames around it for the independently moving objects, no
     weights); checkpoints from before it existed load with it off.
+
+    The parts that the learning diagnosis (:mod:`gyrofuse_py.net.brakes`) takes away and adds
+    back one at a time; their defaults are the graph of older checkpoints:
+    ``shared_estimator`` — one flow estimator for every decoded level (UPFlow's shared decoder)
+    or one per level (PWC-Net's); ``sgf`` — the Self-Guided Fusion at every level (off: the
+    estimated flow goes on as it is, no fusion map); ``hd`` — the homography decoder's learned
+    weights (off: its coefficients are 0 and only the registration step, if on, moves the
+    camera-motion field); ``head_gain`` — the last convolution of the estimator, the context
+    network, the fusion block and the upsampler drawn at this fraction of their
+    initialisation (0: they start at zero, and an untrained network returns the gyro field
+    exactly); ``map_gain`` — the same for the fusion map's last convolution (0: the map starts
+    at its interval's middle everywhere); ``state`` — what is carried from level to level:
+    ``residual`` over the gyro field (each level starts from its own gyro field plus the
+    upsampled residual) or the ``flow`` itself (the coarsest level starts from the gyro field).
     """
 
     name: str
@@ -58,6 +76,12 @@ class NetConfig:
     hd_solver: bool = False
     hd_solver_trust_px: float = 0.5
     motion_search: bool = False
+    shared_estimator: bool = True
+    sgf: bool = True
+    hd: bool = True
+    head_gain: float = 0.0
+    map_gain: float = 1.0
+    state: str = "residual"
     extra: dict = field(default_factory=dict)
 
     @property
@@ -93,6 +117,8 @@ class NetConfig:
             raise ValueError(f"{self.name}: input_normalisation {self.input_normalisation!r} not in {INPUT_NORMALISATIONS}")
         if not self.hd_solver_trust_px > 0.0:
             raise ValueError(f"{self.name}: hd_solver_trust_px must be > 0, not {self.hd_solver_trust_px}")
+        if self.state not in STATES:
+            raise ValueError(f"{self.name}: state {self.state!r} not in {STATES}")
         if any(not 0.0 <= s < 1.0 for s in self.fused_floor):
             raise ValueError(f"{self.name}: fused_floor values must lie in [0, 1)")
 
@@ -150,7 +176,8 @@ PRESETS = {c.name: c for c in (FULL, MOBILE)}
 
 
 OVERRIDABLE = ("cost_readout", "cost_normalisation", "input_normalisation", "search_range", "hd_mask_refine",
-               "hd_solver", "hd_solver_trust_px", "motion_search")
+               "hd_solver", "hd_solver_trust_px", "motion_search", "shared_estimator", "sgf", "hd", "head_gain",
+               "map_gain", "state")
 """The fields ``--set KEY=VALUE`` may change (scalars whose change keeps the preset's shapes
 consistent)."""
 

@@ -161,9 +161,9 @@ class SelfGuidedUpsampling(nn.Module):
     interpolation flow and blended with itself by a learned mask, from the finer level's
     features; starts as plain bilinear upsampling."""
 
-    def __init__(self, channels: int, act: str):
+    def __init__(self, channels: int, act: str, head_gain: float):
         super().__init__()
-        self.net = Stack(channels + 2, (32, 16), 3, act, dense=False, last_gain=0.0)
+        self.net = Stack(channels + 2, (32, 16), 3, act, dense=False, last_gain=head_gain)
 
     def forward(self, flow: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
         up = resize_flow(flow, features.shape[-2:])
@@ -179,8 +179,8 @@ class SelfGuidedFusion(nn.Module):
         super().__init__()
         c = cfg.decoder_channels
         self.floor = float(floor)
-        self.fusion = Stack(4, cfg.fusion_block, 2, act, dense=True, last_gain=0.0)
-        self.map = Stack(2 * c, cfg.map_block, 1, act, dense=True, last_gain=1.0)
+        self.fusion = Stack(4, cfg.fusion_block, 2, act, dense=True, last_gain=cfg.head_gain)
+        self.map = Stack(2 * c, cfg.map_block, 1, act, dense=True, last_gain=cfg.map_gain)
 
     def forward(self, flow, gyro, fa, fb):
         fused = flow + self.fusion(torch.cat([flow, gyro], dim=1))
@@ -254,11 +254,18 @@ class GyroFlowPlus(nn.Module):
         decoded = list(reversed(cfg.encoder[1:]))
         self.reduce = nn.ModuleList([conv(ch, c, act, kernel=1) for ch in decoded])
         cv = (2 * cfg.search_range + 1) ** 2
-        self.estimator = Stack(c + cv + 2, cfg.estimator, 2, act, dense=cfg.dense_estimator, last_gain=0.0)
-        self.context = Stack(c + 2, cfg.context, 2, act, dense=False, last_gain=0.0, dilations=cfg.context_dilations)
+        def estimator():
+            return Stack(c + cv + 2, cfg.estimator, 2, act, dense=cfg.dense_estimator, last_gain=cfg.head_gain)
+
+        # One shared estimator keeps its old name, so that older checkpoints load.
+        if cfg.shared_estimator:
+            self.estimator = estimator()
+        else:
+            self.estimators = nn.ModuleList([estimator() for _ in range(cfg.decoded_levels)])
+        self.context = Stack(c + 2, cfg.context, 2, act, dense=False, last_gain=cfg.head_gain, dilations=cfg.context_dilations)
         self.sgf = nn.ModuleList([SelfGuidedFusion(cfg, s, act) for s in cfg.fused_floor])
         self.upsample = (
-            nn.ModuleList([SelfGuidedUpsampling(c, act) for _ in range(cfg.decoded_levels - 1)])
+            nn.ModuleList([SelfGuidedUpsampling(c, act, cfg.head_gain) for _ in range(cfg.decoded_levels - 1)])
             if cfg.self_guided_upsampling
             else None
         )
@@ -293,26 +300,33 @@ class GyroFlowPlus(nn.Module):
             gyro = resize_flow(gyro_field, size)
             if use_homography:
                 gyro = gyro + self.hd.field(coeffs, size[0], size[1], div)
-            # The coarse-to-fine state is the residual over the gyro field: the gyro field of this
-            # level plus the upsampled residual of the coarser one (the coarsest starts at 0).
+            # The coarse-to-fine state is the residual over the gyro field (the gyro field of this
+            # level plus the upsampled residual of the coarser one; the coarsest starts at 0), or
+            # with state "flow" the flow itself.
             if residual is None:
                 flow = gyro
-            elif self.upsample is not None:
-                flow = gyro + self.upsample[i - 1](residual, fa)
             else:
-                flow = gyro + resize_flow(residual, size)
+                base = gyro if cfg.state == "residual" else 0.0
+                carried = residual if cfg.state == "residual" else flow
+                up = self.upsample[i - 1](carried, fa) if self.upsample is not None else resize_flow(carried, size)
+                flow = base + up
             raw_cost = cost_volume(fa, warp(fb, flow), cfg.search_range, cfg.cost_normalisation)
             cost = torch.nn.functional.leaky_relu(raw_cost, 0.1)
-            step = self.estimator(torch.cat([fa, cost, flow], dim=1))
+            estimator = self.estimator if cfg.shared_estimator else self.estimators[i]
+            step = estimator(torch.cat([fa, cost, flow], dim=1))
             if self.readout is not None:
                 step = step + self.readout(raw_cost, i)
             flow = flow + step
             if i == cfg.decoded_levels - 1:
                 flow = flow + self.context(torch.cat([fa, flow], dim=1))
-            flow, fusion_map = self.sgf[i](flow, gyro, fa, fb)
+            if cfg.sgf:
+                flow, fusion_map = self.sgf[i](flow, gyro, fa, fb)
+            else:
+                fusion_map = torch.ones_like(flow[:, :1])
             residual = flow - gyro
             if i == cfg.hd_level:
-                coeffs, _ = self.hd(fa, fb, gyro, fusion_map)
+                if cfg.hd:
+                    coeffs, _ = self.hd(fa, fb, gyro, fusion_map)
                 if self.registration is not None:
                     with torch.no_grad():
                         solved = self.registration(frame_a, frame_b, gyro_field, coeffs.detach())

@@ -1,0 +1,137 @@
+"""``python -m gyrofuse_py brakes``: what keeps the network from learning, part by part.
+
+The network is taken down to a plain coarse-to-fine decoder (one estimator per level, no
+Self-Guided Fusion, no homography decoder, no registration step, no motion search) and trained,
+supervised on the end-point error of its output flow, on the tasks of :mod:`.tasks`; then the
+parts are put back one at a time (:data:`RUNGS`), each rung a list of ``--set`` overrides of the
+size's :class:`~gyrofuse_py.net.config.NetConfig`. Each rung is scored on a fixed batch the
+training never sees, before and after:
+
+- ``shift``: the output's EPE over the identity's (1 = nothing learned);
+- ``mover``: the EPE on the moving square over the gyro field's there, and the EPE on the static
+  background (px; the gyro field's is 0 there);
+- ``fusion``: the finest fusion map's mean on the textured pairs (gyro field wrong) and on the
+  noise pairs (gyro field right), and the EPE on each over the gyro field's.
+
+Weights trained here are never saved.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
+
+import torch  # noqa: E402
+
+from ..net.config import add_override_argument, preset  # noqa: E402
+from ..net.model import GyroFlowPlus  # noqa: E402
+from .tasks import TASKS, Pair  # noqa: E402
+
+PLAIN = ["shared_estimator=false", "sgf=false", "hd=false", "hd_solver=false", "motion_search=false"]
+"""A plain coarse-to-fine decoder: the mobile size's encoder, cost volumes, one estimator per
+level and the context network, nothing of GyroFlow+'s own."""
+
+RUNGS = {
+    "plain": PLAIN,
+    "+shared estimator": PLAIN + ["shared_estimator=true"],
+    "+sgf": PLAIN + ["sgf=true"],
+    "+sgf, map at its middle": PLAIN + ["sgf=true", "map_gain=0"],
+    "+heads at 1/10": PLAIN + ["head_gain=0.1"],
+    "+state flow": PLAIN + ["state=flow"],
+    "+hd": PLAIN + ["hd=true"],
+    "+registration": PLAIN + ["hd_solver=true"],
+    "preset (motion search off)": ["motion_search=false"],
+}
+"""The ladder: the plain decoder, then one part added at a time, then the preset itself."""
+
+
+def evaluate(net: GyroFlowPlus, task: str, pair: Pair) -> dict:
+    """The task's scores of ``net`` on ``pair`` (see the module docs)."""
+    net.eval()
+    with torch.no_grad():
+        out = net(pair.frame_a, pair.frame_b, pair.gyro)
+    net.train()
+    epe = (out.flow - pair.truth).norm(dim=1, keepdim=True)
+    gyro_epe = (pair.gyro - pair.truth).norm(dim=1, keepdim=True)
+    marked, rest = pair.marked, 1 - pair.marked
+
+    def mean(x, m):
+        return float((x * m).sum() / m.sum().clamp_min(1))
+
+    if task == "shift":
+        return {"epe_over_identity": mean(epe, marked) / mean(pair.truth.norm(dim=1, keepdim=True), marked)}
+    if task == "mover":
+        return {"mover_over_gyro": mean(epe, marked) / mean(gyro_epe, marked), "static_epe_px": mean(epe, rest)}
+    fusion = out.fusion_map
+    return {
+        "map_textured": mean(fusion, marked),
+        "map_noise": mean(fusion, rest),
+        "textured_over_gyro": mean(epe, marked) / mean(gyro_epe, marked),
+        "noise_epe_px": mean(epe, rest),
+    }
+
+
+def train_rung(overrides: list[str], task: str, steps: int, crop: tuple[int, int], batch: int = 4, lr: float = 1e-3,
+               seed: int = 0, size: str = "mobile") -> dict:
+    """Trains a fresh network of ``size`` with ``overrides`` on ``task`` for ``steps`` steps and
+    returns its scores before and after (a fixed batch of 8 pairs drawn from another seed)."""
+    cfg = preset(size, input_size=crop, overrides=overrides)
+    torch.manual_seed(seed)
+    net = GyroFlowPlus(cfg, "he")
+    render = TASKS[task]
+    held_out = render(8, crop, torch.Generator().manual_seed(seed + 1000))
+    before = evaluate(net, task, held_out)
+    gen = torch.Generator().manual_seed(seed + 1)
+    opt = torch.optim.Adam(net.parameters(), lr=lr, betas=(0.9, 0.999), eps=1e-7)
+    for _ in range(steps):
+        pair = render(batch, crop, gen)
+        out = net(pair.frame_a, pair.frame_b, pair.gyro)
+        loss = (out.flow - pair.truth).norm(dim=1).mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
+        opt.step()
+    return {"before": before, "after": evaluate(net, task, held_out)}
+
+
+def parse_crop(text: str) -> tuple[int, int]:
+    """``WIDTHxHEIGHT`` → ``(height, width)``."""
+    w, h = (int(v) for v in text.lower().split("x"))
+    return h, w
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m gyrofuse_py brakes", description=__doc__.split("\n")[0])
+    p.add_argument("--task", action="append", choices=tuple(TASKS), help="repeatable (default: all)")
+    p.add_argument("--rung", action="append", choices=tuple(RUNGS), help="repeatable (default: the whole ladder)")
+    add_override_argument(p)
+    p.add_argument("--steps", type=int, default=300)
+    p.add_argument("--crop", type=parse_crop, default=(96, 128), help="WIDTHxHEIGHT, multiples of 32 (default 128x96)")
+    p.add_argument("--seed", action="append", type=int, help="repeatable (default: 0)")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--json", help="append one line per run here")
+    args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    for task in args.task or TASKS:
+        for name in args.rung or RUNGS:
+            for seed in args.seed or [0]:
+                started = time.time()
+                scores = train_rung(RUNGS[name] + args.set, task, args.steps, args.crop, seed=seed)
+                row = {"task": task, "rung": name, "overrides": RUNGS[name] + args.set, "seed": seed, "steps": args.steps,
+                       "crop": list(args.crop), "seconds": round(time.time() - started, 1), **scores}
+                after = ", ".join(f"{k} {v:.3f}" for k, v in scores["after"].items())
+                print(f"{task:6s} {name:28s} seed {seed}: {after}", flush=True)
+                if args.json:
+                    with Path(args.json).open("a") as f:
+                        f.write(json.dumps(row) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
