@@ -40,21 +40,6 @@
 #define DT 1000LL
 
 
-static const gyrofuse_config *camera(void) {
-    static gyrofuse_config c;
-    c = gyrofuse_config_default();
-    c.stream_width = 800;
-    c.stream_height = 600;
-    c.intrinsics_at_stream_size = 1;
-    c.stream_intrinsics[0] = 573.8534;
-    c.stream_intrinsics[1] = 575.0448;
-    c.stream_intrinsics[2] = 406.0101;
-    c.stream_intrinsics[3] = 309.0112;
-    c.sensor_orientation = 90;
-    c.readout_ns = 33312000;
-    return &c;
-}
-
 static gyrofuse_recorder *recorder_on(int fd, uint32_t events) {
     gyrofuse_recorder_options o = gyrofuse_recorder_options_default();
     gyrofuse_recorder *r = NULL;

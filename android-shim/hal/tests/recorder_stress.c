@@ -71,26 +71,6 @@ static ASensorEvent sane_event(uint32_t i) {
     return e;
 }
 
-static const gyrofuse_config *camera(void) {
-    static gyrofuse_config c;
-    static int made = 0;
-    if (!made) {
-        c = gyrofuse_config_default();
-        c.stream_width = 800;
-        c.stream_height = 600;
-        c.intrinsics_at_stream_size = 1;
-        c.stream_intrinsics[0] = 573.8534;
-        c.stream_intrinsics[1] = 575.0448;
-        c.stream_intrinsics[2] = 406.0101;
-        c.stream_intrinsics[3] = 309.0112;
-        c.stream_intrinsics[4] = -0.6974;
-        c.sensor_orientation = 90;
-        c.readout_ns = 33312000;
-        made = 1;
-    }
-    return &c;
-}
-
 /* ---- sinks ------------------------------------------------------------------------------ */
 
 typedef struct {
