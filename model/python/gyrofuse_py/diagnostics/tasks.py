@@ -69,9 +69,10 @@ def shift_pair(n: int, size: tuple[int, int], gen: torch.Generator, max_shift: f
     return Pair(_crop(source), _crop(_moved(source, shift)), torch.zeros_like(truth), truth, torch.ones(n, 1, h, w))
 
 
-def mover_pair(n: int, size: tuple[int, int], gen: torch.Generator, camera_shift: float = 3.0, mover_shift: float = 4.0) -> Pair:
+def mover_pair(n: int, size: tuple[int, int], gen: torch.Generator, camera_shift: float = 3.0, mover_shift: float = 4.0,
+               side: float = 0.25) -> Pair:
     """A background moved by the camera's shift (±``camera_shift`` px per axis), the gyro field
-    that shift exactly, and a square a quarter of the frame's height on a side, of a coarser
+    that shift exactly, and a square ``side`` of the frame's height on a side, of a coarser
     texture of its own, moving by the camera's shift plus one of its own (±``mover_shift``, at
     least 1.5 px long). The square is marked in frame a; its truth is its motion, the rest's the
     camera's (the background the square covers in frame b keeps the camera's motion)."""
@@ -83,12 +84,12 @@ def mover_pair(n: int, size: tuple[int, int], gen: torch.Generator, camera_shift
     own = _shifts(n, mover_shift, gen)
     short = own.norm(dim=1, keepdim=True) < 1.5
     own = torch.where(short, own / own.norm(dim=1, keepdim=True).clamp_min(1e-6) * 1.5, own)
-    side = h // 4
+    edge = int(h * side)
     mask = torch.zeros(n, 1, H, W)
     for k in range(n):
-        y = int(torch.randint(MARGIN + 4, H - MARGIN - side - 4, (1,), generator=gen))
-        x = int(torch.randint(MARGIN + 4, W - MARGIN - side - 4, (1,), generator=gen))
-        mask[k, :, y : y + side, x : x + side] = 1.0
+        y = int(torch.randint(MARGIN + 4, H - MARGIN - edge - 4, (1,), generator=gen))
+        x = int(torch.randint(MARGIN + 4, W - MARGIN - edge - 4, (1,), generator=gen))
+        mask[k, :, y : y + edge, x : x + edge] = 1.0
     motion = camera + own
     frame_a = mask * texture + (1 - mask) * background
     moved_mask = _moved(mask, motion)
