@@ -11,7 +11,7 @@
 # shipped f32 and int8 networks (with the HD's registration step and the motion search, which the
 # tiny graph leaves out): `gyrofuse flow` on the real recording's pair 100 built for aarch64 and
 # run under qemu-user against the x86-64 build: the homography field (before the search) within
-# 5e-2 px everywhere, and the searched flow by the rule of model/python/gyrofuse_py/net/parity.py
+# 1e-1 px everywhere, and the searched flow by the rule of model/python/gyrofuse_py/net/parity.py
 # for ARM (end points within 0.1 px on average and 1 px at the 99th percentile).
 #
 #   ./scripts/test-runtime-aarch64.sh
@@ -54,8 +54,10 @@ GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_REFERENCE="$dir/x86_64.f32" \
 echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against x86-64 on a real pair"
 # The shipped graphs have the HD's registration step, which the tiny graph leaves out: its
 # float32 solve carries last-bit differences of its first step into its fourth larger, and ARM's
-# kernels differ from x86's in every convolution before it (the homography field: measured
-# 3.1e-2 px at most, f32, 2026-12-15). The motion search after it is a choice among
+# kernels differ from x86's in every convolution before it. The x86-64 side differs between
+# hosts too: the homography field was 3.1e-2 / 2.6e-2 px apart at most (f32 / int8) on one host
+# and 1.4e-2 / 5.4e-2 px on another, both AVX2 (docs/runtime.md), so its bound is ARM's
+# flow-mean bound, 1e-1 px, not x86's 5e-2. The motion search after it is a choice among
 # displacements that flips at a few pixels for such a difference, so the searched flows are
 # compared by net/parity.py's rule for ARM, whose bounds come from validation pairs (measured:
 # mean 2.6e-2 / 2.1e-2 px, p99 0.21 / 0.17 px, f32 / int8, 2026-12-15; with the colour
@@ -81,8 +83,8 @@ field = float(np.abs(read("x86_64", "-homography") - read("aarch64", "-homograph
 gap = searched_gap(read("x86_64"), read("aarch64"))
 print(f"{precision}: aarch64 vs x86-64: homography field {field:.2e} px at most; flow {gap}")
 wrong = disagreements(gap, mean_px=ARM_MEAN_PX, p99_px=ARM_P99_PX)
-if not field <= 5e-2:
-    wrong.append(f"homography field {field} px apart, over 5e-2")
+if not field <= 1e-1:
+    wrong.append(f"homography field {field} px apart, over 1e-1")
 if wrong:
     print("\n".join(wrong))
 sys.exit(1 if wrong else 0)
