@@ -11,7 +11,7 @@
 # shipped f32 and int8 networks (with the HD's registration step and the motion search, which the
 # tiny graph leaves out): `gyrofuse flow` on the real recording's pair 100 built for aarch64 and
 # run under qemu-user against the x86-64 build: the homography field (before the search) within
-# 1e-1 px everywhere, and the searched flow by the rule of model/python/gyrofuse_py/net/parity.py
+# 1e-1 px everywhere, and the searched flow by the rule of model/python/gyrofuse_py/training/parity.py
 # for ARM (end points within 0.1 px on average and 1 px at the 99th percentile).
 #
 #   ./scripts/test-runtime-aarch64.sh
@@ -59,7 +59,7 @@ echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against
 # and 1.4e-2 / 5.4e-2 px on another, both AVX2 (docs/runtime.md), so its bound is ARM's
 # flow-mean bound, 1e-1 px, not x86's 5e-2. The motion search after it is a choice among
 # displacements that flips at a few pixels for such a difference, so the searched flows are
-# compared by net/parity.py's rule for ARM, whose bounds come from validation pairs (measured:
+# compared by training/parity.py's rule for ARM, whose bounds come from validation pairs (measured:
 # mean 2.6e-2 / 2.1e-2 px, p99 0.21 / 0.17 px, f32 / int8, 2026-12-15; with the colour
 # aggregation alone 4.0e-2 / 3.7e-2 px, 0.44 / 0.47 px; docs/network.md, "Parity of the searched
 # flow").
@@ -76,7 +76,7 @@ for precision in f32 int8; do
 import sys
 import numpy as np
 from gyrofuse_py.flo import read_flo
-from gyrofuse_py.net.parity import ARM_MEAN_PX, ARM_P99_PX, disagreements, searched_gap
+from gyrofuse_py.training.parity import ARM_MEAN_PX, ARM_P99_PX, disagreements, searched_gap
 folder, precision = sys.argv[1], sys.argv[2]
 read = lambda arch, what="": read_flo(f"{folder}/{arch}-{precision}{what}.flo")
 field = float(np.abs(read("x86_64", "-homography") - read("aarch64", "-homography")).max())

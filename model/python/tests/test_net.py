@@ -15,12 +15,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from gyrofuse_py.diagnostics import ceiling
 from gyrofuse_py.flo import read_flo
-from gyrofuse_py.net import ceiling, homography, losses
+from gyrofuse_py.net import homography
 from gyrofuse_py.net.config import NetConfig, parse_override, preset
-from gyrofuse_py.net.data import PairSet
 from gyrofuse_py.net.layers import cost_volume, in_view, local_contrast, resize_flow, warp, warp_by_gather
 from gyrofuse_py.net.model import READOUT_GAIN_SCALE, CostReadout, GyroFlowPlus, Outputs, untrained_is_gyro
+from gyrofuse_py.training import losses
+from gyrofuse_py.training.data import PairSet
 
 from .helpers import texture
 
@@ -483,7 +485,7 @@ class WithTheTool(unittest.TestCase):
         self.assertTrue(torch.equal(gf[0, 0], -pairs.pairs[0].gyro_forward[0].flip(-1)))
 
     def test_training_resumes_bit_for_bit(self):
-        from gyrofuse_py.net import train
+        from gyrofuse_py.training import train
 
         base = ["--data", str(self.data), "--size", "mobile", "--input-size", "96x64", "--crop", "64x64", "--batch", "1",
                 "--stage1-steps", "2", "--stage2-steps", "2", "--quiet", "--threads", "1", "--checkpoint-every", "2"]
@@ -502,7 +504,7 @@ class WithTheTool(unittest.TestCase):
         self.assertEqual([x["stage"] for x in lines if "stage" in x][-1], 2)
 
     def test_training_with_the_normalised_loss_logs_terms_near_one(self):
-        from gyrofuse_py.net import train
+        from gyrofuse_py.training import train
 
         out = Path(self.tmp.name) / "normalised"
         args = ["--data", str(self.data), "--size", "mobile", "--input-size", "96x64", "--crop", "64x64", "--batch", "1",
@@ -515,7 +517,7 @@ class WithTheTool(unittest.TestCase):
         self.assertGreater(lines[1]["census"], 1.0)
 
     def test_init_starts_a_new_schedule_from_a_checkpoints_weights(self):
-        from gyrofuse_py.net import train
+        from gyrofuse_py.training import train
 
         base = ["--data", str(self.data), "--size", "mobile", "--input-size", "96x64", "--crop", "64x64", "--batch", "1",
                 "--stage1-steps", "0", "--stage2-steps", "1", "--quiet", "--threads", "1"]
@@ -539,7 +541,7 @@ class WithTheTool(unittest.TestCase):
         self.assertEqual(train.main(other), 2)
 
     def test_the_supervised_oracle_is_marked_and_validated(self):
-        from gyrofuse_py.net import oracle
+        from gyrofuse_py.diagnostics import oracle
 
         out = Path(self.tmp.name) / "oracle"
         args = ["--data", str(self.data), "--split", "all", "--val", str(self.data), "--val-split", "all", "--out", str(out),
@@ -563,7 +565,7 @@ class WithTheTool(unittest.TestCase):
             self.assertGreater(without["epe_gyro"], with_gyro["epe_gyro"])
 
     def test_the_shift_probe_moves_frame_b_by_its_shift_and_starts_from_identity(self):
-        from gyrofuse_py.net import shift_probe
+        from gyrofuse_py.diagnostics import shift_probe
 
         gen = torch.Generator().manual_seed(4)
         source = shift_probe.value_noise(2, 64 + 2 * shift_probe.MARGIN, 96 + 2 * shift_probe.MARGIN, gen)
@@ -613,7 +615,7 @@ class Export(unittest.TestCase):
         import onnx
         import onnxruntime as ort
 
-        from gyrofuse_py.net.export import export
+        from gyrofuse_py.training.export import export
 
         net = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["hd_solver=false", "motion_search=false"])))
         with tempfile.TemporaryDirectory() as tmp:
@@ -653,8 +655,8 @@ class Quantize(unittest.TestCase):
         import onnx
         import onnxruntime as ort
 
-        from gyrofuse_py.net.export import export
-        from gyrofuse_py.net.quantize import quantize
+        from gyrofuse_py.training.export import export
+        from gyrofuse_py.training.quantize import quantize
 
         # The convolutions' quantisation: the motion search (no convolution) left out.
         net = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false"])))

@@ -1,10 +1,10 @@
 """Parity of the device runtime (``gyrofuse flow``: tract-onnx 0.23.10 in
 ``gyrofuse_model::runtime``, its own resizes, residual and homography fit in Rust) with the same
-pair run through ``gyrofuse_py.net.predict.run_pair`` — once on onnxruntime (the outside
+pair run through ``gyrofuse_py.training.predict.run_pair`` — once on onnxruntime (the outside
 reference for the graph) and once on PyTorch (the network the graph was exported from).
 
 The network is the ``mobile`` preset (288×384) with every parameter perturbed by N(0, 0.02²)
-(``torch.manual_seed(11)``), exported by ``gyrofuse_py.net.export.export``; the pair is a fresh
+(``torch.manual_seed(11)``), exported by ``gyrofuse_py.training.export.export``; the pair is a fresh
 800×600 ``gyrofuse synth`` sample with its frame-size SLERP gyro field from
 ``gyrofuse gyro-fields``, so both sides get the same frames and field and each does its own
 pre- and post-processing.
@@ -30,7 +30,7 @@ fitted homography's corners within 5e-2 px of onnxruntime and of PyTorch (measur
 float64 against float32 differs by 0.5–2·10⁻³ px at the input size: the solve's four
 iteratively reweighted steps stop short of their fixed point on purpose, docs/network.md, so a
 last-bit difference in the first step comes out of the fourth larger), and the searched flow by
-the rule of gyrofuse_py.net.parity (end points within 5e-2 px on average and 0.5 px at the 99th
+the rule of gyrofuse_py.training.parity (end points within 5e-2 px on average and 0.5 px at the 99th
 percentile; measured against onnxruntime 1.7e-3 and 2.4e-3 px, no pixel beyond 1 px, with the
 shipped blend as with the boxes before it; with the colour aggregation alone 2.3e-3 and
 1.6e-2 px, 0.31 px at most). A third test checks that rule on flows made here.
@@ -87,7 +87,7 @@ def apply(h: np.ndarray, x: float, y: float) -> np.ndarray:
 class RuntimeParity(unittest.TestCase):
     def test_gyrofuse_flow_matches_onnxruntime_and_pytorch(self):
         from gyrofuse_py.net.config import preset
-        from gyrofuse_py.net.export import export
+        from gyrofuse_py.training.export import export
         from gyrofuse_py.net.model import GyroFlowPlus
 
         with tempfile.TemporaryDirectory(prefix="gyrofuse-parity-") as tmp:
@@ -103,7 +103,7 @@ class RuntimeParity(unittest.TestCase):
             self.check(tmp, model, net, ["--no-movers"], FLOW_TOL_PX, POINT_TOL_PX)
 
     def test_the_shipped_graph_with_its_registration_step(self):
-        from gyrofuse_py.net.train import load_network
+        from gyrofuse_py.training.train import load_network
 
         root = Path(__file__).resolve().parents[3]
         net, _ = load_network(root / "model" / "weights" / "gyroflow-mobile.pt")
@@ -112,10 +112,10 @@ class RuntimeParity(unittest.TestCase):
             self.check(Path(tmp), root / "model" / "weights" / "gyroflow-mobile-f32.onnx", net, [], SOLVER_TOL_PX, SOLVER_TOL_PX)
 
     def test_the_searched_flow_rule_rejects_flips_and_offsets(self):
-        """net/parity.py's rule, on flows made here: 1e-3 px of noise and 0.5 % of the pixels
+        """training/parity.py's rule, on flows made here: 1e-3 px of noise and 0.5 % of the pixels
         flipped by 3 px agree; 1.5 % flipped by 1.2 px (p99), every pixel off by 0.05 px on
         each axis (mean) or a NaN do not."""
-        from gyrofuse_py.net.parity import disagreements, searched_gap
+        from gyrofuse_py.training.parity import disagreements, searched_gap
 
         rng = np.random.default_rng(2)
         flow = rng.normal(0.0, 2.0, (600, 800, 2))
@@ -134,10 +134,10 @@ class RuntimeParity(unittest.TestCase):
     def check(self, tmp: Path, model: Path, net, synth_flags: list, flow_tol: float, point_tol: float):
         """``gyrofuse flow`` on ``model`` against onnxruntime and PyTorch (``net``) on one fresh
         ``gyrofuse synth`` pair (seed 5, ``synth_flags``). The flow of a network with the motion
-        search must meet the searched-flow rule of net/parity.py instead of ``flow_tol``."""
-        from gyrofuse_py.net.data import gyro_fields, gyrofuse_binary, read_rgb, select
-        from gyrofuse_py.net.parity import disagreements, searched_gap
-        from gyrofuse_py.net.predict import run_pair
+        search must meet the searched-flow rule of training/parity.py instead of ``flow_tol``."""
+        from gyrofuse_py.training.data import gyro_fields, gyrofuse_binary, read_rgb, select
+        from gyrofuse_py.training.parity import disagreements, searched_gap
+        from gyrofuse_py.training.predict import run_pair
 
         data = tmp / "synth"
         run = subprocess.run(

@@ -12,9 +12,9 @@ import numpy as np
 import onnx
 import torch
 
-from gyrofuse_py.net.parity import disagreements, searched_gap
-from gyrofuse_py.net.predict import OnnxNetwork, real_pairs, run_pair
-from gyrofuse_py.net.train import load_network
+from gyrofuse_py.training.parity import disagreements, searched_gap
+from gyrofuse_py.training.predict import OnnxNetwork, real_pairs, run_pair
+from gyrofuse_py.training.train import load_network
 
 ROOT = Path(__file__).resolve().parents[3]
 WEIGHTS = ROOT / "model" / "weights"
@@ -56,7 +56,7 @@ class ShippedModels(unittest.TestCase):
         1.3e-2 px, two exports of the same weights; before the step, 1e-3 px held; see
         test_runtime_parity), 1e-4 for the fusion map. The flow goes on through the motion
         search (net/motion_search.py), a choice among displacements that flips at a few pixels
-        for such differences: it must meet the searched-flow rule of net/parity.py (end points
+        for such differences: it must meet the searched-flow rule of training/parity.py (end points
         within 5e-2 px on average and 0.5 px at the 99th percentile; measured 8.5e-3 and
         3.7e-2 px, 0.27 px at most), while the search moves this pair's flow by about 2 px on
         average."""
@@ -87,8 +87,8 @@ class ShippedModels(unittest.TestCase):
         import tempfile
 
         from gyrofuse_py.flo import read_flo
-        from gyrofuse_py.net.data import gyro_fields, gyrofuse_binary, read_rgb, select
-        from gyrofuse_py.net.predict import aepe, read_mask
+        from gyrofuse_py.training.data import gyro_fields, gyrofuse_binary, read_rgb, select
+        from gyrofuse_py.training.predict import aepe, read_mask
 
         f32, int8 = (OnnxNetwork(WEIGHTS / f"gyroflow-mobile-{p}.onnx") for p in ("f32", "int8"))
         with tempfile.TemporaryDirectory() as tmp:

@@ -1,12 +1,12 @@
-"""The GyroFlow+ network (Li et al., IJCV 2024) in PyTorch: definition, losses, data, training,
-ONNX export and int8 quantization.
+"""The GyroFlow+ network (Li et al., IJCV 2024) in PyTorch: what its graph holds, and nothing
+that trains, exports or probes it (that is :mod:`gyrofuse_py.training` and
+:mod:`gyrofuse_py.diagnostics`).
 
 Modules: :mod:`.config` (the two sizes, ``full`` and ``mobile``, from one definition),
 :mod:`.layers` (warping, cost volume, resizing of flows), :mod:`.model` (encoder, decoder, SGF,
 HD), :mod:`.homography` (motion bases, the exportable subspace projection, the 3×3 fit),
-:mod:`.losses` (photometric L1 + SSIM, census, smoothness, forward–backward occlusion),
-:mod:`.data` (training pairs with the gyro field of ``gyrofuse-core``), :mod:`.train`,
-:mod:`.export`, :mod:`.quantize`, :mod:`.predict` (predictions ``gyrofuse eval`` scores).
+:mod:`.registration` (the HD's registration step, no weights), :mod:`.motion_search` (the search
+for independently moving objects after the network, no weights).
 
 Conventions, everywhere in this package: tensors are ``(N, C, H, W)``; frames are RGB in
 ``[0, 1]`` (8-bit / 255); a flow ``F`` from frame a to frame b has channel 0 = ``dx`` and 1 =

@@ -39,7 +39,7 @@ class NetConfig:
     output flow (matching the frames around it for the independently moving objects, no
     weights); checkpoints from before it existed load with it off.
 
-    The parts that the learning diagnosis (:mod:`gyrofuse_py.net.brakes`) takes away and adds
+    The parts that the learning diagnosis (:mod:`gyrofuse_py.diagnostics.brakes`) takes away and adds
     back one at a time; their defaults are the graph of older checkpoints:
     ``shared_estimator`` — one flow estimator for every decoded level (UPFlow's shared decoder)
     or one per level (PWC-Net's); ``sgf`` — the Self-Guided Fusion at every level (off: the

@@ -65,7 +65,7 @@ input size along an axis) and of the filling (32 px); two surfaces of one colour
 told apart (the fattening is reduced by the colour weights, not removed). Dark's sensor noise
 raises ``σ`` and with it the evidence a mover needs. The posterior is a decision: where two
 displacements nearly tie, a change of the network's flow far below a pixel flips it, so two
-runtimes' searched flows differ at a few pixels (with any aggregation; :mod:`.parity` states
+runtimes' searched flows differ at a few pixels (with any aggregation; :mod:`gyrofuse_py.training.parity` states
 how they are compared).
 
 The constants were chosen on the validation split (docs/network.md, "The motion search"). It

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from ..flo import read_flo, write_flo
-from . import homography
+from ..net import homography
 from .data import gyro_fields, preprocess, read_rgb, select, to_frame_flow
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import torch
 import torch.nn.functional as F
 
-from .layers import avg_pool_to, in_view, resize_flow, warp
+from ..net.layers import avg_pool_to, in_view, resize_flow, warp
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,9 @@ from pathlib import Path
 import onnx
 import torch
 
-from .config import add_override_argument
-from .layers import gather_warp
-from .model import ExportWrapper, GyroFlowPlus
+from ..net.config import add_override_argument
+from ..net.layers import gather_warp
+from ..net.model import ExportWrapper, GyroFlowPlus
 
 OPSET = 17
 INPUTS = ("frame_a", "frame_b", "gyro_field")

@@ -2,7 +2,7 @@
 
 No network: for each pair of a ``gyrofuse synth`` folder, a residual over the gyro field is fitted
 directly to that pair by gradient descent on the training loss (the photometric L1 + SSIM term of
-:mod:`~gyrofuse_py.net.losses`, relative to the gyro field's own as with ``--loss normalised``,
+:mod:`~gyrofuse_py.training.losses`, relative to the gyro field's own as with ``--loss normalised``,
 plus the edge-aware smoothness of the residual; ``--term census`` fits the census loss instead),
 at the network's input size and with the residual at 1/4 of it, as the network's finest level. The fitted flow is then scored against the
 ground truth at frame size, next to the gyro field.
@@ -28,12 +28,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select, to_frame_flow
-from .layers import in_view, resize_flow, warp
-from .losses import DATA_TERMS, LossWeights, photometric, smoothness
-from .losses import data_term as loss_data_term
-from .predict import aepe, read_mask
 from ..flo import read_flo
+from ..net.layers import in_view, resize_flow, warp
+from ..training.data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select, to_frame_flow
+from ..training.losses import DATA_TERMS, LossWeights, photometric, smoothness
+from ..training.losses import data_term as loss_data_term
+from ..training.predict import aepe, read_mask
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,7 @@ def markdown(table: dict) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .train import parse_size
+    from ..training.train import parse_size
 
     p = argparse.ArgumentParser(prog="python -m gyrofuse_py loss-ceiling", description=__doc__.split("\n")[0])
     p.add_argument("--data", required=True, help="a gyrofuse synth folder (with ground truth)")

@@ -28,7 +28,7 @@ import torch
 
 from ..dataset import DatasetError, Sample, load_index, write_index
 from ..flo import read_flo
-from .layers import resize, resize_flow
+from ..net.layers import resize, resize_flow
 
 GYRO_MODES = ("banded", "slerp", "per-row")
 """Gyro-field modes of ``gyrofuse-core`` the network can be trained with."""

@@ -31,12 +31,12 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from ..flo import read_flo  # noqa: E402
-from .config import add_override_argument, preset  # noqa: E402
-from .data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select  # noqa: E402
-from .layers import resize_flow  # noqa: E402
-from .model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
-from .predict import read_mask, validate, validation_line  # noqa: E402
-from .train import json_settings, keep_freed_memory, learning_rate, parse_size  # noqa: E402
+from ..net.config import add_override_argument, preset  # noqa: E402
+from ..net.layers import resize_flow  # noqa: E402
+from ..net.model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
+from ..training.data import flow_to_tensor, gyro_fields, preprocess, read_rgb, select  # noqa: E402
+from ..training.predict import read_mask, validate, validation_line  # noqa: E402
+from ..training.train import json_settings, keep_freed_memory, learning_rate, parse_size  # noqa: E402
 
 
 def load_supervised(data: str | Path, split: str, mode: str, size: tuple[int, int], limit: int | None):

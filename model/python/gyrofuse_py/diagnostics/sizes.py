@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .config import FULL, MOBILE, NetConfig
-from .export import export
-from .model import GyroFlowPlus, parameter_count
+from ..net.config import FULL, MOBILE, NetConfig
+from ..net.model import GyroFlowPlus, parameter_count
+from ..training.export import export
 
 
 def candidates() -> list[tuple[str, NetConfig]]:

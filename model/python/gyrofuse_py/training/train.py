@@ -5,7 +5,7 @@ edge-aware smoothness, the homography field's photometric loss; only pixels that
 are masked. Stage 2 (``--stage2-steps``): the same with UnFlow's forward–backward occlusion mask
 and the census loss. Stage 3 (``--stage3-steps``, default 0): stage 2 with the paper's
 smoothness weight (50) and an L1 prior on the residual over the gyro field
-(:data:`~gyrofuse_py.net.losses.STAGE3`). Every batch runs in both directions (a → b with the forward gyro field,
+(:data:`~gyrofuse_py.training.losses.STAGE3`). Every batch runs in both directions (a → b with the forward gyro field,
 b → a with the backward one), so the occlusion test has both flows. Ground truth is read only by
 the periodic validation (AEPE per category of the validation split).
 
@@ -36,10 +36,10 @@ os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from .config import add_override_argument, preset
+from ..net.config import add_override_argument, preset
+from ..net.model import WEIGHT_INITS, GyroFlowPlus, parameter_count, split_outputs
 from .data import GYRO_MODES, PairSet
 from .losses import CENSUS, NORMALISED, STAGE3, LossWeights, total_loss
-from .model import WEIGHT_INITS, GyroFlowPlus, parameter_count, split_outputs
 from .predict import validate, validation_line
 
 
@@ -259,9 +259,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def load_network(path: str | Path, device: str = "cpu", overrides: list[str] | None = None) -> tuple[GyroFlowPlus, dict]:
     """A network and its checkpoint dict from ``checkpoint.pt``; ``overrides`` (``KEY=VALUE``,
-    :func:`config.parse_override`) change its config first (for fields without weights, such
+    :func:`~gyrofuse_py.net.config.parse_override`) change its config first (for fields without weights, such
     as ``hd_solver``), and the returned dict's ``config`` says what was built."""
-    from .config import with_overrides
+    from ..net.config import with_overrides
 
     ckpt = torch.load(path, map_location=device, weights_only=False)
     cfg = with_overrides(ckpt["config"], overrides)

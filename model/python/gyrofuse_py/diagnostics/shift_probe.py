@@ -26,11 +26,11 @@ os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 import torch  # noqa: E402
 import torch.nn.functional as F  # noqa: E402
 
-from .config import add_override_argument, preset  # noqa: E402
-from .data import read_rgb, select, to_tensor  # noqa: E402
-from .layers import resize, warp  # noqa: E402
-from .model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
-from .train import json_settings, parse_size  # noqa: E402
+from ..net.config import add_override_argument, preset  # noqa: E402
+from ..net.layers import resize, warp  # noqa: E402
+from ..net.model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
+from ..training.data import read_rgb, select, to_tensor  # noqa: E402
+from ..training.train import json_settings, parse_size  # noqa: E402
 
 MARGIN = 8
 """Pixels kept around each crop, so that frame b is sampled inside frame a's source image."""
