@@ -103,7 +103,7 @@ class RuntimeParity(unittest.TestCase):
             self.check(tmp, model, net, ["--no-movers"], FLOW_TOL_PX, POINT_TOL_PX)
 
     def test_the_shipped_graph_with_its_registration_step(self):
-        from gyrofuse_py.training.train import load_network
+        from gyrofuse_py.training.checkpoint import load_network
 
         root = Path(__file__).resolve().parents[3]
         net, _ = load_network(root / "model" / "weights" / "gyroflow-mobile.pt")

@@ -12,9 +12,9 @@ import numpy as np
 import onnx
 import torch
 
+from gyrofuse_py.training.checkpoint import load_network
 from gyrofuse_py.training.parity import disagreements, searched_gap
 from gyrofuse_py.training.predict import OnnxNetwork, real_pairs, run_pair
-from gyrofuse_py.training.train import load_network
 
 ROOT = Path(__file__).resolve().parents[3]
 WEIGHTS = ROOT / "model" / "weights"

@@ -25,6 +25,7 @@ import torch
 from ..net.config import add_override_argument
 from ..net.layers import gather_warp
 from ..net.model import ExportWrapper, GyroFlowPlus
+from .checkpoint import load_network
 
 OPSET = 17
 INPUTS = ("frame_a", "frame_b", "gyro_field")
@@ -71,8 +72,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--save-weights", help="also write the checkpoint's weights alone (no optimiser state) to this .pt")
     add_override_argument(p)
     args = p.parse_args(argv)
-    from .train import load_network
-
     net, ckpt = load_network(args.checkpoint, overrides=args.set)
     export(net, args.out, ckpt.get("gyro_mode", "slerp"))
     print(f"wrote {args.out} ({Path(args.out).stat().st_size / 1e6:.2f} MB)")

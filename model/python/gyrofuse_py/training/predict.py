@@ -17,6 +17,7 @@ import torch
 
 from ..flo import read_flo, write_flo
 from ..net import homography
+from .checkpoint import load_network
 from .data import gyro_fields, preprocess, read_rgb, select, to_frame_flow
 
 
@@ -178,8 +179,6 @@ def load(path: str | Path, threads: int = 0):
     if str(path).endswith(".onnx"):
         net = OnnxNetwork(path, threads)
         return net, net.gyro_mode
-    from .train import load_network
-
     net, ckpt = load_network(path)
     return net, ckpt.get("gyro_mode", "slerp")
 

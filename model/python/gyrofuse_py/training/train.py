@@ -38,6 +38,7 @@ import torch  # noqa: E402
 
 from ..net.config import add_override_argument, preset
 from ..net.model import WEIGHT_INITS, GyroFlowPlus, parameter_count, split_outputs
+from . import checkpoint
 from .data import GYRO_MODES, PairSet
 from .losses import CENSUS, NORMALISED, STAGE3, LossWeights, total_loss
 from .predict import validate, validation_line
@@ -125,19 +126,6 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
     return lr_final + 0.5 * (lr - lr_final) * (1 + math.cos(math.pi * min(t, 1.0)))
 
 
-def checkpoint_of_shape(path: str | Path, cfg, option: str, device) -> dict | None:
-    """The checkpoint dict at ``path`` if it holds a network of ``cfg``'s shape; else ``None``,
-    with the reason printed for ``option``."""
-    if not Path(path).is_file():
-        print(f"{option}: no checkpoint at {path}", file=sys.stderr)
-        return None
-    ckpt = torch.load(path, map_location=device, weights_only=False)
-    if ckpt["config"] != cfg.to_dict():
-        print(f"{option}: {path} is a {ckpt['config']['name']} network of another shape", file=sys.stderr)
-        return None
-    return ckpt
-
-
 def json_settings(args: argparse.Namespace) -> dict:
     """The parsed options as JSON values (tuples as lists), for a run's ``config.json``."""
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(args).items()}
@@ -177,12 +165,12 @@ def main(argv: list[str] | None = None) -> int:
         print("--init and --resume exclude each other (--resume continues this run's own checkpoint)", file=sys.stderr)
         return 2
     if args.init:
-        init = checkpoint_of_shape(args.init, cfg, "--init", device)
+        init = checkpoint.of_shape(args.init, cfg, "--init", device)
         if init is None:
             return 2
         net.load_state_dict(init["model"])
     if args.resume:
-        ckpt = checkpoint_of_shape(ckpt_path, cfg, "--resume", device)
+        ckpt = checkpoint.of_shape(ckpt_path, cfg, "--resume", device)
         if ckpt is None:
             return 2
         net.load_state_dict(ckpt["model"])
@@ -244,10 +232,7 @@ def main(argv: list[str] | None = None) -> int:
             log.flush()
             (bar.write if bar is not None else print)(f"step {step} {validation_line(report)}")
         if lead and (step % args.checkpoint_every == 0 or step == last_step):
-            tmp = ckpt_path.with_suffix(".tmp")
-            torch.save({"config": cfg.to_dict(), "model": net.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
-                        "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(), "gyro_mode": args.gyro_mode}, tmp)
-            os.replace(tmp, ckpt_path)
+            checkpoint.save(ckpt_path, cfg, net, optimiser, step, rng, args.gyro_mode)
     if bar is not None:
         bar.close()
     if log is not None:
@@ -255,21 +240,6 @@ def main(argv: list[str] | None = None) -> int:
     if distributed:
         torch.distributed.destroy_process_group()
     return 0
-
-
-def load_network(path: str | Path, device: str = "cpu", overrides: list[str] | None = None) -> tuple[GyroFlowPlus, dict]:
-    """A network and its checkpoint dict from ``checkpoint.pt``; ``overrides`` (``KEY=VALUE``,
-    :func:`~gyrofuse_py.net.config.parse_override`) change its config first (for fields without weights, such
-    as ``hd_solver``), and the returned dict's ``config`` says what was built."""
-    from ..net.config import with_overrides
-
-    ckpt = torch.load(path, map_location=device, weights_only=False)
-    cfg = with_overrides(ckpt["config"], overrides)
-    ckpt["config"] = cfg.to_dict()
-    net = GyroFlowPlus(cfg)
-    net.load_state_dict(ckpt["model"])
-    net.eval()
-    return net, ckpt
 
 
 if __name__ == "__main__":
