@@ -30,10 +30,9 @@ fitted homography's corners within 5e-2 px of onnxruntime and of PyTorch (measur
 float64 against float32 differs by 0.5–2·10⁻³ px at the input size: the solve's four
 iteratively reweighted steps stop short of their fixed point on purpose, docs/network.md, so a
 last-bit difference in the first step comes out of the fourth larger), and the searched flow by
-the rule of gyrofuse_py.training.parity (end points within 5e-2 px on average and 0.5 px at the 99th
-percentile; measured against onnxruntime 1.7e-3 and 2.4e-3 px, no pixel beyond 1 px, with the
-shipped blend as with the boxes before it; with the colour aggregation alone 2.3e-3 and
-1.6e-2 px, 0.31 px at most). A third test checks that rule on flows made here.
+the rule of gyrofuse_py.training.parity (end points within 5e-2 px on average and 0.5 px at the
+99th percentile; measured against onnxruntime 1.7e-3 and 2.4e-3 px, no pixel beyond 1 px). A
+third test checks that rule on flows made here.
 Skipped when torch or onnxruntime is not installed.
 """
 

@@ -2,77 +2,41 @@
 objects, found by matching the frames around the network's flow, and taken only where the
 frames prove it.
 
-The gyro field (and the registered camera motion of :mod:`.registration`) is right wherever the
-scene is static; what it misses are the independently moving objects, most of its error on the
-benchmark (docs/network.md, "Where the gyro field's error is"). The learned decoder has not
-learned to find them in the CPU training budgets measured so far, so this step finds them with
-no weights, after the network, as a Bayesian choice between "the network's flow is right here"
+The gyro field (and the camera motion the registration step of :mod:`.registration` adds to it)
+is right wherever the scene is static; what it misses are the independently moving objects,
+most of its error on the benchmark, and the learned decoder has not learned to find them
+(docs/network.md, "Where the gyro field's error is"). So this step finds them with no weights,
+after the network, as a Bayesian choice per pixel between "the network's flow is right here"
 and "this pixel moved by ``d`` more":
 
-1. Both frames to grey (mean of R, G, B) at the input size; a 3×3 grey opening (erosion then
-   dilation) takes out the bright specks narrower than 3 px — snowflakes and rain streaks,
-   which otherwise match each other and look like motion; two 3×3 box filters; the local mean
-   over :data:`HIGH_PASS` px taken away (fog's veil and the light's slow changes).
-2. Frame b warped by the network's flow ``f`` onto frame a, both halved by 2×2 means to the
-   search level (``1/2^level`` of the input: 192×144 at the mobile size).
-3. For every integer displacement ``d`` in ``[−R, R]²`` (:data:`SEARCH_RADIUS` = 5 search-level
-   pixels, 10 px at the input size, 21 px at 800×600), the residual ``r_d = b̃(p + d) − ã(p)``
-   (replicated at the border), truncated as ``min(r_d², (TRUNCATION·σ)²)`` (an occlusion or a
-   speck weighs at most that), averaged over 2×2 (:data:`EVIDENCE_POOL`: the evidence, the
-   posterior and the filling run on a grid of a quarter of the input, 96×72 at the mobile size)
-   and then aggregated (:data:`AGGREGATION`; shipped: ``"blend"``, :func:`aggregate`).
-   Two means are blended. One is over the pixel's own colour (:func:`colour_aggregate`: the
-   adaptive support weights ``exp(−|a_q − a_p|² / (2 AGGREGATION_COLOUR²))`` of frame a's
-   colours, within ±:data:`AGGREGATION_RADIUS` cells along rows, then along columns,
-   :data:`AGGREGATION_PASSES` times: a window that stops at the edges of what the pixel belongs
-   to). The other is over a box of about :data:`WINDOW` search-level pixels, twice (a tent
-   about 2·WINDOW wide; a box's edge pixels count the part inside the image). The colour mean
-   counts as much as the pixel has like-coloured neighbours:
-   ``α = m_row · m_col / (2·AGGREGATION_RADIUS + 1)²``, with ``m_row`` (``m_col``) the summed
-   colour weights of its row (column) pass, so 1 on a uniform surface and about 1/81 on a cell
-   whose colour is its own. The mean is scaled to the evidence
-   ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``. ``σ`` is 1.4826 × the median ``|r_0|`` over
-   every other pixel (the residual of the network's own flow: sensor noise and what the flow
-   leaves), at least :data:`SIGMA_FLOOR` × the frame's own standard deviation at that level (a
-   fogged frame whose residual is mostly exact zeros). ``TEMPERATURE`` stands for the window's
-   pixels not being independent.
-4. Posterior over the displacements, ``p_d ∝ exp(−E_d + prior_d)`` with ``prior_0 = 0`` and
-   ``prior_d = −PRIOR`` for ``d ≠ 0``: the network's flow is kept unless a displacement
-   explains the window better by :data:`PRIOR` units; the displacement ``u = Σ p_d d``.
-5. Filling the uniform insides of moving objects, whose motion shows only at their edges: the
-   confidence ``c = clamp((mean_d E_d − min_d E_d) / FILL_CONTRAST, 0, 1)`` (0 where no
-   displacement is better than another), and :data:`FILL_ITERATIONS` times
-   ``u ← c u + (1 − c) (s ū + (1 − s) u)`` with ``ū = Σ_j w_j u_j / Σ_j w_j`` over the offsets
-   ``j`` of a :data:`FILL_STEP`-spaced grid within ±:data:`FILL_RADIUS`, ``w_j = c_j exp(−|a_j −
-   a|² / (2 FILL_COLOUR²))`` with ``a`` frame a's colour, and the certainty ``s = Σ w / (Σ w +
-   FILL_SUPPORT)`` (normalised convolution with colour weights: a pixel without evidence takes
-   the motion of the confident pixels of its colour around it, moving or static; with none
-   around, it keeps its own).
-6. The flow ``f + u`` at the input size (``u`` bilinearly resized and scaled).
+1. both frames to a high-passed grey without specks or veil (:func:`prepare`); frame b warped
+   by the network's flow onto frame a, both halved to the search level (:func:`search_level`);
+2. for every displacement ``d`` within :data:`SEARCH_RADIUS`, the squared residual, truncated
+   (an occlusion or a snowflake weighs little), pooled by :data:`EVIDENCE_POOL`, aggregated by
+   :func:`aggregate` and scaled into evidence ``E_d`` in units of the noise of the network's own
+   residual;
+3. the posterior ``p_d ∝ exp(−E_d + prior_d)``, the network's flow ahead by :data:`PRIOR`; the
+   displacement is its mean;
+4. the uniform insides of moving objects, whose motion shows only at their edges, take the
+   motion of the confident pixels of their colour around them (:meth:`MotionSearch.fill`);
+5. the flow plus that displacement, at the input size.
 
-Why the blend: with boxes alone, a flat region next to a textured mover takes the mover's
-motion out to the reach of the boxes (about 25 px at the input size) and of the filling
-(32 px), and a uniform mover on a textured background keeps the background's flow near its
-edges (the boxes are dominated by the texture): windowed matching's "fattening". The colour
-weights stop that where the colours differ. With colour alone, though, a cell of a finely
-textured colourful surface weighs its own few residuals as a whole window's, and a residual
-misalignment of 0.2 px gave false motions of up to 10 px there. The blend gives such a cell
-the boxes' evidence (docs/network.md, "The blended aggregation").
+The aggregation blends a colour-weighted mean, which stops at the edges of what a pixel belongs
+to (windowed matching's "fattening" otherwise gives a flat background a mover's motion), with a
+box mean, which keeps a cell of fine colourful texture from counting its own few residuals as a
+whole window's evidence (docs/network.md, "The blended aggregation").
 
-What it cannot do: a uniform region next to a mover of a similar colour takes the mover's
-motion out to the reach of the colour aggregation (3 passes × 4 cells, 48 px at the mobile
-input size along an axis) and of the filling (32 px); two surfaces of one colour cannot be
-told apart (the fattening is reduced by the colour weights, not removed). Dark's sensor noise
-raises ``σ`` and with it the evidence a mover needs. The posterior is a decision: where two
-displacements nearly tie, a change of the network's flow far below a pixel flips it, so two
-runtimes' searched flows differ at a few pixels (with any aggregation; :mod:`gyrofuse_py.training.parity` states
-how they are compared).
+What it cannot do: a uniform region next to a mover of a similar colour still takes the mover's
+motion within the reach of the aggregation and of the filling; Dark's sensor noise raises the
+evidence a mover needs; and where two displacements nearly tie, a change of the network's flow
+far below a pixel flips the choice, so two runtimes' searched flows differ at a few pixels
+(:mod:`gyrofuse_py.training.parity` says how they are compared).
 
-The constants were chosen on the validation split (docs/network.md, "The motion search"). It
-has no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
+The constants were chosen on the validation split (docs/network.md, "The motion search"). It has
+no weights and no state in the state dict. It exports as Slice, Pad (edge), MaxPool,
 AveragePool, Gather (the warp), MatMul and Transpose (the colour aggregation),
 ReduceMin/Max/Mean/Sum, Where, Exp and element-wise ops (the softmax written out: tract's
-Softmax over the channels took 0.4 s at 192×144).
+Softmax over the channels is slow).
 """
 
 from __future__ import annotations
@@ -89,9 +53,8 @@ SEARCH_RADIUS = 5
 """Displacements searched, search-level pixels either way on each axis ((2R + 1)² of them)."""
 
 WINDOW = 13
-"""Side of the box the residuals are summed over, search-level pixels (applied twice), and the
-evidence's scale with either aggregation: the aggregated mean residual times ``WINDOW²`` (see
-:data:`TEMPERATURE`)."""
+"""Side of the box mean of :func:`aggregate`, search-level pixels (applied twice), and the
+evidence's scale: the aggregated mean residual times ``WINDOW²`` (see :data:`TEMPERATURE`)."""
 
 TRUNCATION = 2.0
 """A residual counts at most ``(TRUNCATION·σ)²``."""
@@ -111,13 +74,6 @@ HIGH_PASS = 9
 EVIDENCE_POOL = 2
 """The truncated residuals are averaged over this many pixels on each axis before the
 aggregation (the evidence, the posterior and the filling then run at that coarser grid)."""
-
-AGGREGATION = "blend"
-"""How the truncated residuals are aggregated: ``"blend"`` (shipped, :func:`aggregate`),
-``"boxes"`` (a box of about :data:`WINDOW` search-level pixels, twice: the whole window's mean
-everywhere, and the fattening) or ``"colour"`` (:func:`colour_aggregate` alone: on a finely
-textured colourful surface it takes a residual misalignment of 0.2 px for motions of up to
-10 px). docs/network.md, "The blended aggregation", compares the three."""
 
 AGGREGATION_RADIUS = 4
 """Reach of one 1-D pass of the colour aggregation, cells of the evidence grid
@@ -194,7 +150,7 @@ def colour_aggregate(
 
     Each 1-D pass is one batched matrix product: the normalised weights of a row (column) are
     laid into a banded ``W × W`` (``H × H``) matrix once, and every channel of that row is
-    multiplied by it (a graph of shifted slices instead took 3 ms per weighted slice in tract)."""
+    multiplied by it (a graph of weighted shifted slices is slower in tract: docs/network.md)."""
     _, _, h, w = x.shape
     bands, masses = [], []
     for along_rows in (True, False):
@@ -223,18 +179,14 @@ def colour_aggregate(
 
 
 def aggregate(x: torch.Tensor, colour: torch.Tensor) -> torch.Tensor:
-    """Step 3's mean of ``x`` (N, C, H, W) on the evidence grid, as :data:`AGGREGATION` says;
-    ``colour`` (N, 3, H, W) is frame a's there. ``"blend"`` is
-    ``α · colour_mean + (1 − α) · box_mean`` with the colour mean's support
-    ``α = m_row · m_col / (2·AGGREGATION_RADIUS + 1)²`` (1 where a whole line each way is of the
-    pixel's colour, about 1/81 where none is); the box mean is a box of about :data:`WINDOW`
-    search-level pixels, twice."""
+    """Step 2's mean of ``x`` (N, C, H, W) on the evidence grid; ``colour`` (N, 3, H, W) is
+    frame a's there. ``α · colour_mean + (1 − α) · box_mean``: the colour mean is
+    :func:`colour_aggregate`'s, the box mean a box of about :data:`WINDOW` search-level pixels,
+    twice (a tent about 2·WINDOW wide), and ``α = m_row · m_col / (2·AGGREGATION_RADIUS + 1)²``
+    the colour mean's support, 1 where a whole line each way is of the pixel's colour, about
+    1/81 where none is (then the pixel gets the boxes' whole-window evidence)."""
     k = WINDOW // EVIDENCE_POOL | 1
-    if AGGREGATION == "boxes":
-        return box(box(x, k), k)
     coloured, support = colour_aggregate(x, colour, AGGREGATION_RADIUS, AGGREGATION_PASSES, AGGREGATION_COLOUR)
-    if AGGREGATION == "colour":
-        return coloured
     alpha = support / float((2 * AGGREGATION_RADIUS + 1) ** 2)
     return alpha * coloured + (1.0 - alpha) * box(box(x, k), k)
 
@@ -246,7 +198,10 @@ def grey_opening(x: torch.Tensor) -> torch.Tensor:
 
 
 def prepare(frame: torch.Tensor) -> torch.Tensor:
-    """Step 1 of the module docs: ``(N, 3, H, W)`` RGB → ``(N, 1, H, W)`` high-passed grey."""
+    """``(N, 3, H, W)`` RGB → ``(N, 1, H, W)`` grey (mean of R, G, B); a 3×3 grey opening takes
+    out the bright specks narrower than 3 px (snowflakes and rain streaks, which otherwise match
+    each other and look like motion); two 3×3 box filters; the local mean over :data:`HIGH_PASS`
+    px taken away (fog's veil and the light's slow changes)."""
     g = grey_opening(frame.mean(dim=1, keepdim=True))
     for _ in range(2):
         g = F.avg_pool2d(g, 3, 1, 1, count_include_pad=False)
@@ -274,7 +229,14 @@ class MotionSearch(torch.nn.Module):
     """``forward(frame_a, frame_b, flow) -> (flow, moved)``: frames (N, 3, H, W) in ``[0, 1]``
     and the network's flow (N, 2, H, W) px at the input size; returns the searched flow and the
     probability (N, 1, H, W) that a pixel moved by more than the network's flow (``1 − p_0``,
-    before filling). No weights; its constants are buffers outside the state dict."""
+    before filling). No weights; its constants are buffers outside the state dict.
+
+    The residual ``r_d = b̃(p + d) − ã(p)`` (border replicated) counts as
+    ``min(r_d², (TRUNCATION·σ)²)``; its aggregated mean becomes the evidence
+    ``E_d = WINDOW² · mean / (2 σ² TEMPERATURE)``, with ``σ`` 1.4826 × the median ``|r_0|`` over
+    every other pixel (sensor noise and what the network's flow leaves), at least
+    :data:`SIGMA_FLOOR` × the frame's own standard deviation at the search level (a fogged frame
+    whose residual is mostly exact zeros). ``prior_0 = 0``, ``prior_d = −PRIOR`` for ``d ≠ 0``."""
 
     def __init__(self, input_size: tuple[int, int]):
         super().__init__()
@@ -323,7 +285,14 @@ class MotionSearch(torch.nn.Module):
         return flow + resize_flow(u / EVIDENCE_POOL, size), moved
 
     def fill(self, u: torch.Tensor, confidence: torch.Tensor, colour: torch.Tensor) -> torch.Tensor:
-        """Step 5 of the module docs."""
+        """Step 4 of the module docs: the confidence ``c = clamp((mean_d E_d − min_d E_d) /
+        FILL_CONTRAST, 0, 1)`` (0 where no displacement is better than another), then
+        :data:`FILL_ITERATIONS` times ``u ← c u + (1 − c) (s ū + (1 − s) u)``, with ``ū = Σ_j w_j
+        u_j / Σ_j w_j`` over the offsets ``j`` of a :data:`FILL_STEP`-spaced grid within
+        ±:data:`FILL_RADIUS`, ``w_j = c_j exp(−|a_j − a|² / (2 FILL_COLOUR²))`` (``a``: frame a's
+        colour) and the certainty ``s = Σ w / (Σ w + FILL_SUPPORT)``: normalised convolution with
+        colour weights, so that a pixel with no confident pixel of its colour around keeps its
+        own motion. Here ``confidence`` is ``c``, already computed."""
         n, _, h, w = u.shape
         radius, step = FILL_RADIUS // EVIDENCE_POOL, max(1, FILL_STEP // EVIDENCE_POOL)
         others, offsets = shifted(colour, radius, step)  # (N, 3·K, H, W)

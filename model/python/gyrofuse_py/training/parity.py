@@ -3,29 +3,23 @@ the searched flow, shared by the parity tests (model/python/tests/, scripts/
 test-runtime-aarch64.sh; ffi/tests/model_e2e.rs states the same rule in Rust).
 
 Two runtimes that run the same graph differ in the network's flow by about 1e-2 px before the
-search (float32 kernels that sum in other orders, carried larger by the homography decoder's
-registration step: net/registration.py; about 3e-2 px between ARM's and x86's kernels). The
-motion search (net/motion_search.py) turns that flow into a choice among displacements, and
-where two displacements nearly tie, or a uniform region's filled motion hangs on a few such
-pixels, that choice flips between the runtimes and a pixel moves by up to the search's reach.
-That is a property of any search with a decision in it, not a defect of one runtime: the shipped
-blend, the boxes and the colour aggregation all flip (docs/network.md, "Parity of the searched
-flow").
+search (float32 kernels that sum in other orders, carried larger by the registration step of
+net/registration.py; more between ARM's and x86's kernels). The motion search
+(net/motion_search.py) turns that flow into a choice among displacements, and where two
+displacements nearly tie, that choice flips between the runtimes and a pixel moves by up to the
+search's reach. That is a property of any search with a decision in it, not a defect of one
+runtime, so a largest-difference bound on a searched flow would test the pair, not the runtime.
 
 So the searched flows of two runs agree when their end-point differences are small on average
 (:data:`MEAN_PX`) and at the 99th percentile (:data:`P99_PX`: at most 1 % of the pixels further
 apart than that); the share of pixels more than :data:`FLIPPED_PX` apart and the largest
-difference are reported, not bounded. The bounds come from the 200 pairs of the second
-validation split (seed 20261216), the network's flow perturbed smoothly by about 1e-2 px at the
-frame size (x86-64 runtimes) or 3e-2 px (ARM against x86), more than the runtimes' own
-differences. With the boxes (shipped when the bounds were set) the pair at the 95th
-percentile of those reaches a mean end-point difference of 2.2e-2 px and a 99th percentile of
-0.15 px (6.1e-2 and 0.49 px at 3e-2), the pair at the 99th percentile 3.4e-2 and 0.58 px
-(0.11 and 1.87 px); the bounds lie between the two, so that between one pair in twenty and one
-in a hundred would fail them with no runtime at fault under those perturbations. The outputs before the search (the homography
-field, the fusion map, the fitted homography) and graphs without the search keep tight largest-
-difference bounds in the tests: they are what catches a runtime that is off by a little
-everywhere.
+difference are reported, not bounded. The bounds lie between what validation pairs at the 95th
+and at the 99th percentile reach when the network's flow is perturbed by more than the runtimes'
+own differences: between one pair in twenty and one in a hundred would fail them with no
+runtime at fault (docs/network.md, "Parity of the searched flow", has the measurements). The
+outputs before the search (the homography field, the fusion map, the fitted homography) and
+graphs without the search keep tight largest-difference bounds in the tests: they are what
+catches a runtime that is off by a little everywhere.
 """
 
 from __future__ import annotations
