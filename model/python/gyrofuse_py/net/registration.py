@@ -3,11 +3,9 @@ motion bases that align frame b onto frame a around the gyro field, solved from 
 
 The gyro field's camera motion is off by a few tenths of a pixel: the gyroscope's bias and noise,
 the undeclared clock offset between gyroscope and camera, and the parallax that a rotation
-cannot hold. Most of that error is a homography: on the first 50 validation pairs, the least-
-squares projection of the true camera-motion residual onto the 8 bases removes about half of it
-(docs/network.md, "The homography decoder's registration step"). A learned head sees it at 1/16
-of the input, where a tenth of a pixel is a hundredth of a cell; this step measures it at the
-input size, with the frames' own gradients.
+cannot hold. Much of that error is a homography (docs/network.md, "The homography decoder's
+registration step"). A learned head sees it at 1/16 of the input, where a tenth of a pixel is a
+hundredth of a cell; this step measures it at the input size, with the frames' own gradients.
 
 It is Lucas–Kanade on a global model, robust Gauss–Newton (iteratively reweighted least
 squares) from the gyro field plus the learned HD field, :data:`ITERATIONS` steps of:
@@ -27,16 +25,15 @@ squares) from the gyro field plus the learned HD field, :data:`ITERATIONS` steps
    tract has no matrix inverse), ``λ = DAMPING · mean diag + FLOOR · H·W`` (a frame without
    texture gets no correction);
 5. a trust region: the correction's RMS displacement ``|w| · s`` at the input size is at most
-   ``hd_solver_trust_px`` (scaled down when longer). The benchmark's gyroscope puts the camera
-   motion within about 0.35 px of the truth at 800×600; a few validation pairs (a mover covering
-   half the frame) pull the unbounded solve px away.
+   ``hd_solver_trust_px`` (scaled down when longer): the gyro field is already within a few
+   tenths of a pixel, and a mover covering half the frame pulls the unbounded solve pixels away.
 
 After the last step, 6. the correction is shrunk by ``snr / (snr + SNR_HALF)``, with ``snr =
 mean |∇Ĩ_a|² / σ²`` over the pixels that land inside frame b: the frame's texture against its
 residual, which in the dark is the sensor's noise. Where the noise is as strong as the texture
-(the benchmark's Dark pairs: snr 0.5–36 on the 20 validation pairs) the solve is as often wrong
-as right, and the gyro field is mostly kept; on the other categories' pairs (snr over 25, but
-one Snow pair at 6) the factor is above 0.83, above 0.96 on every clear and foggy pair.
+(the benchmark's Dark pairs) the solve is as often wrong as right, and the gyro field is mostly
+kept; on textured pairs the factor is close to 1 (docs/network.md has the validation pairs'
+``snr`` and how :data:`SNR_HALF` was chosen).
 
 It has no weights: a network trained without it can switch it on (``--set hd_solver=true`` at
 export). Its correction is detached from the training graph: the learned HD head is trained as
