@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The speed and memory of the network runtime in one run, on this machine (docs/runtime.md#speed):
 #
-#   1. tract (criterion, model/benches/runtime.rs): the whole pipeline per 800×600 pair — the
+#   1. tract (criterion, model/runtime/benches/runtime.rs): the whole pipeline per 800×600 pair — the
 #      core's gyro field, resizes, the network, outputs and the homography fit — for the shipped
 #      f32 and int8 models on 1 and 2 threads; each configuration also prints one run's stages
 #   2. the same with tract's AMX int8 kernels turned off (TRACT_CPU_ISA=-amx-int8; see
@@ -23,21 +23,21 @@ lscpu | grep -E 'Model name|^CPU\(s\)|Flags' | sed 's/\(Flags:\).*\(amx[a-z_0-9 
 nproc
 
 echo "== 1. tract, default kernels"
-cargo bench -p gyrofuse-model --bench runtime --locked -- --noplot 2>&1 | grep -E 'thread\(s\)|time:|^runtime'
+cargo bench -p gyrofuse-runtime --bench runtime --locked -- --noplot 2>&1 | grep -E 'thread\(s\)|time:|^runtime'
 
 if grep -q amx_int8 /proc/cpuinfo; then
     echo "== 2. tract, AMX int8 kernels off (TRACT_CPU_ISA=-amx-int8)"
-    TRACT_CPU_ISA=-amx-int8 cargo bench -p gyrofuse-model --bench runtime --locked -- --noplot int8 2>&1 |
+    TRACT_CPU_ISA=-amx-int8 cargo bench -p gyrofuse-runtime --bench runtime --locked -- --noplot int8 2>&1 |
         grep -E 'thread\(s\)|time:|^runtime'
 fi
 
 echo "== 3. onnxruntime"
-./scripts/test-python.sh --setup-only >/dev/null
+./scripts/setup.sh --fast >/dev/null
 (cd model/python && PYTHONPATH=. ../../target/python-venv/bin/python -m gyrofuse_py sizes --runs 20 --onnx \
     ../weights/gyroflow-mobile-f32.onnx ../weights/gyroflow-mobile-int8.onnx)
 
 echo "== 4. peak memory of gyrofuse flow (one pair, 800×600)"
-cargo build --release -p gyrofuse-model --bin gyrofuse --locked -q
+cargo build --release -p gyrofuse-cli --bin gyrofuse --locked -q
 for precision in f32 int8; do
     for threads in 1 2; do
         python3 - "$precision" "$threads" "$data" <<'PY'

@@ -29,11 +29,11 @@ DATA="$WORK/data-$COUNT-$SEED"
 step() { printf '\n==> %s\n' "$*"; }
 
 step "building gyrofuse (release) and the Python environment"
-cargo build --release -q -p gyrofuse-model --bin gyrofuse --locked
+cargo build --release -q -p gyrofuse-cli --bin gyrofuse --locked
 GYROFUSE=target/release/gyrofuse
 if [ ! -x "$VENV/bin/python" ] || ! cmp -s model/python/requirements.txt "$VENV/requirements.txt"; then
     # test-python.sh owns the environment's creation (python3-venv install included).
-    ./scripts/test-python.sh --setup-only
+    ./scripts/setup.sh --fast
 fi
 
 if [ -f "$DATA/index.json" ]; then
@@ -60,7 +60,7 @@ mkdir -p "$(dirname "$REPORT")"
 "$GYROFUSE" eval --data "$DATA" --split test \
     --method identity --method gyro-banded --method gyro-slerp --method gyro-per-row \
     --method gyro-slerp-solved --method gyro-per-row-solved \
-    "${PREDICTIONS[@]}" --out "$REPORT.json" --markdown "$REPORT.md"
+    "${PREDICTIONS[@]}" --out "$REPORT.json" --summary --markdown "$REPORT.md"
 
 step "time per pair, one core (from each method.json)"
 for m in dis dis-gyro farneback sift orb; do

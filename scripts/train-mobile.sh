@@ -43,9 +43,9 @@ PY() { PYTHONPATH=model/python PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m g
 step() { printf '\n==> %s\n' "$*"; }
 
 step "building gyrofuse (release) and the Python environment"
-cargo build --release -q -p gyrofuse-model --bin gyrofuse --locked
+cargo build --release -q -p gyrofuse-cli --bin gyrofuse --locked
 export GYROFUSE_BIN="$PWD/target/release/gyrofuse"
-./scripts/test-python.sh --setup-only
+./scripts/setup.sh --fast
 
 if [ ! -f "$WORK/train/index.json" ]; then
     step "rendering the training split (1500 pairs)"
@@ -100,9 +100,9 @@ step "scoring"
     --predictions "GyroFlow+ f32 HD 3x3=$WORK/pred-f32/homography" \
     --predictions "GyroFlow+ int8 flow=$WORK/pred-int8/flow" \
     --predictions "GyroFlow+ int8 HD field=$WORK/pred-int8/homography-field" \
-    --out docs/network-results.json --markdown docs/network-results.md
+    --out docs/network-results.json --summary --markdown docs/network-results.md
 "$GYROFUSE_BIN" eval --real --log "$DATA/gyro_dump.txt" --camera model/cameras/xiaomi-mi-cc9-pro.toml \
     --frames "$DATA/frames" --pairs 99..149 --method identity --method gyro-slerp \
     --predictions "GyroFlow+ f32 flow=$WORK/real-f32/flow" --predictions "GyroFlow+ int8 flow=$WORK/real-int8/flow" \
     --predictions "GyroFlow+ f32 HD field=$WORK/real-f32/homography-field" \
-    --out docs/network-real.json --markdown docs/network-real.md
+    --out docs/network-real.json --summary --markdown docs/network-real.md

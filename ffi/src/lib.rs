@@ -10,7 +10,7 @@
 //!   engine, one error policy turning every error into a typed Java exception, zero-copy
 //!   direct buffers (its entry points and its buffer module allow `unsafe`).
 //!
-//! - [`network`]: the GyroFlow+ network (feature `model`, tract) behind `gyrofuse_flow_model_*`
+//! - [`network`]: the GyroFlow+ network (feature `network`, tract) behind `gyrofuse_flow_model_*`
 //!   and `gyrofuse_engine_fused_flow`; without the feature those calls exist and fail with
 //!   `GYROFUSE_MODEL_NOT_BUILT`.
 //!

@@ -1,8 +1,8 @@
 //! The GyroFlow+ network behind the C ABI and JNI: a loaded model ([`Network`], over
-//! `gyrofuse_model::runtime::FlowModel` on tract) and the checks of its frames and output
+//! `gyrofuse_runtime::FlowModel` on tract) and the checks of its frames and output
 //! buffers, turning every runtime error into a result code plus the runtime's message.
 //!
-//! Only with the feature `model`; without it the same calls exist and fail with
+//! Only with the feature `network`; without it the same calls exist and fail with
 //! `GYROFUSE_MODEL_NOT_BUILT`, so that a HAL that only wants the gyro field links no tract.
 //!
 //! Unlike the engine's calls, loading and running a model allocate (tract's plan, its
@@ -127,25 +127,25 @@ impl Outputs<'_> {
     }
 }
 
-#[cfg(feature = "model")]
+#[cfg(feature = "network")]
 pub use built::Network;
-#[cfg(not(feature = "model"))]
+#[cfg(not(feature = "network"))]
 pub use stub::Network;
 
-/// The error of every network call in a library built without the feature `model`.
+/// The error of every network call in a library built without the feature `network`.
 pub fn not_built() -> ModelError {
-    ModelError::new(GYROFUSE_MODEL_NOT_BUILT, "libgyrofuse was built without the feature `model`")
+    ModelError::new(GYROFUSE_MODEL_NOT_BUILT, "libgyrofuse was built without the feature `network`")
 }
 
-/// Without the feature `model`: the same calls, each failing with `GYROFUSE_MODEL_NOT_BUILT`;
+/// Without the feature `network`: the same calls, each failing with `GYROFUSE_MODEL_NOT_BUILT`;
 /// no network can be made, so the methods on one are unreachable.
-#[cfg(not(feature = "model"))]
+#[cfg(not(feature = "network"))]
 mod stub {
     use gyrofuse_core::FieldMode;
 
     use super::*;
 
-    /// No network: this library was built without the feature `model`.
+    /// No network: this library was built without the feature `network`.
     #[derive(Debug)]
     pub struct Network {
         never: core::convert::Infallible,
@@ -179,11 +179,11 @@ mod stub {
     }
 }
 
-/// The network, when the crate is built with the feature `model`.
-#[cfg(feature = "model")]
+/// The network, when the crate is built with the feature `network`.
+#[cfg(feature = "network")]
 mod built {
     use gyrofuse_core::FieldMode;
-    use gyrofuse_model::runtime::{FlowModel, Options, Precision, RgbView, RuntimeError};
+    use gyrofuse_runtime::{FlowModel, Options, Precision, RgbView, RuntimeError};
 
     use super::*;
     use crate::config::{GYROFUSE_FIELD_MODE_BANDED, GYROFUSE_FIELD_MODE_PER_ROW, GYROFUSE_FIELD_MODE_SLERP};
@@ -297,7 +297,6 @@ mod built {
             RuntimeError::Threads(_) => GYROFUSE_MODEL_THREADS,
             RuntimeError::Run(_) => GYROFUSE_MODEL_RUN_FAILED,
             RuntimeError::FrameSize(_) => GYROFUSE_SIZE_MISMATCH,
-            RuntimeError::Field(f) => (*f).into(),
             _ => GYROFUSE_INTERNAL,
         };
         ModelError::new(code, e.to_string())

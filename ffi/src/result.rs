@@ -1,6 +1,6 @@
 //! Result codes of the C API and their messages. Numbers are stable and grouped by area:
 //! 0 success, 1xx arguments, 2xx gyro samples, 3xx frames and frame pairs, 4xx the network
-//! (feature `model`), 9xx internal.
+//! (feature `network`), 9xx internal.
 //! A retired number is never reused. 1000–1099 are reserved for the `GYROFUSE_HAL_*` codes of
 //! the HAL glue (`android-shim/hal/`), which shares this numbering. This module maps core errors to codes; it does not
 //! decide when an error happens.

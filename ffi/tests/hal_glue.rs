@@ -20,13 +20,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-use clap::Parser;
 use gyrofuse_core::log::recording::RecordingParser;
 use gyrofuse_core::log::{CameraRecord, FrameRecord, GyroKind, LogError, Record, TextReader};
 use gyrofuse_core::{
     CameraModel, DeviceToCamera, Engine, FieldSettings, Frame, GyroSample, HistoryConfig, Intrinsics, LensFacing,
     ReadoutDirection, RowInstant,
 };
+use gyrofuse_io::replay::Replay;
 
 // Keep in sync with replay_hal.c.
 const LAST_FRAME: u64 = 130;
@@ -76,21 +76,17 @@ fn run(cmd: &mut Command) -> Output {
     out
 }
 
-/// `libgyrofuse.a` from the current sources, in a target folder of its own (the outer cargo
-/// holds the main one's lock; `cargo test` does not rebuild the static library).
-fn staticlib() -> &'static Path {
-    static LIB: OnceLock<PathBuf> = OnceLock::new();
-    LIB.get_or_init(|| {
-        let target = tmp().join("target");
-        run(Command::new(env!("CARGO"))
-            .args(["build", "--quiet", "-p", "gyrofuse-ffi", "--lib", "--target-dir"])
-            .arg(&target)
-            .current_dir(ffi_dir()));
-        target.join("debug/libgyrofuse.a")
-    })
+/// `libgyrofuse.a` (default features), built before the tests: from `GYROFUSE_LIB_DIR`.
+fn staticlib() -> PathBuf {
+    let dir = std::env::var_os("GYROFUSE_LIB_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| panic!("GYROFUSE_LIB_DIR is not set: scripts/test.sh --only c-abi builds libgyrofuse.a"));
+    let lib = dir.join("libgyrofuse.a");
+    assert!(lib.is_file(), "GYROFUSE_LIB_DIR: no libgyrofuse.a in {}", dir.display());
+    lib
 }
 
-/// The real HAL dump converted to a recording with the `gyrofuse` tool's code.
+/// The real HAL dump converted to a recording as `gyrofuse convert` does (gyrofuse-io).
 fn recording() -> &'static Path {
     static REC: OnceLock<PathBuf> = OnceLock::new();
     REC.get_or_init(|| {
@@ -98,22 +94,10 @@ fn recording() -> &'static Path {
         let log = data_dir().join("gyro_dump.txt");
         assert!(log.exists(), "{} is missing (set GYROFUSE_DATA to the recording's folder)", log.display());
         let camera = ffi_dir().join("../model/cameras/xiaomi-mi-cc9-pro.toml");
-        gyrofuse(&[
-            "convert".as_ref(),
-            "--log".as_ref(),
-            log.as_os_str(),
-            "--camera".as_ref(),
-            camera.as_os_str(),
-            "--out".as_ref(),
-            out.as_os_str(),
-        ]);
+        let (loaded, profile) = gyrofuse_io::input::load(&log, None, Some(&camera)).unwrap();
+        std::fs::write(&out, gyrofuse_io::input::recording_text(&loaded, &profile, "gyrofuse-ffi's tests")).unwrap();
         out
     })
-}
-
-fn gyrofuse(args: &[&std::ffi::OsStr]) {
-    let cli = gyrofuse_model::cli::Cli::parse_from(std::iter::once("gyrofuse".as_ref()).chain(args.iter().copied()));
-    gyrofuse_model::cli::run(cli).unwrap();
 }
 
 /// A C program of `hal/tests/` with the glue and `libgyrofuse.a`, under `sanitizers`.
@@ -180,6 +164,7 @@ fn bits(rate: [f64; 3]) -> [u64; 3] {
 }
 
 #[test]
+#[ignore = "links libgyrofuse built first: scripts/test.sh --only c-abi"]
 fn hal_glue_replays_the_recording_and_records_it_bit_exactly() {
     // The core engine (256 KiB) is built on the stack, several copies deep in a debug build.
     let body = std::thread::Builder::new().stack_size(64 << 20).spawn(replay).unwrap();
@@ -291,21 +276,18 @@ fn replay() {
     }
     assert!(lines.next().is_none());
 
-    // A host replay of the recorder's file alone (its camera included) gives the same bits.
-    let npy = tmp().join("hal-replayed.npy");
-    let pairs = format!("{PAIR_FROM}..{PAIR_TO}");
-    gyrofuse(&[
-        "homographies".as_ref(),
-        "--log".as_ref(),
-        recorded.as_os_str(),
-        "--pairs".as_ref(),
-        pairs.as_ref(),
-        "--out".as_ref(),
-        npy.as_os_str(),
-    ]);
-    let replayed = gyrofuse_model::npy::read_f64(&std::fs::read(&npy).unwrap()).unwrap();
-    assert_eq!(replayed.shape, [(PAIR_TO - PAIR_FROM + 1) as usize, 14, 9]);
-    assert_eq!(replayed.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), c_bits);
+    // A host replay of the recorder's file alone (its camera included), as `gyrofuse
+    // homographies` replays a log, gives the same bits.
+    let (loaded, profile) = gyrofuse_io::input::load(&recorded, None, None).unwrap();
+    let mut replay = Replay::new(&loaded.log.gyro, &loaded.frames, profile, HistoryConfig::default()).unwrap();
+    let replayed: Vec<u64> = (PAIR_FROM..=PAIR_TO)
+        .flat_map(|a| {
+            let set = replay.homographies(a, &FieldSettings::default()).unwrap();
+            assert_eq!(set.homographies().count(), 14);
+            set.homographies().flatten().map(f64::to_bits).collect::<Vec<_>>()
+        })
+        .collect();
+    assert_eq!(replayed, c_bits);
 }
 
 /// recorder_stress.c's generator: the bits of rate `k` of event `i`.
@@ -325,6 +307,7 @@ fn numbers(line: &str) -> Vec<u64> {
 }
 
 #[test]
+#[ignore = "links libgyrofuse built first: scripts/test.sh --only c-abi"]
 fn recorder_under_pressure_drops_and_counts_but_never_corrupts() {
     let exe = build_c("recorder_stress", ASAN_UBSAN);
     let (recorded, results) = (tmp().join("stress-recorded.txt"), tmp().join("stress-results.txt"));
@@ -388,6 +371,7 @@ fn recorder_under_pressure_drops_and_counts_but_never_corrupts() {
 /// full disk cut short must read back, every line, with the host's parser: a last line cut
 /// mid-number used to read back as another value.
 #[test]
+#[ignore = "links libgyrofuse built first: scripts/test.sh --only c-abi"]
 fn recorder_survives_a_full_disk_a_closed_pipe_eagain_and_two_producers() {
     let exe = build_c("recorder_abuse", ASAN_UBSAN);
     let dir = tmp().join("abuse");

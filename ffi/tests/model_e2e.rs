@@ -4,7 +4,7 @@
 //!
 //! - the command line: `gyrofuse flow --model .. --log recording.txt --frames .. --pair 100`;
 //! - C: `tests/c/fused_flow.c` (gcc, `-Wall -Wextra -Werror`, ASan + UBSan) against
-//!   `libgyrofuse.a` built with the feature `model`: an engine fed the recording, the model
+//!   `libgyrofuse.a` built with the feature `network`: an engine fed the recording, the model
 //!   loaded from bytes, `gyrofuse_engine_fused_flow`;
 //! - the JVM: `FusedFlowTest.java` under `-Xcheck:jni` against `libgyrofuse.so` built with the
 //!   features `jni` and `model`: `FlowModel.load(byte[])`, `GyroFuse.fusedFlow`.
@@ -12,7 +12,7 @@
 //! C and the JVM make the same engine calls: the same bits. The command line's replay keeps the
 //! recording's float64 gyro rates where the C API takes float32, so its gyro field differs from
 //! C's in the last bits, and its flow by what the HD's registration step and the motion search
-//! make of them (the searched-flow rule of model/python/gyrofuse_py/net/parity.py: end points
+//! make of them (the searched-flow rule of model/python/gyrofuse_py/training/parity.py: end points
 //! 5e-2 px apart on average and 0.5 px at the 99th percentile at most; measured 1.4e-2 px,
 //! 0.11 px, none more than 1 px apart; the gaps are printed). The frames are the recording's
 //! JPEGs, decoded here by the tool's own reader (C and Java get the RGB8 bytes). Each client
@@ -20,8 +20,9 @@
 //! gyrofuse-core plus a residual of the network, so it must differ from the field, but by less
 //! than the motion search can reach (a network output of zeros or of unbounded noise fails).
 //!
-//! The library and the tool are built here in a target folder of their own (tract included:
-//! minutes the first time). Needs gcc with libasan/libubsan and a JDK.
+//! The library and the tool are built in release beforehand (the network in a debug build takes
+//! minutes a run) and named by environment variables: `scripts/test-all.sh --only network-e2e`
+//! builds them and runs this `#[ignore]`d test. Needs gcc with libasan/libubsan and a JDK.
 
 #[path = "common/cbuild.rs"]
 mod cbuild;
@@ -50,22 +51,29 @@ fn int8_model() -> PathBuf {
     ffi_dir().join("../model/weights/gyroflow-mobile-int8.onnx")
 }
 
-/// `libgyrofuse.{a,so}` with the features `jni` and `model`, and the `gyrofuse` tool, from the
-/// current sources, in one target folder (the same tract build serves both); its `debug/`.
-fn build_library_and_tool() -> PathBuf {
-    let target = scratch("model_e2e").join("target");
-    let cargo = cbuild::toolchain_cargo;
-    let features = ["--features", "jni,model", "--target-dir"];
-    run(cargo().args(["build", "--quiet", "-p", "gyrofuse-ffi", "--lib"]).args(features).arg(&target));
-    run(cargo().args(["build", "--quiet", "-p", "gyrofuse-model", "--bin", "gyrofuse", "--target-dir"]).arg(&target));
-    target.join("debug")
+/// `libgyrofuse.{a,so}` with the features `jni` and `network`, and the `gyrofuse` tool, built
+/// before this test (scripts/test-all.sh, stage `network-e2e`, builds them in release) and named
+/// by `GYROFUSE_E2E_LIB_DIR` (the folder of both libraries) and `GYROFUSE_E2E_TOOL`.
+fn built_library_and_tool() -> (PathBuf, PathBuf) {
+    let var = |name: &str| {
+        let path = std::env::var_os(name).map(PathBuf::from).unwrap_or_else(|| {
+            panic!("{name} is not set: scripts/test-all.sh --only network-e2e builds the library and the tool")
+        });
+        assert!(path.exists(), "{name}: {} does not exist", path.display());
+        path
+    };
+    let (lib_dir, tool) = (var("GYROFUSE_E2E_LIB_DIR"), var("GYROFUSE_E2E_TOOL"));
+    for lib in ["libgyrofuse.a", "libgyrofuse.so"] {
+        assert!(lib_dir.join(lib).is_file(), "{} has no {lib}", lib_dir.display());
+    }
+    (lib_dir, tool)
 }
 
 /// Writes frame `n` of the recording, decoded by the tool's JPEG reader, as an RGB8 plane file
 /// ("gyrofuse-plane 0 W H 3\n" + bytes); returns its size.
 fn write_rgb_frame(n: u64, out: &Path) -> (usize, usize) {
-    let files = gyrofuse_model::eval::real::frame_files(&replay::data_dir().join("frames")).unwrap();
-    let (w, h, rgb) = gyrofuse_model::eval::real::read_frame(&files[&n]).unwrap();
+    let files = gyrofuse_io::image::frame_files(&replay::data_dir().join("frames")).unwrap();
+    let (w, h, rgb) = gyrofuse_io::image::read_rgb8(&files[&n]).unwrap();
     let mut bytes = format!("gyrofuse-plane 0 {w} {h} 3\n").into_bytes();
     bytes.extend_from_slice(&rgb);
     std::fs::write(out, bytes).unwrap();
@@ -105,6 +113,7 @@ fn printed_homography(stdout: &str) -> [f64; 9] {
 }
 
 #[test]
+#[ignore = "needs the release library (jni, network) and tool: scripts/test-all.sh --only network-e2e"]
 fn the_shipped_int8_model_gives_the_same_flow_through_the_cli_c_and_the_jvm() {
     // The core engine (256 KiB) is built on the stack, several copies deep in a debug build.
     std::thread::Builder::new().stack_size(64 << 20).spawn(end_to_end).unwrap().join().unwrap();
@@ -118,11 +127,11 @@ fn end_to_end() {
     let (w, h) = write_rgb_frame(PAIR_FROM, &image_a);
     assert_eq!(write_rgb_frame(PAIR_FROM + 1, &image_b), (w, h));
     let model = int8_model();
-    let built = build_library_and_tool();
+    let (built, tool) = built_library_and_tool();
 
     // The command line.
     let cli_flo = tmp.join("cli.flo");
-    let cli = run(Command::new(built.join("gyrofuse"))
+    let cli = run(Command::new(&tool)
         .env(TRACT_ISA.0, TRACT_ISA.1)
         .args(["flow", "--model"])
         .arg(&model)
@@ -192,7 +201,7 @@ fn end_to_end() {
     // fourth larger (measured 2.1e-2 px here before the motion search), and the motion search
     // is a choice among displacements that flips at a few pixels for such a difference
     // (net/motion_search.py). So the flows must meet the searched-flow rule of
-    // model/python/gyrofuse_py/net/parity.py, whose bounds come from 200 validation pairs under
+    // model/python/gyrofuse_py/training/parity.py, whose bounds come from 200 validation pairs under
     // a larger perturbation: end points within 5e-2 px on average and 0.5 px at the 99th
     // percentile (the share beyond 1 px and the largest difference are printed, not bounded);
     // and the printed homography (no search) must map the frame's corners within 5e-2 px of C's.
@@ -242,6 +251,6 @@ fn end_to_end() {
     assert!(residual > 1e-4, "the network adds a residual to the gyro field ({residual} px)");
     // The motion search moves what the gyro field misses (this pair: 2.5 px on average, the
     // moving and near things), within its reach of 10 px per axis at the input size (21 px
-    // here); whether that aligns the frames better is model/tests/runtime.rs's check.
+    // here); whether that aligns the frames better is model/cli/tests/network.rs's check.
     assert!(residual < 10.0, "the residual ({residual} px) is beyond the motion search's reach");
 }

@@ -9,8 +9,8 @@ use gyrofuse_core::{
     Border, FieldDirection, FieldMode, FieldSettings, HistoryConfig, Integrator, PatchAnchor, PatchLayout, Plane,
     PlaneMut, RateModel, write_field,
 };
-use gyrofuse_model::photometric::psnr_rgb8;
-use gyrofuse_model::replay::Replay;
+use gyrofuse_eval::photometric::psnr_rgb8;
+use gyrofuse_io::replay::Replay;
 use gyrofuse_tests::{authors_homographies, cc9_profile, field_distance, frame_rgb, hal_dump};
 
 fn settings(integrator: Integrator, patches: usize, anchor: PatchAnchor, mode: FieldMode) -> FieldSettings {

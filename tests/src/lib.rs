@@ -3,12 +3,14 @@
 //! The recording is read from `../shared/data/xiaomi-cc9-20200109` beside the workspace, or
 //! from the folder in `GYROFUSE_DATA`; it is never copied into this repository.
 
+#![forbid(unsafe_code)]
+
 use std::path::PathBuf;
 
 use gyrofuse_core::GyroSample;
 use gyrofuse_core::log::{Format, FrameRecord};
-use gyrofuse_model::logs::{self, LoadedLog};
-use gyrofuse_model::profile::CameraProfile;
+use gyrofuse_io::logs::{self, LoadedLog};
+use gyrofuse_io::profile::CameraProfile;
 
 /// A log with its frames, one per number, in order.
 pub struct Log {
@@ -48,21 +50,18 @@ pub fn cc9_profile() -> CameraProfile {
 }
 
 /// The authors' homographies `gyro_homo_h33_source.npy`: (101, 10, 9) for pairs 100..=200.
-pub fn authors_homographies() -> gyrofuse_model::npy::NpyF64 {
+pub fn authors_homographies() -> gyrofuse_io::npy::NpyF64 {
     let path = data_dir().join("gyro_homo_h33_source.npy");
     let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    gyrofuse_model::npy::read_f64(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    gyrofuse_io::npy::read_f64(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// Frame `n` of the recording as RGB8 (800×600).
 pub fn frame_rgb(n: u64) -> (usize, usize, Vec<u8>) {
     let path = data_dir().join(format!("frames/RE_frame-{n}.jpg"));
-    let file = std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut decoder = jpeg_decoder::Decoder::new(std::io::BufReader::new(file));
-    let pixels = decoder.decode().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let info = decoder.info().unwrap_or_else(|| panic!("{}: no JPEG header", path.display()));
-    assert_eq!(info.pixel_format, jpeg_decoder::PixelFormat::RGB24, "{}", path.display());
-    (usize::from(info.width), usize::from(info.height), pixels)
+    let image = gyrofuse_io::image::read_image(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(image.channels, 3, "{}: an RGB JPEG", path.display());
+    (image.width, image.height, image.data)
 }
 
 /// Max end-point distance (px) between the fields of two homographies over the integer pixel

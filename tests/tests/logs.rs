@@ -3,7 +3,7 @@
 
 use gyrofuse_core::log::{Format, LogErrorKind};
 use gyrofuse_core::{GyroHistory, HistoryConfig};
-use gyrofuse_model::logs::{self, long_frame_intervals};
+use gyrofuse_io::logs::{self, long_frame_intervals};
 use gyrofuse_tests::{hal_dump, load};
 
 #[test]

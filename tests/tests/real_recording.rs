@@ -5,8 +5,8 @@ use gyrofuse_core::{
     Border, CoverageError, FieldMode, FieldSettings, HistoryConfig, Integrator, PairError, PatchAnchor, PatchLayout,
     Plane, PlaneMut, RateModel,
 };
-use gyrofuse_model::photometric::psnr_rgb8;
-use gyrofuse_model::replay::{Replay, ReplayError};
+use gyrofuse_eval::photometric::psnr_rgb8;
+use gyrofuse_io::replay::{Replay, ReplayError};
 use gyrofuse_tests::{authors_homographies, cc9_profile, field_distance, frame_rgb, hal_dump};
 
 fn settings(integrator: Integrator, patches: usize) -> FieldSettings {

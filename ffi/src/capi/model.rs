@@ -1,6 +1,6 @@
 //! The `extern "C"` functions of the GyroFlow+ network: load a model (file or bytes), ask what
 //! it is, run it on two frames and a gyro field, or on two frames of an engine, and read the
-//! message of the last failed model call. Built always; without the feature `model` every load
+//! message of the last failed model call. Built always; without the feature `network` every load
 //! returns `GYROFUSE_MODEL_NOT_BUILT` ([`crate::network`]) and no tract is linked.
 //!
 //! Unlike the engine's calls these allocate (tract): load once, run on a thread where
@@ -425,17 +425,17 @@ mod tests {
         assert!(m.is_null(), "nothing written on error");
     }
 
-    #[cfg(not(feature = "model"))]
+    #[cfg(not(feature = "network"))]
     #[test]
     fn without_the_feature_every_call_says_so() {
         let mut m = core::ptr::null_mut();
         // SAFETY: valid pointers.
         let code = unsafe { gyrofuse_flow_model_load_bytes(b"onnx".as_ptr(), 4, 1, &mut m) };
         assert_eq!(code, GYROFUSE_MODEL_NOT_BUILT);
-        assert!(last_error().contains("feature `model`"));
+        assert!(last_error().contains("feature `network`"));
     }
 
-    #[cfg(feature = "model")]
+    #[cfg(feature = "network")]
     #[test]
     fn garbage_bytes_are_an_invalid_model() {
         let mut m = core::ptr::null_mut();

@@ -1,6 +1,6 @@
 //! The natives of `dev.gyrofuse.FlowModel` and `GyroFuse.nativeFusedFlow`: the GyroFlow+
 //! network over the same [`Network`] as the C API (`gyrofuse_flow_model_*`). Without the
-//! feature `model` the loads throw `ModelException` (`GYROFUSE_MODEL_NOT_BUILT`).
+//! feature `network` the loads throw `ModelException` (`GYROFUSE_MODEL_NOT_BUILT`).
 //!
 //! The model is a `long` handle to a `Box<Network>`, guarded in Java as the engine is
 //! (FlowModel.java's in-flight guard; `close()` waits for the runs in flight). Frames, gyro

@@ -2,7 +2,7 @@
 //! (`tests/c_client.rs`) and the aarch64 run under qemu-user (`tests/c_aarch64.rs`).
 //!
 //! The input: the real recording (`../shared/data/xiaomi-cc9-20200109`, or `$GYROFUSE_DATA`)
-//! converted by the `gyrofuse` tool's code into a gyrofuse recording, and a source plane for
+//! converted into a gyrofuse recording as `gyrofuse convert` does (gyrofuse-io), and a source plane for
 //! the warps. The reference: gyrofuse_core's engine on the host, fed the same samples (rates
 //! rounded to f32 as the C API takes them) and frames, parsed here as replay.c parses them.
 //! Tolerance: none, every homography, field and warp value must have the same bits.
@@ -10,7 +10,6 @@
 
 use std::path::{Path, PathBuf};
 
-use clap::Parser;
 use gyrofuse_core::{
     Border, CameraModel, DeviceToCamera, Engine, FieldDirection, FieldSettings, Frame, GyroSample, HistoryConfig,
     Intrinsics, LensFacing, Plane, PlaneMut, ReadoutDirection, RowInstant,
@@ -32,22 +31,13 @@ pub fn data_dir() -> PathBuf {
     )
 }
 
-/// Converts the real HAL log into a gyrofuse recording at `out` with the `gyrofuse` tool's code.
+/// Converts the real HAL log into a gyrofuse recording at `out` as `gyrofuse convert` does.
 pub fn convert_recording(out: &Path) {
     let log = data_dir().join("gyro_dump.txt");
     assert!(log.exists(), "{} is missing (set GYROFUSE_DATA to the recording's folder)", log.display());
     let camera = Path::new(env!("CARGO_MANIFEST_DIR")).join("../model/cameras/xiaomi-mi-cc9-pro.toml");
-    let cli = gyrofuse_model::cli::Cli::parse_from([
-        "gyrofuse".as_ref(),
-        "convert".as_ref(),
-        "--log".as_ref(),
-        log.as_os_str(),
-        "--camera".as_ref(),
-        camera.as_os_str(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ]);
-    gyrofuse_model::cli::run(cli).unwrap();
+    let (loaded, profile) = gyrofuse_io::input::load(&log, None, Some(&camera)).unwrap();
+    std::fs::write(out, gyrofuse_io::input::recording_text(&loaded, &profile, "gyrofuse-ffi's tests")).unwrap();
 }
 
 /// The 8-bit source plane of the warps: `channels` interleaved samples per pixel, rows packed.

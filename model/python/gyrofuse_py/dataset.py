@@ -3,7 +3,7 @@
 ``<data>/index.json`` is ``{"format": "gyrofuse-synth", "version": 1, "samples": [...]}`` with
 entries ``{"sample": "sample_00000", "category": "RE", "split": "test", ...}``; each
 ``<data>/<sample>/`` holds ``img1.png`` (frame a), ``img2.png`` (frame b), the ground truth and
-``meta.json`` (model/src/synth/dataset.rs, the eval contract). This module reads the index and
+``meta.json`` (model/synth/src/dataset.rs, the eval contract). This module reads the index and
 the images; it does not read the ground truth the baselines must not see.
 """
 

@@ -2,7 +2,7 @@
 
 Layout (all little-endian): float32 magic 202021.25, int32 width, int32 height, then
 ``height × width`` row-major interleaved ``(u, v)`` float32 values, in pixels. The same layout as
-``model/src/flo.rs``. Arrays here are ``(H, W, 2)`` float32.
+``model/io/src/flo.rs``. Arrays here are ``(H, W, 2)`` float32.
 """
 
 from __future__ import annotations

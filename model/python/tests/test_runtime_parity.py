@@ -1,5 +1,5 @@
 """Parity of the device runtime (``gyrofuse flow``: tract-onnx 0.23.10 in
-``gyrofuse_model::runtime``, its own resizes, residual and homography fit in Rust) with the same
+``gyrofuse_runtime``, its own resizes, residual and homography fit in Rust) with the same
 pair run through ``gyrofuse_py.training.predict.run_pair`` — once on onnxruntime (the outside
 reference for the graph) and once on PyTorch (the network the graph was exported from).
 

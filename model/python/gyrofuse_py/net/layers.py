@@ -149,7 +149,7 @@ def in_view(flow: torch.Tensor) -> torch.Tensor:
 
 def resize(image: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
     """Bilinear resize to ``(height, width)``, half-pixel centres (``align_corners=False``), no
-    antialiasing: the resize the runtime (model/src/runtime) reproduces."""
+    antialiasing: the resize the runtime (model/runtime/src/resize.rs) reproduces."""
     if tuple(image.shape[-2:]) == tuple(size):
         return image
     return F.interpolate(image, size=size, mode="bilinear", align_corners=False)

@@ -48,7 +48,7 @@ def gyrofuse_binary() -> str:
     found = shutil.which("gyrofuse")
     if found:
         return found
-    raise DatasetError("no gyrofuse tool: build it (cargo build --release -p gyrofuse-model) or set GYROFUSE_BIN")
+    raise DatasetError("no gyrofuse tool: build it (cargo build --release -p gyrofuse-cli) or set GYROFUSE_BIN")
 
 
 def index_ghof_training_folder(folder: str | Path) -> int:
