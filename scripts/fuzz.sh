@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs every cargo-fuzz target of fuzz/ for N seconds each (default 20) and fails on any
-# crash, printing each target's number of executions. Installs what it needs: cargo-fuzz and a
-# nightly toolchain (AddressSanitizer needs nightly). Where nightly cannot be had it falls back
-# to stable with `--sanitizer none`.
+# crash, printing each target's number of executions. Needs cargo-fuzz 0.13 and a nightly
+# toolchain (AddressSanitizer needs nightly), which scripts/setup.sh installs; without nightly it
+# falls back to stable with `--sanitizer none`.
 #
 #   scripts/fuzz.sh [seconds-per-target]
 #
@@ -25,17 +25,15 @@ fi
 
 step() { printf '\n==> %s\n' "$*"; }
 
-# cargo-fuzz 0.13 (any 0.13.x already installed will do).
+# cargo-fuzz 0.13 (any 0.13.x will do).
 if ! cargo fuzz --version 2>/dev/null | grep -q '^cargo-fuzz 0\.13\.'; then
-    step "installing cargo-fuzz"
-    cargo install cargo-fuzz --locked --version '^0.13'
+    echo "$0: cargo-fuzz 0.13 is missing: run scripts/setup.sh" >&2
+    exit 1
 fi
 
 toolchain="${FUZZ_TOOLCHAIN:-}"
 if [ -z "$toolchain" ]; then
-    if rustup run nightly rustc --version >/dev/null 2>&1 \
-        || { step "installing the nightly toolchain"
-            timeout 300 rustup toolchain install nightly --profile minimal --no-self-update; }; then
+    if rustup run nightly rustc --version >/dev/null 2>&1; then
         toolchain=nightly
     else
         echo "no nightly toolchain: falling back to stable without a sanitizer" >&2
@@ -49,10 +47,6 @@ if [ "$toolchain" = nightly ]; then
     # cargo-fuzz 0.13 uses the prebuilt std unless asked for --build-std (std with debug
     # assertions and the sanitizer), which needs nightly's rust-src.
     if [ -n "${FUZZ_BUILD_STD:-}" ]; then
-        if ! rustup component list --toolchain nightly --installed | grep -q '^rust-src'; then
-            step "adding rust-src to nightly (for --build-std)"
-            rustup component add rust-src --toolchain nightly
-        fi
         build_args+=(--build-std)
     fi
 else

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs the C stress client (ffi/tests/c/stress.c) under ThreadSanitizer with libgyrofuse and
-# Rust's std instrumented too (ffi/tests/c_stress.rs, the #[ignore]d test). Installs what it
-# needs: a nightly toolchain with rust-src (for -Zsanitizer=thread -Zbuild-std); gcc builds the C.
+# Rust's std instrumented too (ffi/tests/c_stress.rs, the #[ignore]d test). Needs a nightly
+# toolchain with rust-src (for -Zsanitizer=thread -Zbuild-std; scripts/setup.sh installs it);
+# gcc builds the C.
 #
 #   scripts/test-c-tsan.sh
 #
@@ -10,16 +11,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
 
-if ! rustup run nightly rustc --version >/dev/null 2>&1; then
-    step "installing the nightly toolchain"
-    rustup toolchain install nightly --profile minimal --no-self-update
+if ! rustup component list --toolchain nightly --installed 2>/dev/null | grep -q '^rust-src'; then
+    echo "$0: nightly with rust-src is missing: run scripts/setup.sh" >&2
+    exit 1
 fi
-if ! rustup component list --toolchain nightly --installed | grep -q '^rust-src'; then
-    step "adding rust-src to nightly (for -Zbuild-std)"
-    rustup component add rust-src --toolchain nightly
-fi
-
-step "C stress client under ThreadSanitizer (library instrumented)"
-cargo test -p gyrofuse-ffi --test c_stress --locked -- --ignored --nocapture
+cargo test -p gyrofuse-ffi --test c_stress --locked -- --ignored --nocapture thread_sanitizer

@@ -1,55 +1,42 @@
 #!/usr/bin/env bash
-# The network runtime (gyrofuse-model, feature `runtime`: tract-onnx 0.23.10) on aarch64.
+# The network runtime (gyrofuse-runtime: tract-onnx 0.23.10) on aarch64.
 #
-# Builds gyrofuse-model for aarch64-unknown-linux-gnu (release) and runs its runtime tests
-# (model/tests/runtime.rs) under qemu-user, with the real graph: a tiny GyroFlowPlus written by
-# model/tests/fixtures/runtime/make_fixtures.py (needs the Python venv with torch, made by
-# scripts/test-python.sh --setup-only). Its outputs on x86-64 are written first and the aarch64
-# run compares with them: flow and homography field within 1e-4 px, fusion map within 1e-5
-# (different SIMD kernels sum in other orders; measured 9.5e-6 px, 9.1e-6 px, 1.8e-7). The command-line tests are skipped under qemu
-# (they spawn the aarch64 `gyrofuse`, which needs binfmt_misc); they run on the host. Then the
-# shipped f32 and int8 networks (with the HD's registration step and the motion search, which the
-# tiny graph leaves out): `gyrofuse flow` on the real recording's pair 100 built for aarch64 and
-# run under qemu-user against the x86-64 build: the homography field (before the search) within
-# 1e-1 px everywhere, and the searched flow by the rule of model/python/gyrofuse_py/training/parity.py
-# for ARM (end points within 0.1 px on average and 1 px at the 99th percentile).
+# Builds gyrofuse-runtime's tests and the `gyrofuse` tool for aarch64-unknown-linux-gnu
+# (release) and runs them under qemu-user. First the runtime tests (model/runtime/tests/
+# runtime.rs) with the real graph: a tiny GyroFlowPlus written by model/runtime/tests/fixtures/
+# runtime/make_fixtures.py (the Python venv with torch, from scripts/setup.sh). Its outputs on
+# x86-64 are written first and the aarch64 run compares with them: flow and homography field
+# within 1e-4 px, fusion map within 1e-5 (different SIMD kernels sum in other orders; measured
+# 9.5e-6 px, 9.1e-6 px, 1.8e-7). Then the shipped f32 and int8 networks (with the HD's
+# registration step and the motion search, which the tiny graph leaves out): `gyrofuse flow` on
+# the real recording's pair 100 built for aarch64 and run under qemu-user against the x86-64
+# build: the homography field (before the search) within 1e-1 px everywhere, and the searched
+# flow by the rule of model/python/gyrofuse_py/training/parity.py for ARM (end points within
+# 0.1 px on average and 1 px at the 99th percentile).
 #
 #   ./scripts/test-runtime-aarch64.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-as_root() {
-    if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi
-}
-
-rustup target add aarch64-unknown-linux-gnu >/dev/null
-need=()
-command -v aarch64-linux-gnu-gcc >/dev/null || need+=(gcc-aarch64-linux-gnu libc6-dev-arm64-cross)
-command -v qemu-aarch64-static >/dev/null || need+=(qemu-user-static)
-if [ ${#need[@]} -gt 0 ]; then
-    as_root apt-get update -qq
-    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
-fi
-
-./scripts/test-python.sh --setup-only
+for tool in aarch64-linux-gnu-gcc qemu-aarch64-static target/python-venv/bin/python; do
+    command -v "$tool" >/dev/null || { echo "$0: $tool is missing: run scripts/setup.sh" >&2; exit 1; }
+done
+export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
+export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /usr/aarch64-linux-gnu"
 dir="$PWD/target/runtime-fixtures"
 mkdir -p "$dir"
 tiny="$dir/tiny-gyroflow.onnx"
 (cd model/python && PYTHONPATH=. PYTHONDONTWRITEBYTECODE=1 ../../target/python-venv/bin/python \
-    ../tests/fixtures/runtime/make_fixtures.py --tiny-gyroflow "$tiny" 2>/dev/null)
+    ../runtime/tests/fixtures/runtime/make_fixtures.py --tiny-gyroflow "$tiny" 2>/dev/null)
 
 echo "== x86-64 reference outputs of the tiny GyroFlowPlus"
 GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_DUMP="$dir/x86_64.f32" \
-    cargo test --release -p gyrofuse-model --test runtime --locked -- the_real_graph_runs_when_given --nocapture
+    cargo test --release -p gyrofuse-runtime --test runtime --locked -- the_real_graph_runs_when_given --nocapture
 
-echo "== gyrofuse-model for aarch64, its runtime tests under qemu-user against the x86-64 outputs"
-export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
-export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /usr/aarch64-linux-gnu"
-cargo build --release --target aarch64-unknown-linux-gnu -p gyrofuse-model --locked
+echo "== gyrofuse-runtime's tests for aarch64 under qemu-user against the x86-64 outputs"
+cargo build --release --target aarch64-unknown-linux-gnu -p gyrofuse-cli --bin gyrofuse --locked
 GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_REFERENCE="$dir/x86_64.f32" \
-    cargo test --release --target aarch64-unknown-linux-gnu -p gyrofuse-model --test runtime --locked -- \
-    --nocapture --skip flow_with_a_gyro --skip align_by_gyro --skip bad_models_and_arguments --skip bench_network \
-    --skip the_shipped_network_aligns
+    cargo test --release --target aarch64-unknown-linux-gnu -p gyrofuse-runtime --test runtime --locked -- --nocapture
 
 echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against x86-64 on a real pair"
 # The shipped graphs have the HD's registration step, which the tiny graph leaves out: its
@@ -64,7 +51,7 @@ echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against
 # aggregation alone 4.0e-2 / 3.7e-2 px, 0.44 / 0.47 px; docs/network.md, "Parity of the searched
 # flow").
 data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
-cargo build --release -p gyrofuse-model --bin gyrofuse --locked -q
+cargo build --release -p gyrofuse-cli --bin gyrofuse --locked -q
 for precision in f32 int8; do
     args=(flow --model "model/weights/gyroflow-mobile-$precision.onnx" --log "$data/gyro_dump.txt"
           --camera model/cameras/xiaomi-mi-cc9-pro.toml --frames "$data/frames" --pair 100 --threads 1)

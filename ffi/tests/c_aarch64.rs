@@ -14,8 +14,9 @@
 //! (`detect_leaks=0` here).
 //!
 //! `#[ignore]`d: needs the rustup target `aarch64-unknown-linux-gnu`, `gcc-aarch64-linux-gnu`,
-//! `libc6-dev-arm64-cross` and `qemu-user-static`, which `scripts/test-all.sh` installs before
-//! running `cargo test -p gyrofuse-ffi --test c_aarch64 -- --ignored`.
+//! `libc6-dev-arm64-cross` and `qemu-user-static` (scripts/setup.sh installs them) and
+//! `libgyrofuse.a` built for aarch64 in `GYROFUSE_AARCH64_LIB_DIR` (`scripts/test-all.sh --only
+//! aarch64-c` builds it and runs `cargo test -p gyrofuse-ffi --test c_aarch64 -- --ignored`).
 
 #[path = "common/cbuild.rs"]
 mod cbuild;
@@ -27,15 +28,14 @@ mod stress;
 use std::path::Path;
 use std::process::Command;
 
-use cbuild::{c_source, cross_staticlib, run, scratch, strict_c, system_libs};
+use cbuild::{c_source, aarch64_staticlib, run, scratch, strict_c, system_libs};
 use replay::SourcePlane;
 
-const TRIPLE: &str = "aarch64-unknown-linux-gnu";
 const NEEDS: &str = "needs aarch64-linux-gnu-gcc, qemu-aarch64-static and the rustup target aarch64-unknown-linux-gnu \
                      (scripts/test-all.sh installs them and runs this)";
 
 #[test]
-#[ignore = "needs aarch64-linux-gnu-gcc, qemu-aarch64-static, the aarch64 rustup target (test-all.sh)"]
+#[ignore = "needs aarch64 gcc, qemu-user and libgyrofuse.a for aarch64: scripts/test-all.sh --only aarch64-c"]
 fn c_client_on_aarch64_is_bit_identical_to_the_host_core() {
     let tmp = scratch("c_aarch64");
     let recording = tmp.join("recording.txt");
@@ -61,7 +61,7 @@ fn c_client_on_aarch64_is_bit_identical_to_the_host_core() {
 }
 
 #[test]
-#[ignore = "needs aarch64-linux-gnu-gcc, qemu-aarch64-static, the aarch64 rustup target (test-all.sh)"]
+#[ignore = "needs aarch64 gcc, qemu-user and libgyrofuse.a for aarch64: scripts/test-all.sh --only aarch64-c"]
 fn stress_on_aarch64_counts_every_sample() {
     let tmp = scratch("c_aarch64");
     let exe = tmp.join("stress");
@@ -72,7 +72,7 @@ fn stress_on_aarch64_counts_every_sample() {
 
 /// Cross-compiles `source` against the aarch64 `libgyrofuse.a` into `exe`.
 fn cross_gcc(source: &Path, exe: &Path, std: &str) {
-    let lib = cross_staticlib(TRIPLE);
+    let lib = aarch64_staticlib();
     let mut cmd = Command::new("aarch64-linux-gnu-gcc");
     strict_c(&mut cmd, std);
     cmd.args(["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all"])

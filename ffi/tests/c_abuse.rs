@@ -14,6 +14,7 @@ use std::process::Command;
 use cbuild::{asan_env, c_source, gcc_asan, host_staticlib, run, scratch, strict_c, system_libs};
 
 #[test]
+#[ignore = "links libgyrofuse built first: scripts/test.sh --only c-abi"]
 fn c_abuse_under_asan_and_ubsan() {
     let exe = scratch("c_abuse").join("abuse-asan");
     gcc_asan(&c_source("abuse.c"), &host_staticlib(), &exe, "c11");
@@ -24,6 +25,7 @@ fn c_abuse_under_asan_and_ubsan() {
 }
 
 #[test]
+#[ignore = "links libgyrofuse built first: scripts/test.sh --only c-abi"]
 fn c_calls_after_free_are_bad_handles() {
     let exe = scratch("c_abuse").join("abuse-plain");
     let mut cc = Command::new("gcc");

@@ -29,6 +29,7 @@ fn header_compiles_as_c99_and_cxx11() {
 }
 
 #[test]
+#[ignore = "links libgyrofuse built first: scripts/test.sh --only c-abi"]
 fn c_client_replays_the_recording_bit_identically() {
     let tmp = scratch("c_client");
     let recording = tmp.join("recording.txt");

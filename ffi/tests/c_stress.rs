@@ -30,6 +30,7 @@ use cbuild::{asan_env, c_source, gcc_asan, host_staticlib, host_triple, nested_c
 use stress::{SECONDS, check_summary};
 
 #[test]
+#[ignore = "links libgyrofuse built first: scripts/test.sh --only c-abi"]
 fn stress_under_asan_and_ubsan() {
     let tmp = scratch("c_stress");
     let exe = tmp.join("stress-asan");

@@ -60,6 +60,7 @@ fn hex_values(row: &str, digits: usize, what: &str) -> Vec<u32> {
 }
 
 #[test]
+#[ignore = "links libgyrofuse built first: scripts/test.sh --only c-abi"]
 fn java_client_replays_the_recording_bit_identically() {
     // The core engine (256 KiB) is built on the stack, several copies deep in a debug build.
     std::thread::Builder::new().stack_size(64 << 20).spawn(replay).unwrap().join().unwrap();
@@ -71,14 +72,9 @@ fn replay() {
     let rec_path = tmp.join("recording.txt");
     recording::convert_recording(&rec_path);
 
-    // The cdylib from the current sources with the JNI natives, in a target folder of its own
-    // (the outer cargo holds the main one's lock, and the features would spoil its cache).
-    let target = tmp.join("target");
-    run(cbuild::toolchain_cargo()
-        .args(["build", "--quiet", "-p", "gyrofuse-ffi", "--lib", "--features", "jni-test-hooks", "--target-dir"])
-        .arg(&target));
-    let lib_dir = target.join("debug");
-    assert!(lib_dir.join("libgyrofuse.so").exists(), "no libgyrofuse.so in {}", lib_dir.display());
+    // The cdylib with the JNI natives and the test hooks, built before the tests.
+    let lib = cbuild::jni_cdylib();
+    let lib_dir = lib.parent().unwrap().to_path_buf();
 
     let classes = tmp.join("classes");
     jdk::compile_dev_gyrofuse(&classes);

@@ -1,10 +1,10 @@
-//! Building and running the C clients of `tests/c/`: `libgyrofuse.a` from the current sources
-//! (for the host, for another target, or with nightly and ThreadSanitizer), each in a target
-//! folder of its own under `CARGO_TARGET_TMPDIR`, and the commands that compile and run C.
+//! Building and running the C clients of `tests/c/`: the libraries they link (built before the
+//! tests and named by environment variables, [`prebuilt`]; only the ThreadSanitizer build, whose
+//! instrumented std is what it tests, is built here), and the commands that compile and run C.
 //!
 //! `cargo test` links the tests against the rlib and leaves `target/debug/libgyrofuse.a` as the
-//! last `cargo build` made it, so the static library is built here; never in the main target
-//! folder, whose lock the outer cargo may hold and whose cache special flags would spoil.
+//! last `cargo build` made it, so the tests that link the static or dynamic library are
+//! `#[ignore]`d and run by the test scripts after they build it.
 //!
 //! Included by `#[path]` from each C test; not every test uses every helper.
 #![allow(dead_code)] // Reason: each test binary uses a different part of these helpers.
@@ -88,29 +88,38 @@ pub fn toolchain_cargo() -> Command {
 }
 
 /// `cargo rustc` arguments that build gyrofuse-ffi as a static library only (not the cdylib,
-/// which would need a linker for the target) into `target_dir`.
+/// which would need a linker for the target) into `target_dir`: the ThreadSanitizer build.
 pub fn staticlib_args(cmd: &mut Command, target_dir: &Path) {
     cmd.args(["rustc", "--quiet", "-p", "gyrofuse-ffi", "--lib", "--crate-type", "staticlib", "--target-dir"])
         .arg(target_dir);
 }
 
-/// `libgyrofuse.a` for the host with this test's cargo (debug), shared by the host C tests.
-pub fn host_staticlib() -> PathBuf {
-    let target = scratch("c-host").join("target");
-    let mut cmd = nested_cargo(env!("CARGO"));
-    staticlib_args(&mut cmd, &target);
-    run(&mut cmd);
-    target.join("debug/libgyrofuse.a")
+/// `file` in the folder the environment variable `var` names: a library built before the tests
+/// (scripts/test.sh and scripts/test-all.sh build them and set the variables; `cargo test` does
+/// not build a static or dynamic library from the current sources for its tests).
+pub fn prebuilt(var: &str, file: &str) -> PathBuf {
+    let dir = std::env::var_os(var).map(PathBuf::from).unwrap_or_else(|| {
+        panic!("{var} is not set: it names the folder of {file}, built first (scripts/test.sh --only c-abi)")
+    });
+    let path = dir.join(file);
+    assert!(path.is_file(), "{var}: no {file} in {}", dir.display());
+    path
 }
 
-/// `libgyrofuse.a` for `triple` with this test's cargo (debug); the rustup target must be
-/// installed.
-pub fn cross_staticlib(triple: &str) -> PathBuf {
-    let target = scratch(&format!("c-{triple}")).join("target");
-    let mut cmd = nested_cargo(env!("CARGO"));
-    staticlib_args(&mut cmd, &target);
-    run(cmd.args(["--target", triple]));
-    target.join(triple).join("debug/libgyrofuse.a")
+/// `libgyrofuse.a` for the host (default features), from `GYROFUSE_LIB_DIR`.
+pub fn host_staticlib() -> PathBuf {
+    prebuilt("GYROFUSE_LIB_DIR", "libgyrofuse.a")
+}
+
+/// `libgyrofuse.so` for the host with the features `jni` and `jni-test-hooks`, from
+/// `GYROFUSE_JNI_LIB_DIR`.
+pub fn jni_cdylib() -> PathBuf {
+    prebuilt("GYROFUSE_JNI_LIB_DIR", "libgyrofuse.so")
+}
+
+/// `libgyrofuse.a` for aarch64-unknown-linux-gnu, from `GYROFUSE_AARCH64_LIB_DIR`.
+pub fn aarch64_staticlib() -> PathBuf {
+    prebuilt("GYROFUSE_AARCH64_LIB_DIR", "libgyrofuse.a")
 }
 
 /// The host's target triple, from `rustc -vV`.
