@@ -71,7 +71,7 @@ static gyrofuse_result push_ms(gyrofuse_engine *e, int64_t from, int64_t to) {
 typedef struct {
     gyrofuse_engine *e;
     int64_t parity;
-    uint64_t ok, full, refused, other;
+    uint64_t ok, full, refused, implausible, other;
 } producer;
 
 static atomic_int producers_done;
@@ -90,6 +90,10 @@ static void *produce(void *arg) {
         } else if (code == GYROFUSE_GYRO_CONCURRENT_PRODUCER) {
             p->refused++;
             sched_yield(); /* let the other producer out, so that the two interleave */
+        } else if (code == GYROFUSE_GYRO_IMPLAUSIBLE_TIME) {
+            /* This producer's refused pushes still advanced its clock: after 1 s of them its
+             * next sample leads everything queued by more than the plausibility window. */
+            p->implausible++;
         } else {
             p->other++;
         }
@@ -115,7 +119,7 @@ static void two_producers(void) {
     producer p[2];
     pthread_t threads[3];
     gyrofuse_stats s;
-    uint64_t ok, full, refused;
+    uint64_t ok, full, refused, implausible;
     int i;
 
     memset(p, 0, sizeof p);
@@ -129,20 +133,24 @@ static void two_producers(void) {
     ok = p[0].ok + p[1].ok;
     full = p[0].full + p[1].full;
     refused = p[0].refused + p[1].refused;
+    implausible = p[0].implausible + p[1].implausible;
     CHECK(p[0].other + p[1].other == 0);
-    CHECK(ok + full + refused == 2 * PUSHES);
+    CHECK(ok + full + refused + implausible == 2 * PUSHES);
     EXPECT(gyrofuse_engine_stats(e, &s), GYROFUSE_OK);
     CHECK(s.concurrent_pushes == refused);
     CHECK(s.queue_dropped == full);
-    CHECK(s.accepted + s.duplicates + s.rejected == ok);
+    CHECK(s.implausible == implausible);
+    /* The implausible samples are counted as rejected at push, the queued ones at drain. */
+    CHECK(s.accepted + s.duplicates + s.rejected == ok + implausible);
     CHECK(s.queue_resets == 0);
-    if (s.accepted + s.duplicates + s.rejected != ok) {
+    if (s.accepted + s.duplicates + s.rejected != ok + implausible) {
         fprintf(stderr, "accepted %llu duplicates %llu rejected %llu held %llu\n", (unsigned long long)s.accepted,
                 (unsigned long long)s.duplicates, (unsigned long long)s.rejected, (unsigned long long)s.held);
     }
     printf("producer 0: %llu ok %llu refused; producer 1: %llu ok %llu refused\n", (unsigned long long)p[0].ok, (unsigned long long)p[0].refused, (unsigned long long)p[1].ok, (unsigned long long)p[1].refused);
-    printf("two producers: %llu queued, %llu refused as concurrent, %llu dropped (queue full)\n",
-           (unsigned long long)ok, (unsigned long long)refused, (unsigned long long)full);
+    printf("two producers: %llu queued, %llu refused as concurrent, %llu dropped (queue full), %llu implausible\n",
+           (unsigned long long)ok, (unsigned long long)refused, (unsigned long long)full,
+           (unsigned long long)implausible);
     /* Still working: a later sample is taken. */
     EXPECT(push_ms(e, PUSHES, PUSHES + 1), GYROFUSE_OK);
     EXPECT(gyrofuse_engine_free(e), GYROFUSE_OK);

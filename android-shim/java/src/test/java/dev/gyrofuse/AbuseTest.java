@@ -42,6 +42,7 @@ public final class AbuseTest {
         final AtomicLong queued = new AtomicLong();
         final AtomicLong full = new AtomicLong();
         final AtomicLong refused = new AtomicLong();
+        final AtomicLong implausible = new AtomicLong();
         final AtomicInteger other = new AtomicInteger();
         final AtomicInteger done = new AtomicInteger();
         Thread[] producers = new Thread[2];
@@ -58,6 +59,11 @@ public final class AbuseTest {
                             Thread.yield();
                         } else if (e.result() == Result.GYRO_QUEUE_FULL) {
                             full.incrementAndGet();
+                        } else if (e.result() == Result.GYRO_IMPLAUSIBLE_TIME) {
+                            // This producer's refused pushes still advanced its clock: after 1 s
+                            // of them its next sample leads everything queued by more than the
+                            // plausibility window.
+                            implausible.incrementAndGet();
                         } else {
                             other.incrementAndGet();
                         }
@@ -79,13 +85,17 @@ public final class AbuseTest {
         consumer.join();
         Stats s = g.stats();
         ReplayTest.check(other.get() == 0, "pushes failed otherwise: " + other.get());
-        ReplayTest.check(queued.get() + full.get() + refused.get() == 2 * PUSHES, "every push accounted for");
+        ReplayTest.check(queued.get() + full.get() + refused.get() + implausible.get() == 2 * PUSHES,
+                "every push accounted for");
         ReplayTest.check(s.concurrentPushes == refused.get(), s + " vs " + refused.get() + " refused");
         ReplayTest.check(s.queueDropped == full.get(), s + " vs " + full.get() + " full");
-        ReplayTest.check(s.accepted + s.duplicates + s.rejected == queued.get(), s + " vs " + queued.get() + " queued");
+        ReplayTest.check(s.implausible == implausible.get(), s + " vs " + implausible.get() + " implausible");
+        // The implausible samples are counted as rejected at push, the queued ones at drain.
+        ReplayTest.check(s.accepted + s.duplicates + s.rejected == queued.get() + implausible.get(),
+                s + " vs " + queued.get() + " queued");
         ReplayTest.check(s.queueResets == 0, "queue resets: " + s);
         System.out.println("AbuseTest: two producers: " + queued.get() + " queued, " + refused.get()
-                + " refused as concurrent, " + full.get() + " dropped");
+                + " refused as concurrent, " + full.get() + " dropped, " + implausible.get() + " implausible");
 
         // close() while both push again: it must return, and the pushes then fail cleanly.
         for (int k = 0; k < 2; k++) {
