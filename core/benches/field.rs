@@ -23,9 +23,9 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gyrofuse_core::patches::DEFAULT_PATCHES;
 use gyrofuse_core::{
-    CameraModel, DeviceToCamera, FieldDirection, FieldMode, FieldSettings, Frame, GyroHistory, GyroSample,
-    HistoryConfig, Integrator, Intrinsics, LandingRow, LensFacing, PatchHomographies, PatchLayout, ReadoutDirection,
-    RowInstant, write_field,
+    CameraModel, DeviceToCamera, FieldDirection, FieldMode, FieldSettings, Frame, GyroHistory,
+    GyroSample, HistoryConfig, Integrator, Intrinsics, LandingRow, LensFacing, PatchHomographies,
+    PatchLayout, ReadoutDirection, RowInstant, write_field,
 };
 
 /// History capacity: 2 s at 1 kHz.
@@ -41,10 +41,15 @@ const EXPOSURE_NS: i64 = 5_000_000;
 
 /// A 1 kHz stream of smooth rates around all three axes, 0.3 rad/s amplitude each.
 fn history() -> Box<GyroHistory<CAPACITY>> {
-    let mut history = Box::new(GyroHistory::new(HistoryConfig::default()).expect("default config is valid"));
+    let mut history =
+        Box::new(GyroHistory::new(HistoryConfig::default()).expect("default config is valid"));
     for ms in 0..=STREAM_MS {
         let t = ms as f64 * 1e-3;
-        let rate = [0.3 * (TAU * 1.3 * t).sin(), 0.3 * (TAU * 0.7 * t + 1.0).sin(), 0.3 * (TAU * 0.9 * t).cos()];
+        let rate = [
+            0.3 * (TAU * 1.3 * t).sin(),
+            0.3 * (TAU * 0.7 * t + 1.0).sin(),
+            0.3 * (TAU * 0.9 * t).cos(),
+        ];
         history.push(GyroSample::new(ms * 1_000_000, rate)).expect("synthetic samples are valid");
     }
     history
@@ -53,7 +58,13 @@ fn history() -> Box<GyroHistory<CAPACITY>> {
 /// A back camera at 90° of `width` × `height` px, `fx = fy = 0.72·W`, centred principal point.
 fn camera(width: u32, height: u32) -> CameraModel {
     let f = 0.72 * f64::from(width);
-    let k = Intrinsics { fx: f, fy: f, cx: 0.5 * f64::from(width - 1), cy: 0.5 * f64::from(height - 1), skew: 0.0 };
+    let k = Intrinsics {
+        fx: f,
+        fy: f,
+        cx: 0.5 * f64::from(width - 1),
+        cy: 0.5 * f64::from(height - 1),
+        skew: 0.0,
+    };
     let orientation = DeviceToCamera::SensorOrientation { degrees: 90, facing: LensFacing::Back };
     CameraModel::from_stream_intrinsics(
         width,
@@ -93,7 +104,8 @@ fn bench_fields(c: &mut Criterion) {
             })
         });
         let same = LandingRow::SameRow;
-        let mut modes = vec![("banded", FieldMode::Banded, same), ("slerp", FieldMode::Slerp, same)];
+        let mut modes =
+            vec![("banded", FieldMode::Banded, same), ("slerp", FieldMode::Slerp, same)];
         if width == 1920 {
             modes.push(("per_row", FieldMode::PerRow, same));
         }
@@ -130,12 +142,20 @@ fn bench_homographies(c: &mut Criterion) {
     let (a, b) = frames();
     let layout = PatchLayout::default();
     let mut group = c.benchmark_group(format!("homographies/{}", layout.count()));
-    for (name, integrator) in [("exact_linear", Integrator::default()), ("official", Integrator::Official)] {
+    for (name, integrator) in
+        [("exact_linear", Integrator::default()), ("official", Integrator::Official)]
+    {
         group.bench_function(name, |bench| {
             bench.iter(|| {
-                let patches =
-                    PatchHomographies::compute(&history, &camera, black_box(integrator), layout, &a, black_box(&b))
-                        .expect("the stream covers the pair");
+                let patches = PatchHomographies::compute(
+                    &history,
+                    &camera,
+                    black_box(integrator),
+                    layout,
+                    &a,
+                    black_box(&b),
+                )
+                .expect("the stream covers the pair");
                 let mut all = [[0.0f64; 9]; DEFAULT_PATCHES];
                 all.iter_mut().zip(patches.homographies()).for_each(|(slot, h)| *slot = h);
                 black_box(all)

@@ -15,9 +15,9 @@ use gyrofuse_core::log::{GyroKind, LineParser, LogError, Record, TextReader};
 const CHUNK: usize = 1 << 16;
 
 fn dump_bytes() -> Vec<u8> {
-    let dir = std::env::var_os("GYROFUSE_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/xiaomi-cc9-20200109"));
+    let dir = std::env::var_os("GYROFUSE_DATA").map(PathBuf::from).unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/xiaomi-cc9-20200109")
+    });
     let path = dir.join("gyro_dump.txt");
     std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e} (set GYROFUSE_DATA)", path.display()))
 }
@@ -37,7 +37,9 @@ fn bench_parse(c: &mut Criterion) {
     let dump = dump_bytes();
     let mut group = c.benchmark_group("parse");
     group.throughput(Throughput::Bytes(dump.len() as u64));
-    group.bench_function("hal_dump", |b| b.iter(|| black_box(count_text(HalDumpParser, black_box(&dump)))));
+    group.bench_function("hal_dump", |b| {
+        b.iter(|| black_box(count_text(HalDumpParser, black_box(&dump))))
+    });
 
     let mut recording = String::new();
     write_header(&mut recording).unwrap();
@@ -48,7 +50,9 @@ fn bench_parse(c: &mut Criterion) {
     }
     group.throughput(Throughput::Bytes(recording.len() as u64));
     group.bench_function("recording", |b| {
-        b.iter(|| black_box(count_text(RecordingParser::default(), black_box(recording.as_bytes()))))
+        b.iter(|| {
+            black_box(count_text(RecordingParser::default(), black_box(recording.as_bytes())))
+        })
     });
 
     let events: Vec<u8> = (0..100_000i64)

@@ -15,12 +15,14 @@
 mod accuracy;
 
 use accuracy::{
-    F32_FIELD_PX, FRAME_PERIOD_NS, GYRO_RATES_HZ, Physics, REFERENCE_STEP_NS, SKEW_NS, Scenario, Stats, Trajectory,
-    bilinear, distance, field, field_difference, flow, grid, homography, patch_errors, reference_field,
+    F32_FIELD_PX, FRAME_PERIOD_NS, GYRO_RATES_HZ, Physics, REFERENCE_STEP_NS, SKEW_NS, Scenario,
+    Stats, Trajectory, bilinear, distance, field, field_difference, flow, grid, homography,
+    patch_errors, reference_field,
 };
 use gyrofuse_core::rotation;
 use gyrofuse_core::{
-    FieldDirection, FieldMode, FieldSettings, Integrator, PatchAnchor, PatchHomographies, PatchLayout, RateModel,
+    FieldDirection, FieldMode, FieldSettings, Integrator, PatchAnchor, PatchHomographies,
+    PatchLayout, RateModel,
 };
 
 /// Frame pairs measured (6.7 s of video).
@@ -52,7 +54,9 @@ fn main() {
 
     // The reference: RK4 at several steps, each compared with half its step.
     println!("## Reference convergence\n");
-    println!("Largest change of any patch rotation G_ref (all pairs, 14 patches) when the RK4 step is halved.\n");
+    println!(
+        "Largest change of any patch rotation G_ref (all pairs, 14 patches) when the RK4 step is halved.\n"
+    );
     println!("| RK4 step | max change (rad) |");
     println!("|---:|---:|");
     let layout = PatchLayout::new(14, PatchAnchor::BandStart).expect("14 patches are valid");
@@ -63,7 +67,8 @@ fn main() {
         for (((a, b), c), f) in first.pairs().zip(&coarse).zip(&fine) {
             for n in 0..layout.count() {
                 let u = layout.fraction(n);
-                change = change.max(rotation::angle(&(c.row(a, b, u, 0.0).inverse() * f.row(a, b, u, 0.0))));
+                change = change
+                    .max(rotation::angle(&(c.row(a, b, u, 0.0).inverse() * f.row(a, b, u, 0.0))));
             }
         }
         println!("| {} µs → {} µs | {change:.1e} |", 2.0 * step * 1e-3, step * 1e-3);
@@ -79,7 +84,9 @@ fn main() {
          K G K⁻¹ against K G_ref K⁻¹ over a 51 × 51 grid spanning the 800 × 600 image (corners included), \
          and the angle of G G_refᵀ. The bound is the derived one (`Physics` in `core/tests/accuracy.rs`).\n"
     );
-    println!("| gyro rate | integrator | max px | mean px | max µrad | mean µrad | bound µrad | bound px |");
+    println!(
+        "| gyro rate | integrator | max px | mean px | max µrad | mean µrad | bound µrad | bound px |"
+    );
     println!("|---:|---|---:|---:|---:|---:|---:|---:|");
     let points = grid(51, 51);
     for scenario in &scenarios {
@@ -88,7 +95,12 @@ fn main() {
         let cases = [(OFFICIAL, 0.0), (ZOH, 0.0), (LINEAR, 0.0), (ZOH, -0.5 * t)];
         let errors = patch_errors(scenario, &tracks, &cases, layout, &points);
         let names = ["Official", "Exact(ZOH)", "Exact(Linear)", "Exact(ZOH) vs ref delayed T/2"];
-        let bounds = [None, None, Some(physics.linear_bound(t * 1e-9)), Some(physics.zoh_delay_bound(t * 1e-9))];
+        let bounds = [
+            None,
+            None,
+            Some(physics.linear_bound(t * 1e-9)),
+            Some(physics.zoh_delay_bound(t * 1e-9)),
+        ];
         for ((name, e), bound) in names.iter().zip(&errors).zip(bounds) {
             let (b_rad, b_px) = match bound {
                 Some(b) => (format!("{:.2}", b * 1e6), format!("{:.4}", b * physics.px_per_rad())),
@@ -113,8 +125,15 @@ fn main() {
         let (mut px, mut rad) = (Stats::default(), Stats::default());
         for (a, b) in scenario.pairs() {
             let compute = |integrator| {
-                PatchHomographies::compute(&scenario.history, &scenario.camera, integrator, layout, a, b)
-                    .expect("the history covers every pair")
+                PatchHomographies::compute(
+                    &scenario.history,
+                    &scenario.camera,
+                    integrator,
+                    layout,
+                    a,
+                    b,
+                )
+                .expect("the history covers every pair")
             };
             let (official, zoh) = (compute(OFFICIAL), compute(ZOH));
             for (g, g_zoh) in official.rotations().iter().zip(zoh.rotations()) {
@@ -160,8 +179,13 @@ fn main() {
         for ((a, b), track) in scenario.pairs().zip(&tracks) {
             let reference = reference_field(track, a, b);
             for (i, &(integrator, _)) in integrators.iter().enumerate() {
-                let per_row =
-                    field(scenario, &settings(integrator, FieldMode::PerRow, PatchAnchor::BandStart), a, b, forward);
+                let per_row = field(
+                    scenario,
+                    &settings(integrator, FieldMode::PerRow, PatchAnchor::BandStart),
+                    a,
+                    b,
+                    forward,
+                );
                 for (m, &(_, mode, anchor)) in modes.iter().enumerate() {
                     let f = if mode == FieldMode::PerRow {
                         per_row.clone()
@@ -182,7 +206,9 @@ fn main() {
          readout fraction y/600, f64). The bound (against `PerRow`) is the derived one, f32 rounding \
          included.\n"
     );
-    println!("| mode | vs PerRow max px | vs PerRow mean px | bound px | vs reference max px | vs reference mean px |");
+    println!(
+        "| mode | vs PerRow max px | vs PerRow mean px | bound px | vs reference max px | vs reference mean px |"
+    );
     println!("|---|---:|---:|---:|---:|---:|");
     let slack = 4.0 * physics.linear_bound(1e-3);
     for (m, &(name, mode, anchor)) in modes.iter().enumerate() {
@@ -192,20 +218,35 @@ fn main() {
             FieldMode::Slerp => Some(physics.slerp_bound(&layout, skew_s)),
             FieldMode::PerRow => None,
         };
-        let bound =
-            bound.map_or(String::new(), |b| format!("{:.3}", (b + slack) * physics.px_per_rad() + 2.0 * F32_FIELD_PX));
+        let bound = bound.map_or(String::new(), |b| {
+            format!("{:.3}", (b + slack) * physics.px_per_rad() + 2.0 * F32_FIELD_PX)
+        });
         let (p, q) = (&vs_per_row[2][2][m], &vs_reference[2][2][m]);
-        println!("| {name} | {:.4} | {:.4} | {bound} | {:.4} | {:.4} |", p.max, p.mean(), q.max, q.mean());
+        println!(
+            "| {name} | {:.4} | {:.4} | {bound} | {:.4} | {:.4} |",
+            p.max,
+            p.mean(),
+            q.max,
+            q.mean()
+        );
     }
 
     println!("\n## Whole pipelines against the reference field\n");
-    println!("Integrator × mode, end-point error against the reference's per-row field, max / mean px.\n");
+    println!(
+        "Integrator × mode, end-point error against the reference's per-row field, max / mean px.\n"
+    );
     println!("| integrator | mode | 200 Hz | 412 Hz | 1000 Hz |");
     println!("|---|---|---:|---:|---:|");
     for (i, &(_, iname)) in integrators.iter().enumerate() {
         for (m, &(mname, _, _)) in modes.iter().enumerate() {
             let cells: Vec<String> = (0..3)
-                .map(|r| format!("{:.4} / {:.4}", vs_reference[r][i][m].max, vs_reference[r][i][m].mean()))
+                .map(|r| {
+                    format!(
+                        "{:.4} / {:.4}",
+                        vs_reference[r][i][m].max,
+                        vs_reference[r][i][m].mean()
+                    )
+                })
                 .collect();
             println!("| {iname} | {mname} | {} |", cells.join(" | "));
         }
@@ -225,7 +266,9 @@ fn main() {
         let mut stats = [Stats::default(); 2];
         for (a, b) in scenario.pairs() {
             let f = field(&scenario, &s, a, b, forward);
-            for (k, dir) in [FieldDirection::Backward, FieldDirection::NegatedForward].into_iter().enumerate() {
+            for (k, dir) in
+                [FieldDirection::Backward, FieldDirection::NegatedForward].into_iter().enumerate()
+            {
                 let back = field(&scenario, &s, a, b, dir);
                 for y in (0..accuracy::HEIGHT).step_by(4) {
                     for x in (0..accuracy::WIDTH).step_by(4) {
@@ -248,7 +291,9 @@ fn main() {
     }
 
     // The model's own floor, from the reference alone.
-    println!("\n## Outside the model: same-row pairing against the exact rolling-shutter correspondence\n");
+    println!(
+        "\n## Outside the model: same-row pairing against the exact rolling-shutter correspondence\n"
+    );
     println!(
         "The paper's H_n pairs row y of frame a with row y of frame b. A point of frame a's row y_a is \
          really seen in frame b at the row y_b it lands on, exposed at t_b(y_b): the fixed point of \
@@ -260,13 +305,16 @@ fn main() {
     for ((a, b), track) in first.pairs().zip(&tracks) {
         for &(x, y) in &points {
             let t_a = track.time(a, y / height, 0.0);
-            let same_row = flow(&homography(&track.rotation(t_a, track.time(b, y / height, 0.0))), x, y);
+            let same_row =
+                flow(&homography(&track.rotation(t_a, track.time(b, y / height, 0.0))), x, y);
             let mut q = same_row;
             for _ in 0..8 {
                 let y_b = (y + q.1).clamp(0.0, height - 1.0);
                 q = flow(&homography(&track.rotation(t_a, track.time(b, y_b / height, 0.0))), x, y);
             }
-            if (0.0..=(accuracy::WIDTH - 1) as f64).contains(&(x + q.0)) && (0.0..=height - 1.0).contains(&(y + q.1)) {
+            if (0.0..=(accuracy::WIDTH - 1) as f64).contains(&(x + q.0))
+                && (0.0..=height - 1.0).contains(&(y + q.1))
+            {
                 floor.add(distance(q.0 - same_row.0, q.1 - same_row.1));
             }
         }

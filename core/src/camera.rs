@@ -409,7 +409,9 @@ pub fn device_to_camera_matrix(d: &DeviceToCamera) -> Result<Matrix3<f64>, Camer
             Ok(rotation::to_matrix(&q))
         }
         DeviceToCamera::Matrix(rows) => {
-            let m = Matrix3::from_fn(|r, c| rows.get(r).and_then(|row| row.get(c)).copied().unwrap_or(f64::NAN));
+            let m = Matrix3::from_fn(|r, c| {
+                rows.get(r).and_then(|row| row.get(c)).copied().unwrap_or(f64::NAN)
+            });
             if !m.iter().all(|v| v.is_finite()) {
                 return Err(CameraError::NotOrthonormal);
             }
@@ -439,8 +441,11 @@ mod tests {
 
     #[test]
     fn back_camera_at_90_degrees_is_the_reference_matrix() {
-        let m = device_to_camera_matrix(&DeviceToCamera::SensorOrientation { degrees: 90, facing: LensFacing::Back })
-            .unwrap();
+        let m = device_to_camera_matrix(&DeviceToCamera::SensorOrientation {
+            degrees: 90,
+            facing: LensFacing::Back,
+        })
+        .unwrap();
         assert_eq!(m, Matrix3::from_fn(|r, c| BACK_90[r][c]));
     }
 
@@ -456,7 +461,9 @@ mod tests {
     fn every_orientation_and_facing_is_a_proper_rotation() {
         for degrees in [0, 90, 180, 270] {
             for facing in [LensFacing::Back, LensFacing::Front] {
-                let m = device_to_camera_matrix(&DeviceToCamera::SensorOrientation { degrees, facing }).unwrap();
+                let m =
+                    device_to_camera_matrix(&DeviceToCamera::SensorOrientation { degrees, facing })
+                        .unwrap();
                 assert!((m.determinant() - 1.0).abs() < 1e-15, "{degrees} {facing:?}");
                 let z = if facing == LensFacing::Back { -1.0 } else { 1.0 };
                 assert_eq!(m[(2, 2)], z, "the optical axis is device ∓z");
@@ -468,7 +475,8 @@ mod tests {
     fn bad_rotations_are_refused() {
         let so = |degrees| DeviceToCamera::SensorOrientation { degrees, facing: LensFacing::Back };
         assert_eq!(device_to_camera_matrix(&so(45)), Err(CameraError::BadSensorOrientation));
-        let reflection = DeviceToCamera::Matrix([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
+        let reflection =
+            DeviceToCamera::Matrix([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
         assert_eq!(device_to_camera_matrix(&reflection), Err(CameraError::ImproperRotation));
         let skewed = DeviceToCamera::Matrix([[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
         assert_eq!(device_to_camera_matrix(&skewed), Err(CameraError::NotOrthonormal));
@@ -486,7 +494,10 @@ mod tests {
             pre_correction_active_array: Rect::new(0.0, 0.0, 4000.0, 3000.0),
             active_array: Rect::new(0.0, 0.0, 4000.0, 3000.0),
             crop_region: crop,
-            device_to_camera: DeviceToCamera::SensorOrientation { degrees: 90, facing: LensFacing::Back },
+            device_to_camera: DeviceToCamera::SensorOrientation {
+                degrees: 90,
+                facing: LensFacing::Back,
+            },
             gyro_time_offset_ns: 0,
             readout_direction: ReadoutDirection::TopToBottom,
             row_instant: RowInstant::ExposureStart,
@@ -518,7 +529,10 @@ mod tests {
     fn bad_metadata_is_refused() {
         assert_eq!(CameraModel::from_android(&meta(None, 0, 600)), Err(CameraError::BadStreamSize));
         let outside = Some(Rect::new(100.0, 0.0, 4000.0, 3000.0));
-        assert_eq!(CameraModel::from_android(&meta(outside, 800, 600)), Err(CameraError::CropOutsideArray));
+        assert_eq!(
+            CameraModel::from_android(&meta(outside, 800, 600)),
+            Err(CameraError::CropOutsideArray)
+        );
         let empty = Some(Rect::new(0.0, 0.0, 0.0, 3000.0));
         assert_eq!(CameraModel::from_android(&meta(empty, 800, 600)), Err(CameraError::BadRect));
         let mut m = meta(None, 800, 600);

@@ -5,7 +5,10 @@
 use crate::camera::CameraModel;
 use crate::field::{self, FieldDirection, FieldError, FieldSettings};
 use crate::frame::Frame;
-use crate::gyro::{GyroHistory, GyroRejected, GyroSample, GyroStats, HistoryConfig, HistoryConfigError, PushOutcome};
+use crate::gyro::{
+    GyroHistory, GyroRejected, GyroSample, GyroStats, HistoryConfig, HistoryConfigError,
+    PushOutcome,
+};
 use crate::integrate::PairError;
 use crate::patches::PatchHomographies;
 use crate::warp::{self, Border, Pixel, Plane, PlaneMut};
@@ -64,7 +67,8 @@ impl<const N: usize> Engine<N> {
         PatchHomographies::compute(&self.history, &self.camera, s.integrator, s.layout, a, b)
     }
 
-    /// Dense field of `a` → `b` at `level` into `out` (interleaved u, v; see [`field::write_field`]).
+    /// Dense field of `a` → `b` at `level` into `out` (interleaved u, v; see
+    /// [`field::write_field`]).
     #[allow(clippy::too_many_arguments)] // Every argument is a separate input of the one operation.
     pub fn write_field(
         &self,

@@ -84,7 +84,8 @@ pub struct FieldSettings {
 /// `q' = (I − K [ω Δ + ω̇ Δ²/2]× K⁻¹) H_y p` with `Δ = dt/dy · (y_b − y)`, `ω` the camera-axis
 /// rate at `t_b(y)` (linear between samples), `ω̇` its slope there, and `y_b` found by two
 /// fixed-point steps. The neglected terms (second order in `ω Δ`, the rate's curvature over
-/// `Δ`) stay far below 1e-3 px at hand-shake rates. The backward field solves the landing row in frame a the same way; the negated forward
+/// `Δ`) stay far below 1e-3 px at hand-shake rates. The backward field solves the landing row in
+/// frame a the same way; the negated forward
 /// field, an approximation already, does not.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LandingRow {
@@ -127,12 +128,20 @@ impl fmt::Display for FieldError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Self::Pair(e) => write!(f, "{e}"),
-            Self::BadLevel => write!(f, "pyramid level must be 0..={MAX_LEVEL} and leave at least one pixel"),
+            Self::BadLevel => {
+                write!(f, "pyramid level must be 0..={MAX_LEVEL} and leave at least one pixel")
+            }
             Self::SizeMismatch { expected, given } => {
-                write!(f, "buffer is {}x{} but the level is {}x{}", given.0, given.1, expected.0, expected.1)
+                write!(
+                    f,
+                    "buffer is {}x{} but the level is {}x{}",
+                    given.0, given.1, expected.0, expected.1
+                )
             }
             Self::StrideTooSmall => f.write_str("row stride is shorter than a row"),
-            Self::BadChannels => f.write_str("planes need 1..=4 channels, the same in source and destination"),
+            Self::BadChannels => {
+                f.write_str("planes need 1..=4 channels, the same in source and destination")
+            }
             Self::BufferTooSmall { needed, given } => {
                 write!(f, "buffer holds {given} elements but {needed} are needed")
             }
@@ -219,8 +228,12 @@ pub fn write_field<const N: usize>(
     let mut rows = RowHomographies::new(history, camera, settings, a, b, level, direction)?;
     let negate = direction == FieldDirection::NegatedForward;
     let landing = match (settings.landing, direction) {
-        (LandingRow::Solved, FieldDirection::Forward) => Some(Landing::new(history, camera, b, &rows)),
-        (LandingRow::Solved, FieldDirection::Backward) => Some(Landing::new(history, camera, a, &rows)),
+        (LandingRow::Solved, FieldDirection::Forward) => {
+            Some(Landing::new(history, camera, b, &rows))
+        }
+        (LandingRow::Solved, FieldDirection::Backward) => {
+            Some(Landing::new(history, camera, a, &rows))
+        }
         _ => None,
     };
     rows.for_each(|y, h| {
@@ -281,7 +294,12 @@ struct Landing<'h, const N: usize> {
 }
 
 impl<'h, const N: usize> Landing<'h, N> {
-    fn new(history: &'h GyroHistory<N>, camera: &CameraModel, frame: &Frame, rows: &RowHomographies<'_, N>) -> Self {
+    fn new(
+        history: &'h GyroHistory<N>,
+        camera: &CameraModel,
+        frame: &Frame,
+        rows: &RowHomographies<'_, N>,
+    ) -> Self {
         let timing = camera.row_timing();
         let du_dphi = timing.readout_fraction(1.0) - timing.readout_fraction(0.0);
         let sign = match camera.readout_direction() {
@@ -396,7 +414,9 @@ impl<'h, const N: usize> RowHomographies<'h, N> {
     ) -> Result<Self, FieldError> {
         let (_, rows) = level_size(camera, level)?;
         let rows_exact = f64::from(camera.height()) / crate::camera::level_scale(level);
-        let patches = || PatchHomographies::compute(history, camera, settings.integrator, settings.layout, a, b);
+        let patches = || {
+            PatchHomographies::compute(history, camera, settings.integrator, settings.layout, a, b)
+        };
         let source = match settings.mode {
             FieldMode::PerRow => {
                 let timing = camera.row_timing();
@@ -479,7 +499,9 @@ impl<'h, const N: usize> RowHomographies<'h, N> {
                 let n = (crate::math::floor(s).max(0.0) as usize).min(steps.len() - 1);
                 match (g.get(n), steps.get(n)) {
                     // slerp(G_n, G_{n+1}, t) = G_n exp(t log(G_n⁻¹ G_{n+1})).
-                    (Some(g0), Some(step)) => (g0 * rotation::from_rotation_vector(step * (s - n as f64)), None),
+                    (Some(g0), Some(step)) => {
+                        (g0 * rotation::from_rotation_vector(step * (s - n as f64)), None)
+                    }
                     _ => (*first, None),
                 }
             }
@@ -513,11 +535,21 @@ mod tests {
             RowInstant::ExposureStart,
         )
         .unwrap();
-        let frame = |t| Frame { number: 0, timestamp_ns: t, exposure_ns: 0, rolling_shutter_skew_ns: 30_000_000 };
+        let frame = |t| Frame {
+            number: 0,
+            timestamp_ns: t,
+            exposure_ns: 0,
+            rolling_shutter_skew_ns: 30_000_000,
+        };
         let (a, b) = (frame(50_000_000), frame(83_333_333));
-        let settings =
-            FieldSettings { mode: FieldMode::PerRow, landing: LandingRow::Solved, ..FieldSettings::default() };
-        let mut rows = RowHomographies::new(&history, &cam, &settings, &a, &b, 0, FieldDirection::Forward).unwrap();
+        let settings = FieldSettings {
+            mode: FieldMode::PerRow,
+            landing: LandingRow::Solved,
+            ..FieldSettings::default()
+        };
+        let mut rows =
+            RowHomographies::new(&history, &cam, &settings, &a, &b, 0, FieldDirection::Forward)
+                .unwrap();
         let landing = Landing::new(&history, &cam, &b, &rows);
         let (mut worst, mut largest) = (0.0f64, 0.0f64);
         rows.for_each(|y, h| {

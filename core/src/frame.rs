@@ -84,11 +84,20 @@ mod tests {
 
     #[test]
     fn windows_that_leave_the_time_range_are_refused() {
-        let f = Frame { number: 1, timestamp_ns: i64::MAX, exposure_ns: 0, rolling_shutter_skew_ns: 0 };
+        let f =
+            Frame { number: 1, timestamp_ns: i64::MAX, exposure_ns: 0, rolling_shutter_skew_ns: 0 };
         assert_eq!(f.validate(), Ok(()), "the window is one instant");
         assert_eq!(Frame { exposure_ns: 1, ..f }.validate(), Err(FrameError::TimeOverflow));
-        assert_eq!(Frame { rolling_shutter_skew_ns: 1, ..f }.validate(), Err(FrameError::TimeOverflow));
-        let g = Frame { timestamp_ns: i64::MAX - 100, exposure_ns: 50, rolling_shutter_skew_ns: 50, ..f };
+        assert_eq!(
+            Frame { rolling_shutter_skew_ns: 1, ..f }.validate(),
+            Err(FrameError::TimeOverflow)
+        );
+        let g = Frame {
+            timestamp_ns: i64::MAX - 100,
+            exposure_ns: 50,
+            rolling_shutter_skew_ns: 50,
+            ..f
+        };
         assert_eq!(g.validate(), Ok(()));
         assert_eq!(g.validate_with_offset(1), Err(FrameError::TimeOverflow));
         assert_eq!(g.validate_with_offset(-1_000), Ok(()));

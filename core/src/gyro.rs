@@ -118,11 +118,20 @@ impl fmt::Display for GyroRejected {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let t = self.sample.t_ns;
         match self.reason {
-            GyroRejectReason::NegativeTimestamp => write!(f, "gyro sample at t = {t} ns: negative timestamp"),
-            GyroRejectReason::NonFiniteRate => write!(f, "gyro sample at t = {t} ns: non-finite rate"),
-            GyroRejectReason::AbsurdRate => write!(f, "gyro sample at t = {t} ns: rate beyond the configured limit"),
+            GyroRejectReason::NegativeTimestamp => {
+                write!(f, "gyro sample at t = {t} ns: negative timestamp")
+            }
+            GyroRejectReason::NonFiniteRate => {
+                write!(f, "gyro sample at t = {t} ns: non-finite rate")
+            }
+            GyroRejectReason::AbsurdRate => {
+                write!(f, "gyro sample at t = {t} ns: rate beyond the configured limit")
+            }
             GyroRejectReason::OutOfOrder { newest_ns } => {
-                write!(f, "gyro sample at t = {t} ns is older than the newest sample ({newest_ns} ns)")
+                write!(
+                    f,
+                    "gyro sample at t = {t} ns is older than the newest sample ({newest_ns} ns)"
+                )
             }
             GyroRejectReason::ConflictingDuplicate => {
                 write!(f, "gyro sample at t = {t} ns repeats a held time with other rates")
@@ -230,7 +239,13 @@ impl<const N: usize> GyroHistory<N> {
         if !(config.max_abs_rate.is_finite() && config.max_abs_rate > 0.0) {
             return Err(HistoryConfigError::BadMaxRate);
         }
-        Ok(Self { buf: [GyroSample::new(0, [0.0; 3]); N], head: 0, len: 0, config, stats: GyroStats::default() })
+        Ok(Self {
+            buf: [GyroSample::new(0, [0.0; 3]); N],
+            head: 0,
+            len: 0,
+            config,
+            stats: GyroStats::default(),
+        })
     }
 
     /// Validates and stores one sample (ns on CLOCK_BOOTTIME, rad/s in device axes).
@@ -515,7 +530,10 @@ mod tests {
     #[test]
     fn bad_configs_are_refused() {
         let bad_gap = HistoryConfig { max_gap_ns: 0, ..HistoryConfig::default() };
-        assert_eq!(GyroHistory::<4>::new(bad_gap).err(), Some(HistoryConfigError::NonPositiveMaxGap));
+        assert_eq!(
+            GyroHistory::<4>::new(bad_gap).err(),
+            Some(HistoryConfigError::NonPositiveMaxGap)
+        );
         let bad_rate = HistoryConfig { max_abs_rate: f64::NAN, ..HistoryConfig::default() };
         assert_eq!(GyroHistory::<4>::new(bad_rate).err(), Some(HistoryConfigError::BadMaxRate));
     }

@@ -153,9 +153,9 @@ impl<const N: usize> Track<'_, N> {
     }
 
     fn sample(&self, k: usize) -> Option<(f64, Vector3<f64>)> {
-        self.history
-            .get(k)
-            .map(|s: &GyroSample| ((s.t_ns - self.origin_ns) as f64, camera::to_camera(&self.m, &s.rate)))
+        self.history.get(k).map(|s: &GyroSample| {
+            ((s.t_ns - self.origin_ns) as f64, camera::to_camera(&self.m, &s.rate))
+        })
     }
 
     /// Orientation at `t` ns after the origin. Calls with non-decreasing `t` cost one pass over
@@ -191,7 +191,8 @@ impl<const N: usize> Track<'_, N> {
         }
     }
 
-    /// Rotation over the first `tau` ns of the interval of `span` ns whose end rates are `w0`, `w1`.
+    /// Rotation over the first `tau` ns of the interval of `span` ns whose end rates are `w0`,
+    /// `w1`.
     #[inline]
     fn step(&self, w0: Vector3<f64>, w1: Vector3<f64>, span: f64, tau: f64) -> Rotation {
         let h = tau * 1e-9;
@@ -227,7 +228,14 @@ pub fn relative_rotation<const N: usize>(
 ) -> Result<Rotation, CoverageError> {
     let window = history.window(t_a_ns.min(t_b_ns), t_a_ns.max(t_b_ns))?;
     let origin_ns = history.get(window.first).map_or(0, |s| s.t_ns);
-    let track = Track { history, first: window.first, last: window.last, origin_ns, m: *device_to_camera, integrator };
+    let track = Track {
+        history,
+        first: window.first,
+        last: window.last,
+        origin_ns,
+        m: *device_to_camera,
+        integrator,
+    };
     let (mut ca, mut cb) = (track.start(), track.start());
     let q_a = track.orientation(&mut ca, t_a_ns.saturating_sub(origin_ns) as f64);
     let q_b = track.orientation(&mut cb, t_b_ns.saturating_sub(origin_ns) as f64);
@@ -329,9 +337,11 @@ mod tests {
         let expected = Rotation::from_axis_angle(&Vector3::z_axis(), -0.5 * 0.0375);
         // The authors' order differs only in how non-commuting factors are ordered: for a
         // rotation about one fixed axis it agrees too.
-        for integrator in
-            [Integrator::Exact(RateModel::Linear), Integrator::Exact(RateModel::ZeroOrderHold), Integrator::Official]
-        {
+        for integrator in [
+            Integrator::Exact(RateModel::Linear),
+            Integrator::Exact(RateModel::ZeroOrderHold),
+            Integrator::Official,
+        ] {
             let g = relative_rotation(&h, &m, integrator, 10_250_000, 47_750_000).unwrap();
             assert!(rotation::angle(&(g.inverse() * expected)) < 1e-14, "{integrator:?}");
         }
@@ -342,7 +352,8 @@ mod tests {
         let mut h = GyroHistory::<256>::new(HistoryConfig::default()).unwrap();
         for i in 0..=100i64 {
             let t = i as f64 * 1e-3;
-            h.push(GyroSample::new(i * 1_000_000, [(9.0 * t).sin(), 0.3, (5.0 * t).cos()])).unwrap();
+            h.push(GyroSample::new(i * 1_000_000, [(9.0 * t).sin(), 0.3, (5.0 * t).cos()]))
+                .unwrap();
         }
         let m = Matrix3::identity();
         let f = relative_rotation(&h, &m, Integrator::default(), 3_100_000, 71_900_000).unwrap();

@@ -46,7 +46,10 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 #![deny(clippy::indexing_slicing, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-#![cfg_attr(test, allow(clippy::indexing_slicing, clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    test,
+    allow(clippy::indexing_slicing, clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 #[cfg(test)]
 extern crate std;
@@ -64,15 +67,17 @@ pub mod rotation;
 pub mod warp;
 
 pub use camera::{
-    AndroidCameraMetadata, CameraError, CameraModel, DeviceToCamera, Intrinsics, LensFacing, ReadoutDirection, Rect,
-    RowInstant,
+    AndroidCameraMetadata, CameraError, CameraModel, DeviceToCamera, Intrinsics, LensFacing,
+    ReadoutDirection, Rect, RowInstant,
 };
 pub use engine::Engine;
-pub use field::{FieldDirection, FieldError, FieldMode, FieldSettings, LandingRow, level_size, write_field};
+pub use field::{
+    FieldDirection, FieldError, FieldMode, FieldSettings, LandingRow, level_size, write_field,
+};
 pub use frame::{Frame, FrameError};
 pub use gyro::{
-    CoverageError, GyroHistory, GyroRejectReason, GyroRejected, GyroSample, GyroStats, HistoryConfig,
-    HistoryConfigError, PushOutcome,
+    CoverageError, GyroHistory, GyroRejectReason, GyroRejected, GyroSample, GyroStats,
+    HistoryConfig, HistoryConfigError, PushOutcome,
 };
 pub use integrate::{Integrator, PairError, RateModel, relative_rotation};
 pub use patches::{PatchAnchor, PatchHomographies, PatchLayout};

@@ -27,8 +27,12 @@ pub fn from_rotation_vector(v: Vector3<f64>) -> Rotation {
         // Horner form with constant coefficients: multiplications only (a division by a
         // constant is not turned into a multiplication without fast-math, and eight of them
         // in a chain dominated the cost of an integration step).
-        let c = 1.0 + x * (-1.0 / 2.0 + x * (1.0 / 24.0 + x * (-1.0 / 720.0 + x * (1.0 / 40320.0))));
-        let sk = 0.5 * (1.0 + x * (-1.0 / 6.0 + x * (1.0 / 120.0 + x * (-1.0 / 5040.0 + x * (1.0 / 362880.0)))));
+        let c =
+            1.0 + x * (-1.0 / 2.0 + x * (1.0 / 24.0 + x * (-1.0 / 720.0 + x * (1.0 / 40320.0))));
+        let sk = 0.5
+            * (1.0
+                + x * (-1.0 / 6.0
+                    + x * (1.0 / 120.0 + x * (-1.0 / 5040.0 + x * (1.0 / 362880.0)))));
         (c, sk)
     } else {
         let theta = math::sqrt(theta2);
@@ -118,7 +122,11 @@ mod tests {
 
     #[test]
     fn log_inverts_exp() {
-        for v in [Vector3::new(0.3, -1.2, 0.5), Vector3::new(1e-7, -2e-7, 5e-8), Vector3::new(0.0, 3.0, 0.0)] {
+        for v in [
+            Vector3::new(0.3, -1.2, 0.5),
+            Vector3::new(1e-7, -2e-7, 5e-8),
+            Vector3::new(0.0, 3.0, 0.0),
+        ] {
             let back = to_rotation_vector(&from_rotation_vector(v));
             assert!((back - v).norm() < 1e-14 * (1.0 + v.norm()), "{v:?} -> {back:?}");
         }

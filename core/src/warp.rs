@@ -9,7 +9,9 @@
 //! in elements.
 
 use crate::camera::CameraModel;
-use crate::field::{FieldDirection, FieldError, FieldSettings, RowHomographies, check_buffer, level_size};
+use crate::field::{
+    FieldDirection, FieldError, FieldSettings, RowHomographies, check_buffer, level_size,
+};
 use crate::frame::Frame;
 use crate::gyro::GyroHistory;
 
@@ -109,7 +111,8 @@ pub fn warp_plane<T: Pixel, const N: usize>(
     }
     check_buffer(src.data.len(), src.width, src.height, channels, src.stride)?;
     check_buffer(dst.data.len(), dst.width, dst.height, channels, dst.stride)?;
-    let mut rows = RowHomographies::new(history, camera, settings, a, b, level, FieldDirection::Backward)?;
+    let mut rows =
+        RowHomographies::new(history, camera, settings, a, b, level, FieldDirection::Backward)?;
     let (w, h) = expected;
     rows.for_each(|y, m| {
         let start = y.saturating_mul(dst.stride);
@@ -145,7 +148,8 @@ fn sample_bilinear<T: Pixel>(
 ) {
     // All four taps inside (almost every pixel): no clamping, no border, truncation is the floor
     // (the coordinates are non-negative). The same arithmetic as below, so the same bits.
-    if sx >= 0.0 && sy >= 0.0 && sx < w.saturating_sub(1) as f32 && sy < h.saturating_sub(1) as f32 {
+    if sx >= 0.0 && sy >= 0.0 && sx < w.saturating_sub(1) as f32 && sy < h.saturating_sub(1) as f32
+    {
         let (x0, y0) = (sx as usize, sy as usize);
         let (fx, fy) = (sx - x0 as f32, sy - y0 as f32);
         let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
@@ -199,7 +203,8 @@ fn sample_bilinear_general<T: Pixel>(
             let value = match (inside, border) {
                 (false, Border::Constant(v)) => v.to_f32(),
                 _ => {
-                    let (cx, cy) = ((*tx).clamp(0, wi - 1) as usize, (*ty).clamp(0, hi - 1) as usize);
+                    let (cx, cy) =
+                        ((*tx).clamp(0, wi - 1) as usize, (*ty).clamp(0, hi - 1) as usize);
                     let idx = cy * src.stride + cx * src.channels + c;
                     src.data.get(idx).map_or(0.0, |v| v.to_f32())
                 }
@@ -241,7 +246,13 @@ mod tests {
     fn far_off_and_non_finite_sample_points_read_the_border() {
         let data = [10u8, 20, 30, 40];
         let src = Plane { data: &data, width: 2, height: 2, stride: 2, channels: 1 };
-        for (sx, sy) in [(1e30, 0.0), (-1e30, 1e30), (f32::MAX, f32::MIN), (f32::NAN, 0.0), (0.0, f32::INFINITY)] {
+        for (sx, sy) in [
+            (1e30, 0.0),
+            (-1e30, 1e30),
+            (f32::MAX, f32::MIN),
+            (f32::NAN, 0.0),
+            (0.0, f32::INFINITY),
+        ] {
             let mut out = [0u8];
             sample_bilinear(&src, 2, 2, sx, sy, Border::Constant(7), &mut out);
             assert_eq!(out, [7], "({sx}, {sy})");

@@ -18,8 +18,9 @@ use std::f64::consts::TAU;
 
 use gyrofuse_core::rotation::{self, Rotation};
 use gyrofuse_core::{
-    CameraModel, DeviceToCamera, FieldDirection, FieldSettings, Frame, GyroHistory, GyroSample, HistoryConfig,
-    Integrator, Intrinsics, LensFacing, PatchHomographies, PatchLayout, ReadoutDirection, RowInstant, write_field,
+    CameraModel, DeviceToCamera, FieldDirection, FieldSettings, Frame, GyroHistory, GyroSample,
+    HistoryConfig, Integrator, Intrinsics, LensFacing, PatchHomographies, PatchLayout,
+    ReadoutDirection, RowInstant, write_field,
 };
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
@@ -28,7 +29,8 @@ pub const WIDTH: usize = 800;
 /// Stream height, px.
 pub const HEIGHT: usize = 600;
 /// The Mi CC9 Pro's stream intrinsics (`model/cameras/xiaomi-mi-cc9-pro.toml`).
-pub const INTRINSICS: Intrinsics = Intrinsics { fx: 573.8534, fy: 575.0448, cx: 406.0101, cy: 309.0112, skew: -0.6974 };
+pub const INTRINSICS: Intrinsics =
+    Intrinsics { fx: 573.8534, fy: 575.0448, cx: 406.0101, cy: 309.0112, skew: -0.6974 };
 /// Its rolling-shutter readout, ns.
 pub const SKEW_NS: i64 = 33_312_000;
 /// Frame period, ns (29.99 fps): not a multiple of any gyro period, so that the frames meet the
@@ -108,13 +110,16 @@ impl Trajectory {
 
     /// ω at `t_s` s after boot, rad/s, device axes.
     pub fn device_rate(&self, t_s: f64) -> Vector3<f64> {
-        Vector3::from_fn(|i, _| self.axes[i].iter().map(|c| c.amplitude * (TAU * c.hz * t_s + c.phase).sin()).sum())
+        Vector3::from_fn(|i, _| {
+            self.axes[i].iter().map(|c| c.amplitude * (TAU * c.hz * t_s + c.phase).sin()).sum()
+        })
     }
 
     /// An upper bound on |dᵏω/dtᵏ| over all t: per axis Σ A (2πf)ᵏ, then the Euclidean norm
     /// (a rotation `M` keeps it, so it holds in camera axes too).
     pub fn bound(&self, k: i32) -> f64 {
-        let axis = |a: &[Sinusoid; 3]| a.iter().map(|c| c.amplitude * (TAU * c.hz).powi(k)).sum::<f64>();
+        let axis =
+            |a: &[Sinusoid; 3]| a.iter().map(|c| c.amplitude * (TAU * c.hz).powi(k)).sum::<f64>();
         self.axes.iter().map(|a| axis(a).powi(2)).sum::<f64>().sqrt()
     }
 }
@@ -164,14 +169,17 @@ impl Scenario {
         let end = frames.last().map_or(FIRST_FRAME_NS, |f| f.timestamp_ns) + skew_ns + MARGIN_NS;
         let start = FIRST_FRAME_NS - MARGIN_NS + GYRO_PHASE_NS;
         let period = 1e9 / rate_hz;
-        let mut history = Box::new(GyroHistory::new(HistoryConfig::default()).expect("default config is valid"));
+        let mut history =
+            Box::new(GyroHistory::new(HistoryConfig::default()).expect("default config is valid"));
         for k in 0.. {
             let t = start + (k as f64 * period).round() as i64;
             if t > end {
                 break;
             }
             let w = trajectory.device_rate(t as f64 * 1e-9);
-            history.push(GyroSample::new(t, [w.x, w.y, w.z])).expect("an in-order, finite sample is accepted");
+            history
+                .push(GyroSample::new(t, [w.x, w.y, w.z]))
+                .expect("an in-order, finite sample is accepted");
         }
         assert_eq!(history.stats().dropped_oldest, 0, "the history holds the whole trajectory");
         Self { trajectory, camera: camera(), frames, history, sample_period_ns: period }
@@ -189,7 +197,13 @@ impl Scenario {
         self.pairs()
             .map(|(a, b)| {
                 let to = b.timestamp_ns + b.rolling_shutter_skew_ns + 1_000_000;
-                ReferenceTrack::new(self.trajectory, M_BACK_90, a.timestamp_ns - 3_000_000, to, step_ns)
+                ReferenceTrack::new(
+                    self.trajectory,
+                    M_BACK_90,
+                    a.timestamp_ns - 3_000_000,
+                    to,
+                    step_ns,
+                )
             })
             .collect()
     }
@@ -208,9 +222,21 @@ pub struct ReferenceTrack {
 
 impl ReferenceTrack {
     /// Integrates from `from_ns` (identity there) to at least `to_ns`.
-    pub fn new(trajectory: Trajectory, m: Matrix3<f64>, from_ns: i64, to_ns: i64, step_ns: f64) -> Self {
+    pub fn new(
+        trajectory: Trajectory,
+        m: Matrix3<f64>,
+        from_ns: i64,
+        to_ns: i64,
+        step_ns: f64,
+    ) -> Self {
         let steps = ((to_ns - from_ns) as f64 / step_ns).ceil() as usize;
-        let mut track = Self { trajectory, m, origin_ns: from_ns, step_ns, nodes: Vec::with_capacity(steps + 1) };
+        let mut track = Self {
+            trajectory,
+            m,
+            origin_ns: from_ns,
+            step_ns,
+            nodes: Vec::with_capacity(steps + 1),
+        };
         let (mut q, mut w) = (Quaternion::identity(), track.rate(0.0));
         track.nodes.push(q);
         for j in 0..steps {
@@ -222,12 +248,20 @@ impl ReferenceTrack {
 
     /// ω_cam as a pure quaternion at `t` ns after the origin.
     fn rate(&self, t: f64) -> Quaternion<f64> {
-        Quaternion::from_imag(self.m * self.trajectory.device_rate((self.origin_ns as f64 + t) * 1e-9))
+        Quaternion::from_imag(
+            self.m * self.trajectory.device_rate((self.origin_ns as f64 + t) * 1e-9),
+        )
     }
 
     /// One RK4 step of `h_ns` from `q` at `t` ns after the origin (where the rate is `w0`),
     /// renormalised, with the rate at its end.
-    fn rk4(&self, q: Quaternion<f64>, w0: Quaternion<f64>, t: f64, h_ns: f64) -> (Quaternion<f64>, Quaternion<f64>) {
+    fn rk4(
+        &self,
+        q: Quaternion<f64>,
+        w0: Quaternion<f64>,
+        t: f64,
+        h_ns: f64,
+    ) -> (Quaternion<f64>, Quaternion<f64>) {
         let h = h_ns * 1e-9;
         let (w1, w2) = (self.rate(t + 0.5 * h_ns), self.rate(t + h_ns));
         let f = |q: Quaternion<f64>, w: Quaternion<f64>| q * w * 0.5;
@@ -240,13 +274,18 @@ impl ReferenceTrack {
 
     /// Time of readout fraction `u` of `frame`, shifted by `shift_ns`, in ns after the origin.
     pub fn time(&self, frame: &Frame, u: f64, shift_ns: f64) -> f64 {
-        (frame.timestamp_ns - self.origin_ns) as f64 + frame.rolling_shutter_skew_ns as f64 * u + shift_ns
+        (frame.timestamp_ns - self.origin_ns) as f64
+            + frame.rolling_shutter_skew_ns as f64 * u
+            + shift_ns
     }
 
     /// `Q(t)` for `t` ns after the origin, inside the track.
     pub fn orientation(&self, t: f64) -> Quaternion<f64> {
         let last = self.nodes.len() - 1;
-        assert!(t >= 0.0 && t <= last as f64 * self.step_ns, "reference queried outside its track at {t} ns");
+        assert!(
+            t >= 0.0 && t <= last as f64 * self.step_ns,
+            "reference queried outside its track at {t} ns"
+        );
         let j = ((t / self.step_ns).floor() as usize).min(last);
         let t_j = j as f64 * self.step_ns;
         self.rk4(self.nodes[j], self.rate(t_j), t_j, t - t_j).0
@@ -345,8 +384,15 @@ pub fn patch_errors(
     let mut errors = vec![PatchErrors::default(); cases.len()];
     for ((a, b), track) in scenario.pairs().zip(tracks) {
         for (&(integrator, shift_ns), errors) in cases.iter().zip(&mut errors) {
-            let patches = PatchHomographies::compute(&scenario.history, &scenario.camera, integrator, layout, a, b)
-                .expect("the history covers every pair");
+            let patches = PatchHomographies::compute(
+                &scenario.history,
+                &scenario.camera,
+                integrator,
+                layout,
+                a,
+                b,
+            )
+            .expect("the history covers every pair");
             for (n, g) in patches.rotations().iter().enumerate() {
                 // The stream covers the whole readout, so a patch's readout fraction is its
                 // stream fraction.
@@ -371,10 +417,28 @@ pub fn distance(x: f64, y: f64) -> f64 {
 }
 
 /// The gyro field of `a` → `b` at level 0, interleaved `u, v`, rows packed.
-pub fn field(scenario: &Scenario, settings: &FieldSettings, a: &Frame, b: &Frame, dir: FieldDirection) -> Vec<f32> {
+pub fn field(
+    scenario: &Scenario,
+    settings: &FieldSettings,
+    a: &Frame,
+    b: &Frame,
+    dir: FieldDirection,
+) -> Vec<f32> {
     let mut out = vec![0.0f32; WIDTH * HEIGHT * 2];
-    write_field(&scenario.history, &scenario.camera, settings, a, b, 0, dir, &mut out, WIDTH, HEIGHT, 2 * WIDTH)
-        .expect("the history covers every pair");
+    write_field(
+        &scenario.history,
+        &scenario.camera,
+        settings,
+        a,
+        b,
+        0,
+        dir,
+        &mut out,
+        WIDTH,
+        HEIGHT,
+        2 * WIDTH,
+    )
+    .expect("the history covers every pair");
     out
 }
 
@@ -464,7 +528,10 @@ impl Physics {
     pub fn linear_bound(&self, t: f64) -> f64 {
         let interpolation = self.pair_angle().exp() * self.span * t * t / 8.0 * self.jerk;
         let (w, dw) = (self.rate, self.accel);
-        let magnus = 2.0 * (self.span + 2.0 * t) * t.powi(4) * (dw * dw * w / 240.0 + w.powi(3) * dw / 720.0);
+        let magnus = 2.0
+            * (self.span + 2.0 * t)
+            * t.powi(4)
+            * (dw * dw * w / 240.0 + w.powi(3) * dw / 720.0);
         interpolation + magnus
     }
 
@@ -484,7 +551,9 @@ impl Physics {
     /// correction).
     pub fn zoh_delay_bound(&self, t: f64) -> f64 {
         let d_omega = self.pair_angle();
-        let e1 = self.accel * t * t / 4.0 + self.span * t * t * self.jerk / 24.0 + self.jerk * t.powi(3) / 12.0;
+        let e1 = self.accel * t * t / 4.0
+            + self.span * t * t * self.jerk / 24.0
+            + self.jerk * t.powi(3) / 12.0;
         let higher = d_omega * d_omega / (1.0 - d_omega) * self.span * self.accel * t / 2.0;
         (1.0 + d_omega) * (e1 * (1.0 + 1.5 * d_omega) + higher)
     }
@@ -620,13 +689,28 @@ mod tests {
     fn zero_rates_give_a_zero_field() {
         let scenario = Scenario::new(Trajectory::still(), 412.0, 1, SKEW_NS);
         let (a, b) = (&scenario.frames[0], &scenario.frames[1]);
-        let bound = 8.0 * f64::EPSILON * ((WIDTH + HEIGHT) as f64 + INTRINSICS.cx.abs() + INTRINSICS.cy.abs());
+        let bound = 8.0
+            * f64::EPSILON
+            * ((WIDTH + HEIGHT) as f64 + INTRINSICS.cx.abs() + INTRINSICS.cy.abs());
         for integrator in [Integrator::Official, ZOH, LINEAR] {
             for mode in [FieldMode::Banded, FieldMode::Slerp, FieldMode::PerRow] {
-                for dir in [FieldDirection::Forward, FieldDirection::Backward, FieldDirection::NegatedForward] {
-                    let f = field(&scenario, &settings(integrator, mode, PatchAnchor::BandStart), a, b, dir);
+                for dir in [
+                    FieldDirection::Forward,
+                    FieldDirection::Backward,
+                    FieldDirection::NegatedForward,
+                ] {
+                    let f = field(
+                        &scenario,
+                        &settings(integrator, mode, PatchAnchor::BandStart),
+                        a,
+                        b,
+                        dir,
+                    );
                     let worst = f.iter().fold(0.0f32, |m, v| m.max(v.abs()));
-                    assert!(f64::from(worst) <= bound, "{integrator:?} {mode:?} {dir:?}: |field| up to {worst:e} px");
+                    assert!(
+                        f64::from(worst) <= bound,
+                        "{integrator:?} {mode:?} {dir:?}: |field| up to {worst:e} px"
+                    );
                 }
             }
         }
@@ -636,7 +720,8 @@ mod tests {
     /// sample k, in camera axes, times the part of `[t_k, t_{k+1}]` inside the interval.
     fn zoh_pieces(scenario: &Scenario, t_a: f64, t_b: f64) -> Vec<Vector3<f64>> {
         let origin = scenario.history.oldest().expect("samples").t_ns;
-        let samples: Vec<_> = scenario.history.iter().map(|s| ((s.t_ns - origin) as f64, s.rate)).collect();
+        let samples: Vec<_> =
+            scenario.history.iter().map(|s| ((s.t_ns - origin) as f64, s.rate)).collect();
         let mut pieces = Vec::new();
         for w in samples.windows(2) {
             let (lo, hi) = (w[0].0.max(t_a), w[1].0.min(t_b));
@@ -658,21 +743,41 @@ mod tests {
         let origin = scenario.history.oldest().expect("samples").t_ns;
         let layout = PatchLayout::new(14, PatchAnchor::BandStart).expect("14 patches are valid");
         for (a, b) in scenario.pairs() {
-            let official =
-                PatchHomographies::compute(&scenario.history, &scenario.camera, Integrator::Official, layout, a, b)
-                    .expect("covered");
+            let official = PatchHomographies::compute(
+                &scenario.history,
+                &scenario.camera,
+                Integrator::Official,
+                layout,
+                a,
+                b,
+            )
+            .expect("covered");
             let zoh =
-                PatchHomographies::compute(&scenario.history, &scenario.camera, ZOH, layout, a, b).expect("covered");
+                PatchHomographies::compute(&scenario.history, &scenario.camera, ZOH, layout, a, b)
+                    .expect("covered");
             for n in 0..layout.count() {
-                let at = |f: &Frame| (f.timestamp_ns - origin) as f64 + SKEW_NS as f64 * layout.fraction(n);
-                let factors: Vec<Rotation> =
-                    zoh_pieces(&scenario, at(a), at(b)).into_iter().map(rotation::from_rotation_vector).collect();
+                let at = |f: &Frame| {
+                    (f.timestamp_ns - origin) as f64 + SKEW_NS as f64 * layout.fraction(n)
+                };
+                let factors: Vec<Rotation> = zoh_pieces(&scenario, at(a), at(b))
+                    .into_iter()
+                    .map(rotation::from_rotation_vector)
+                    .collect();
                 let forward = factors.iter().fold(Rotation::identity(), |q, e| q * e);
                 let transposed = factors.iter().fold(Rotation::identity(), |q, e| q * e.inverse());
-                let official_err = rotation::angle(&(official.rotations()[n].inverse() * transposed));
+                let official_err =
+                    rotation::angle(&(official.rotations()[n].inverse() * transposed));
                 let zoh_err = rotation::angle(&(zoh.rotations()[n].inverse() * forward.inverse()));
-                assert!(official_err < 1e-12, "pair {} patch {n}: Official off by {official_err:e} rad", a.number);
-                assert!(zoh_err < 1e-12, "pair {} patch {n}: Exact(ZOH) off by {zoh_err:e} rad", a.number);
+                assert!(
+                    official_err < 1e-12,
+                    "pair {} patch {n}: Official off by {official_err:e} rad",
+                    a.number
+                );
+                assert!(
+                    zoh_err < 1e-12,
+                    "pair {} patch {n}: Exact(ZOH) off by {zoh_err:e} rad",
+                    a.number
+                );
             }
         }
     }
@@ -701,9 +806,17 @@ mod tests {
             )[..] else {
                 unreachable!("one result per case")
             };
-            assert!(linear.rad.max <= bound, "{rate} Hz: {:e} rad > bound {bound:e}", linear.rad.max);
+            assert!(
+                linear.rad.max <= bound,
+                "{rate} Hz: {:e} rad > bound {bound:e}",
+                linear.rad.max
+            );
             let px_bound = bound * physics.px_per_rad();
-            assert!(linear.px.max <= px_bound, "{rate} Hz: {:e} px > bound {px_bound:e}", linear.px.max);
+            assert!(
+                linear.px.max <= px_bound,
+                "{rate} Hz: {:e} px > bound {px_bound:e}",
+                linear.px.max
+            );
             if rate == 1000.0 {
                 assert!(
                     10.0 * linear.rad.max <= zoh.rad.mean(),
@@ -754,7 +867,11 @@ mod tests {
                 PatchLayout::new(14, PatchAnchor::BandStart).expect("14 patches are valid"),
                 &[],
             )[0];
-            assert!(delayed.rad.max <= bound, "{rate} Hz: {:e} rad > bound {bound:e}", delayed.rad.max);
+            assert!(
+                delayed.rad.max <= bound,
+                "{rate} Hz: {:e} rad > bound {bound:e}",
+                delayed.rad.max
+            );
         }
     }
 
@@ -774,8 +891,10 @@ mod tests {
         for anchor in [PatchAnchor::BandStart, PatchAnchor::BandCenter] {
             let (mut banded, mut slerp) = (Stats::default(), Stats::default());
             for (a, b) in scenario.pairs() {
-                let per_row = field(&scenario, &settings(LINEAR, FieldMode::PerRow, anchor), a, b, fwd);
-                let band = field(&scenario, &settings(LINEAR, FieldMode::Banded, anchor), a, b, fwd);
+                let per_row =
+                    field(&scenario, &settings(LINEAR, FieldMode::PerRow, anchor), a, b, fwd);
+                let band =
+                    field(&scenario, &settings(LINEAR, FieldMode::Banded, anchor), a, b, fwd);
                 let sl = field(&scenario, &settings(LINEAR, FieldMode::Slerp, anchor), a, b, fwd);
                 banded.merge(&field_difference(&band, &per_row));
                 slerp.merge(&field_difference(&sl, &per_row));
@@ -784,9 +903,22 @@ mod tests {
             let px = physics.px_per_rad();
             let band_bound = (physics.banded_bound(&l, skew_s) + slack) * px + 2.0 * F32_FIELD_PX;
             let slerp_bound = (physics.slerp_bound(&l, skew_s) + slack) * px + 2.0 * F32_FIELD_PX;
-            assert!(banded.max <= band_bound, "{anchor:?}: banded {} px > bound {band_bound}", banded.max);
-            assert!(slerp.max <= slerp_bound, "{anchor:?}: slerp {} px > bound {slerp_bound}", slerp.max);
-            assert!(slerp.max < banded.max, "{anchor:?}: slerp max {} ≥ banded max {}", slerp.max, banded.max);
+            assert!(
+                banded.max <= band_bound,
+                "{anchor:?}: banded {} px > bound {band_bound}",
+                banded.max
+            );
+            assert!(
+                slerp.max <= slerp_bound,
+                "{anchor:?}: slerp {} px > bound {slerp_bound}",
+                slerp.max
+            );
+            assert!(
+                slerp.max < banded.max,
+                "{anchor:?}: slerp max {} ≥ banded max {}",
+                slerp.max,
+                banded.max
+            );
             assert!(slerp.mean() < banded.mean(), "{anchor:?}: slerp mean ≥ banded mean");
         }
     }
@@ -801,16 +933,44 @@ mod tests {
     fn slerp_and_banded_equal_per_row_at_anchor_rows() {
         let scenario = Scenario::new(Trajectory::hand_shake(), 412.0, 2, SKEW_NS);
         let fwd = FieldDirection::Forward;
-        for (anchor, rows) in [(PatchAnchor::BandStart, &[0usize, 300][..]), (PatchAnchor::BandCenter, &[150][..])] {
+        for (anchor, rows) in
+            [(PatchAnchor::BandStart, &[0usize, 300][..]), (PatchAnchor::BandCenter, &[150][..])]
+        {
             for (a, b) in scenario.pairs() {
                 for integrator in [Integrator::Official, ZOH, LINEAR] {
-                    let per_row = field(&scenario, &settings(integrator, FieldMode::PerRow, anchor), a, b, fwd);
-                    let slerp = field(&scenario, &settings(integrator, FieldMode::Slerp, anchor), a, b, fwd);
-                    let banded = field(&scenario, &settings(integrator, FieldMode::Banded, anchor), a, b, fwd);
+                    let per_row = field(
+                        &scenario,
+                        &settings(integrator, FieldMode::PerRow, anchor),
+                        a,
+                        b,
+                        fwd,
+                    );
+                    let slerp = field(
+                        &scenario,
+                        &settings(integrator, FieldMode::Slerp, anchor),
+                        a,
+                        b,
+                        fwd,
+                    );
+                    let banded = field(
+                        &scenario,
+                        &settings(integrator, FieldMode::Banded, anchor),
+                        a,
+                        b,
+                        fwd,
+                    );
                     for &y in rows {
                         let row = y * WIDTH * 2..(y + 1) * WIDTH * 2;
-                        assert_eq!(per_row[row.clone()], slerp[row.clone()], "{anchor:?} {integrator:?} slerp row {y}");
-                        assert_eq!(per_row[row.clone()], banded[row], "{anchor:?} {integrator:?} banded row {y}");
+                        assert_eq!(
+                            per_row[row.clone()],
+                            slerp[row.clone()],
+                            "{anchor:?} {integrator:?} slerp row {y}"
+                        );
+                        assert_eq!(
+                            per_row[row.clone()],
+                            banded[row],
+                            "{anchor:?} {integrator:?} banded row {y}"
+                        );
                     }
                 }
             }
@@ -832,26 +992,38 @@ mod tests {
         let s = settings(LINEAR, FieldMode::Slerp, PatchAnchor::BandStart);
         let m2 = physics.output_radius().powi(2);
         let f = INTRINSICS.fx.min(INTRINSICS.fy);
-        let bound = physics.pair_angle() * (1.0 + m2) * 2f64.sqrt() / (4.0 * f) + 2.0 * F32_FIELD_PX;
+        let bound =
+            physics.pair_angle() * (1.0 + m2) * 2f64.sqrt() / (4.0 * f) + 2.0 * F32_FIELD_PX;
         for (a, b) in scenario.pairs() {
             let forward = field(&scenario, &s, a, b, FieldDirection::Forward);
             let (mut exact, mut negated) = (Stats::default(), Stats::default());
             for dir in [FieldDirection::Backward, FieldDirection::NegatedForward] {
                 let backward = field(&scenario, &s, a, b, dir);
-                for (x, y) in (0..HEIGHT).step_by(15).flat_map(|y| (0..WIDTH).step_by(20).map(move |x| (x, y))) {
+                for (x, y) in (0..HEIGHT)
+                    .step_by(15)
+                    .flat_map(|y| (0..WIDTH).step_by(20).map(move |x| (x, y)))
+                {
                     let i = (y * WIDTH + x) * 2;
                     let (x, y) = (x as f64, y as f64);
                     let (u, v) = (f64::from(forward[i]), f64::from(forward[i + 1]));
                     let (qx, qy) = (x + u, y + v);
-                    if !(0.0..=(WIDTH - 1) as f64).contains(&qx) || !(0.0..=(HEIGHT - 1) as f64).contains(&qy) {
+                    if !(0.0..=(WIDTH - 1) as f64).contains(&qx)
+                        || !(0.0..=(HEIGHT - 1) as f64).contains(&qy)
+                    {
                         continue;
                     }
                     let (bu, bv) = bilinear(&backward, qx, qy);
-                    let stats = if dir == FieldDirection::Backward { &mut exact } else { &mut negated };
+                    let stats =
+                        if dir == FieldDirection::Backward { &mut exact } else { &mut negated };
                     stats.add((u + bu).hypot(v + bv));
                 }
             }
-            assert!(exact.max <= bound, "pair {}: round trip {} px > bound {bound}", a.number, exact.max);
+            assert!(
+                exact.max <= bound,
+                "pair {}: round trip {} px > bound {bound}",
+                a.number,
+                exact.max
+            );
             assert!(negated.max > bound, "pair {}: the negated forward field came home", a.number);
         }
     }

@@ -7,11 +7,17 @@ use gyrofuse_core::log::hal_dump::HalDumpParser;
 use gyrofuse_core::log::recording::{RecordingParser, write_header, write_record};
 use gyrofuse_core::log::sensor_event::{SensorEventReader, encode};
 use gyrofuse_core::log::timestamp::{self, TimeUnit};
-use gyrofuse_core::log::{FrameRecord, GyroKind, LineParser, LogError, ReadStats, Reader, Record, TextReader};
+use gyrofuse_core::log::{
+    FrameRecord, GyroKind, LineParser, LogError, ReadStats, Reader, Record, TextReader,
+};
 use proptest::prelude::*;
 
 /// Everything `reader` hands out for `bytes` fed in pieces cut at `cuts`, and its counters.
-fn read_chunked(mut reader: impl Reader, bytes: &[u8], cuts: &[usize]) -> (Vec<Result<Record, LogError>>, ReadStats) {
+fn read_chunked(
+    mut reader: impl Reader,
+    bytes: &[u8],
+    cuts: &[usize],
+) -> (Vec<Result<Record, LogError>>, ReadStats) {
     let mut out = Vec::new();
     let mut sink = |r| out.push(r);
     let mut rest = bytes;
@@ -25,7 +31,11 @@ fn read_chunked(mut reader: impl Reader, bytes: &[u8], cuts: &[usize]) -> (Vec<R
     (out, *reader.stats())
 }
 
-fn read_text<P: LineParser>(parser: P, bytes: &[u8], cuts: &[usize]) -> Vec<Result<Record, LogError>> {
+fn read_text<P: LineParser>(
+    parser: P,
+    bytes: &[u8],
+    cuts: &[usize],
+) -> Vec<Result<Record, LogError>> {
     read_chunked(TextReader::<P, 256>::new(parser), bytes, cuts).0
 }
 
@@ -43,9 +53,14 @@ fn text(records: &[Result<Record, LogError>]) -> String {
 
 fn any_record() -> impl Strategy<Value = Record> {
     let rate = prop_oneof![any::<f64>(), -50.0f64..50.0];
-    let gyro = (any::<i64>(), rate.clone(), rate.clone(), rate, any::<bool>()).prop_map(|(t, x, y, z, uncal)| {
-        Record::Gyro(GyroSample::new(t, [x, y, z]), if uncal { GyroKind::Uncalibrated } else { GyroKind::Calibrated })
-    });
+    let gyro = (any::<i64>(), rate.clone(), rate.clone(), rate, any::<bool>()).prop_map(
+        |(t, x, y, z, uncal)| {
+            Record::Gyro(
+                GyroSample::new(t, [x, y, z]),
+                if uncal { GyroKind::Uncalibrated } else { GyroKind::Calibrated },
+            )
+        },
+    );
     let frame = (
         any::<i64>(),
         proptest::option::of(any::<u64>()),

@@ -3,9 +3,10 @@
 
 use gyrofuse_core::rotation::{self, Rotation};
 use gyrofuse_core::{
-    Border, CameraModel, CoverageError, DeviceToCamera, FieldDirection, FieldError, FieldMode, FieldSettings, Frame,
-    FrameError, GyroHistory, GyroSample, HistoryConfig, Integrator, Intrinsics, LandingRow, LensFacing, PairError,
-    PatchAnchor, PatchHomographies, PatchLayout, Plane, PlaneMut, RateModel, ReadoutDirection, RowInstant, write_field,
+    Border, CameraModel, CoverageError, DeviceToCamera, FieldDirection, FieldError, FieldMode,
+    FieldSettings, Frame, FrameError, GyroHistory, GyroSample, HistoryConfig, Integrator,
+    Intrinsics, LandingRow, LensFacing, PairError, PatchAnchor, PatchHomographies, PatchLayout,
+    Plane, PlaneMut, RateModel, ReadoutDirection, RowInstant, write_field,
 };
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -15,9 +16,24 @@ const H: u32 = 48;
 
 fn camera(width: u32, height: u32, readout: ReadoutDirection) -> CameraModel {
     let s = f64::from(width) / 64.0;
-    let k = Intrinsics { fx: 50.0 * s, fy: 51.0 * s, cx: 31.5 * s + 0.3, cy: 23.5 * s - 0.2, skew: 0.1 * s };
+    let k = Intrinsics {
+        fx: 50.0 * s,
+        fy: 51.0 * s,
+        cx: 31.5 * s + 0.3,
+        cy: 23.5 * s - 0.2,
+        skew: 0.1 * s,
+    };
     let facing = DeviceToCamera::SensorOrientation { degrees: 90, facing: LensFacing::Back };
-    CameraModel::from_stream_intrinsics(width, height, k, facing, 0, readout, RowInstant::ExposureStart).unwrap()
+    CameraModel::from_stream_intrinsics(
+        width,
+        height,
+        k,
+        facing,
+        0,
+        readout,
+        RowInstant::ExposureStart,
+    )
+    .unwrap()
 }
 
 /// 1 kHz samples of a smooth rate for 200 ms.
@@ -25,7 +41,11 @@ fn history(amp: f64, freq: f64) -> GyroHistory<512> {
     let mut h = GyroHistory::new(HistoryConfig::default()).unwrap();
     for i in 0..=200i64 {
         let t = i as f64 * 1e-3;
-        let w = [amp * (6.0 * freq * t).sin(), amp * (4.0 * freq * t).cos(), 0.3 * amp * (9.0 * freq * t).sin()];
+        let w = [
+            amp * (6.0 * freq * t).sin(),
+            amp * (4.0 * freq * t).cos(),
+            0.3 * amp * (9.0 * freq * t).sin(),
+        ];
         h.push(GyroSample::new(10_000_000 + i * 1_000_000, w)).unwrap();
     }
     h
@@ -188,7 +208,9 @@ fn zero_rates_give_a_zero_field_in_every_mode_and_direction() {
     }
     let cam = camera(W, H, ReadoutDirection::TopToBottom);
     for mode in [FieldMode::Banded, FieldMode::Slerp, FieldMode::PerRow] {
-        for dir in [FieldDirection::Forward, FieldDirection::Backward, FieldDirection::NegatedForward] {
+        for dir in
+            [FieldDirection::Forward, FieldDirection::Backward, FieldDirection::NegatedForward]
+        {
             for landing in [LandingRow::SameRow, LandingRow::Solved] {
                 let settings = FieldSettings { mode, landing, ..FieldSettings::default() };
                 let (_, _, f) = field(&hist, &cam, &settings, 0, dir);
@@ -252,14 +274,18 @@ fn solving_the_landing_row_makes_forward_and_backward_inverse() {
     for readout in [ReadoutDirection::TopToBottom, ReadoutDirection::BottomToTop] {
         let cam = camera(640, 480, readout);
         let err = |landing| {
-            let settings = FieldSettings { mode: FieldMode::PerRow, landing, ..FieldSettings::default() };
+            let settings =
+                FieldSettings { mode: FieldMode::PerRow, landing, ..FieldSettings::default() };
             let (w, h, fwd) = field(&hist, &cam, &settings, 0, FieldDirection::Forward);
             let (_, _, bwd) = field(&hist, &cam, &settings, 0, FieldDirection::Backward);
             round_trip_error(&fwd, &bwd, w, h)
         };
         let (same, solved) = (err(LandingRow::SameRow), err(LandingRow::Solved));
         eprintln!("{readout:?}: round trip, same row {same} px, solved {solved} px");
-        assert!(solved < 0.01 && solved < same / 20.0, "{readout:?}: same row {same} px, solved {solved} px");
+        assert!(
+            solved < 0.01 && solved < same / 20.0,
+            "{readout:?}: same row {same} px, solved {solved} px"
+        );
     }
 }
 
@@ -271,11 +297,27 @@ fn every_bad_request_gets_its_own_error() {
     let (a, b) = pair();
     let mut out = vec![0.0f32; 2 * 64 * 48];
     let mut call = |a: &Frame, b: &Frame, level, w, h, stride, len: usize| {
-        write_field(&hist, &cam, &s, a, b, level, FieldDirection::Forward, &mut out[..len], w, h, stride)
+        write_field(
+            &hist,
+            &cam,
+            &s,
+            a,
+            b,
+            level,
+            FieldDirection::Forward,
+            &mut out[..len],
+            w,
+            h,
+            stride,
+        )
     };
     let full = 2 * 64 * 48;
     assert_eq!(call(&a, &b, 13, 0, 0, 0, full), Err(FieldError::BadLevel));
-    assert_eq!(call(&a, &b, 7, 0, 0, 0, full), Err(FieldError::BadLevel), "64 >> 7 leaves no pixel");
+    assert_eq!(
+        call(&a, &b, 7, 0, 0, 0, full),
+        Err(FieldError::BadLevel),
+        "64 >> 7 leaves no pixel"
+    );
     assert_eq!(
         call(&a, &b, 0, 32, 48, 128, full),
         Err(FieldError::SizeMismatch { expected: (64, 48), given: (32, 48) })
@@ -290,7 +332,10 @@ fn every_bad_request_gets_its_own_error() {
         bad(Frame { timestamp_ns: -1, ..a }),
         Err(FieldError::Pair(PairError::FrameA(FrameError::NegativeTimestamp)))
     );
-    assert_eq!(bad(Frame { exposure_ns: -1, ..a }), Err(FieldError::Pair(PairError::FrameA(FrameError::BadExposure))));
+    assert_eq!(
+        bad(Frame { exposure_ns: -1, ..a }),
+        Err(FieldError::Pair(PairError::FrameA(FrameError::BadExposure)))
+    );
     assert_eq!(
         bad(Frame { rolling_shutter_skew_ns: 2_000_000_000, ..a }),
         Err(FieldError::Pair(PairError::FrameA(FrameError::BadSkew)))
@@ -320,7 +365,19 @@ fn every_bad_request_gets_its_own_error() {
     // A late frame whose window is representable is simply not covered.
     let later = Frame { timestamp_ns: i64::MAX - 2_000_000_000, ..b };
     assert!(matches!(
-        write_field(&hist, &cam, &s, &a, &later, 0, FieldDirection::Forward, &mut out2, 64, 48, 128),
+        write_field(
+            &hist,
+            &cam,
+            &s,
+            &a,
+            &later,
+            0,
+            FieldDirection::Forward,
+            &mut out2,
+            64,
+            48,
+            128
+        ),
         Err(FieldError::Pair(PairError::Coverage(CoverageError::NotCovered { .. })))
     ));
     assert!(PatchLayout::new(0, PatchAnchor::BandStart).is_err());
@@ -337,14 +394,17 @@ fn warp_rejects_mismatched_planes() {
     let src = Plane { data: &src_data, width: 64, height: 48, stride: 192, channels: 3 };
     let s = FieldSettings::default();
     let mut dst = PlaneMut { data: &mut dst_data, width: 64, height: 48, stride: 192, channels: 1 };
-    let r = gyrofuse_core::warp_plane(&hist, &cam, &s, &a, &b, 0, &src, &mut dst, Border::Replicate);
+    let r =
+        gyrofuse_core::warp_plane(&hist, &cam, &s, &a, &b, 0, &src, &mut dst, Border::Replicate);
     assert_eq!(r, Err(FieldError::BadChannels));
     let mut dst = PlaneMut { data: &mut dst_data, width: 32, height: 48, stride: 192, channels: 3 };
-    let r = gyrofuse_core::warp_plane(&hist, &cam, &s, &a, &b, 0, &src, &mut dst, Border::Replicate);
+    let r =
+        gyrofuse_core::warp_plane(&hist, &cam, &s, &a, &b, 0, &src, &mut dst, Border::Replicate);
     assert!(matches!(r, Err(FieldError::SizeMismatch { .. })));
     let short = Plane { data: &src_data[..100], ..src };
     let mut dst = PlaneMut { data: &mut dst_data, width: 64, height: 48, stride: 192, channels: 3 };
-    let r = gyrofuse_core::warp_plane(&hist, &cam, &s, &a, &b, 0, &short, &mut dst, Border::Replicate);
+    let r =
+        gyrofuse_core::warp_plane(&hist, &cam, &s, &a, &b, 0, &short, &mut dst, Border::Replicate);
     assert!(matches!(r, Err(FieldError::BufferTooSmall { .. })));
     assert!(dst_data.iter().all(|v| *v == 9), "nothing written on error");
 }
@@ -361,8 +421,18 @@ fn warping_by_zero_motion_copies_the_plane() {
     let mut dst_data = vec![0.0f32; 64 * 48];
     let src = Plane { data: &src_data, width: 64, height: 48, stride: 64, channels: 1 };
     let mut dst = PlaneMut { data: &mut dst_data, width: 64, height: 48, stride: 64, channels: 1 };
-    gyrofuse_core::warp_plane(&hist, &cam, &FieldSettings::default(), &a, &b, 0, &src, &mut dst, Border::Constant(0.0))
-        .unwrap();
+    gyrofuse_core::warp_plane(
+        &hist,
+        &cam,
+        &FieldSettings::default(),
+        &a,
+        &b,
+        0,
+        &src,
+        &mut dst,
+        Border::Constant(0.0),
+    )
+    .unwrap();
     let worst = src_data.iter().zip(&dst_data).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
     assert!(worst < 1e-3, "{worst}");
 }

@@ -35,8 +35,12 @@ use gyrofuse_core::log::{GyroKind, sensor_event};
 use gyrofuse_core::{FieldDirection, Frame, GyroSample};
 
 const STREAM_MS: i64 = 1000;
-const FRAME_A: Frame =
-    Frame { number: 1, timestamp_ns: 400_000_000, exposure_ns: 5_000_000, rolling_shutter_skew_ns: 33_312_000 };
+const FRAME_A: Frame = Frame {
+    number: 1,
+    timestamp_ns: 400_000_000,
+    exposure_ns: 5_000_000,
+    rolling_shutter_skew_ns: 33_312_000,
+};
 const FRAME_B: Frame = Frame { number: 2, timestamp_ns: 433_333_333, ..FRAME_A };
 
 fn rate(ms: i64) -> [f64; 3] {
@@ -57,8 +61,10 @@ impl Engines {
         // SAFETY: valid pointers.
         assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut c) }, GYROFUSE_OK);
         let checked = config.check().expect("the Mi CC9 config is valid");
-        let mut core =
-            Box::new(gyrofuse_core::Engine::new(checked.camera, checked.settings, checked.history).expect("valid"));
+        let mut core = Box::new(
+            gyrofuse_core::Engine::new(checked.camera, checked.settings, checked.history)
+                .expect("valid"),
+        );
         for ms in 0..=STREAM_MS {
             let r = rate(ms).map(|v| v as f32);
             let t = ms * 1_000_000;
@@ -69,7 +75,13 @@ impl Engines {
         for f in [FRAME_A, FRAME_B] {
             let code = unsafe {
                 // SAFETY: a live engine.
-                gyrofuse_engine_push_frame(c, f.number as i64, f.timestamp_ns, f.exposure_ns, f.rolling_shutter_skew_ns)
+                gyrofuse_engine_push_frame(
+                    c,
+                    f.number as i64,
+                    f.timestamp_ns,
+                    f.exposure_ns,
+                    f.rolling_shutter_skew_ns,
+                )
             };
             assert_eq!(code, GYROFUSE_OK);
         }
@@ -109,7 +121,9 @@ fn push(c: &mut Criterion) {
                     t += 1_000_000;
                     let r = [0.1f32, -0.2, 0.05];
                     // SAFETY: one sample, valid pointers.
-                    black_box(unsafe { gyrofuse_engine_push_gyro(engines.c, &t, black_box(r.as_ptr()), 1) });
+                    black_box(unsafe {
+                        gyrofuse_engine_push_gyro(engines.c, &t, black_box(r.as_ptr()), 1)
+                    });
                 }
                 total += start.elapsed();
                 engines.drain();
@@ -127,13 +141,21 @@ fn push(c: &mut Criterion) {
                 let records: Vec<[u8; sensor_event::RECORD_LEN]> = (0..n)
                     .map(|_| {
                         t += 1_000_000;
-                        sensor_event::encode(GyroKind::Calibrated, 1, t, [0.1, -0.2, 0.05], [0.0; 3])
+                        sensor_event::encode(
+                            GyroKind::Calibrated,
+                            1,
+                            t,
+                            [0.1, -0.2, 0.05],
+                            [0.0; 3],
+                        )
                     })
                     .collect();
                 let start = Instant::now();
                 for r in &records {
                     // SAFETY: one readable record.
-                    black_box(unsafe { gyrofuse_engine_push_sensor_events(engines.c, r.as_ptr().cast(), r.len()) });
+                    black_box(unsafe {
+                        gyrofuse_engine_push_sensor_events(engines.c, r.as_ptr().cast(), r.len())
+                    });
                 }
                 total += start.elapsed();
                 engines.drain();
@@ -154,7 +176,16 @@ fn field(c: &mut Criterion) {
         b.iter(|| {
             engines
                 .core
-                .write_field(&FRAME_A, &FRAME_B, 0, FieldDirection::Forward, black_box(&mut out), w, h, 2 * w)
+                .write_field(
+                    &FRAME_A,
+                    &FRAME_B,
+                    0,
+                    FieldDirection::Forward,
+                    black_box(&mut out),
+                    w,
+                    h,
+                    2 * w,
+                )
                 .expect("covered pair")
         })
     });
@@ -162,7 +193,18 @@ fn field(c: &mut Criterion) {
         b.iter(|| {
             // SAFETY: a live engine, `out` holds `out.len()` floats.
             let code = unsafe {
-                gyrofuse_engine_field(engines.c, 1, 2, 0, 0, black_box(out.as_mut_ptr()), out.len(), 800, 600, 1600)
+                gyrofuse_engine_field(
+                    engines.c,
+                    1,
+                    2,
+                    0,
+                    0,
+                    black_box(out.as_mut_ptr()),
+                    out.len(),
+                    800,
+                    600,
+                    1600,
+                )
             };
             assert_eq!(code, GYROFUSE_OK);
         })
@@ -172,14 +214,24 @@ fn field(c: &mut Criterion) {
     let mut hs = [0.0f64; 14 * 9];
     let mut group = c.benchmark_group("homographies/14");
     group.bench_function("core", |b| {
-        b.iter(|| black_box(engines.core.patch_homographies(&FRAME_A, &FRAME_B).expect("covered pair")))
+        b.iter(|| {
+            black_box(engines.core.patch_homographies(&FRAME_A, &FRAME_B).expect("covered pair"))
+        })
     });
     group.bench_function("c_api", |b| {
         b.iter(|| {
             let mut written = 0;
             // SAFETY: a live engine, `hs` holds `hs.len()` doubles.
-            let code =
-                unsafe { gyrofuse_engine_homographies(engines.c, 1, 2, hs.as_mut_ptr(), hs.len(), &mut written) };
+            let code = unsafe {
+                gyrofuse_engine_homographies(
+                    engines.c,
+                    1,
+                    2,
+                    hs.as_mut_ptr(),
+                    hs.len(),
+                    &mut written,
+                )
+            };
             assert_eq!(code, GYROFUSE_OK);
             black_box(&hs);
         })

@@ -29,23 +29,39 @@ fn main() {
     // SAFETY: valid pointers.
     assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut c) }, GYROFUSE_OK);
     let checked = config.check().expect("valid config");
-    let mut core: Box<gyrofuse_core::Engine> =
-        Box::new(gyrofuse_core::Engine::new(checked.camera, checked.settings, checked.history).unwrap());
+    let mut core: Box<gyrofuse_core::Engine> = Box::new(
+        gyrofuse_core::Engine::new(checked.camera, checked.settings, checked.history).unwrap(),
+    );
     for ms in 0..=1000i64 {
         let t = ms as f64 * 1e-3;
-        let r = [0.3 * (TAU * 1.3 * t).sin(), 0.3 * (TAU * 0.7 * t + 1.0).sin(), 0.3 * (TAU * 0.9 * t).cos()]
-            .map(|v| v as f32);
+        let r = [
+            0.3 * (TAU * 1.3 * t).sin(),
+            0.3 * (TAU * 0.7 * t + 1.0).sin(),
+            0.3 * (TAU * 0.9 * t).cos(),
+        ]
+        .map(|v| v as f32);
         let ns = ms * 1_000_000;
         // SAFETY: one sample, valid pointers.
         assert_eq!(unsafe { gyrofuse_engine_push_gyro(c, &ns, r.as_ptr(), 1) }, GYROFUSE_OK);
         core.push_gyro(GyroSample::new(ns, r.map(f64::from))).unwrap();
     }
-    let a = Frame { number: 1, timestamp_ns: 400_000_000, exposure_ns: 5_000_000, rolling_shutter_skew_ns: 33_312_000 };
+    let a = Frame {
+        number: 1,
+        timestamp_ns: 400_000_000,
+        exposure_ns: 5_000_000,
+        rolling_shutter_skew_ns: 33_312_000,
+    };
     let b = Frame { number: 2, timestamp_ns: 433_333_333, ..a };
     for f in [a, b] {
         // SAFETY: a live engine.
         let code = unsafe {
-            gyrofuse_engine_push_frame(c, f.number as i64, f.timestamp_ns, f.exposure_ns, f.rolling_shutter_skew_ns)
+            gyrofuse_engine_push_frame(
+                c,
+                f.number as i64,
+                f.timestamp_ns,
+                f.exposure_ns,
+                f.rolling_shutter_skew_ns,
+            )
         };
         assert_eq!(code, GYROFUSE_OK);
     }
@@ -54,10 +70,25 @@ fn main() {
         match mode.as_str() {
             // SAFETY: a live engine, `out` holds `out.len()` floats.
             "capi" => assert_eq!(
-                unsafe { gyrofuse_engine_field(c, 1, 2, 0, 0, out.as_mut_ptr(), out.len(), 800, 600, 1600) },
+                unsafe {
+                    gyrofuse_engine_field(
+                        c,
+                        1,
+                        2,
+                        0,
+                        0,
+                        out.as_mut_ptr(),
+                        out.len(),
+                        800,
+                        600,
+                        1600,
+                    )
+                },
                 GYROFUSE_OK
             ),
-            "core" => core.write_field(&a, &b, 0, FieldDirection::Forward, &mut out, 800, 600, 1600).unwrap(),
+            "core" => core
+                .write_field(&a, &b, 0, FieldDirection::Forward, &mut out, 800, 600, 1600)
+                .unwrap(),
             _ => {}
         }
         std::hint::black_box(&out);

@@ -173,11 +173,12 @@ macro_rules! try_engine {
 /// The version of the library, "MAJOR.MINOR.PATCH", a static NUL-terminated string.
 #[unsafe(no_mangle)]
 pub extern "C" fn gyrofuse_version() -> *const c_char {
-    const VERSION: &core::ffi::CStr =
-        match core::ffi::CStr::from_bytes_with_nul(concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes()) {
-            Ok(v) => v,
-            Err(_) => panic!("the version has a NUL"),
-        };
+    const VERSION: &core::ffi::CStr = match core::ffi::CStr::from_bytes_with_nul(
+        concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes(),
+    ) {
+        Ok(v) => v,
+        Err(_) => panic!("the version has a NUL"),
+    };
     boundary(VERSION.as_ptr(), || VERSION.as_ptr())
 }
 
@@ -188,7 +189,9 @@ pub extern "C" fn gyrofuse_version() -> *const c_char {
 pub extern "C" fn gyrofuse_result_message(result: c_int) -> *const c_char {
     const UNKNOWN: &core::ffi::CStr = c"unknown result code";
     boundary(UNKNOWN.as_ptr(), || {
-        gyrofuse_result::from_number(i64::from(result)).map_or(UNKNOWN, gyrofuse_result::message).as_ptr()
+        gyrofuse_result::from_number(i64::from(result))
+            .map_or(UNKNOWN, gyrofuse_result::message)
+            .as_ptr()
     })
 }
 
@@ -213,8 +216,12 @@ pub unsafe extern "C" fn gyrofuse_engine_new(
 ) -> gyrofuse_result {
     boundary(GYROFUSE_PANIC, || {
         check_out!(out);
-        if overlap(config.cast::<u8>(), size_of::<gyrofuse_config>(), out.cast_const().cast::<u8>(), size_of::<usize>())
-        {
+        if overlap(
+            config.cast::<u8>(),
+            size_of::<gyrofuse_config>(),
+            out.cast_const().cast::<u8>(),
+            size_of::<usize>(),
+        ) {
             return GYROFUSE_BAD_BUFFER;
         }
         let config = try_ref!(config);
@@ -442,7 +449,8 @@ unsafe fn warp<T: Pixel>(
     if src.is_null() || dst.is_null() {
         return GYROFUSE_NULL_POINTER;
     }
-    if overlap(src, src_len, dst.cast_const(), dst_len) || over_engine(e, dst.cast_const(), dst_len) {
+    if overlap(src, src_len, dst.cast_const(), dst_len) || over_engine(e, dst.cast_const(), dst_len)
+    {
         return GYROFUSE_BAD_BUFFER;
     }
     let src = try_slice!(src, src_len);
@@ -622,9 +630,16 @@ mod tests {
         let mut f = [0f32; 4];
         // SAFETY: the lengths are refused before any slice is made.
         unsafe {
-            assert_eq!(gyrofuse_engine_push_gyro(e, t.as_ptr(), r.as_ptr(), usize::MAX / 8), GYROFUSE_BAD_LENGTH);
-            assert_eq!(gyrofuse_engine_push_sensor_events(e, r.as_ptr().cast(), usize::MAX), GYROFUSE_BAD_LENGTH);
-            let code = gyrofuse_engine_field(e, 1, 2, 0, 0, f.as_mut_ptr(), usize::MAX / 2, 80, 60, 160);
+            assert_eq!(
+                gyrofuse_engine_push_gyro(e, t.as_ptr(), r.as_ptr(), usize::MAX / 8),
+                GYROFUSE_BAD_LENGTH
+            );
+            assert_eq!(
+                gyrofuse_engine_push_sensor_events(e, r.as_ptr().cast(), usize::MAX),
+                GYROFUSE_BAD_LENGTH
+            );
+            let code =
+                gyrofuse_engine_field(e, 1, 2, 0, 0, f.as_mut_ptr(), usize::MAX / 2, 80, 60, 160);
             assert_eq!(code, GYROFUSE_BAD_LENGTH);
             gyrofuse_engine_free(e);
         }
@@ -649,18 +664,57 @@ mod tests {
         let misaligned_r = r.as_ptr().cast::<u8>().wrapping_add(2).cast::<f32>();
         let mut plane = [0u8; 80 * 60 * 2];
         let mut stats = crate::engine::gyrofuse_stats::default();
-        let stats_misaligned = (&raw mut stats).cast::<u8>().wrapping_add(1).cast::<crate::engine::gyrofuse_stats>();
+        let stats_misaligned =
+            (&raw mut stats).cast::<u8>().wrapping_add(1).cast::<crate::engine::gyrofuse_stats>();
         // SAFETY: every pointer is valid or refused before it is dereferenced.
         unsafe {
-            assert_eq!(gyrofuse_engine_push_gyro(e, misaligned_t, r.as_ptr(), 1), GYROFUSE_BAD_BUFFER);
-            assert_eq!(gyrofuse_engine_push_gyro(e, t.as_ptr(), misaligned_r, 1), GYROFUSE_BAD_BUFFER);
+            assert_eq!(
+                gyrofuse_engine_push_gyro(e, misaligned_t, r.as_ptr(), 1),
+                GYROFUSE_BAD_BUFFER
+            );
+            assert_eq!(
+                gyrofuse_engine_push_gyro(e, t.as_ptr(), misaligned_r, 1),
+                GYROFUSE_BAD_BUFFER
+            );
             assert_eq!(gyrofuse_engine_stats(e, stats_misaligned), GYROFUSE_BAD_BUFFER);
             let p = plane.as_mut_ptr();
             // dst starts inside src: overlapping.
-            let code = gyrofuse_engine_warp_u8(e, 1, 2, 0, p, 4800, 80, p.add(100), 4800, 80, 80, 60, 1, 0, 0);
+            let code = gyrofuse_engine_warp_u8(
+                e,
+                1,
+                2,
+                0,
+                p,
+                4800,
+                80,
+                p.add(100),
+                4800,
+                80,
+                80,
+                60,
+                1,
+                0,
+                0,
+            );
             assert_eq!(code, GYROFUSE_BAD_BUFFER);
             // Adjacent halves do not overlap: the call goes on (and finds no frames).
-            let code = gyrofuse_engine_warp_u8(e, 1, 2, 0, p, 4800, 80, p.add(4800), 4800, 80, 80, 60, 1, 0, 0);
+            let code = gyrofuse_engine_warp_u8(
+                e,
+                1,
+                2,
+                0,
+                p,
+                4800,
+                80,
+                p.add(4800),
+                4800,
+                80,
+                80,
+                60,
+                1,
+                0,
+                0,
+            );
             assert_eq!(code, GYROFUSE_UNKNOWN_FRAME);
             assert_eq!(gyrofuse_engine_stats(e, &mut stats), GYROFUSE_OK);
             assert_eq!(stats.accepted, 0, "nothing refused was pushed");
@@ -686,15 +740,28 @@ mod tests {
             assert_eq!(code, GYROFUSE_BAD_BUFFER);
             assert!(out.iter().all(|v| *v == 7.0), "untouched");
             let mut n = 0;
-            assert_eq!(gyrofuse_engine_homographies(e, 1, 2, out.as_mut_ptr(), out.len(), &mut n), GYROFUSE_OK);
+            assert_eq!(
+                gyrofuse_engine_homographies(e, 1, 2, out.as_mut_ptr(), out.len(), &mut n),
+                GYROFUSE_OK
+            );
             assert_eq!(n, 14 * 9);
             let mut stats = crate::engine::gyrofuse_stats::default();
             let inside = e.cast::<crate::engine::gyrofuse_stats>();
-            assert_eq!(gyrofuse_engine_stats(e, inside), GYROFUSE_BAD_BUFFER, "stats over the engine");
+            assert_eq!(
+                gyrofuse_engine_stats(e, inside),
+                GYROFUSE_BAD_BUFFER,
+                "stats over the engine"
+            );
             let (over, len) = (e.cast::<f32>(), size_of::<crate::engine::Engine>() / 4);
-            assert_eq!(gyrofuse_engine_field(e, 1, 2, 4, 0, over, len, 50, 37, 100), GYROFUSE_BAD_BUFFER);
+            assert_eq!(
+                gyrofuse_engine_field(e, 1, 2, 4, 0, over, len, 50, 37, 100),
+                GYROFUSE_BAD_BUFFER
+            );
             let h = e.cast::<f64>();
-            assert_eq!(gyrofuse_engine_homographies(e, 1, 2, h, 14 * 9, &mut n), GYROFUSE_BAD_BUFFER);
+            assert_eq!(
+                gyrofuse_engine_homographies(e, 1, 2, h, 14 * 9, &mut n),
+                GYROFUSE_BAD_BUFFER
+            );
             assert!(gyrofuse_engine_stats(e, &mut stats) == GYROFUSE_OK, "the engine is intact");
             assert_eq!(gyrofuse_engine_stats(e, &mut stats), GYROFUSE_OK);
             assert_eq!(gyrofuse_engine_free(e), GYROFUSE_OK);
@@ -712,9 +779,13 @@ mod tests {
         let misaligned = p.cast::<u8>().wrapping_add(1).cast::<gyrofuse_engine>();
         let (t, r) = ([1i64], [0f32; 3]);
         let mut stats = crate::engine::gyrofuse_stats::default();
-        // SAFETY: `fake` is readable; the calls refuse it before reading anything but its first word.
+        // SAFETY: `fake` is readable; the calls refuse it before reading anything but its first
+        // word.
         unsafe {
-            assert_eq!(gyrofuse_engine_push_gyro(p, t.as_ptr(), r.as_ptr(), 1), GYROFUSE_BAD_HANDLE);
+            assert_eq!(
+                gyrofuse_engine_push_gyro(p, t.as_ptr(), r.as_ptr(), 1),
+                GYROFUSE_BAD_HANDLE
+            );
             assert_eq!(gyrofuse_engine_stats(p, &mut stats), GYROFUSE_BAD_HANDLE);
             assert_eq!(gyrofuse_engine_reset(p), GYROFUSE_BAD_HANDLE);
             assert_eq!(gyrofuse_engine_stats(misaligned, &mut stats), GYROFUSE_BAD_HANDLE);

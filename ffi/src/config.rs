@@ -5,8 +5,9 @@
 
 use gyrofuse_core::patches::PatchLayoutError;
 use gyrofuse_core::{
-    AndroidCameraMetadata, CameraModel, DeviceToCamera, FieldMode, FieldSettings, HistoryConfig, Integrator,
-    Intrinsics, LandingRow, LensFacing, PatchAnchor, PatchLayout, RateModel, ReadoutDirection, Rect, RowInstant,
+    AndroidCameraMetadata, CameraModel, DeviceToCamera, FieldMode, FieldSettings, HistoryConfig,
+    Integrator, Intrinsics, LandingRow, LensFacing, PatchAnchor, PatchLayout, RateModel,
+    ReadoutDirection, Rect, RowInstant,
 };
 
 use crate::result::gyrofuse_result::{self, GYROFUSE_BAD_CONFIG};
@@ -231,7 +232,8 @@ impl gyrofuse_config {
             _ => return Err(GYROFUSE_BAD_CONFIG),
         };
         let patches = usize::try_from(self.patches).map_err(|_| GYROFUSE_BAD_CONFIG)?;
-        let layout = PatchLayout::new(patches, anchor).map_err(|_: PatchLayoutError| GYROFUSE_BAD_CONFIG)?;
+        let layout =
+            PatchLayout::new(patches, anchor).map_err(|_: PatchLayoutError| GYROFUSE_BAD_CONFIG)?;
         let mode = match self.field_mode {
             GYROFUSE_FIELD_MODE_SLERP => FieldMode::Slerp,
             GYROFUSE_FIELD_MODE_BANDED => FieldMode::Banded,
@@ -262,12 +264,17 @@ impl gyrofuse_config {
             GYROFUSE_GYRO_UNCALIBRATED => true,
             _ => return Err(GYROFUSE_BAD_CONFIG),
         };
-        if ![GYROFUSE_HISTORY_2048, GYROFUSE_HISTORY_8192, GYROFUSE_HISTORY_16384].contains(&self.history_capacity) {
+        if ![GYROFUSE_HISTORY_2048, GYROFUSE_HISTORY_8192, GYROFUSE_HISTORY_16384]
+            .contains(&self.history_capacity)
+        {
             return Err(GYROFUSE_BAD_CONFIG);
         }
-        let history = HistoryConfig { max_gap_ns: self.max_gap_ns, max_abs_rate: self.max_abs_rate };
+        let history =
+            HistoryConfig { max_gap_ns: self.max_gap_ns, max_abs_rate: self.max_abs_rate };
         // The history checks these again; checking here keeps every config error in one place.
-        if history.max_gap_ns <= 0 || !(history.max_abs_rate.is_finite() && history.max_abs_rate > 0.0) {
+        if history.max_gap_ns <= 0
+            || !(history.max_abs_rate.is_finite() && history.max_abs_rate > 0.0)
+        {
             return Err(GYROFUSE_BAD_CONFIG);
         }
         Ok(Checked {

@@ -19,7 +19,8 @@
 //! engine queues nothing and returns `GYROFUSE_GYRO_CONCURRENT_PRODUCER` (see [`crate::queue`]).
 //!
 //! The plausibility window: a sample more than [`GYROFUSE_MAX_SAMPLE_LEAD_NS`] after the
-//! reference (the newest plausible sample pushed, queued or dropped for a full queue, or the newest frame on the gyro clock, whichever is
+//! reference (the newest plausible sample pushed, queued or dropped for a full queue, or the newest
+//! frame on the gyro clock, whichever is
 //! later) is refused with `GYROFUSE_GYRO_IMPLAUSIBLE_TIME`, unless it follows, by at most that
 //! lead, a sample refused that way just before it: one far-future sample (t = INT64_MAX) is
 //! refused alone, while a real jump (a sensor paused for a minute) costs one sample. Before the
@@ -161,8 +162,11 @@ macro_rules! with_core {
 impl CoreEngine {
     fn new(c: &crate::config::Checked) -> Result<Self, gyrofuse_result> {
         // Boxed at once, so the moves below are small.
-        fn boxed<const N: usize>(c: &crate::config::Checked) -> Result<Box<gyrofuse_core::Engine<N>>, gyrofuse_result> {
-            let e = gyrofuse_core::Engine::new(c.camera, c.settings, c.history).map_err(|_| GYROFUSE_BAD_CONFIG)?;
+        fn boxed<const N: usize>(
+            c: &crate::config::Checked,
+        ) -> Result<Box<gyrofuse_core::Engine<N>>, gyrofuse_result> {
+            let e = gyrofuse_core::Engine::new(c.camera, c.settings, c.history)
+                .map_err(|_| GYROFUSE_BAD_CONFIG)?;
             try_box(e).ok_or(GYROFUSE_OUT_OF_MEMORY)
         }
         Ok(match c.history_capacity {
@@ -203,7 +207,8 @@ impl Engine {
     ///
     /// The core engine (256 KiB) has no in-place constructor: it is built by value and moved,
     /// which on x86-64 fitted a 1 MiB thread stack in a release build and needed between 1.5
-    /// and 2 MiB in a debug build (measured with threads of given stack sizes). A camera HAL thread may have less, so the engine is built on a short-lived
+    /// and 2 MiB in a debug build (measured with threads of given stack sizes). A camera HAL thread
+    /// may have less, so the engine is built on a short-lived
     /// helper thread with an 8 MiB stack, at the cost of one thread start per creation. If no
     /// thread can be started the creation fails with `GYROFUSE_INTERNAL` rather than risk the
     /// caller's stack (an overflow there could not be caught).
@@ -283,11 +288,14 @@ impl Engine {
     /// a refused time as the candidate a following sample may confirm. Producer side.
     fn plausible(&self, t: i64) -> bool {
         let w = &self.window;
-        let reference = w.newest_ns.load(Ordering::Relaxed).max(self.newest_frame_ns.load(Ordering::Relaxed));
+        let reference =
+            w.newest_ns.load(Ordering::Relaxed).max(self.newest_frame_ns.load(Ordering::Relaxed));
         let candidate = w.candidate_ns.load(Ordering::Relaxed);
         let ok = reference == NO_TIME
             || t <= reference.saturating_add(GYROFUSE_MAX_SAMPLE_LEAD_NS)
-            || (candidate != NO_TIME && t > candidate && t <= candidate.saturating_add(GYROFUSE_MAX_SAMPLE_LEAD_NS));
+            || (candidate != NO_TIME
+                && t > candidate
+                && t <= candidate.saturating_add(GYROFUSE_MAX_SAMPLE_LEAD_NS));
         w.candidate_ns.store(if ok { NO_TIME } else { t }, Ordering::Relaxed);
         ok
     }
@@ -327,7 +335,10 @@ impl Engine {
         };
         let mut first = GYROFUSE_OK;
         for chunk in bytes.chunks_exact(sensor_event::RECORD_LEN) {
-            let code = match chunk.first_chunk::<{ sensor_event::RECORD_LEN }>().map(sensor_event::decode) {
+            let code = match chunk
+                .first_chunk::<{ sensor_event::RECORD_LEN }>()
+                .map(sensor_event::decode)
+            {
                 Some(Ok(Some((s, kind)))) if kind == wanted => {
                     // The rates were f32 in the record; the cast back is exact.
                     self.push_one(&p, RawSample { t_ns: s.t_ns, rate: s.rate.map(|v| v as f32) })
@@ -347,7 +358,13 @@ impl Engine {
 
     /// Compute side: remembers frame `number`'s capture result (ns); a negative skew means the
     /// configured `readout_ns`. Drains the gyro queue.
-    pub fn push_frame(&self, number: i64, timestamp_ns: i64, exposure_ns: i64, skew_ns: i64) -> gyrofuse_result {
+    pub fn push_frame(
+        &self,
+        number: i64,
+        timestamp_ns: i64,
+        exposure_ns: i64,
+        skew_ns: i64,
+    ) -> gyrofuse_result {
         let mut c = self.lock();
         let skew = if skew_ns < 0 { c.readout_ns } else { skew_ns };
         let Ok(number) = u64::try_from(number) else { return GYROFUSE_BAD_FRAME };
@@ -474,22 +491,38 @@ impl Engine {
         if mode != network.field_mode() {
             return Err(ModelError::new(
                 GYROFUSE_MODEL_FIELD_MODE,
-                format!("the engine's field mode is {mode:?}, the model was trained with {:?}", network.field_mode()),
+                format!(
+                    "the engine's field mode is {mode:?}, the model was trained with {:?}",
+                    network.field_mode()
+                ),
             ));
         }
         frame_a.check("frame a")?;
         let (w, h) = (frame_a.width, frame_a.height);
-        let Some(mut gyro) = w.checked_mul(h).and_then(|n| n.checked_mul(2)).and_then(try_zeroed::<f32>) else {
-            return Err(ModelError::new(GYROFUSE_OUT_OF_MEMORY, format!("the gyro field of {w}×{h} pixels")));
+        let Some(mut gyro) =
+            w.checked_mul(h).and_then(|n| n.checked_mul(2)).and_then(try_zeroed::<f32>)
+        else {
+            return Err(ModelError::new(
+                GYROFUSE_OUT_OF_MEMORY,
+                format!("the gyro field of {w}×{h} pixels"),
+            ));
         };
         let (wu, hu) = (u32::try_from(w), u32::try_from(h));
         let (Ok(wu), Ok(hu)) = (wu, hu) else {
-            return Err(ModelError::new(GYROFUSE_SIZE_MISMATCH, format!("a frame of {w}×{h} pixels")));
+            return Err(ModelError::new(
+                GYROFUSE_SIZE_MISMATCH,
+                format!("a frame of {w}×{h} pixels"),
+            ));
         };
-        self.field(a, b, 0, GYROFUSE_DIRECTION_FORWARD, &mut gyro, wu, hu, 2 * w).map_err(|code| {
-            let why = code.message().to_string_lossy();
-            ModelError::new(code, format!("the gyro field of frames {a} → {b} at {w}×{h}: {why}"))
-        })?;
+        self.field(a, b, 0, GYROFUSE_DIRECTION_FORWARD, &mut gyro, wu, hu, 2 * w).map_err(
+            |code| {
+                let why = code.message().to_string_lossy();
+                ModelError::new(
+                    code,
+                    format!("the gyro field of frames {a} → {b} at {w}×{h}: {why}"),
+                )
+            },
+        )?;
         network.run(frame_a, frame_b, &gyro, out)
     }
 
@@ -578,7 +611,9 @@ impl Compute {
         let number = u64::try_from(number).map_err(|_| GYROFUSE_UNKNOWN_FRAME)?;
         // Newest first, so a number pushed twice means its latest capture result.
         (1..=FRAME_HISTORY)
-            .filter_map(|back| self.frames.get((self.next_frame + FRAME_HISTORY - back) % FRAME_HISTORY))
+            .filter_map(|back| {
+                self.frames.get((self.next_frame + FRAME_HISTORY - back) % FRAME_HISTORY)
+            })
             .flatten()
             .find(|f| f.number == number)
             .copied()
@@ -658,7 +693,10 @@ pub(crate) mod tests {
                 }
             });
             consumer.join().unwrap();
-            producers.into_iter().map(|p| p.join().unwrap()).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+            producers
+                .into_iter()
+                .map(|p| p.join().unwrap())
+                .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
         });
         let s = e.stats();
         assert_eq!(s.concurrent_pushes, refused);
@@ -706,7 +744,11 @@ pub(crate) mod tests {
         assert_eq!(before.accepted, 300 + 99 + 1);
         e.reset();
         let s = e.stats();
-        assert_eq!((s.held, s.frames_held, s.resets, s.accepted), (0, 0, 1, before.accepted), "{s:?}");
+        assert_eq!(
+            (s.held, s.frames_held, s.resets, s.accepted),
+            (0, 0, 1, before.accepted),
+            "{s:?}"
+        );
         assert_eq!(push(10, 200), GYROFUSE_OK);
         assert_eq!(e.stats().held, 190);
         assert_eq!(e.push_frame(1, ms(50), 5_000_000, -1), GYROFUSE_OK);
@@ -758,15 +800,25 @@ pub(crate) mod tests {
         assert_eq!(e.push_frame(1, 10_000_000, 5_000_000, -1), GYROFUSE_OK);
         assert_eq!(e.push_frame(2, 43_333_333, 5_000_000, -1), GYROFUSE_OK);
         let (w, h) = (200, 150);
-        let src: Vec<u8> = (0..w * h).map(|i| ((i % w) * 255 / w) as u8 ^ ((i / w) as u8)).collect();
+        let src: Vec<u8> =
+            (0..w * h).map(|i| ((i % w) * 255 / w) as u8 ^ ((i / w) as u8)).collect();
         let plane = Plane { data: &src, width: w, height: h, stride: w, channels: 1 };
         let mut dst = vec![9u8; w * h];
         let mut out = PlaneMut { data: &mut dst, width: w, height: h, stride: w, channels: 1 };
         assert_eq!(e.warp(1, 2, 2, &plane, &mut out, 7, 0), Err(GYROFUSE_BAD_BORDER));
-        assert_eq!(e.warp(1, 3, 2, &plane, &mut out, GYROFUSE_BORDER_CONSTANT, 0), Err(GYROFUSE_UNKNOWN_FRAME));
-        assert_eq!(e.warp(1, 2, 1, &plane, &mut out, GYROFUSE_BORDER_CONSTANT, 0), Err(GYROFUSE_SIZE_MISMATCH));
+        assert_eq!(
+            e.warp(1, 3, 2, &plane, &mut out, GYROFUSE_BORDER_CONSTANT, 0),
+            Err(GYROFUSE_UNKNOWN_FRAME)
+        );
+        assert_eq!(
+            e.warp(1, 2, 1, &plane, &mut out, GYROFUSE_BORDER_CONSTANT, 0),
+            Err(GYROFUSE_SIZE_MISMATCH)
+        );
         let bad = Plane { channels: 5, ..plane };
-        assert_eq!(e.warp(1, 2, 2, &bad, &mut out, GYROFUSE_BORDER_CONSTANT, 0), Err(GYROFUSE_BAD_CHANNELS));
+        assert_eq!(
+            e.warp(1, 2, 2, &bad, &mut out, GYROFUSE_BORDER_CONSTANT, 0),
+            Err(GYROFUSE_BAD_CHANNELS)
+        );
         assert!(out.data.iter().all(|v| *v == 9), "untouched on error");
         assert_eq!(e.warp(1, 2, 2, &plane, &mut out, GYROFUSE_BORDER_REPLICATE, 0), Ok(()));
 
@@ -774,8 +826,10 @@ pub(crate) mod tests {
         let c = e.lock();
         let (fa, fb) = (c.frame(1).unwrap(), c.frame(2).unwrap());
         let mut want = vec![0u8; w * h];
-        let mut want_plane = PlaneMut { data: &mut want, width: w, height: h, stride: w, channels: 1 };
-        with_core!(&c.core, e => e.warp(&fa, &fb, 2, &plane, &mut want_plane, Border::Replicate)).unwrap();
+        let mut want_plane =
+            PlaneMut { data: &mut want, width: w, height: h, stride: w, channels: 1 };
+        with_core!(&c.core, e => e.warp(&fa, &fb, 2, &plane, &mut want_plane, Border::Replicate))
+            .unwrap();
         assert_eq!(dst, want);
         assert!(dst != src, "the camera turned: the warp moves pixels");
     }
@@ -783,7 +837,8 @@ pub(crate) mod tests {
     #[test]
     #[cfg_attr(miri, ignore = "two 200×150 fields: minutes under Miri")]
     fn the_landing_row_setting_reaches_the_field() {
-        let solved = gyrofuse_config { landing_row: crate::config::GYROFUSE_LANDING_ROW_SOLVED, ..config() };
+        let solved =
+            gyrofuse_config { landing_row: crate::config::GYROFUSE_LANDING_ROW_SOLVED, ..config() };
         let fields = [config(), solved].map(|c| {
             let e = Engine::new(&c).unwrap();
             let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
@@ -801,7 +856,8 @@ pub(crate) mod tests {
             assert_eq!(f, want, "the C call is the core's field with the configured landing row");
             f
         });
-        let moved = fields[0].iter().zip(&fields[1]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        let moved =
+            fields[0].iter().zip(&fields[1]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
         assert!(moved > 1e-4, "solving the landing row changes the field ({moved} px)");
     }
 
@@ -809,7 +865,8 @@ pub(crate) mod tests {
     #[cfg_attr(miri, ignore = "60 000 samples: minutes under Miri")]
     fn the_history_holds_the_configured_capacity() {
         for capacity in [2048u32, 8192, 16384] {
-            let e = Engine::new(&gyrofuse_config { history_capacity: capacity, ..config() }).unwrap();
+            let e =
+                Engine::new(&gyrofuse_config { history_capacity: capacity, ..config() }).unwrap();
             let n = 20_000usize;
             for chunk in (0..n as i64).collect::<Vec<_>>().chunks(2000) {
                 let t: Vec<i64> = chunk.iter().map(|i| i * 1_000_000).collect();

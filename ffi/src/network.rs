@@ -70,7 +70,10 @@ impl Rgb8<'_> {
     pub fn check(&self, which: &str) -> Result<(), ModelError> {
         let (w, h, stride) = (self.width, self.height, self.stride);
         if w == 0 || h == 0 {
-            return Err(ModelError::new(GYROFUSE_SIZE_MISMATCH, format!("{which} is {w}×{h} pixels")));
+            return Err(ModelError::new(
+                GYROFUSE_SIZE_MISMATCH,
+                format!("{which} is {w}×{h} pixels"),
+            ));
         }
         if stride < w.saturating_mul(3) {
             return Err(ModelError::new(
@@ -82,7 +85,10 @@ impl Rgb8<'_> {
         if self.data.len() < needed {
             return Err(ModelError::new(
                 GYROFUSE_BAD_LENGTH,
-                format!("{which} ({w}×{h}, stride {stride}) needs {needed} bytes, not {}", self.data.len()),
+                format!(
+                    "{which} ({w}×{h}, stride {stride}) needs {needed} bytes, not {}",
+                    self.data.len()
+                ),
             ));
         }
         Ok(())
@@ -111,7 +117,10 @@ impl Outputs<'_> {
         let need = |name: &str, have: usize, per_pixel: usize| {
             let want = pixels.saturating_mul(per_pixel);
             if have < want {
-                Err(ModelError::new(GYROFUSE_BUFFER_TOO_SMALL, format!("{name} holds {have} floats, not {want}")))
+                Err(ModelError::new(
+                    GYROFUSE_BUFFER_TOO_SMALL,
+                    format!("{name} holds {have} floats, not {want}"),
+                ))
             } else {
                 Ok(())
             }
@@ -173,7 +182,13 @@ mod stub {
         }
 
         /// Unreachable: no network exists.
-        pub fn run(&self, _: Rgb8<'_>, _: Rgb8<'_>, _: &[f32], _: Outputs<'_>) -> Result<(), ModelError> {
+        pub fn run(
+            &self,
+            _: Rgb8<'_>,
+            _: Rgb8<'_>,
+            _: &[f32],
+            _: Outputs<'_>,
+        ) -> Result<(), ModelError> {
             match self.never {}
         }
     }
@@ -186,7 +201,9 @@ mod built {
     use gyrofuse_runtime::{FlowModel, Options, Precision, RgbView, RuntimeError};
 
     use super::*;
-    use crate::config::{GYROFUSE_FIELD_MODE_BANDED, GYROFUSE_FIELD_MODE_PER_ROW, GYROFUSE_FIELD_MODE_SLERP};
+    use crate::config::{
+        GYROFUSE_FIELD_MODE_BANDED, GYROFUSE_FIELD_MODE_PER_ROW, GYROFUSE_FIELD_MODE_SLERP,
+    };
 
     /// A loaded, optimised GyroFlow+ model. `Sync`: runs may come from several threads at once.
     #[derive(Debug)]
@@ -200,13 +217,17 @@ mod built {
         /// machine's parallelism.
         pub fn from_bytes(bytes: &[u8], threads: u32) -> Result<Box<Self>, ModelError> {
             let options = Options { threads: threads as usize };
-            FlowModel::from_bytes(bytes, &options).map(|model| Box::new(Self { model })).map_err(|e| from_runtime(&e))
+            FlowModel::from_bytes(bytes, &options)
+                .map(|model| Box::new(Self { model }))
+                .map_err(|e| from_runtime(&e))
         }
 
         /// Loads an `.onnx` file (see [`Network::from_bytes`]).
         pub fn from_path(path: &str, threads: u32) -> Result<Box<Self>, ModelError> {
             let options = Options { threads: threads as usize };
-            FlowModel::from_path(path, &options).map(|model| Box::new(Self { model })).map_err(|e| from_runtime(&e))
+            FlowModel::from_path(path, &options)
+                .map(|model| Box::new(Self { model }))
+                .map_err(|e| from_runtime(&e))
         }
 
         /// The model's metadata and threads.
@@ -232,7 +253,13 @@ mod built {
         /// Runs the network on frames a and b (same size) and `gyro_field` (the forward gyro
         /// field a → b at the frame size, interleaved, px) into `out`. `out` is written only
         /// once everything has succeeded.
-        pub fn run(&self, a: Rgb8<'_>, b: Rgb8<'_>, gyro_field: &[f32], out: Outputs<'_>) -> Result<(), ModelError> {
+        pub fn run(
+            &self,
+            a: Rgb8<'_>,
+            b: Rgb8<'_>,
+            gyro_field: &[f32],
+            out: Outputs<'_>,
+        ) -> Result<(), ModelError> {
             a.check("frame a")?;
             b.check("frame b")?;
             let (w, h) = (a.width, a.height);

@@ -89,14 +89,23 @@ impl<const N: usize> Ring<N> {
         slots.extend((0..N).map(|_| Slot::default()));
         let slots = slots.into_boxed_slice();
         let _ = Self::MASK;
-        Some(Self { slots, head: AtomicUsize::new(0), tail: AtomicUsize::new(0), producing: AtomicBool::new(false) })
+        Some(Self {
+            slots,
+            head: AtomicUsize::new(0),
+            tail: AtomicUsize::new(0),
+            producing: AtomicBool::new(false),
+        })
     }
 
     /// The right to push, or `None` while another thread holds it. Wait-free.
     pub fn producer(&self) -> Option<Producer<'_, N>> {
         // Not `then_some(Producer { .. })`: that builds the guard eagerly, and dropping it on
         // refusal would give back the flag the other producer holds.
-        if self.producing.swap(true, Ordering::Acquire) { None } else { Some(Producer { ring: self }) }
+        if self.producing.swap(true, Ordering::Acquire) {
+            None
+        } else {
+            Some(Producer { ring: self })
+        }
     }
 
     /// Consumer side: the oldest queued sample. Only one thread may pop at a time (the engine
@@ -114,7 +123,9 @@ impl<const N: usize> Ring<N> {
         }
         let Some(slot) = self.slots.get(tail & Self::MASK) else { return Pop::Corrupt };
         let t_ns = slot.t_ns.load(Ordering::Relaxed);
-        let rate = [0, 1, 2].map(|i| slot.rate.get(i).map_or(f32::NAN, |a| f32::from_bits(a.load(Ordering::Relaxed))));
+        let rate = [0, 1, 2].map(|i| {
+            slot.rate.get(i).map_or(f32::NAN, |a| f32::from_bits(a.load(Ordering::Relaxed)))
+        });
         self.tail.store(tail.wrapping_add(1), Ordering::Release);
         Pop::Sample(RawSample { t_ns, rate })
     }
@@ -312,7 +323,9 @@ mod loom_model {
             pop_all(&q, &mut got);
             assert!(q.len() == 0);
             // Each producer's samples in its own order, and exactly those that were queued.
-            let mine = |base: i64| got.iter().copied().filter(|t| (base..base + 2).contains(t)).collect::<Vec<_>>();
+            let mine = |base: i64| {
+                got.iter().copied().filter(|t| (base..base + 2).contains(t)).collect::<Vec<_>>()
+            };
             assert_eq!((mine(10), mine(20)), (a.clone(), b.clone()));
             assert_eq!(got.len(), a.len() + b.len());
         });

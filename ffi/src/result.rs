@@ -2,7 +2,8 @@
 //! 0 success, 1xx arguments, 2xx gyro samples, 3xx frames and frame pairs, 4xx the network
 //! (feature `network`), 9xx internal.
 //! A retired number is never reused. 1000–1099 are reserved for the `GYROFUSE_HAL_*` codes of
-//! the HAL glue (`android-shim/hal/`), which shares this numbering. This module maps core errors to codes; it does not
+//! the HAL glue (`android-shim/hal/`), which shares this numbering. This module maps core errors to
+//! codes; it does not
 //! decide when an error happens.
 
 use core::ffi::CStr;
@@ -159,19 +160,27 @@ impl gyrofuse_result {
             GYROFUSE_BAD_DIRECTION => c"field direction is not a GYROFUSE_DIRECTION_* value",
             GYROFUSE_BAD_CHANNELS => c"image planes need 1..=4 channels",
             GYROFUSE_BAD_BORDER => c"warp border is not a GYROFUSE_BORDER_* value",
-            GYROFUSE_BAD_BUFFER => c"a buffer is misaligned, overlaps another, or is not a usable direct buffer",
-            GYROFUSE_BAD_HANDLE => c"the engine pointer is not a live engine (freed, or not from gyrofuse_engine_new)",
+            GYROFUSE_BAD_BUFFER => {
+                c"a buffer is misaligned, overlaps another, or is not a usable direct buffer"
+            }
+            GYROFUSE_BAD_HANDLE => {
+                c"the engine pointer is not a live engine (freed, or not from gyrofuse_engine_new)"
+            }
             GYROFUSE_GYRO_NEGATIVE_TIMESTAMP => c"gyro sample has a negative timestamp",
             GYROFUSE_GYRO_NON_FINITE_RATE => c"gyro sample has a non-finite rate",
             GYROFUSE_GYRO_ABSURD_RATE => c"gyro rate beyond the configured limit",
             GYROFUSE_GYRO_OUT_OF_ORDER => c"gyro sample older than the newest held sample",
-            GYROFUSE_GYRO_CONFLICTING_DUPLICATE => c"gyro sample repeats a held time with other rates",
+            GYROFUSE_GYRO_CONFLICTING_DUPLICATE => {
+                c"gyro sample repeats a held time with other rates"
+            }
             GYROFUSE_GYRO_QUEUE_FULL => c"sensor queue full: samples dropped and counted",
             GYROFUSE_GYRO_BAD_EVENT => c"sensor event record version is not 104",
             GYROFUSE_GYRO_CONCURRENT_PRODUCER => {
                 c"another thread was pushing gyro samples at the same time: nothing queued"
             }
-            GYROFUSE_GYRO_IMPLAUSIBLE_TIME => c"gyro sample time too far after the newest sample or frame",
+            GYROFUSE_GYRO_IMPLAUSIBLE_TIME => {
+                c"gyro sample time too far after the newest sample or frame"
+            }
             GYROFUSE_UNKNOWN_FRAME => c"frame number not among the last 64 frames pushed",
             GYROFUSE_NOT_COVERED => c"gyro samples do not cover the frame pair's window",
             GYROFUSE_GAP => c"gyro gap inside the frame pair's window",
@@ -181,7 +190,9 @@ impl gyrofuse_result {
             GYROFUSE_MODEL_UNSUPPORTED => c"the model uses operators tract does not implement",
             GYROFUSE_MODEL_LOAD_FAILED => c"tract could not prepare the model",
             GYROFUSE_MODEL_RUN_FAILED => c"running the model failed",
-            GYROFUSE_MODEL_FIELD_MODE => c"the engine's field mode is not the model's gyro field mode",
+            GYROFUSE_MODEL_FIELD_MODE => {
+                c"the engine's field mode is not the model's gyro field mode"
+            }
             GYROFUSE_MODEL_THREADS => c"the model's thread pool could not be started",
             GYROFUSE_MODEL_NOT_BUILT => c"the library was built without the model feature",
             GYROFUSE_PANIC => c"internal error: a panic was caught",

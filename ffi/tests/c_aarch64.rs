@@ -28,7 +28,7 @@ mod stress;
 use std::path::Path;
 use std::process::Command;
 
-use cbuild::{c_source, aarch64_staticlib, run, scratch, strict_c, system_libs};
+use cbuild::{aarch64_staticlib, c_source, run, scratch, strict_c, system_libs};
 use replay::SourcePlane;
 
 const NEEDS: &str = "needs aarch64-linux-gnu-gcc, qemu-aarch64-static and the rustup target aarch64-unknown-linux-gnu \
@@ -55,7 +55,9 @@ fn c_client_on_aarch64_is_bit_identical_to_the_host_core() {
     // The core engine (256 KiB) is built on the stack, several copies deep in a debug build.
     let check = std::thread::Builder::new()
         .stack_size(64 << 20)
-        .spawn(move || replay::check_output(&recording, &plane, &text, "aarch64 C client under qemu"))
+        .spawn(move || {
+            replay::check_output(&recording, &plane, &text, "aarch64 C client under qemu")
+        })
         .unwrap();
     check.join().unwrap();
 }
@@ -75,11 +77,19 @@ fn cross_gcc(source: &Path, exe: &Path, std: &str) {
     let lib = aarch64_staticlib();
     let mut cmd = Command::new("aarch64-linux-gnu-gcc");
     strict_c(&mut cmd, std);
-    cmd.args(["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all"])
-        .arg(source)
-        .arg(&lib);
+    cmd.args([
+        "-fsanitize=address,undefined",
+        "-fno-omit-frame-pointer",
+        "-fno-sanitize-recover=all",
+    ])
+    .arg(source)
+    .arg(&lib);
     system_libs(&mut cmd);
-    let out = cmd.arg("-o").arg(exe).output().unwrap_or_else(|e| panic!("aarch64-linux-gnu-gcc: {e}: {NEEDS}"));
+    let out = cmd
+        .arg("-o")
+        .arg(exe)
+        .output()
+        .unwrap_or_else(|e| panic!("aarch64-linux-gnu-gcc: {e}: {NEEDS}"));
     assert!(out.status.success(), "{cmd:?} failed: {}", String::from_utf8_lossy(&out.stderr));
 }
 

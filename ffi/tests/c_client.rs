@@ -41,7 +41,13 @@ fn c_client_replays_the_recording_bit_identically() {
     let exe = tmp.join("replay");
     gcc_asan(&c_source("replay.c"), &host_staticlib(), &exe, "c99");
     let out = tmp.join("replay-out.txt");
-    run(asan_env(Command::new(&exe).arg(&recording).arg(&plane_path).arg(&out).arg(env!("CARGO_PKG_VERSION"))));
+    run(asan_env(
+        Command::new(&exe)
+            .arg(&recording)
+            .arg(&plane_path)
+            .arg(&out)
+            .arg(env!("CARGO_PKG_VERSION")),
+    ));
 
     let text = std::fs::read_to_string(&out).unwrap();
     // The core engine (256 KiB) is built on the stack, several copies deep in a debug build.

@@ -26,7 +26,9 @@ mod stress;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use cbuild::{asan_env, c_source, gcc_asan, host_staticlib, host_triple, nested_cargo, output, run, scratch};
+use cbuild::{
+    asan_env, c_source, gcc_asan, host_staticlib, host_triple, nested_cargo, output, run, scratch,
+};
 use stress::{SECONDS, check_summary};
 
 #[test]
@@ -53,7 +55,9 @@ fn stress_under_thread_sanitizer_with_the_library_instrumented() {
     let canary = output(tsan_env(Command::new(&exe).arg("--race-canary")));
     let report = String::from_utf8_lossy(&canary.stderr);
     assert!(
-        !canary.status.success() && report.contains("ThreadSanitizer: data race") && report.contains("push_gyro"),
+        !canary.status.success()
+            && report.contains("ThreadSanitizer: data race")
+            && report.contains("push_gyro"),
         "the deliberate race between C and the library was not reported ({}): ThreadSanitizer does not see the \
          library's accesses\n{report}",
         canary.status
@@ -70,14 +74,19 @@ fn tsan_staticlib(target_dir: &Path, triple: &str) -> PathBuf {
     let mut cmd = nested_cargo("rustup");
     cmd.args(["run", "nightly", "cargo"]);
     cbuild::staticlib_args(&mut cmd, target_dir);
-    run(cmd.args(["-Zbuild-std", "--target", triple, "--locked"]).env("RUSTFLAGS", "-Zsanitizer=thread"));
+    run(cmd
+        .args(["-Zbuild-std", "--target", triple, "--locked"])
+        .env("RUSTFLAGS", "-Zsanitizer=thread"));
     target_dir.join(triple).join("debug/libgyrofuse.a")
 }
 
 /// The Rust toolchain's ThreadSanitizer runtime (LLVM compiler-rt) in nightly's sysroot.
 fn tsan_runtime(triple: &str) -> PathBuf {
     let out = run(nested_cargo("rustup").args(["run", "nightly", "rustc", "--print", "sysroot"]));
-    let dir = Path::new(String::from_utf8_lossy(&out.stdout).trim()).join("lib/rustlib").join(triple).join("lib");
+    let dir = Path::new(String::from_utf8_lossy(&out.stdout).trim())
+        .join("lib/rustlib")
+        .join(triple)
+        .join("lib");
     std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .filter_map(|e| e.ok().map(|e| e.path()))

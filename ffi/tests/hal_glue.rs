@@ -23,8 +23,8 @@ use std::sync::OnceLock;
 use gyrofuse_core::log::recording::RecordingParser;
 use gyrofuse_core::log::{CameraRecord, FrameRecord, GyroKind, LogError, Record, TextReader};
 use gyrofuse_core::{
-    CameraModel, DeviceToCamera, Engine, FieldSettings, Frame, GyroSample, HistoryConfig, Intrinsics, LensFacing,
-    ReadoutDirection, RowInstant,
+    CameraModel, DeviceToCamera, Engine, FieldSettings, Frame, GyroSample, HistoryConfig,
+    Intrinsics, LensFacing, ReadoutDirection, RowInstant,
 };
 use gyrofuse_io::replay::Replay;
 
@@ -78,9 +78,9 @@ fn run(cmd: &mut Command) -> Output {
 
 /// `libgyrofuse.a` (default features), built before the tests: from `GYROFUSE_LIB_DIR`.
 fn staticlib() -> PathBuf {
-    let dir = std::env::var_os("GYROFUSE_LIB_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| panic!("GYROFUSE_LIB_DIR is not set: scripts/test.sh --only c-abi builds libgyrofuse.a"));
+    let dir = std::env::var_os("GYROFUSE_LIB_DIR").map(PathBuf::from).unwrap_or_else(|| {
+        panic!("GYROFUSE_LIB_DIR is not set: scripts/test.sh --only c-abi builds libgyrofuse.a")
+    });
     let lib = dir.join("libgyrofuse.a");
     assert!(lib.is_file(), "GYROFUSE_LIB_DIR: no libgyrofuse.a in {}", dir.display());
     lib
@@ -92,10 +92,18 @@ fn recording() -> &'static Path {
     REC.get_or_init(|| {
         let out = tmp().join("recording.txt");
         let log = data_dir().join("gyro_dump.txt");
-        assert!(log.exists(), "{} is missing (set GYROFUSE_DATA to the recording's folder)", log.display());
+        assert!(
+            log.exists(),
+            "{} is missing (set GYROFUSE_DATA to the recording's folder)",
+            log.display()
+        );
         let camera = ffi_dir().join("../model/cameras/xiaomi-mi-cc9-pro.toml");
         let (loaded, profile) = gyrofuse_io::input::load(&log, None, Some(&camera)).unwrap();
-        std::fs::write(&out, gyrofuse_io::input::recording_text(&loaded, &profile, "gyrofuse-ffi's tests")).unwrap();
+        std::fs::write(
+            &out,
+            gyrofuse_io::input::recording_text(&loaded, &profile, "gyrofuse-ffi's tests"),
+        )
+        .unwrap();
         out
     })
 }
@@ -105,7 +113,16 @@ fn build_c(name: &str, sanitizers: &[&str]) -> PathBuf {
     let exe = tmp().join(format!("{name}-{}", sanitizers.join("-").replace(['=', ','], "_")));
     let hal = hal_dir();
     run(Command::new("gcc")
-        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic", "-g", "-O1", "-fno-omit-frame-pointer"])
+        .args([
+            "-std=c11",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-g",
+            "-O1",
+            "-fno-omit-frame-pointer",
+        ])
         .args(sanitizers)
         .arg("-I")
         .arg(ffi_dir().join("include"))
@@ -143,12 +160,21 @@ fn read_recording(path: &Path) -> Vec<Record> {
         reader.feed(chunk, &mut sink);
     }
     reader.finish(&mut sink);
-    assert!(errors.is_empty(), "{}: {} refused lines, first {:?}", path.display(), errors.len(), errors.first());
+    assert!(
+        errors.is_empty(),
+        "{}: {} refused lines, first {:?}",
+        path.display(),
+        errors.len(),
+        errors.first()
+    );
     records
 }
 
 fn gyro_of(records: &[Record]) -> Vec<(GyroKind, GyroSample)> {
-    records.iter().filter_map(|r| if let Record::Gyro(s, k) = r { Some((*k, *s)) } else { None }).collect()
+    records
+        .iter()
+        .filter_map(|r| if let Record::Gyro(s, k) = r { Some((*k, *s)) } else { None })
+        .collect()
 }
 
 fn frames_of(records: &[Record]) -> Vec<FrameRecord> {
@@ -178,8 +204,10 @@ fn replay() {
 
     // What replay_hal.c fed, derived from the input recording here.
     let input = read_recording(recording());
-    let fed_frames: Vec<FrameRecord> =
-        frames_of(&input).into_iter().filter(|f| (1..=LAST_FRAME).contains(&f.number.unwrap())).collect();
+    let fed_frames: Vec<FrameRecord> = frames_of(&input)
+        .into_iter()
+        .filter(|f| (1..=LAST_FRAME).contains(&f.number.unwrap()))
+        .collect();
     assert_eq!(fed_frames.len() as u64, LAST_FRAME);
     let until = fed_frames.last().unwrap().timestamp_ns;
     let fed_gyro: Vec<GyroSample> = gyro_of(&input)
@@ -246,7 +274,8 @@ fn replay() {
         RowInstant::ExposureStart,
     )
     .unwrap();
-    let mut engine: Engine = Engine::new(camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
+    let mut engine: Engine =
+        Engine::new(camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
     for s in &fed_gyro {
         let _ = engine.push_gyro(*s);
     }
@@ -279,7 +308,8 @@ fn replay() {
     // A host replay of the recorder's file alone (its camera included), as `gyrofuse
     // homographies` replays a log, gives the same bits.
     let (loaded, profile) = gyrofuse_io::input::load(&recorded, None, None).unwrap();
-    let mut replay = Replay::new(&loaded.log.gyro, &loaded.frames, profile, HistoryConfig::default()).unwrap();
+    let mut replay =
+        Replay::new(&loaded.log.gyro, &loaded.frames, profile, HistoryConfig::default()).unwrap();
     let replayed: Vec<u64> = (PAIR_FROM..=PAIR_TO)
         .flat_map(|a| {
             let set = replay.homographies(a, &FieldSettings::default()).unwrap();
@@ -363,7 +393,11 @@ fn recorder_under_pressure_drops_and_counts_but_never_corrupts() {
 
     // The same program under ThreadSanitizer: the rings' ordering must hold up.
     let tsan = build_c("recorder_stress", &["-fsanitize=thread"]);
-    run(sanitized(Command::new(&tsan).arg(tmp().join("stress-tsan.txt")).arg(tmp().join("stress-tsan-results.txt"))));
+    run(sanitized(
+        Command::new(&tsan)
+            .arg(tmp().join("stress-tsan.txt"))
+            .arg(tmp().join("stress-tsan-results.txt")),
+    ));
 }
 
 /// Issue 24: a full disk (RLIMIT_FSIZE), a pipe whose reader is gone, a descriptor that would
@@ -384,16 +418,28 @@ fn recorder_survives_a_full_disk_a_closed_pipe_eagain_and_two_producers() {
     let gyro = gyro_of(&records);
     assert!(gyro.len() > 100, "{}", gyro.len());
     for (i, (_, s)) in gyro.iter().enumerate() {
-        let want = i as u64 + if i < gyro.len() - 100 { 0 } else { 500 - (gyro.len() as u64 - 100) };
+        let want =
+            i as u64 + if i < gyro.len() - 100 { 0 } else { 500 - (gyro.len() as u64 - 100) };
         assert_eq!(s.t_ns, T0 + want as i64 * 1000, "line {i}");
-        assert_eq!(s.rate[1].to_bits(), f64::from(-1.0f32 / 3.0).to_bits(), "line {i}: every digit");
+        assert_eq!(
+            s.rate[1].to_bits(),
+            f64::from(-1.0f32 / 3.0).to_bits(),
+            "line {i}: every digit"
+        );
     }
 }
 
 fn syntax_check(compiler: &str, std: &str, lang: &str, extra: &[&str], header: &Path) -> Output {
     output(
         Command::new(compiler)
-            .args([&format!("-std={std}"), "-pedantic", "-Wall", "-Wextra", "-Werror", "-fsyntax-only"])
+            .args([
+                &format!("-std={std}"),
+                "-pedantic",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-fsyntax-only",
+            ])
             .args(extra)
             .arg("-I")
             .arg(ffi_dir().join("include"))
@@ -408,9 +454,15 @@ fn syntax_check(compiler: &str, std: &str, lang: &str, extra: &[&str], header: &
 fn headers_compile_as_c99_c11_and_cxx11_and_the_layout_checks_bite() {
     let hal = hal_dir();
     for h in ["asensor_event_compat.h", "gyrofuse_recorder.h", "gyrofuse_hal.h"] {
-        for (compiler, std, lang) in [("gcc", "c99", "c"), ("gcc", "c11", "c"), ("g++", "c++11", "c++")] {
+        for (compiler, std, lang) in
+            [("gcc", "c99", "c"), ("gcc", "c11", "c"), ("g++", "c++11", "c++")]
+        {
             let out = syntax_check(compiler, std, lang, &[], &hal.join(h));
-            assert!(out.status.success(), "{h} as {std}:\n{}", String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{h} as {std}:\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
         }
     }
     // An NDK-style <android/sensor.h> is taken and checked ...
@@ -420,11 +472,27 @@ fn headers_compile_as_c99_c11_and_cxx11_and_the_layout_checks_bite() {
         let lang = if std == "c11" { "c" } else { "c++" };
         let compiler = if std == "c11" { "gcc" } else { "g++" };
         let fake = hal.join("tests/fake-ndk").display().to_string();
-        let out = syntax_check(compiler, std, lang, &[ndk[0], ndk[1], &fake], &hal.join("gyrofuse_hal.h"));
-        assert!(out.status.success(), "NDK layout as {std}:\n{}", String::from_utf8_lossy(&out.stderr));
+        let out = syntax_check(
+            compiler,
+            std,
+            lang,
+            &[ndk[0], ndk[1], &fake],
+            &hal.join("gyrofuse_hal.h"),
+        );
+        assert!(
+            out.status.success(),
+            "NDK layout as {std}:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         // ... and one with the timestamp out of place is refused, by the check that names it.
         let wrong = hal.join("tests/fake-ndk-wrong").display().to_string();
-        let out = syntax_check(compiler, std, lang, &[ndk[0], ndk[1], &wrong], &hal.join("gyrofuse_hal.h"));
+        let out = syntax_check(
+            compiler,
+            std,
+            lang,
+            &[ndk[0], ndk[1], &wrong],
+            &hal.join("gyrofuse_hal.h"),
+        );
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(
             !out.status.success() && stderr.contains("asensor_event_timestamp"),
@@ -435,7 +503,13 @@ fn headers_compile_as_c99_c11_and_cxx11_and_the_layout_checks_bite() {
 
 #[test]
 fn cmake_config_version_is_the_crate_version() {
-    let text = std::fs::read_to_string(ffi_dir().join("../android-shim/cmake/gyrofuseConfigVersion.cmake")).unwrap();
-    let line = text.lines().find(|l| l.trim_start().starts_with("set(PACKAGE_VERSION ")).expect("PACKAGE_VERSION");
+    let text = std::fs::read_to_string(
+        ffi_dir().join("../android-shim/cmake/gyrofuseConfigVersion.cmake"),
+    )
+    .unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("set(PACKAGE_VERSION "))
+        .expect("PACKAGE_VERSION");
     assert_eq!(line.trim(), format!("set(PACKAGE_VERSION \"{}\")", env!("CARGO_PKG_VERSION")));
 }

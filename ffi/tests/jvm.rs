@@ -25,7 +25,9 @@ use std::path::Path;
 use std::process::Command;
 
 use cbuild::run;
-use gyrofuse_core::{Border, Engine, FieldDirection, FieldSettings, HistoryConfig, Plane, PlaneMut};
+use gyrofuse_core::{
+    Border, Engine, FieldDirection, FieldSettings, HistoryConfig, Plane, PlaneMut,
+};
 use jdk::jdk_tool;
 use recording::{PAIR_FROM, PAIR_TO};
 
@@ -56,7 +58,9 @@ fn float_pattern(x: usize, y: usize) -> f32 {
 /// The hex digits of `row`, `digits` per value.
 fn hex_values(row: &str, digits: usize, what: &str) -> Vec<u32> {
     assert_eq!(row.len() % digits, 0, "{what}: {} hex digits", row.len());
-    (0..row.len() / digits).map(|i| u32::from_str_radix(&row[digits * i..digits * (i + 1)], 16).unwrap()).collect()
+    (0..row.len() / digits)
+        .map(|i| u32::from_str_radix(&row[digits * i..digits * (i + 1)], 16).unwrap())
+        .collect()
 }
 
 #[test]
@@ -89,7 +93,8 @@ fn replay() {
         .arg(&rec_path)
         .arg(&out_path)
         .arg(env!("CARGO_PKG_VERSION")));
-    let printed = [String::from_utf8_lossy(&ran.stdout), String::from_utf8_lossy(&ran.stderr)].concat();
+    let printed =
+        [String::from_utf8_lossy(&ran.stdout), String::from_utf8_lossy(&ran.stderr)].concat();
     let warnings: Vec<&str> = printed.lines().filter(|l| l.contains("WARNING")).collect();
     assert!(warnings.is_empty(), "-Xcheck:jni warned:\n{}", warnings.join("\n"));
     assert!(printed.contains("ReplayTest: every check passed"), "{printed}");
@@ -104,7 +109,8 @@ fn replay() {
         .arg("-cp")
         .arg(&classes)
         .arg("dev.gyrofuse.AbuseTest"));
-    let printed = [String::from_utf8_lossy(&abused.stdout), String::from_utf8_lossy(&abused.stderr)].concat();
+    let printed =
+        [String::from_utf8_lossy(&abused.stdout), String::from_utf8_lossy(&abused.stderr)].concat();
     let warnings: Vec<&str> = printed.lines().filter(|l| l.contains("WARNING")).collect();
     assert!(warnings.is_empty(), "-Xcheck:jni warned:\n{}", warnings.join("\n"));
     assert!(printed.contains("AbuseTest: every check passed"), "{printed}");
@@ -115,13 +121,15 @@ fn replay() {
 fn check_output(rec_path: &Path, out: &str) {
     let rec = recording::parse(&std::fs::read_to_string(rec_path).unwrap());
     assert_eq!(rec.readout_ns, 33_312_000);
-    let mut engine: Engine = Engine::new(rec.camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
+    let mut engine: Engine =
+        Engine::new(rec.camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
     for s in &rec.gyro {
         let _ = engine.push_gyro(*s);
     }
     let (a, b) = (rec.frame(PAIR_FROM), rec.frame(PAIR_FROM + 1));
     let mut lines = out.lines();
-    let mut next = |what: &str| lines.next().unwrap_or_else(|| panic!("the output ends before {what}"));
+    let mut next =
+        |what: &str| lines.next().unwrap_or_else(|| panic!("the output ends before {what}"));
 
     assert_eq!(next("accepted"), format!("accepted {}", engine.stats().accepted));
     for n in PAIR_FROM..=PAIR_TO {
@@ -137,7 +145,8 @@ fn check_output(rec_path: &Path, out: &str) {
     assert_eq!(next("the field"), format!("field {w} {h}"));
     let mut field = vec![0.0f32; 2 * w * h];
     engine.write_field(&a, &b, LEVEL, FieldDirection::Forward, &mut field, w, h, 2 * w).unwrap();
-    let got: Vec<u32> = (0..field.len()).map(|_| u32::from_str_radix(next("a field value"), 16).unwrap()).collect();
+    let got: Vec<u32> =
+        (0..field.len()).map(|_| u32::from_str_radix(next("a field value"), 16).unwrap()).collect();
     same_bits("level-2 field", &field.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), &got);
 
     let stride = CHANNELS * w + PAD;
@@ -156,18 +165,28 @@ fn check_output(rec_path: &Path, out: &str) {
     assert_eq!(next("the warp"), format!("warp {w} {h} {stride} {CHANNELS} {BORDER_VALUE}"));
     let row = next("the warp's bytes");
     assert_eq!(row.len(), 2 * warped.len(), "warp bytes");
-    let got: Vec<u32> = (0..warped.len()).map(|i| u32::from_str_radix(&row[2 * i..2 * i + 2], 16).unwrap()).collect();
+    let got: Vec<u32> = (0..warped.len())
+        .map(|i| u32::from_str_radix(&row[2 * i..2 * i + 2], 16).unwrap())
+        .collect();
     same_bits("level-2 u8 warp", &warped.iter().map(|v| u32::from(*v)).collect::<Vec<_>>(), &got);
     assert_ne!(src, warped, "the camera turned: the warp moves pixels");
 
     // Separate strides, replicated border: the two-stride warp(..).
     let dst_stride = CHANNELS * w + DST_PAD;
     let mut wide = vec![DST_FILL; dst_stride * h];
-    let mut dst = PlaneMut { data: &mut wide, width: w, height: h, stride: dst_stride, channels: CHANNELS };
+    let mut dst =
+        PlaneMut { data: &mut wide, width: w, height: h, stride: dst_stride, channels: CHANNELS };
     engine.warp(&a, &b, LEVEL, &plane, &mut dst, Border::Replicate).unwrap();
-    assert_eq!(next("the strided warp"), format!("warp-strided {w} {h} {stride} {dst_stride} {CHANNELS}"));
+    assert_eq!(
+        next("the strided warp"),
+        format!("warp-strided {w} {h} {stride} {dst_stride} {CHANNELS}")
+    );
     let got = hex_values(next("the strided warp's bytes"), 2, "strided warp");
-    same_bits("level-2 u8 warp, two strides", &wide.iter().map(|v| u32::from(*v)).collect::<Vec<_>>(), &got);
+    same_bits(
+        "level-2 u8 warp, two strides",
+        &wide.iter().map(|v| u32::from(*v)).collect::<Vec<_>>(),
+        &got,
+    );
 
     // The float plane: warpFloat(..).
     let (fs, fd) = (w + F_SRC_PAD, w + F_DST_PAD);

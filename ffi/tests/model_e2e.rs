@@ -85,13 +85,18 @@ fn flo_values(bytes: &[u8], w: usize, h: usize, who: &str) -> Vec<f32> {
     assert!(bytes.len() >= 12 + 8 * w * h, "{who}: a .flo of {} bytes", bytes.len());
     let word = |i: usize| <[u8; 4]>::try_from(&bytes[4 * i..4 * i + 4]).unwrap();
     assert_eq!(f32::from_le_bytes(word(0)), 202021.25, "{who}: .flo magic");
-    assert_eq!((u32::from_le_bytes(word(1)) as usize, u32::from_le_bytes(word(2)) as usize), (w, h), "{who}: size");
+    assert_eq!(
+        (u32::from_le_bytes(word(1)) as usize, u32::from_le_bytes(word(2)) as usize),
+        (w, h),
+        "{who}: size"
+    );
     (0..2 * w * h).map(|i| f32::from_le_bytes(word(3 + i))).collect()
 }
 
 /// The "homography" line the C and Java clients write after the flow: 9 doubles.
 fn homography_line(bytes: &[u8], w: usize, h: usize, who: &str) -> [f64; 9] {
-    let text = std::str::from_utf8(&bytes[12 + 8 * w * h..]).unwrap_or_else(|e| panic!("{who}: {e}"));
+    let text =
+        std::str::from_utf8(&bytes[12 + 8 * w * h..]).unwrap_or_else(|e| panic!("{who}: {e}"));
     let values: Vec<f64> = text
         .trim()
         .strip_prefix("homography ")
@@ -107,7 +112,9 @@ fn printed_homography(stdout: &str) -> [f64; 9] {
     let values: Vec<f64> = stdout
         .lines()
         .filter(|l| l.starts_with('['))
-        .flat_map(|l| l.trim_matches(|c| c == '[' || c == ']').split(", ").map(|v| v.parse::<f64>().unwrap()))
+        .flat_map(|l| {
+            l.trim_matches(|c| c == '[' || c == ']').split(", ").map(|v| v.parse::<f64>().unwrap())
+        })
         .collect();
     values.try_into().unwrap_or_else(|v| panic!("the tool printed {v:?}:\n{stdout}"))
 }
@@ -176,7 +183,8 @@ fn end_to_end() {
         .arg(&image_a)
         .arg(&image_b)
         .arg(&java_flo));
-    let printed = [String::from_utf8_lossy(&java.stdout), String::from_utf8_lossy(&java.stderr)].concat();
+    let printed =
+        [String::from_utf8_lossy(&java.stdout), String::from_utf8_lossy(&java.stderr)].concat();
     let warnings: Vec<&str> = printed.lines().filter(|l| l.contains("WARNING")).collect();
     assert!(warnings.is_empty(), "-Xcheck:jni warned:\n{}", warnings.join("\n"));
     assert!(printed.contains("FusedFlowTest: every check passed"), "{printed}");
@@ -185,14 +193,16 @@ fn end_to_end() {
 
     // C and the JVM: the same engine calls, the same bits.
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    let differ = |a: &[f32], b: &[f32]| a.iter().zip(b).filter(|(x, y)| x.to_bits() != y.to_bits()).count();
+    let differ =
+        |a: &[f32], b: &[f32]| a.iter().zip(b).filter(|(x, y)| x.to_bits() != y.to_bits()).count();
     assert!(
         bits(&java_flow) == bits(&c_flow),
         "Java vs C: {} of {} values differ",
         differ(&java_flow, &c_flow),
         c_flow.len()
     );
-    let (c_h, java_h) = (homography_line(&c_bytes, w, h, "C"), homography_line(&java_bytes, w, h, "Java"));
+    let (c_h, java_h) =
+        (homography_line(&c_bytes, w, h, "C"), homography_line(&java_bytes, w, h, "Java"));
     assert_eq!(c_h.map(f64::to_bits), java_h.map(f64::to_bits), "C and Java homographies");
     // The command line against C: the C API takes gyro rates as float32 while the tool's
     // replay keeps the recording's float64 rates, so the gyro fields differ in their last bits
@@ -201,18 +211,23 @@ fn end_to_end() {
     // fourth larger (measured 2.1e-2 px here before the motion search), and the motion search
     // is a choice among displacements that flips at a few pixels for such a difference
     // (net/motion_search.py). So the flows must meet the searched-flow rule of
-    // model/python/gyrofuse_py/training/parity.py, whose bounds come from 200 validation pairs under
+    // model/python/gyrofuse_py/training/parity.py, whose bounds come from 200 validation pairs
+    // under
     // a larger perturbation: end points within 5e-2 px on average and 0.5 px at the 99th
     // percentile (the share beyond 1 px and the largest difference are printed, not bounded);
     // and the printed homography (no search) must map the frame's corners within 5e-2 px of C's.
     let mut gaps: Vec<f64> = (0..w * h)
-        .map(|i| f64::from(cli_flow[2 * i] - c_flow[2 * i]).hypot(f64::from(cli_flow[2 * i + 1] - c_flow[2 * i + 1])))
+        .map(|i| {
+            f64::from(cli_flow[2 * i] - c_flow[2 * i])
+                .hypot(f64::from(cli_flow[2 * i + 1] - c_flow[2 * i + 1]))
+        })
         .collect();
     gaps.sort_by(f64::total_cmp);
     let mean_gap = gaps.iter().sum::<f64>() / gaps.len() as f64;
     let p99 = gaps[(gaps.len() * 99) / 100];
     let max_diff = gaps[gaps.len() - 1];
-    let flipped = gaps.iter().filter(|&&g| g > 1.0 || g.is_nan()).count() as f64 / gaps.len() as f64;
+    let flipped =
+        gaps.iter().filter(|&&g| g > 1.0 || g.is_nan()).count() as f64 / gaps.len() as f64;
     println!(
         "command line vs C: {} of {} values differ; end points {mean_gap:e} px apart on average, {p99:e} px at the 99th percentile, {max_diff:e} px at most, {flipped:e} of the pixels beyond 1 px",
         differ(&cli_flow, &c_flow),
@@ -235,7 +250,8 @@ fn end_to_end() {
 
     // Outside check: flow = core's gyro field + the network's residual.
     let rec = replay::parse(&std::fs::read_to_string(&recording).unwrap());
-    let mut engine: Engine = Engine::new(rec.camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
+    let mut engine: Engine =
+        Engine::new(rec.camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
     for s in &rec.gyro {
         let _ = engine.push_gyro(*s);
     }
@@ -244,7 +260,8 @@ fn end_to_end() {
     engine.write_field(&a, &b, 0, FieldDirection::Forward, &mut gyro, w, h, 2 * w).unwrap();
     let mean = |f: &dyn Fn(usize) -> f64| (0..w * h).map(f).sum::<f64>() / (w * h) as f64;
     let norm = |u: f32, v: f32| f64::from(u).hypot(f64::from(v));
-    let residual = mean(&|i| norm(cli_flow[2 * i] - gyro[2 * i], cli_flow[2 * i + 1] - gyro[2 * i + 1]));
+    let residual =
+        mean(&|i| norm(cli_flow[2 * i] - gyro[2 * i], cli_flow[2 * i + 1] - gyro[2 * i + 1]));
     let motion = mean(&|i| norm(gyro[2 * i], gyro[2 * i + 1]));
     println!("mean |gyro field| {motion:.3} px, mean |fused flow - gyro field| {residual:.4} px");
     assert!(motion > 1.0, "the camera turned between frames 100 and 101 ({motion} px)");

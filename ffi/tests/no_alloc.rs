@@ -86,8 +86,14 @@ fn nothing_allocates_after_creation() {
     let kept = NET_BYTES.load(Ordering::SeqCst);
     let footprint = gyrofuse::engine::Engine::footprint_bytes(config.history_capacity) as i64;
     // The engine's boxes stay; the helper thread's own allocations are freed when it is joined.
-    assert!(kept >= footprint && kept <= footprint + 1024, "creation keeps {kept} bytes, documented {footprint}");
-    assert!((350 << 10..=360 << 10).contains(&footprint), "the docs say about 355 KiB: {footprint} bytes");
+    assert!(
+        kept >= footprint && kept <= footprint + 1024,
+        "creation keeps {kept} bytes, documented {footprint}"
+    );
+    assert!(
+        (350 << 10..=360 << 10).contains(&footprint),
+        "the docs say about 355 KiB: {footprint} bytes"
+    );
     // The other capacities keep what footprint_bytes says too (about 163 and 611 KiB).
     for (capacity, kib) in [(2048u32, 163i64), (16384, 611)] {
         let small = gyrofuse_config { history_capacity: capacity, ..config };
@@ -99,7 +105,10 @@ fn nothing_allocates_after_creation() {
         EVERY_THREAD.store(false, Ordering::SeqCst);
         let kept = NET_BYTES.load(Ordering::SeqCst);
         let footprint = gyrofuse::engine::Engine::footprint_bytes(capacity) as i64;
-        assert!(kept >= footprint && kept <= footprint + 1024, "{capacity}: keeps {kept}, documented {footprint}");
+        assert!(
+            kept >= footprint && kept <= footprint + 1024,
+            "{capacity}: keeps {kept}, documented {footprint}"
+        );
         assert!(
             (kept >> 10) - kib <= 1 && kib - (kept >> 10) <= 1,
             "{capacity}: {} KiB, the docs say about {kib}",
@@ -111,7 +120,15 @@ fn nothing_allocates_after_creation() {
     let t: Vec<i64> = (0..=200).map(|i| i * 1_000_000).collect();
     let r: Vec<f32> = t.iter().flat_map(|_| [0.01, 0.2, -0.05]).collect();
     let events: Vec<u8> = (201..=300)
-        .flat_map(|i| sensor_event::encode(GyroKind::Calibrated, 1, i * 1_000_000, [0.01, 0.2, -0.05], [0.0; 3]))
+        .flat_map(|i| {
+            sensor_event::encode(
+                GyroKind::Calibrated,
+                1,
+                i * 1_000_000,
+                [0.01, 0.2, -0.05],
+                [0.0; 3],
+            )
+        })
         .collect();
     let mut h = vec![0.0f64; 14 * 9];
     let mut f = vec![0.0f32; 800 * 600 * 2];

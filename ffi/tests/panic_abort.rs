@@ -22,7 +22,9 @@ fn a_panic_abort_build_fails_unless_the_feature_accepts_it() {
     let refused = check(&[]);
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert!(
-        !refused.status.success() && stderr.contains("panic = \"abort\"") && stderr.contains("accept-panic-abort"),
+        !refused.status.success()
+            && stderr.contains("panic = \"abort\"")
+            && stderr.contains("accept-panic-abort"),
         "a panic=abort build was not refused with the message:\n{stderr}"
     );
     let accepted = check(&["--features", "accept-panic-abort"]);

@@ -48,7 +48,8 @@ fn producer_and_consumer_threads_count_every_sample() {
                 let t: [i64; 4] = std::array::from_fn(|i| (batch * 4 + i as i64) * 1_000_000);
                 let r = [0.01f32, 0.2, -0.05].repeat(4);
                 // SAFETY: 4 times and 12 rates.
-                let code = unsafe { gyrofuse_engine_push_gyro(engine.get(), t.as_ptr(), r.as_ptr(), 4) };
+                let code =
+                    unsafe { gyrofuse_engine_push_gyro(engine.get(), t.as_ptr(), r.as_ptr(), 4) };
                 match code {
                     GYROFUSE_OK => {}
                     GYROFUSE_GYRO_QUEUE_FULL => full += 1,
@@ -71,7 +72,10 @@ fn producer_and_consumer_threads_count_every_sample() {
                 let t = (pushed_until.load(Ordering::Relaxed) - 100_000_000).max(0);
                 // SAFETY: valid pointers and lengths.
                 unsafe {
-                    assert_eq!(gyrofuse_engine_push_frame(engine.get(), frame, t, 1_000_000, -1), GYROFUSE_OK);
+                    assert_eq!(
+                        gyrofuse_engine_push_frame(engine.get(), frame, t, 1_000_000, -1),
+                        GYROFUSE_OK
+                    );
                     if frame > 1 {
                         let a = gyrofuse_engine_homographies(
                             engine.get(),
@@ -95,7 +99,8 @@ fn producer_and_consumer_threads_count_every_sample() {
                         );
                         // Samples the full ring dropped (counted below) leave a gap in the
                         // history, and a pair across it is refused as a gap: also correct.
-                        let fine = |r| matches!(r, GYROFUSE_OK | GYROFUSE_NOT_COVERED | GYROFUSE_GAP);
+                        let fine =
+                            |r| matches!(r, GYROFUSE_OK | GYROFUSE_NOT_COVERED | GYROFUSE_GAP);
                         assert!(fine(a), "{a:?}");
                         assert!(fine(b), "{b:?}");
                         ok += u64::from(a == GYROFUSE_OK);

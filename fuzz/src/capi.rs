@@ -121,7 +121,11 @@ pub fn fuzz_capi(data: &[u8]) {
                 }
                 // Every sample through the model (collected first: `find` alone would stop at the
                 // first refusal), then the first refusal.
-                let codes: Vec<_> = t.iter().zip(r.chunks(3)).map(|(t, r)| m.push(*t, [r[0], r[1], r[2]])).collect();
+                let codes: Vec<_> = t
+                    .iter()
+                    .zip(r.chunks(3))
+                    .map(|(t, r)| m.push(*t, [r[0], r[1], r[2]]))
+                    .collect();
                 let want = codes.into_iter().find(|c| !c.is_ok());
                 let got = unsafe { gyrofuse_engine_push_gyro(e, t.as_ptr(), r.as_ptr(), n) };
                 assert_eq!(got, want.unwrap_or(GYROFUSE_OK), "push {t:?} {r:?}");
@@ -145,12 +149,16 @@ pub fn fuzz_capi(data: &[u8]) {
                 let mut written = 99usize;
                 if arg & 0x80 != 0 {
                     let inside = out.as_mut_ptr().wrapping_add(3).cast::<usize>();
-                    let got = unsafe { gyrofuse_engine_homographies(e, a, b, out.as_mut_ptr(), out.len(), inside) };
+                    let got = unsafe {
+                        gyrofuse_engine_homographies(e, a, b, out.as_mut_ptr(), out.len(), inside)
+                    };
                     assert_eq!(got, GYROFUSE_BAD_BUFFER);
                     assert!(out.iter().all(|v| *v == 7.0), "out touched by a refused call");
                     continue;
                 }
-                let got = unsafe { gyrofuse_engine_homographies(e, a, b, out.as_mut_ptr(), out.len(), &mut written) };
+                let got = unsafe {
+                    gyrofuse_engine_homographies(e, a, b, out.as_mut_ptr(), out.len(), &mut written)
+                };
                 m.queued = 0;
                 let remembered = |n: i64| m.frames.iter().rev().take(64).any(|f| *f == n);
                 if !(remembered(a) && remembered(b)) {
@@ -162,17 +170,33 @@ pub fn fuzz_capi(data: &[u8]) {
                     assert!(out[..14 * 9].iter().all(|v| v.is_finite()));
                 } else {
                     assert!(
-                        [GYROFUSE_UNKNOWN_FRAME, GYROFUSE_NOT_COVERED, GYROFUSE_GAP, GYROFUSE_BAD_FRAME].contains(&got)
+                        [
+                            GYROFUSE_UNKNOWN_FRAME,
+                            GYROFUSE_NOT_COVERED,
+                            GYROFUSE_GAP,
+                            GYROFUSE_BAD_FRAME
+                        ]
+                        .contains(&got)
                     );
-                    assert!(written == 99 && out.iter().all(|v| *v == 7.0), "outputs touched on error");
+                    assert!(
+                        written == 99 && out.iter().all(|v| *v == 7.0),
+                        "outputs touched on error"
+                    );
                 }
             }
             5 => {
                 let mut s = gyrofuse_stats::default();
                 assert_eq!(unsafe { gyrofuse_engine_stats(e, &mut s) }, GYROFUSE_OK);
                 m.queued = 0;
-                assert_eq!(s.accepted + s.duplicates + s.rejected, m.pushed_ok + m.push_rejected, "{s:?}");
-                assert_eq!((s.implausible, s.queue_dropped, s.resets), (m.implausible, m.queue_full, m.resets));
+                assert_eq!(
+                    s.accepted + s.duplicates + s.rejected,
+                    m.pushed_ok + m.push_rejected,
+                    "{s:?}"
+                );
+                assert_eq!(
+                    (s.implausible, s.queue_dropped, s.resets),
+                    (m.implausible, m.queue_full, m.resets)
+                );
                 assert_eq!((s.concurrent_pushes, s.queue_resets), (0, 0));
                 assert_eq!(s.frames_held, m.frames.len().min(64) as u64);
                 assert!(s.held <= 2048 && s.held + s.dropped_oldest <= s.accepted);

@@ -3,9 +3,10 @@
 //! within its capacity, and its counters agree with what it holds.
 
 use gyrofuse_core::{
-    CameraModel, DeviceToCamera, FieldDirection, FieldError, FieldMode, FieldSettings, Frame, GyroHistory, GyroSample,
-    HistoryConfig, Integrator, Intrinsics, LensFacing, PairError, PatchAnchor, PatchHomographies, PatchLayout,
-    PushOutcome, RateModel, ReadoutDirection, RowInstant, level_size, write_field,
+    CameraModel, DeviceToCamera, FieldDirection, FieldError, FieldMode, FieldSettings, Frame,
+    GyroHistory, GyroSample, HistoryConfig, Integrator, Intrinsics, LensFacing, PairError,
+    PatchAnchor, PatchHomographies, PatchLayout, PushOutcome, RateModel, ReadoutDirection,
+    RowInstant, level_size, write_field,
 };
 
 /// History capacity under test.
@@ -62,7 +63,12 @@ impl FrameSpec {
 
     fn frame(&self, number: u64, base: i64) -> Frame {
         let timestamp_ns = if self.raw { self.offset } else { base.saturating_add(self.offset) };
-        Frame { number, timestamp_ns, exposure_ns: self.exposure_ns, rolling_shutter_skew_ns: self.skew_ns }
+        Frame {
+            number,
+            timestamp_ns,
+            exposure_ns: self.exposure_ns,
+            rolling_shutter_skew_ns: self.skew_ns,
+        }
     }
 }
 
@@ -82,7 +88,12 @@ fn settings(flags: u8) -> FieldSettings {
     };
     let anchor = if flags & 0x10 != 0 { PatchAnchor::BandStart } else { PatchAnchor::BandCenter };
     let count = [1, 2, 14, 64][usize::from((flags >> 5) & 3)];
-    FieldSettings { integrator, layout: PatchLayout::new(count, anchor).unwrap(), mode, ..FieldSettings::default() }
+    FieldSettings {
+        integrator,
+        layout: PatchLayout::new(count, anchor).unwrap(),
+        mode,
+        ..FieldSettings::default()
+    }
 }
 
 /// Asserts the history's invariants.
@@ -110,7 +121,8 @@ pub fn ingest(data: &[u8]) -> (Result<(), FieldError>, Result<(), PairError>) {
     let mut input = Input(data);
     let settings = settings(input.u8());
     let camera_flags = input.u8();
-    let offset_ns = if camera_flags & 0x80 != 0 { input.i64() } else { i64::from(input.i16()) * 10_000 };
+    let offset_ns =
+        if camera_flags & 0x80 != 0 { input.i64() } else { i64::from(input.i16()) * 10_000 };
     let (spec_a, spec_b) = (FrameSpec::read(&mut input), FrameSpec::read(&mut input));
     let level_byte = input.u8();
 
@@ -147,10 +159,23 @@ pub fn ingest(data: &[u8]) -> (Result<(), FieldError>, Result<(), PairError>) {
         degrees: 90 * u32::from(camera_flags & 3),
         facing: if camera_flags & 4 != 0 { LensFacing::Front } else { LensFacing::Back },
     };
-    let readout = if camera_flags & 8 != 0 { ReadoutDirection::BottomToTop } else { ReadoutDirection::TopToBottom };
-    let instant = if camera_flags & 16 != 0 { RowInstant::MidExposure } else { RowInstant::ExposureStart };
-    let camera = CameraModel::from_stream_intrinsics(32, 24, intrinsics, orientation, offset_ns, readout, instant)
-        .expect("a valid 32x24 camera");
+    let readout = if camera_flags & 8 != 0 {
+        ReadoutDirection::BottomToTop
+    } else {
+        ReadoutDirection::TopToBottom
+    };
+    let instant =
+        if camera_flags & 16 != 0 { RowInstant::MidExposure } else { RowInstant::ExposureStart };
+    let camera = CameraModel::from_stream_intrinsics(
+        32,
+        24,
+        intrinsics,
+        orientation,
+        offset_ns,
+        readout,
+        instant,
+    )
+    .expect("a valid 32x24 camera");
 
     let base = history.oldest().map_or(0, |s| s.t_ns);
     let (a, b) = (spec_a.frame(1, base), spec_b.frame(2, base));
@@ -163,8 +188,10 @@ pub fn ingest(data: &[u8]) -> (Result<(), FieldError>, Result<(), PairError>) {
     let (w, h) = level_size(&camera, level).unwrap_or((32, 24));
     let stride = 2 * w + usize::from((level_byte >> 4) & 3);
     let mut out = vec![0.0f32; stride * h];
-    let field = write_field(&history, &camera, &settings, &a, &b, level, direction, &mut out, w, h, stride);
-    let patches = PatchHomographies::compute(&history, &camera, settings.integrator, settings.layout, &a, &b);
+    let field =
+        write_field(&history, &camera, &settings, &a, &b, level, direction, &mut out, w, h, stride);
+    let patches =
+        PatchHomographies::compute(&history, &camera, settings.integrator, settings.layout, &a, &b);
     if let Ok(p) = &patches {
         assert_eq!(p.len(), settings.layout.count());
         assert_eq!(p.homographies().count(), p.len());

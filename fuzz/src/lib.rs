@@ -13,7 +13,8 @@ use gyrofuse_core::log::opencamera::{GyroCsvParser, TimestampsCsvParser};
 use gyrofuse_core::log::split_text::{FramestampTxtParser, GyroTxtParser};
 use gyrofuse_core::log::timestamp::{self, TimeUnit};
 use gyrofuse_core::log::{
-    CameraRecord, LineParser, LogError, LogErrorKind, Position, ReadStats, Reader, Record, TextReader,
+    CameraRecord, LineParser, LogError, LogErrorKind, Position, ReadStats, Reader, Record,
+    TextReader,
 };
 
 pub mod timestamp_ref;
@@ -34,10 +35,12 @@ pub fn float_bits(r: &Record) -> Vec<u64> {
         Record::Gyro(s, _) => s.rate.to_vec(),
         Record::Frame(f) => f.intrinsics.map(|k| k.to_vec()).unwrap_or_default(),
         Record::Camera(c) => match c {
-            CameraRecord::IntrinsicCalibration(k) | CameraRecord::StreamIntrinsics(k) | CameraRecord::Distortion(k) => {
-                k.to_vec()
-            }
-            CameraRecord::PreCorrectionActiveArray(r) | CameraRecord::ActiveArray(r) | CameraRecord::CropRegion(r) => {
+            CameraRecord::IntrinsicCalibration(k)
+            | CameraRecord::StreamIntrinsics(k)
+            | CameraRecord::Distortion(k) => k.to_vec(),
+            CameraRecord::PreCorrectionActiveArray(r)
+            | CameraRecord::ActiveArray(r)
+            | CameraRecord::CropRegion(r) => {
                 vec![r.left, r.top, r.width, r.height]
             }
             CameraRecord::PoseRotation(q) => q.to_vec(),
@@ -132,7 +135,11 @@ fn reference_text<P: LineParser>(mut parser: P, data: &[u8]) -> (Vec<Item>, Read
         } else {
             let line = line.strip_suffix(b"\r").unwrap_or(line);
             // A byte-order mark opening the file is not part of the first line.
-            let line = if i == 0 { line.strip_prefix("\u{feff}".as_bytes()).unwrap_or(line) } else { line };
+            let line = if i == 0 {
+                line.strip_prefix("\u{feff}".as_bytes()).unwrap_or(line)
+            } else {
+                line
+            };
             match std::str::from_utf8(line) {
                 Ok(t) if !line.contains(&0) && t.trim().is_empty() => Ok(None),
                 Ok(t) if !line.contains(&0) => parser.parse_line(t),
@@ -167,7 +174,10 @@ pub fn check_consistent(whole: &(Vec<Item>, ReadStats), split: &(Vec<Item>, Read
     let records = items.iter().filter(|i| i.is_ok()).count() as u64;
     assert_eq!(stats.records, records, "records counted");
     assert_eq!(stats.rejected, items.len() as u64 - records, "rejections counted");
-    assert!(stats.records + stats.rejected + stats.skipped <= stats.units, "more outcomes than units: {stats:?}");
+    assert!(
+        stats.records + stats.rejected + stats.skipped <= stats.units,
+        "more outcomes than units: {stats:?}"
+    );
     let mut last = None;
     for e in items.iter().filter_map(|i| i.as_ref().err()) {
         let at = match e.position {
@@ -223,7 +233,8 @@ pub fn fuzz_opencamera_timestamps(data: &[u8]) {
     check_text_reader(TimestampsCsvParser::new, data);
 }
 
-const UNITS: [TimeUnit; 4] = [TimeUnit::Seconds, TimeUnit::Millis, TimeUnit::Micros, TimeUnit::Nanos];
+const UNITS: [TimeUnit; 4] =
+    [TimeUnit::Seconds, TimeUnit::Millis, TimeUnit::Micros, TimeUnit::Nanos];
 
 /// `timestamp`: exact decimal parsing against [`timestamp_ref`], and write → parse round trips.
 ///
@@ -245,7 +256,9 @@ pub fn fuzz_timestamp(data: &[u8]) {
             }
         }
     }
-    values.extend(data.chunks_exact(8).take(4).map(|c| i64::from_le_bytes(c.try_into().unwrap()) & i64::MAX));
+    values.extend(
+        data.chunks_exact(8).take(4).map(|c| i64::from_le_bytes(c.try_into().unwrap()) & i64::MAX),
+    );
     values.sort_unstable();
     values.dedup();
     for ns in values.into_iter().take(16) {
@@ -377,10 +390,15 @@ mod tests {
     #[test]
     fn the_ingest_seeds_reach_the_field() {
         for seed in ["steady", "official_banded_2", "per_row_wrapped"] {
-            let data = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ingest").join(seed)).unwrap();
+            let data = std::fs::read(
+                Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ingest").join(seed),
+            )
+            .unwrap();
             assert_eq!(ingest::ingest(&data), (Ok(()), Ok(())), "{seed}");
         }
-        let data = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ingest/gap_235ms")).unwrap();
+        let data =
+            std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ingest/gap_235ms"))
+                .unwrap();
         assert!(ingest::ingest(&data).0.is_err(), "the gap is inside the pair's window");
     }
 
@@ -447,7 +465,14 @@ mod seeds {
 
     /// An `ingest` input: header, then `n` samples `step_us` apart with a `gap_us` step at
     /// sample `gap_at`, rates a slow wobble in mrad/s.
-    fn ingest(settings: u8, frame_a_10us: i16, frame_b_10us: i16, n: usize, gap_at: usize, gap_us: i16) -> Vec<u8> {
+    fn ingest(
+        settings: u8,
+        frame_a_10us: i16,
+        frame_b_10us: i16,
+        n: usize,
+        gap_at: usize,
+        gap_us: i16,
+    ) -> Vec<u8> {
         let mut v = vec![settings, 1];
         v.extend(0i16.to_le_bytes()); // gyro time offset
         for t in [frame_a_10us, frame_b_10us] {
@@ -495,8 +520,16 @@ mod seeds {
         damaged.truncate(damaged.len() - 30); // a record cut short
         write("sensor_events", "damaged", &damaged);
         write("ingest", "steady", &ingest(0, 1000, 4333, 60, usize::MAX, 0));
-        write("ingest", "official_banded_2", &ingest(0x80 | 0x10 | 0x20, 1000, 4333, 60, usize::MAX, 0));
-        write("ingest", "per_row_wrapped", &ingest(0x80 | 0x04 | 0x01, 1000, 4333, 150, usize::MAX, 0));
+        write(
+            "ingest",
+            "official_banded_2",
+            &ingest(0x80 | 0x10 | 0x20, 1000, 4333, 60, usize::MAX, 0),
+        );
+        write(
+            "ingest",
+            "per_row_wrapped",
+            &ingest(0x80 | 0x04 | 0x01, 1000, 4333, 150, usize::MAX, 0),
+        );
         write("ingest", "gap_235ms", &ingest(0, 1000, 4333, 60, 20, 23535));
     }
 }

@@ -39,7 +39,8 @@ pub fn fuzz_recording_roundtrip(data: &[u8]) {
     // integers): read them back with the default buffer.
     let (back, errors) = read::<DEFAULT_LINE_CAPACITY>(text.as_bytes());
     assert!(errors.is_empty(), "the writer's text was refused: {errors:?}\n{text}");
-    let (want, got): (Vec<_>, Vec<_>) = (records.iter().map(key).collect(), back.iter().map(key).collect());
+    let (want, got): (Vec<_>, Vec<_>) =
+        (records.iter().map(key).collect(), back.iter().map(key).collect());
     assert!(want == got, "write → read changed the records:\n{want:?}\n{got:?}\n{text}");
     assert_eq!(write_all(&back), text, "writing the records read back gives other text");
 }

@@ -63,7 +63,11 @@ pub fn fuzz_sensor_events(data: &[u8]) {
         check_consistent(&whole, &read_events(&bytes), "byte by byte");
     }
     let (items, stats) = &whole;
-    assert_eq!(stats.records + stats.rejected + stats.skipped, stats.units, "every record has one outcome");
+    assert_eq!(
+        stats.records + stats.rejected + stats.skipped,
+        stats.units,
+        "every record has one outcome"
+    );
     assert_eq!(whole, reference(data), "the reader differs from the documented layout");
 
     // encode → read gives the samples back (rates were f32, so the f64 → f32 cast is exact).

@@ -25,7 +25,8 @@ pub struct Log {
 /// Loads a file of the recording's folder in `format` (detected when `None`).
 pub fn load(name: &str, format: Option<Format>) -> Log {
     let path = data_dir().join(name);
-    let log = logs::load(&path, format).unwrap_or_else(|e| panic!("{e} (set GYROFUSE_DATA to the recording's folder)"));
+    let log = logs::load(&path, format)
+        .unwrap_or_else(|e| panic!("{e} (set GYROFUSE_DATA to the recording's folder)"));
     let frames = log.frames().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     Log { gyro: log.gyro.clone(), frames, log }
 }
@@ -34,7 +35,9 @@ pub fn load(name: &str, format: Option<Format>) -> Log {
 pub fn data_dir() -> PathBuf {
     match std::env::var_os("GYROFUSE_DATA") {
         Some(dir) => PathBuf::from(dir),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/xiaomi-cc9-20200109"),
+        None => {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/xiaomi-cc9-20200109")
+        }
     }
 }
 
@@ -45,7 +48,8 @@ pub fn hal_dump() -> Log {
 
 /// The shipped Mi CC9 Pro profile.
 pub fn cc9_profile() -> CameraProfile {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../model/cameras/xiaomi-mi-cc9-pro.toml");
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../model/cameras/xiaomi-mi-cc9-pro.toml");
     CameraProfile::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 

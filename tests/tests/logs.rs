@@ -61,7 +61,11 @@ fn the_dump_and_the_split_text_pair_agree_to_the_nanosecond() {
 }
 
 /// Loads `bytes` written to a scratch file as `format`.
-fn load_bytes(name: &str, bytes: &[u8], format: Option<Format>) -> Result<logs::LoadedLog, logs::LoadError> {
+fn load_bytes(
+    name: &str,
+    bytes: &[u8],
+    format: Option<Format>,
+) -> Result<logs::LoadedLog, logs::LoadError> {
     let dir = std::env::temp_dir().join(format!("gyrofuse-logs-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);

@@ -2,8 +2,8 @@
 //! homographies, the physical integrator beside it, gap refusal, and the real frames aligned.
 
 use gyrofuse_core::{
-    Border, CoverageError, FieldMode, FieldSettings, HistoryConfig, Integrator, PairError, PatchAnchor, PatchLayout,
-    Plane, PlaneMut, RateModel,
+    Border, CoverageError, FieldMode, FieldSettings, HistoryConfig, Integrator, PairError,
+    PatchAnchor, PatchLayout, Plane, PlaneMut, RateModel,
 };
 use gyrofuse_eval::photometric::psnr_rgb8;
 use gyrofuse_io::replay::{Replay, ReplayError};
@@ -19,11 +19,19 @@ fn settings(integrator: Integrator, patches: usize) -> FieldSettings {
 }
 
 /// Homographies of pairs `first..=last` for one integrator.
-fn homographies(integrator: Integrator, patches: usize, first: u64, last: u64) -> Vec<Vec<[f64; 9]>> {
+fn homographies(
+    integrator: Integrator,
+    patches: usize,
+    first: u64,
+    last: u64,
+) -> Vec<Vec<[f64; 9]>> {
     let dump = hal_dump();
-    let mut replay = Replay::new(&dump.gyro, &dump.frames, cc9_profile(), HistoryConfig::default()).unwrap();
+    let mut replay =
+        Replay::new(&dump.gyro, &dump.frames, cc9_profile(), HistoryConfig::default()).unwrap();
     (first..=last)
-        .map(|a| replay.homographies(a, &settings(integrator, patches)).unwrap().homographies().collect())
+        .map(|a| {
+            replay.homographies(a, &settings(integrator, patches)).unwrap().homographies().collect()
+        })
         .collect()
 }
 
@@ -74,9 +82,16 @@ fn linear_rate_model_is_the_zero_order_hold_without_its_half_sample_lag() {
     let run = |integrator, offset_ns| {
         let mut p = profile.clone();
         p.camera = p.camera.with_gyro_time_offset(offset_ns);
-        let mut replay = Replay::new(&dump.gyro, &dump.frames, p, HistoryConfig::default()).unwrap();
+        let mut replay =
+            Replay::new(&dump.gyro, &dump.frames, p, HistoryConfig::default()).unwrap();
         (100..=140u64)
-            .map(|a| replay.homographies(a, &settings(integrator, 14)).unwrap().homographies().collect::<Vec<_>>())
+            .map(|a| {
+                replay
+                    .homographies(a, &settings(integrator, 14))
+                    .unwrap()
+                    .homographies()
+                    .collect::<Vec<_>>()
+            })
             .collect::<Vec<_>>()
     };
     let linear = run(Integrator::Exact(RateModel::Linear), 0);
@@ -99,11 +114,13 @@ fn linear_rate_model_is_the_zero_order_hold_without_its_half_sample_lag() {
 fn a_pair_spanning_the_real_gyro_gap_is_refused() {
     let dump = hal_dump();
     let profile = cc9_profile();
-    let mut replay = Replay::new(&dump.gyro, &dump.frames, profile.clone(), HistoryConfig::default()).unwrap();
+    let mut replay =
+        Replay::new(&dump.gyro, &dump.frames, profile.clone(), HistoryConfig::default()).unwrap();
     // Find the gap the README describes (235 ms near t = 70.6 s after the first sample).
     let mut sorted: Vec<i64> = dump.gyro.iter().map(|s| s.t_ns).collect();
     sorted.dedup();
-    let (gap_start, gap_end) = sorted.windows(2).map(|w| (w[0], w[1])).max_by_key(|(a, b)| b - a).unwrap();
+    let (gap_start, gap_end) =
+        sorted.windows(2).map(|w| (w[0], w[1])).max_by_key(|(a, b)| b - a).unwrap();
     let gap_ms = (gap_end - gap_start) as f64 / 1e6;
     assert!((230.0..240.0).contains(&gap_ms), "gap {gap_ms} ms");
     let since_start_s = (gap_start - sorted[0]) as f64 / 1e9;
@@ -118,14 +135,18 @@ fn a_pair_spanning_the_real_gyro_gap_is_refused() {
         .unwrap();
     assert_eq!(a, 2119);
     match replay.homographies(a, &settings(Integrator::default(), 14)) {
-        Err(ReplayError::Pair { error: PairError::Coverage(CoverageError::Gap { from_ns, to_ns }), .. }) => {
+        Err(ReplayError::Pair {
+            error: PairError::Coverage(CoverageError::Gap { from_ns, to_ns }),
+            ..
+        }) => {
             assert_eq!((from_ns, to_ns), (gap_start, gap_end));
         }
         other => panic!("pair {a} spans the gap but gave {other:?}"),
     }
     assert!(replay.stats().gaps >= 1);
     // The pairs well before it still work.
-    let mut fresh = Replay::new(&dump.gyro, &dump.frames, profile, HistoryConfig::default()).unwrap();
+    let mut fresh =
+        Replay::new(&dump.gyro, &dump.frames, profile, HistoryConfig::default()).unwrap();
     assert!(fresh.homographies(a - 5, &settings(Integrator::default(), 14)).is_ok());
 }
 
@@ -136,7 +157,8 @@ fn the_gyro_field_aligns_the_real_frames() {
     // every pair of a stretch of the recording with visible shake, and warping with the
     // inverted motion must be worse than not warping.
     let dump = hal_dump();
-    let mut replay = Replay::new(&dump.gyro, &dump.frames, cc9_profile(), HistoryConfig::default()).unwrap();
+    let mut replay =
+        Replay::new(&dump.gyro, &dump.frames, cc9_profile(), HistoryConfig::default()).unwrap();
     let camera = replay.profile().camera;
     let settings = FieldSettings::default();
     let mut improved = 0;
@@ -146,20 +168,44 @@ fn the_gyro_field_aligns_the_real_frames() {
         let ((w, h, img_a), (_, _, img_b)) = (frame_rgb(a), frame_rgb(a + 1));
         let mut aligned = vec![0u8; img_a.len()];
         let src = Plane { data: &img_a, width: w, height: h, stride: 3 * w, channels: 3 };
-        let mut dst = PlaneMut { data: &mut aligned, width: w, height: h, stride: 3 * w, channels: 3 };
-        gyrofuse_core::warp_plane(replay.history(), &camera, &settings, &fa, &fb, 0, &src, &mut dst, Border::Replicate)
-            .unwrap();
+        let mut dst =
+            PlaneMut { data: &mut aligned, width: w, height: h, stride: 3 * w, channels: 3 };
+        gyrofuse_core::warp_plane(
+            replay.history(),
+            &camera,
+            &settings,
+            &fa,
+            &fb,
+            0,
+            &src,
+            &mut dst,
+            Border::Replicate,
+        )
+        .unwrap();
         // Backwards in time: aligning with the motion of b → a applied to frame a.
         let mut wrong = vec![0u8; img_a.len()];
-        let mut dst = PlaneMut { data: &mut wrong, width: w, height: h, stride: 3 * w, channels: 3 };
-        gyrofuse_core::warp_plane(replay.history(), &camera, &settings, &fb, &fa, 0, &src, &mut dst, Border::Replicate)
-            .unwrap();
+        let mut dst =
+            PlaneMut { data: &mut wrong, width: w, height: h, stride: 3 * w, channels: 3 };
+        gyrofuse_core::warp_plane(
+            replay.history(),
+            &camera,
+            &settings,
+            &fb,
+            &fa,
+            0,
+            &src,
+            &mut dst,
+            Border::Replicate,
+        )
+        .unwrap();
         let (before, after, inverted) = (
             psnr_rgb8(&img_a, &img_b, w, h, 40),
             psnr_rgb8(&aligned, &img_b, w, h, 40),
             psnr_rgb8(&wrong, &img_b, w, h, 40),
         );
-        eprintln!("pair {a}: unaligned {before:.2} dB, gyro {after:.2} dB, inverted {inverted:.2} dB");
+        eprintln!(
+            "pair {a}: unaligned {before:.2} dB, gyro {after:.2} dB, inverted {inverted:.2} dB"
+        );
         if after > before && inverted < before {
             improved += 1;
         }

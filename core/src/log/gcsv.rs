@@ -56,7 +56,8 @@
 //! # Orientation and axes
 //! `orientation` (default `xzY`) is three letters from `XYZxyz`; lowercase negates. Letter `i`
 //! names the IMU axis that becomes output axis `i`: `YxZ` means `out = (imu_y, -imu_x, imu_z)`
-//! (Gyroflow's `IMUTransforms::orient`, `gyroflow/gyroflow` `src/core/gyro_source/imu_transforms.rs`,
+//! (Gyroflow's `IMUTransforms::orient`, `gyroflow/gyroflow`
+//! `src/core/gyro_source/imu_transforms.rs`,
 //! and telemetry-parser's `Vector3::orient`). Each axis must appear once, else
 //! [`LogErrorKind::BadHeader`]`("orientation")`.
 //!
@@ -148,7 +149,8 @@ impl GcsvParser {
         }
         match key {
             "orientation" => {
-                self.orientation = Orientation::parse(value).ok_or(LogErrorKind::BadHeader("orientation"))?;
+                self.orientation =
+                    Orientation::parse(value).ok_or(LogErrorKind::BadHeader("orientation"))?;
             }
             "tscale" => {
                 let scale = Decimal::parse(value).ok().filter(|d| !d.is_zero());
@@ -168,7 +170,8 @@ impl GcsvParser {
                 return Ok(Some(Record::Camera(CameraRecord::ReadoutTimeNs(ns))));
             }
             "frame_readout_direction" => {
-                let direction = readout_direction(value).ok_or(LogErrorKind::BadValue("frame_readout_direction"))?;
+                let direction = readout_direction(value)
+                    .ok_or(LogErrorKind::BadValue("frame_readout_direction"))?;
                 return Ok(Some(Record::Camera(CameraRecord::ReadoutDirection(direction))));
             }
             _ => {}
@@ -307,7 +310,10 @@ fn readout_direction(text: &str) -> Option<ReadoutDirection> {
 }
 
 /// Three numbers named `names` from `fields`.
-fn vector<'a>(fields: &mut impl Iterator<Item = &'a str>, names: [&'static str; 3]) -> Result<[f64; 3], LogErrorKind> {
+fn vector<'a>(
+    fields: &mut impl Iterator<Item = &'a str>,
+    names: [&'static str; 3],
+) -> Result<[f64; 3], LogErrorKind> {
     let mut v = [0.0f64; 3];
     for (name, slot) in names.into_iter().zip(v.iter_mut()) {
         let text = fields.next().ok_or(LogErrorKind::MissingField(name))?;
@@ -332,7 +338,8 @@ mod tests {
         Ok(Record::Gyro(GyroSample::new(t_ns, rate), GyroKind::Calibrated))
     }
 
-    const AXIS_MAP: Result<Record, (u64, LogErrorKind)> = Ok(Record::Camera(CameraRecord::AxisMap(GYROFLOW_TO_CAMERA)));
+    const AXIS_MAP: Result<Record, (u64, LogErrorKind)> =
+        Ok(Record::Camera(CameraRecord::AxisMap(GYROFLOW_TO_CAMERA)));
 
     /// One header row, then the column header and one data row, through a fresh parser.
     fn header(row: &str) -> Out {
@@ -380,10 +387,14 @@ mod tests {
 
     #[test]
     fn times_are_exact_for_any_tscale() {
-        let out = read("GYROFLOW IMU LOG\norientation,XYZ\ntscale,0.000001\nt,gx,gy,gz\n1644159993123457,0,0,0\n");
+        let out = read(
+            "GYROFLOW IMU LOG\norientation,XYZ\ntscale,0.000001\nt,gx,gy,gz\n1644159993123457,0,0,0\n",
+        );
         assert_eq!(out[1], gyro(1_644_159_993_123_457_000, [0.0; 3]));
         // 1/3 ms written out: rounds to the nearest ns.
-        let out = read("GYROFLOW IMU LOG\ntscale,0.00033333333333333333\nt,gx,gy,gz\n3,0,0,0\n10.5,0,0,0\n");
+        let out = read(
+            "GYROFLOW IMU LOG\ntscale,0.00033333333333333333\nt,gx,gy,gz\n3,0,0,0\n10.5,0,0,0\n",
+        );
         assert_eq!(out[1], gyro(1_000_000, [0.0; 3]));
         assert_eq!(out[2], gyro(3_500_000, [0.0; 3]));
         let out = read("GYROFLOW IMU LOG\ntscale,1e-9\nt,gx,gy,gz\n9223372036854775807,0,0,0\n");
@@ -409,7 +420,10 @@ mod tests {
     #[test]
     fn a_wrong_first_line_is_bad_magic_and_reading_goes_on() {
         let out = read("GYROFLOW LOG\norientation,XYZ\nt,gx,gy,gz\n1,1,2,3\n");
-        assert_eq!(out, [Err((1, LogErrorKind::BadMagic)), AXIS_MAP, gyro(1_000_000, [1.0, 2.0, 3.0])]);
+        assert_eq!(
+            out,
+            [Err((1, LogErrorKind::BadMagic)), AXIS_MAP, gyro(1_000_000, [1.0, 2.0, 3.0])]
+        );
         assert_eq!(read("t,gx,gy,gz\n")[0], Err((1, LogErrorKind::BadMagic)));
         assert_eq!(read("version,1.3\n"), [Err((1, LogErrorKind::BadMagic))]);
     }
@@ -424,12 +438,14 @@ mod tests {
                     let text = std::format!("{a}{b}{c}");
                     let o = Orientation::parse(&text);
                     let upper: Vec<char> = text.chars().map(|c| c.to_ascii_uppercase()).collect();
-                    let distinct = upper[0] != upper[1] && upper[1] != upper[2] && upper[0] != upper[2];
+                    let distinct =
+                        upper[0] != upper[1] && upper[1] != upper[2] && upper[0] != upper[2];
                     assert_eq!(o.is_some(), distinct, "{text}");
                     let Some(o) = o else { continue };
                     count += 1;
                     let m = o.matrix();
-                    let product: Vec<f64> = m.iter().map(|row| row.iter().zip(raw).map(|(m, r)| m * r).sum()).collect();
+                    let product: Vec<f64> =
+                        m.iter().map(|row| row.iter().zip(raw).map(|(m, r)| m * r).sum()).collect();
                     assert_eq!(o.apply(raw).to_vec(), product, "{text}");
                     // An orthogonal matrix: Oᵀ O = I.
                     for i in 0..3 {
@@ -474,7 +490,11 @@ mod tests {
                 let out = header(&std::format!("{key},{value}"));
                 assert_eq!(out[0], Err((2, LogErrorKind::BadHeader(key))), "{key},{value}");
             }
-            assert_eq!(header(key)[0], Err((2, LogErrorKind::BadHeader(key))), "{key} without a value");
+            assert_eq!(
+                header(key)[0],
+                Err((2, LogErrorKind::BadHeader(key))),
+                "{key} without a value"
+            );
         }
         for key in ["gscale", "ascale", "mscale"] {
             for value in ["inf", "NaN", "1e400", "1e-400"] {
@@ -483,19 +503,25 @@ mod tests {
             }
         }
         // A refused scale leaves the previous one.
-        let out = read("GYROFLOW IMU LOG\ngscale,2\ngscale,0\ntscale,1\ntscale,0\nt,gx,gy,gz\n3,1,1,1\n");
+        let out =
+            read("GYROFLOW IMU LOG\ngscale,2\ngscale,0\ntscale,1\ntscale,0\nt,gx,gy,gz\n3,1,1,1\n");
         assert_eq!(out[3], gyro(3_000_000_000, [-2.0, -2.0, 2.0]));
     }
 
     #[test]
     fn the_last_value_of_a_repeated_key_counts() {
-        let out = read("GYROFLOW IMU LOG\ngscale,2\ngscale,3\norientation,xyz\norientation,XYZ\nt,gx,gy,gz\n1,1,1,1\n");
+        let out = read(
+            "GYROFLOW IMU LOG\ngscale,2\ngscale,3\norientation,xyz\norientation,XYZ\nt,gx,gy,gz\n1,1,1,1\n",
+        );
         assert_eq!(out[1], gyro(1_000_000, [3.0, 3.0, 3.0]));
     }
 
     #[test]
     fn readout_time_and_direction() {
-        assert_eq!(header("frame_readout_time,0")[0], Ok(Record::Camera(CameraRecord::ReadoutTimeNs(0))));
+        assert_eq!(
+            header("frame_readout_time,0")[0],
+            Ok(Record::Camera(CameraRecord::ReadoutTimeNs(0)))
+        );
         assert_eq!(
             header("frame_readout_time, 33.312 ")[0],
             Ok(Record::Camera(CameraRecord::ReadoutTimeNs(33_312_000)))
@@ -507,7 +533,11 @@ mod tests {
         );
         for value in ["", "-15", "fast", "1e20", "15 ms"] {
             let out = header(&std::format!("frame_readout_time,{value}"));
-            assert_eq!(out[0], Err((2, LogErrorKind::BadHeader("frame_readout_time"))), "{value:?}");
+            assert_eq!(
+                out[0],
+                Err((2, LogErrorKind::BadHeader("frame_readout_time"))),
+                "{value:?}"
+            );
         }
         for (value, d) in [
             ("0", ReadoutDirection::TopToBottom),
@@ -521,14 +551,26 @@ mod tests {
         }
         for value in ["2", "270", "LeftToRight", "3", "90", "RightToLeft", "", "4", "toptobottom"] {
             let out = header(&std::format!("frame_readout_direction,{value}"));
-            assert_eq!(out[0], Err((2, LogErrorKind::BadValue("frame_readout_direction"))), "{value:?}");
+            assert_eq!(
+                out[0],
+                Err((2, LogErrorKind::BadValue("frame_readout_direction"))),
+                "{value:?}"
+            );
         }
     }
 
     #[test]
     fn unknown_and_free_text_keys_carry_nothing() {
-        for row in ["version,2.0", "id,", "vendor,a, b, c", "lensprofile,x/y", "note,hi", "fwversion,1", "_x,1", "lone"]
-        {
+        for row in [
+            "version,2.0",
+            "id,",
+            "vendor,a, b, c",
+            "lensprofile,x/y",
+            "note,hi",
+            "fwversion,1",
+            "_x,1",
+            "lone",
+        ] {
             assert_eq!(header(row), [AXIS_MAP, gyro(1_000_000, [-1.0, -3.0, 2.0])], "{row:?}");
         }
     }
@@ -542,7 +584,8 @@ mod tests {
 
     #[test]
     fn data_rows_of_4_7_and_10_fields() {
-        let rec = |rate| Ok(Some(Record::Gyro(GyroSample::new(5_000_000, rate), GyroKind::Calibrated)));
+        let rec =
+            |rate| Ok(Some(Record::Gyro(GyroSample::new(5_000_000, rate), GyroKind::Calibrated)));
         assert_eq!(data("5,1,2,3"), rec([1.0, 2.0, 3.0]));
         assert_eq!(data(" 5 , 1 , 2 , 3 "), rec([1.0, 2.0, 3.0]));
         assert_eq!(data("5,1,2,3,9,9,9"), rec([1.0, 2.0, 3.0]));

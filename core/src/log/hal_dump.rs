@@ -37,7 +37,8 @@ impl LineParser for HalDumpParser {
 fn parse_sof<'a>(mut f: impl Iterator<Item = &'a str>) -> Result<FrameRecord, LogErrorKind> {
     let ts = f.next().ok_or(LogErrorKind::MissingField("SOF time"))?;
     let ts = ts.strip_suffix(',').ok_or(LogErrorKind::BadValue("SOF time"))?;
-    let timestamp_ns = timestamp::parse(ts, TimeUnit::Micros).map_err(|e| LogErrorKind::BadTimestamp("SOF time", e))?;
+    let timestamp_ns = timestamp::parse(ts, TimeUnit::Micros)
+        .map_err(|e| LogErrorKind::BadTimestamp("SOF time", e))?;
     expect(f.next(), "frameNum")?;
     let number = f.next().ok_or(LogErrorKind::MissingField("frameNum"))?;
     let number = number.strip_prefix(':').ok_or(LogErrorKind::BadValue("frameNum"))?;
@@ -45,12 +46,16 @@ fn parse_sof<'a>(mut f: impl Iterator<Item = &'a str>) -> Result<FrameRecord, Lo
     expect(f.next(), "exp")?;
     expect(f.next(), "time")?;
     let exp = f.next().ok_or(LogErrorKind::MissingField("exp time"))?;
-    let exposure_ns =
-        timestamp::parse(exp, TimeUnit::Seconds).map_err(|e| LogErrorKind::BadTimestamp("exp time", e))?;
+    let exposure_ns = timestamp::parse(exp, TimeUnit::Seconds)
+        .map_err(|e| LogErrorKind::BadTimestamp("exp time", e))?;
     if f.next().is_some() {
         return Err(LogErrorKind::ExtraField);
     }
-    Ok(FrameRecord { number: Some(number), exposure_ns: Some(exposure_ns), ..FrameRecord::at(timestamp_ns) })
+    Ok(FrameRecord {
+        number: Some(number),
+        exposure_ns: Some(exposure_ns),
+        ..FrameRecord::at(timestamp_ns)
+    })
 }
 
 /// `gyro:<i> x <rad/s> y <rad/s> z <rad/s> ts <µs>` after the `frameid:<n>`.
@@ -67,7 +72,8 @@ fn parse_gyro<'a>(mut f: impl Iterator<Item = &'a str>) -> Result<GyroSample, Lo
     }
     expect(f.next(), "ts")?;
     let ts = f.next().ok_or(LogErrorKind::MissingField("ts"))?;
-    let t_ns = timestamp::parse(ts, TimeUnit::Micros).map_err(|e| LogErrorKind::BadTimestamp("ts", e))?;
+    let t_ns =
+        timestamp::parse(ts, TimeUnit::Micros).map_err(|e| LogErrorKind::BadTimestamp("ts", e))?;
     if f.next().is_some() {
         return Err(LogErrorKind::ExtraField);
     }
@@ -94,10 +100,15 @@ mod tests {
     #[test]
     fn both_line_kinds_parse_exactly() {
         let sof = parse("SOF  4328040426246,  frameNum :1 exp time 0.005248").unwrap().unwrap();
-        let expected =
-            FrameRecord { number: Some(1), exposure_ns: Some(5_248_000), ..FrameRecord::at(4_328_040_426_246_000) };
+        let expected = FrameRecord {
+            number: Some(1),
+            exposure_ns: Some(5_248_000),
+            ..FrameRecord::at(4_328_040_426_246_000)
+        };
         assert_eq!(sof, Record::Frame(expected));
-        let gyro = parse("frameid:1 gyro:0 x 0.003973 y 0.038338 z 0.014778 ts 4328040426741").unwrap().unwrap();
+        let gyro = parse("frameid:1 gyro:0 x 0.003973 y 0.038338 z 0.014778 ts 4328040426741")
+            .unwrap()
+            .unwrap();
         let sample = GyroSample::new(4_328_040_426_741_000, [0.003973, 0.038338, 0.014778]);
         assert_eq!(gyro, Record::Gyro(sample, GyroKind::Calibrated));
     }
@@ -105,16 +116,31 @@ mod tests {
     #[test]
     fn malformed_lines_say_what_is_wrong() {
         assert_eq!(parse("hello"), Err(LogErrorKind::UnknownLine));
-        assert_eq!(parse("SOF 12 frameNum :1 exp time 0.1"), Err(LogErrorKind::BadValue("SOF time")));
-        assert_eq!(parse("SOF 12, frameNum :x exp time 0.1"), Err(LogErrorKind::BadNumber("frameNum")));
+        assert_eq!(
+            parse("SOF 12 frameNum :1 exp time 0.1"),
+            Err(LogErrorKind::BadValue("SOF time"))
+        );
+        assert_eq!(
+            parse("SOF 12, frameNum :x exp time 0.1"),
+            Err(LogErrorKind::BadNumber("frameNum"))
+        );
         assert_eq!(
             parse("SOF -12, frameNum :1 exp time 0.1"),
             Err(LogErrorKind::BadTimestamp("SOF time", TimestampError::Sign))
         );
-        assert_eq!(parse("SOF 12, frameNum :1 exp time"), Err(LogErrorKind::MissingField("exp time")));
+        assert_eq!(
+            parse("SOF 12, frameNum :1 exp time"),
+            Err(LogErrorKind::MissingField("exp time"))
+        );
         assert_eq!(parse("SOF 12, frameNum :1 exp time 0.1 extra"), Err(LogErrorKind::ExtraField));
-        assert_eq!(parse("frameid:1 gyro:0 x 0.1 y oops z 0.1 ts 5"), Err(LogErrorKind::BadNumber("y")));
-        assert_eq!(parse("frameid:1 gyro:0 x 0.1 y 0.1 z 0.1"), Err(LogErrorKind::MissingField("ts")));
+        assert_eq!(
+            parse("frameid:1 gyro:0 x 0.1 y oops z 0.1 ts 5"),
+            Err(LogErrorKind::BadNumber("y"))
+        );
+        assert_eq!(
+            parse("frameid:1 gyro:0 x 0.1 y 0.1 z 0.1"),
+            Err(LogErrorKind::MissingField("ts"))
+        );
         assert_eq!(
             parse("frameid:1 gyro:0 x 0.1 y 0.1 z 0.1 ts 99999999999999999999"),
             Err(LogErrorKind::BadTimestamp("ts", TimestampError::Overflow))

@@ -90,7 +90,10 @@ impl<P: LineParser, const L: usize> TextReader<P, L> {
         if self.overflow {
             self.stats.rejected += 1;
             self.parser.rejected_line();
-            sink(Err(LogError { position: Position::Line(n), kind: LogErrorKind::LineTooLong { limit: L } }));
+            sink(Err(LogError {
+                position: Position::Line(n),
+                kind: LogErrorKind::LineTooLong { limit: L },
+            }));
         } else {
             let Self { parser, buf, len, stats, .. } = self;
             let line = buf.get(..*len).unwrap_or_default();
@@ -104,7 +107,10 @@ impl<P: LineParser, const L: usize> TextReader<P, L> {
         if line.len() > L {
             self.stats.rejected += 1;
             self.parser.rejected_line();
-            sink(Err(LogError { position: Position::Line(n), kind: LogErrorKind::LineTooLong { limit: L } }));
+            sink(Err(LogError {
+                position: Position::Line(n),
+                kind: LogErrorKind::LineTooLong { limit: L },
+            }));
             return;
         }
         handle_line(&mut self.parser, &mut self.stats, line, n, sink);

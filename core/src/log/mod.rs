@@ -207,7 +207,9 @@ impl fmt::Display for LogErrorKind {
             Self::BadValue(name) => write!(f, "field `{name}` has an unknown value"),
             Self::BadHeader(name) => write!(f, "header `{name}` is malformed"),
             Self::Conflict(what) => write!(f, "{what} repeats with other values"),
-            Self::BadMagic => f.write_str("not this format's first line, or an unsupported version"),
+            Self::BadMagic => {
+                f.write_str("not this format's first line, or an unsupported version")
+            }
             Self::Truncated { len } => write!(f, "input ends inside a record ({len} bytes)"),
             Self::BadRecordSize => f.write_str("record size field is not the format's"),
         }
@@ -357,7 +359,8 @@ pub fn detect(prefix: &[u8]) -> Option<Format> {
     if first.starts_with("SOF") || first.starts_with("frameid:") {
         return Some(Format::HalDump);
     }
-    let is_name = |f: &str| f.trim().chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_');
+    let is_name =
+        |f: &str| f.trim().chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_');
     if first.split(',').all(is_name) {
         // A CSV column header (`x,y,z,timestamp`, `timestamp`): the data row below tells.
         first = lines.next()?;
@@ -378,7 +381,10 @@ pub fn detect(prefix: &[u8]) -> Option<Format> {
 /// Test helper of the format modules: a whole text through a [`TextReader`], positions
 /// flattened to line numbers.
 #[cfg(test)]
-pub(crate) fn read_text<P: LineParser>(parser: P, text: &str) -> std::vec::Vec<Result<Record, (u64, LogErrorKind)>> {
+pub(crate) fn read_text<P: LineParser>(
+    parser: P,
+    text: &str,
+) -> std::vec::Vec<Result<Record, (u64, LogErrorKind)>> {
     let mut reader: TextReader<P> = TextReader::new(parser);
     let mut out = std::vec::Vec::new();
     let mut sink = |r: Result<Record, LogError>| {
@@ -402,7 +408,10 @@ mod tests {
             (b"GYROFLOW IMU LOG\nversion,1.3\n", Format::Gcsv),
             ("\u{feff}CAMERA IMU LOG\n".as_bytes(), Format::Gcsv),
             (b"SOF  4328040426246,  frameNum :1 exp time 0.005248\n", Format::HalDump),
-            (b"frameid:1 gyro:0 x 0.003973 y 0.038338 z 0.014778 ts 4328040426741\n", Format::HalDump),
+            (
+                b"frameid:1 gyro:0 x 0.003973 y 0.038338 z 0.014778 ts 4328040426741\n",
+                Format::HalDump,
+            ),
             (b"3.97e-03,3.83e-02,1.47e-02,4.328040426741000265e+06\n", Format::GyroTxt),
             (b"4.328040426246000454e+06\n4.3e6\n", Format::FramestampTxt),
             (b"x,y,z,timestamp\n0.1,0.2,0.3,4328040426741000\n", Format::OpenCameraGyro),

@@ -63,7 +63,8 @@ impl LineParser for GyroCsvParser {
             *slot = text.parse().map_err(|_| LogErrorKind::BadNumber(name))?;
         }
         let t = fields.next().ok_or(LogErrorKind::MissingField("timestamp"))?;
-        let t_ns = timestamp::parse(t, TimeUnit::Nanos).map_err(|e| LogErrorKind::BadTimestamp("timestamp", e))?;
+        let t_ns = timestamp::parse(t, TimeUnit::Nanos)
+            .map_err(|e| LogErrorKind::BadTimestamp("timestamp", e))?;
         if fields.next().is_some() {
             return Err(LogErrorKind::ExtraField);
         }
@@ -100,7 +101,8 @@ impl LineParser for TimestampsCsvParser {
         self.rows = self.rows.saturating_add(1);
         let mut fields = line.split(',');
         let t = fields.next().unwrap_or_default();
-        let t_ns = timestamp::parse(t, TimeUnit::Nanos).map_err(|e| LogErrorKind::BadTimestamp("timestamp", e))?;
+        let t_ns = timestamp::parse(t, TimeUnit::Nanos)
+            .map_err(|e| LogErrorKind::BadTimestamp("timestamp", e))?;
         if fields.next().is_some() {
             return Err(LogErrorKind::ExtraField);
         }
@@ -142,7 +144,10 @@ mod tests {
         let text = "-0.0010652645,0.0021305289,0.0,132408617146000\r\n 1e-3 , -2 , +3 , 7 \n";
         assert_eq!(
             read(GyroCsvParser::new(), text),
-            [gyro(132_408_617_146_000, [-0.0010652645, 0.0021305289, 0.0]), gyro(7, [0.001, -2.0, 3.0])]
+            [
+                gyro(132_408_617_146_000, [-0.0010652645, 0.0021305289, 0.0]),
+                gyro(7, [0.001, -2.0, 3.0])
+            ]
         );
         let out = read(GyroCsvParser::new(), "nan,inf,-inf,9223372036854775807\n");
         let Ok(Record::Gyro(s, _)) = out[0] else { panic!() };
@@ -151,16 +156,24 @@ mod tests {
 
     #[test]
     fn one_header_row_is_skipped_at_the_first_line_only() {
-        for header in ["x,y,z,timestamp", "X-data, Y-data, Z-data, timestamp (ns)", "\u{feff}x,y,z,t", "gyro"] {
+        for header in
+            ["x,y,z,timestamp", "X-data, Y-data, Z-data, timestamp (ns)", "\u{feff}x,y,z,t", "gyro"]
+        {
             let out = read(GyroCsvParser::new(), &std::format!("{header}\n1,2,3,4\n"));
             assert_eq!(out, [gyro(4, [1.0, 2.0, 3.0])], "{header:?}");
         }
         // Blank lines are not lines to the parser: the header may follow them.
-        assert_eq!(read(GyroCsvParser::new(), "\n\nx,y,z,t\n1,2,3,4\n"), [gyro(4, [1.0, 2.0, 3.0])]);
+        assert_eq!(
+            read(GyroCsvParser::new(), "\n\nx,y,z,t\n1,2,3,4\n"),
+            [gyro(4, [1.0, 2.0, 3.0])]
+        );
         // A byte-order mark before a data row.
         assert_eq!(read(GyroCsvParser::new(), "\u{feff}1,2,3,4\n"), [gyro(4, [1.0, 2.0, 3.0])]);
         // The first line is data when one field is a number (nan is a name, the time is not).
-        assert_eq!(read(GyroCsvParser::new(), "nan,y,z,4\n")[0], Err((1, LogErrorKind::BadNumber("y"))));
+        assert_eq!(
+            read(GyroCsvParser::new(), "nan,y,z,4\n")[0],
+            Err((1, LogErrorKind::BadNumber("y")))
+        );
         assert_eq!(
             read(GyroCsvParser::new(), "1,2,3,4\nx,y,z,timestamp\n"),
             [gyro(4, [1.0, 2.0, 3.0]), Err((2, LogErrorKind::BadNumber("x")))]
@@ -201,10 +214,19 @@ mod tests {
 
     #[test]
     fn frame_rows_are_numbered_from_1() {
-        let out = read(TimestampsCsvParser::new(), "timestamp\n132408620000000\r\n 132408653333333 \n\n5e3\n");
-        assert_eq!(out, [frame(1, 132_408_620_000_000), frame(2, 132_408_653_333_333), frame(3, 5_000)]);
+        let out = read(
+            TimestampsCsvParser::new(),
+            "timestamp\n132408620000000\r\n 132408653333333 \n\n5e3\n",
+        );
+        assert_eq!(
+            out,
+            [frame(1, 132_408_620_000_000), frame(2, 132_408_653_333_333), frame(3, 5_000)]
+        );
         assert_eq!(read(TimestampsCsvParser::new(), "\u{feff}10\n"), [frame(1, 10)]);
-        assert_eq!(read(TimestampsCsvParser::new(), "\u{feff}frame_timestamp_ns\n10\n"), [frame(1, 10)]);
+        assert_eq!(
+            read(TimestampsCsvParser::new(), "\u{feff}frame_timestamp_ns\n10\n"),
+            [frame(1, 10)]
+        );
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! replay needs — camera characteristics, per-frame capture results and gyro events — so that
 //! nothing is guessed. A writer sits beside the reader; write → read is lossless (floats are
 //! written in Rust's shortest round-trip form and parsed back to the same bits; infinities and
-//! −0 included, a NaN keeps its sign but not its payload, which carries no value). Specification with a worked example: `docs/recording-format.md`.
+//! −0 included, a NaN keeps its sign but not its payload, which carries no value). Specification
+//! with a worked example: `docs/recording-format.md`.
 //!
 //! ```text
 //! gyrofuse-recording 1
@@ -18,7 +19,9 @@
 
 use core::fmt::{self, Write};
 
-use super::{CameraRecord, FrameRecord, GyroKind, LineParser, LogErrorKind, Record, TimestampSource};
+use super::{
+    CameraRecord, FrameRecord, GyroKind, LineParser, LogErrorKind, Record, TimestampSource,
+};
 use crate::camera::{LensFacing, ReadoutDirection, Rect, RowInstant};
 use crate::gyro::GyroSample;
 
@@ -69,11 +72,20 @@ fn int<'a, T: core::str::FromStr>(
     f: &mut impl Iterator<Item = &'a str>,
     name: &'static str,
 ) -> Result<T, LogErrorKind> {
-    f.next().ok_or(LogErrorKind::MissingField(name))?.parse().map_err(|_| LogErrorKind::BadNumber(name))
+    f.next()
+        .ok_or(LogErrorKind::MissingField(name))?
+        .parse()
+        .map_err(|_| LogErrorKind::BadNumber(name))
 }
 
-fn float<'a>(f: &mut impl Iterator<Item = &'a str>, name: &'static str) -> Result<f64, LogErrorKind> {
-    f.next().ok_or(LogErrorKind::MissingField(name))?.parse().map_err(|_| LogErrorKind::BadNumber(name))
+fn float<'a>(
+    f: &mut impl Iterator<Item = &'a str>,
+    name: &'static str,
+) -> Result<f64, LogErrorKind> {
+    f.next()
+        .ok_or(LogErrorKind::MissingField(name))?
+        .parse()
+        .map_err(|_| LogErrorKind::BadNumber(name))
 }
 
 fn floats<'a, const K: usize>(
@@ -99,7 +111,10 @@ fn time(s: &str, name: &'static str) -> Result<i64, LogErrorKind> {
 
 /// A duration field: a plain non-negative integer of ns.
 fn ns(s: &str, name: &'static str) -> Result<i64, LogErrorKind> {
-    time(s, name).ok().filter(|v| *v >= 0 && !s.starts_with('-')).ok_or(LogErrorKind::BadNumber(name))
+    time(s, name)
+        .ok()
+        .filter(|v| *v >= 0 && !s.starts_with('-'))
+        .ok_or(LogErrorKind::BadNumber(name))
 }
 
 fn gyro<'a>(f: &mut impl Iterator<Item = &'a str>) -> Result<GyroSample, LogErrorKind> {
@@ -113,9 +128,14 @@ fn frame<'a>(f: &mut impl Iterator<Item = &'a str>) -> Result<FrameRecord, LogEr
     for field in f {
         let (key, value) = field.split_once('=').ok_or(LogErrorKind::BadValue("frame field"))?;
         let taken = match key {
-            "number" => r.number.replace(value.parse().map_err(|_| LogErrorKind::BadNumber("number"))?).is_some(),
+            "number" => r
+                .number
+                .replace(value.parse().map_err(|_| LogErrorKind::BadNumber("number"))?)
+                .is_some(),
             "exposure_ns" => r.exposure_ns.replace(ns(value, "exposure_ns")?).is_some(),
-            "frame_duration_ns" => r.frame_duration_ns.replace(ns(value, "frame_duration_ns")?).is_some(),
+            "frame_duration_ns" => {
+                r.frame_duration_ns.replace(ns(value, "frame_duration_ns")?).is_some()
+            }
             "skew_ns" => r.rolling_shutter_skew_ns.replace(ns(value, "skew_ns")?).is_some(),
             "intrinsics" => {
                 let mut parts = value.split(',');
@@ -134,7 +154,10 @@ fn frame<'a>(f: &mut impl Iterator<Item = &'a str>) -> Result<FrameRecord, LogEr
     Ok(r)
 }
 
-fn rect<'a>(f: &mut impl Iterator<Item = &'a str>, name: &'static str) -> Result<Rect, LogErrorKind> {
+fn rect<'a>(
+    f: &mut impl Iterator<Item = &'a str>,
+    name: &'static str,
+) -> Result<Rect, LogErrorKind> {
     let [l, t, w, h] = floats::<4>(f, name)?;
     Ok(Rect::new(l, t, w, h))
 }
@@ -142,8 +165,12 @@ fn rect<'a>(f: &mut impl Iterator<Item = &'a str>, name: &'static str) -> Result
 fn camera<'a>(f: &mut impl Iterator<Item = &'a str>) -> Result<CameraRecord, LogErrorKind> {
     let key = f.next().ok_or(LogErrorKind::MissingField("camera key"))?;
     Ok(match key {
-        "stream_size" => CameraRecord::StreamSize { width: int(f, "width")?, height: int(f, "height")? },
-        "intrinsic_calibration" => CameraRecord::IntrinsicCalibration(floats::<5>(f, "intrinsic_calibration")?),
+        "stream_size" => {
+            CameraRecord::StreamSize { width: int(f, "width")?, height: int(f, "height")? }
+        }
+        "intrinsic_calibration" => {
+            CameraRecord::IntrinsicCalibration(floats::<5>(f, "intrinsic_calibration")?)
+        }
         "stream_intrinsics" => CameraRecord::StreamIntrinsics(floats::<5>(f, "stream_intrinsics")?),
         "pre_correction_active_array" => {
             CameraRecord::PreCorrectionActiveArray(rect(f, "pre_correction_active_array")?)
@@ -280,8 +307,12 @@ fn write_camera(out: &mut impl Write, c: &CameraRecord) -> fmt::Result {
             out.write_str("distortion")?;
             write_floats(out, k)
         }
-        CameraRecord::TimestampSource(TimestampSource::Realtime) => out.write_str("timestamp_source realtime"),
-        CameraRecord::TimestampSource(TimestampSource::Unknown) => out.write_str("timestamp_source unknown"),
+        CameraRecord::TimestampSource(TimestampSource::Realtime) => {
+            out.write_str("timestamp_source realtime")
+        }
+        CameraRecord::TimestampSource(TimestampSource::Unknown) => {
+            out.write_str("timestamp_source unknown")
+        }
         CameraRecord::ReadoutTimeNs(v) => write!(out, "readout_time_ns {v}"),
         CameraRecord::ReadoutDirection(ReadoutDirection::TopToBottom) => {
             out.write_str("readout_direction top-to-bottom")
@@ -289,8 +320,12 @@ fn write_camera(out: &mut impl Write, c: &CameraRecord) -> fmt::Result {
         CameraRecord::ReadoutDirection(ReadoutDirection::BottomToTop) => {
             out.write_str("readout_direction bottom-to-top")
         }
-        CameraRecord::RowInstant(RowInstant::ExposureStart) => out.write_str("row_instant exposure-start"),
-        CameraRecord::RowInstant(RowInstant::MidExposure) => out.write_str("row_instant mid-exposure"),
+        CameraRecord::RowInstant(RowInstant::ExposureStart) => {
+            out.write_str("row_instant exposure-start")
+        }
+        CameraRecord::RowInstant(RowInstant::MidExposure) => {
+            out.write_str("row_instant mid-exposure")
+        }
         CameraRecord::GyroTimeOffsetNs(v) => write!(out, "gyro_time_offset_ns {v}"),
         CameraRecord::AxisMap(m) => {
             out.write_str("axis_map")?;
@@ -311,8 +346,12 @@ mod tests {
         let rect = Rect::new(8.0, 4.0, 4000.0, 3000.0);
         std::vec![
             Record::Camera(CameraRecord::StreamSize { width: 1920, height: 1080 }),
-            Record::Camera(CameraRecord::IntrinsicCalibration([3000.1, 2999.9, 2000.5, 1500.25, -0.5])),
-            Record::Camera(CameraRecord::StreamIntrinsics([573.8534, 575.0448, 406.0101, 309.0112, -0.6974])),
+            Record::Camera(CameraRecord::IntrinsicCalibration([
+                3000.1, 2999.9, 2000.5, 1500.25, -0.5
+            ])),
+            Record::Camera(CameraRecord::StreamIntrinsics([
+                573.8534, 575.0448, 406.0101, 309.0112, -0.6974
+            ])),
             Record::Camera(CameraRecord::PreCorrectionActiveArray(rect)),
             Record::Camera(CameraRecord::ActiveArray(rect)),
             Record::Camera(CameraRecord::CropRegion(Rect::new(0.0, 375.0, 4000.0, 2250.0))),
@@ -329,7 +368,11 @@ mod tests {
             Record::Camera(CameraRecord::RowInstant(RowInstant::MidExposure)),
             Record::Camera(CameraRecord::RowInstant(RowInstant::ExposureStart)),
             Record::Camera(CameraRecord::GyroTimeOffsetNs(-1_250_000)),
-            Record::Camera(CameraRecord::AxisMap([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])),
+            Record::Camera(CameraRecord::AxisMap([
+                [0.0, -1.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [0.0, 0.0, -1.0]
+            ])),
             Record::Frame(FrameRecord::at(0)),
             Record::Frame(FrameRecord::at(i64::MIN)),
             Record::Gyro(GyroSample::new(-5, [0.0; 3]), GyroKind::Calibrated),
@@ -341,9 +384,18 @@ mod tests {
                 rolling_shutter_skew_ns: Some(0),
                 intrinsics: Some([1.0, 2.0, 3.5, -4.25, 1e-300]),
             }),
-            Record::Gyro(GyroSample::new(4_328_040_426_741_000, [0.003973, -0.038338, 1e-310]), GyroKind::Calibrated),
-            Record::Gyro(GyroSample::new(1, [f64::NAN, f64::INFINITY, -0.0]), GyroKind::Uncalibrated),
-            Record::Gyro(GyroSample::new(2, [-f64::NAN, f64::NEG_INFINITY, f64::MIN_POSITIVE]), GyroKind::Calibrated),
+            Record::Gyro(
+                GyroSample::new(4_328_040_426_741_000, [0.003973, -0.038338, 1e-310]),
+                GyroKind::Calibrated
+            ),
+            Record::Gyro(
+                GyroSample::new(1, [f64::NAN, f64::INFINITY, -0.0]),
+                GyroKind::Uncalibrated
+            ),
+            Record::Gyro(
+                GyroSample::new(2, [-f64::NAN, f64::NEG_INFINITY, f64::MIN_POSITIVE]),
+                GyroKind::Calibrated
+            ),
         ]
     }
 
@@ -384,7 +436,10 @@ mod tests {
         // And exactly so: the gyro sample's rates keep their bits.
         for i in [25, 26] {
             let (Record::Gyro(a, _), Record::Gyro(b, _)) = (records[i], back[i]) else { panic!() };
-            assert!(a.rate.iter().zip(b.rate).all(|(x, y)| x.to_bits() == y.to_bits()), "{a:?} {b:?}");
+            assert!(
+                a.rate.iter().zip(b.rate).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{a:?} {b:?}"
+            );
         }
     }
 
@@ -431,6 +486,9 @@ mod tests {
             ]
         );
         assert_eq!(errors[0].position, crate::log::Position::Line(2));
-        assert_eq!(records, [Record::Gyro(GyroSample::new(9, [0.5, 0.25, 0.125]), GyroKind::Calibrated)]);
+        assert_eq!(
+            records,
+            [Record::Gyro(GyroSample::new(9, [0.5, 0.25, 0.125]), GyroKind::Calibrated)]
+        );
     }
 }

@@ -24,7 +24,8 @@
 //! - A record whose `version` is not 104 is [`LogErrorKind::BadRecordSize`]. The reader does not
 //!   search for the next good record: it goes on 104 bytes later, so a stream that lost its
 //!   alignment reports every record.
-//! - Input that ends inside a record is [`LogErrorKind::Truncated`] at [`SensorEventReader::finish`].
+//! - Input that ends inside a record is [`LogErrorKind::Truncated`] at
+//!   [`SensorEventReader::finish`].
 //!
 //! Positions are [`Position::Byte`] offsets of the record's first byte. Values are passed on as
 //! the file has them: non-finite rates and negative times are the [`crate::GyroHistory`]'s to
@@ -75,8 +76,11 @@ const DATA: usize = 24;
 /// sensor type (1 to 42). Needs the first 12 bytes.
 pub fn looks_like(prefix: &[u8]) -> bool {
     let Some(head) = prefix.first_chunk::<12>() else { return false };
-    let word = |at: usize| head.get(at..).and_then(|s| s.first_chunk::<4>()).map(|b| i32::from_le_bytes(*b));
-    word(VERSION) == Some(SIZE_FIELD) && word(TYPE).is_some_and(|t| (1..=LAST_KNOWN_TYPE).contains(&t))
+    let word = |at: usize| {
+        head.get(at..).and_then(|s| s.first_chunk::<4>()).map(|b| i32::from_le_bytes(*b))
+    };
+    word(VERSION) == Some(SIZE_FIELD)
+        && word(TYPE).is_some_and(|t| (1..=LAST_KNOWN_TYPE).contains(&t))
 }
 
 /// Decodes one record: `Ok(None)` for a sensor type other than the two gyroscopes.
@@ -90,14 +94,21 @@ pub fn decode(record: &[u8; RECORD_LEN]) -> Result<Option<(GyroSample, GyroKind)
         _ => return Ok(None),
     };
     let t_ns = i64::from_le_bytes(bytes::<TIMESTAMP, 8>(record));
-    let rate = [f32_at::<DATA>(record), f32_at::<{ DATA + 4 }>(record), f32_at::<{ DATA + 8 }>(record)];
+    let rate =
+        [f32_at::<DATA>(record), f32_at::<{ DATA + 4 }>(record), f32_at::<{ DATA + 8 }>(record)];
     Ok(Some((GyroSample::new(t_ns, rate), kind)))
 }
 
 /// One record for `kind` from sensor handle `sensor` at `t_ns` (ns) with `rate` (rad/s); `bias`
 /// is written for [`GyroKind::Uncalibrated`] only. Every other field is zero. For tests and fuzz
 /// seeds.
-pub fn encode(kind: GyroKind, sensor: i32, t_ns: i64, rate: [f32; 3], bias: [f32; 3]) -> [u8; RECORD_LEN] {
+pub fn encode(
+    kind: GyroKind,
+    sensor: i32,
+    t_ns: i64,
+    rate: [f32; 3],
+    bias: [f32; 3],
+) -> [u8; RECORD_LEN] {
     let mut r = [0u8; RECORD_LEN];
     put::<VERSION, 4>(&mut r, SIZE_FIELD.to_le_bytes());
     put::<SENSOR, 4>(&mut r, sensor.to_le_bytes());
@@ -108,7 +119,8 @@ pub fn encode(kind: GyroKind, sensor: i32, t_ns: i64, rate: [f32; 3], bias: [f32
     put::<TYPE, 4>(&mut r, sensor_type.to_le_bytes());
     put::<TIMESTAMP, 8>(&mut r, t_ns.to_le_bytes());
     let mut data = [0u8; 24];
-    let values = rate.into_iter().chain(bias.into_iter().filter(|_| kind == GyroKind::Uncalibrated));
+    let values =
+        rate.into_iter().chain(bias.into_iter().filter(|_| kind == GyroKind::Uncalibrated));
     for (dst, v) in data.chunks_exact_mut(4).zip(values) {
         dst.copy_from_slice(&v.to_le_bytes());
     }
@@ -175,7 +187,10 @@ impl SensorEventReader {
         let len = core::mem::take(&mut self.len);
         self.stats.units += 1;
         self.stats.rejected += 1;
-        sink(Err(LogError { position: Position::Byte(self.offset), kind: LogErrorKind::Truncated { len } }));
+        sink(Err(LogError {
+            position: Position::Byte(self.offset),
+            kind: LogErrorKind::Truncated { len },
+        }));
         self.offset = self.offset.saturating_add(len as u64);
     }
 
@@ -184,7 +199,11 @@ impl SensorEventReader {
         &self.stats
     }
 
-    fn record(&mut self, record: &[u8; RECORD_LEN], sink: &mut impl FnMut(Result<Record, LogError>)) {
+    fn record(
+        &mut self,
+        record: &[u8; RECORD_LEN],
+        sink: &mut impl FnMut(Result<Record, LogError>),
+    ) {
         let at = self.offset;
         self.offset = at.saturating_add(RECORD_LEN as u64);
         self.stats.units += 1;
@@ -282,7 +301,13 @@ mod tests {
 
     #[test]
     fn the_layout_is_android_s() {
-        let r = encode(GyroKind::Uncalibrated, -7, 0x0102_0304_0506_0708, [1.0, 2.0, 3.0], [4.0, 5.0, 6.0]);
+        let r = encode(
+            GyroKind::Uncalibrated,
+            -7,
+            0x0102_0304_0506_0708,
+            [1.0, 2.0, 3.0],
+            [4.0, 5.0, 6.0],
+        );
         assert_eq!(r[0..4], 104i32.to_le_bytes());
         assert_eq!(r[4..8], (-7i32).to_le_bytes());
         assert_eq!(r[8..12], 16i32.to_le_bytes());
@@ -303,7 +328,10 @@ mod tests {
         let r = encode(GyroKind::Uncalibrated, 0, 42, [0.1, 0.2, 0.3], [0.01, 0.02, 0.03]);
         let (s, kind) = decode(&r).unwrap().unwrap();
         assert_eq!(kind, GyroKind::Uncalibrated);
-        assert_eq!(s, GyroSample::new(42, [f64::from(0.1f32), f64::from(0.2f32), f64::from(0.3f32)]));
+        assert_eq!(
+            s,
+            GyroSample::new(42, [f64::from(0.1f32), f64::from(0.2f32), f64::from(0.3f32)])
+        );
         assert_eq!(decode(&with_type(r, 1)), Ok(None));
         assert_eq!(decode(&with_type(r, 0x1_0000)), Ok(None));
         let mut bad = r;
@@ -351,7 +379,10 @@ mod tests {
         reader.feed(&encode(GyroKind::Calibrated, 0, 9, [0.0; 3], [0.0; 3]), &mut sink);
         reader.finish(&mut sink);
         assert_eq!(out.len(), 2);
-        assert_eq!(out[0], Err(LogError { position: Position::Byte(0), kind: LogErrorKind::Truncated { len: 3 } }));
+        assert_eq!(
+            out[0],
+            Err(LogError { position: Position::Byte(0), kind: LogErrorKind::Truncated { len: 3 } })
+        );
         assert_eq!(out[1], Ok(Record::Gyro(GyroSample::new(9, [0.0; 3]), GyroKind::Calibrated)));
         assert_eq!(*reader.stats(), ReadStats { units: 2, records: 1, rejected: 1, skipped: 0 });
     }

@@ -1,6 +1,7 @@
 //! The split text pair of the authors' recordings: `gyro.txt` (`wx,wy,wz,t` per line, rad/s and
 //! seconds, written as `%.18e`) and `framestamp.txt` (one frame start time per line, seconds;
-//! the N-th non-blank line is frame N, counting from 1). Times are parsed exactly ([`super::timestamp`]), so the
+//! the N-th non-blank line is frame N, counting from 1). Times are parsed exactly
+//! ([`super::timestamp`]), so the
 //! pair agrees with the HAL dump it was made from to the nanosecond.
 
 use super::timestamp::{self, TimeUnit};
@@ -20,7 +21,8 @@ impl LineParser for GyroTxtParser {
             *slot = v.parse().map_err(|_| LogErrorKind::BadNumber(name))?;
         }
         let t = f.next().ok_or(LogErrorKind::MissingField("t"))?;
-        let t_ns = timestamp::parse(t, TimeUnit::Seconds).map_err(|e| LogErrorKind::BadTimestamp("t", e))?;
+        let t_ns = timestamp::parse(t, TimeUnit::Seconds)
+            .map_err(|e| LogErrorKind::BadTimestamp("t", e))?;
         if f.next().is_some() {
             return Err(LogErrorKind::ExtraField);
         }
@@ -43,7 +45,8 @@ impl LineParser for FramestampTxtParser {
 
     fn parse_line(&mut self, line: &str) -> Result<Option<Record>, LogErrorKind> {
         self.lines += 1;
-        let t_ns = timestamp::parse(line, TimeUnit::Seconds).map_err(|e| LogErrorKind::BadTimestamp("t", e))?;
+        let t_ns = timestamp::parse(line, TimeUnit::Seconds)
+            .map_err(|e| LogErrorKind::BadTimestamp("t", e))?;
         Ok(Some(Record::Frame(FrameRecord { number: Some(self.lines), ..FrameRecord::at(t_ns) })))
     }
 }
@@ -54,14 +57,17 @@ mod tests {
 
     #[test]
     fn the_authors_lines_parse_to_the_dump_s_values() {
-        let line =
-            "3.972999999999999969e-03,3.833799999999999708e-02,1.477799999999999947e-02,4.328040426741000265e+06";
+        let line = "3.972999999999999969e-03,3.833799999999999708e-02,1.477799999999999947e-02,4.328040426741000265e+06";
         let Ok(Some(Record::Gyro(s, _))) = GyroTxtParser.parse_line(line) else { panic!() };
         assert_eq!(s, GyroSample::new(4_328_040_426_741_000, [0.003973, 0.038338, 0.014778]));
         let mut frames = FramestampTxtParser::default();
-        let Ok(Some(Record::Frame(f))) = frames.parse_line("4.328040426246000454e+06") else { panic!() };
+        let Ok(Some(Record::Frame(f))) = frames.parse_line("4.328040426246000454e+06") else {
+            panic!()
+        };
         assert_eq!((f.number, f.timestamp_ns), (Some(1), 4_328_040_426_246_000));
-        let Ok(Some(Record::Frame(f))) = frames.parse_line("4.328040459559000097e+06") else { panic!() };
+        let Ok(Some(Record::Frame(f))) = frames.parse_line("4.328040459559000097e+06") else {
+            panic!()
+        };
         assert_eq!(f.number, Some(2));
     }
 
@@ -85,7 +91,10 @@ mod tests {
         assert_eq!(GyroTxtParser.parse_line("1,2,3"), Err(LogErrorKind::MissingField("t")));
         assert_eq!(GyroTxtParser.parse_line("1,2,3,4,5"), Err(LogErrorKind::ExtraField));
         assert_eq!(GyroTxtParser.parse_line("1,x,3,4"), Err(LogErrorKind::BadNumber("wy")));
-        assert!(matches!(GyroTxtParser.parse_line("1,2,3,-4"), Err(LogErrorKind::BadTimestamp("t", _))));
+        assert!(matches!(
+            GyroTxtParser.parse_line("1,2,3,-4"),
+            Err(LogErrorKind::BadTimestamp("t", _))
+        ));
         let mut frames = FramestampTxtParser::default();
         assert!(frames.parse_line("abc").is_err());
         let Ok(Some(Record::Frame(f))) = frames.parse_line("1.5") else { panic!() };

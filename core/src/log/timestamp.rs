@@ -220,7 +220,10 @@ fn to_ns(mantissa: u128, sticky: bool, power: i64) -> Result<i64, TimestampError
     let value = if power >= 0 {
         let mut v = mantissa;
         for _ in 0..power {
-            v = v.checked_mul(10).filter(|v| *v <= i64::MAX as u128).ok_or(TimestampError::Overflow)?;
+            v = v
+                .checked_mul(10)
+                .filter(|v| *v <= i64::MAX as u128)
+                .ok_or(TimestampError::Overflow)?;
         }
         if v > i64::MAX as u128 {
             return Err(TimestampError::Overflow);
@@ -274,7 +277,11 @@ mod tests {
         assert_eq!(parse("0.0000000016", Seconds), Ok(2));
         assert_eq!(parse("0.0000000015", Seconds), Ok(2), "tie to even");
         assert_eq!(parse("0.0000000025", Seconds), Ok(2), "tie to even");
-        assert_eq!(parse("0.00000000250000000000000000000000000000000001", Seconds), Ok(3), "past the tie");
+        assert_eq!(
+            parse("0.00000000250000000000000000000000000000000001", Seconds),
+            Ok(3),
+            "past the tie"
+        );
         assert_eq!(parse("0.5", Nanos), Ok(0));
         assert_eq!(parse("1.5", Nanos), Ok(2));
         assert_eq!(parse("1e-400", Seconds), Ok(0));
@@ -286,11 +293,14 @@ mod tests {
         // A .gcsv time of 1234567 with tscale 0.001 is 1234.567 s.
         let t = Decimal::parse("1234567").unwrap().times(&Decimal::parse("0.001").unwrap());
         assert_eq!(t.to_ns(Seconds), Ok(1_234_567_000_000));
-        let t = Decimal::parse("3.3333333333333333333333").unwrap().times(&Decimal::parse("3").unwrap());
+        let t = Decimal::parse("3.3333333333333333333333")
+            .unwrap()
+            .times(&Decimal::parse("3").unwrap());
         assert_eq!(t.to_ns(Seconds), Ok(10_000_000_000));
         assert!(Decimal::parse("0.000").unwrap().is_zero());
         // 21 significant digits times a one-digit scale: nothing is cut, the tail rounds.
-        let t = Decimal::parse("1234567890.12345678951").unwrap().times(&Decimal::parse("1").unwrap());
+        let t =
+            Decimal::parse("1234567890.12345678951").unwrap().times(&Decimal::parse("1").unwrap());
         assert_eq!(t.to_ns(Seconds), Ok(1_234_567_890_123_456_790));
     }
 

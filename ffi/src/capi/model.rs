@@ -86,7 +86,9 @@ fn fail(e: ModelError) -> gyrofuse_result {
 #[unsafe(no_mangle)]
 pub extern "C" fn gyrofuse_model_last_error() -> *const c_char {
     const EMPTY: &CStr = c"";
-    boundary(EMPTY.as_ptr(), || LAST_ERROR.with(|m| m.borrow().as_ref().map_or(EMPTY.as_ptr(), |s| s.as_ptr())))
+    boundary(EMPTY.as_ptr(), || {
+        LAST_ERROR.with(|m| m.borrow().as_ref().map_or(EMPTY.as_ptr(), |s| s.as_ptr()))
+    })
 }
 
 /// A frame from C, or the code of what is wrong with its pointer or length; its size, stride
@@ -99,7 +101,10 @@ unsafe fn frame<'a>(f: &gyrofuse_rgb8_frame, which: &str) -> Result<Rgb8<'a>, Mo
         return Err(ModelError::new(GYROFUSE_NULL_POINTER, format!("{which}'s data is NULL")));
     }
     if !fits_a_slice(f.data, f.len) {
-        return Err(ModelError::new(GYROFUSE_BAD_LENGTH, format!("{which}'s length {} is too large", f.len)));
+        return Err(ModelError::new(
+            GYROFUSE_BAD_LENGTH,
+            format!("{which}'s length {} is too large", f.len),
+        ));
     }
     // SAFETY: non-NULL, the size fits isize (checked); the caller promises `len` readable bytes.
     let data = unsafe { core::slice::from_raw_parts(f.data, f.len) };
@@ -111,8 +116,13 @@ unsafe fn frame<'a>(f: &gyrofuse_rgb8_frame, which: &str) -> Result<Rgb8<'a>, Mo
 ///
 /// # Safety
 /// Each non-NULL pointer of `o` holds its length of writable elements.
-unsafe fn outputs<'a>(o: &gyrofuse_flow_outputs, inputs: &[(usize, usize)]) -> Result<Outputs<'a>, ModelError> {
-    let bad = |what: &str| ModelError::new(GYROFUSE_BAD_BUFFER, format!("the {what} buffer is misaligned"));
+unsafe fn outputs<'a>(
+    o: &gyrofuse_flow_outputs,
+    inputs: &[(usize, usize)],
+) -> Result<Outputs<'a>, ModelError> {
+    let bad = |what: &str| {
+        ModelError::new(GYROFUSE_BAD_BUFFER, format!("the {what} buffer is misaligned"))
+    };
     if o.flow.is_null() {
         return Err(ModelError::new(GYROFUSE_NULL_POINTER, "the flow buffer is NULL"));
     }
@@ -131,7 +141,8 @@ unsafe fn outputs<'a>(o: &gyrofuse_flow_outputs, inputs: &[(usize, usize)]) -> R
     let lengths = [
         fits_a_slice(o.flow.cast_const(), o.flow_len),
         o.fusion_map.is_null() || fits_a_slice(o.fusion_map.cast_const(), o.fusion_map_len),
-        o.homography_field.is_null() || fits_a_slice(o.homography_field.cast_const(), o.homography_field_len),
+        o.homography_field.is_null()
+            || fits_a_slice(o.homography_field.cast_const(), o.homography_field_len),
     ];
     if lengths.contains(&false) {
         return Err(ModelError::new(GYROFUSE_BAD_LENGTH, "an output length is too large"));
@@ -149,7 +160,10 @@ unsafe fn outputs<'a>(o: &gyrofuse_flow_outputs, inputs: &[(usize, usize)]) -> R
     for (i, a) in spans.iter().enumerate() {
         let clash = spans.iter().skip(i + 1).chain(inputs).any(|b| a.0 < b.1 && b.0 < a.1);
         if clash {
-            return Err(ModelError::new(GYROFUSE_BAD_BUFFER, "an output buffer overlaps another buffer of the call"));
+            return Err(ModelError::new(
+                GYROFUSE_BAD_BUFFER,
+                "an output buffer overlaps another buffer of the call",
+            ));
         }
     }
     // SAFETY (all four): non-NULL where made, aligned, sizes fit isize (checked); the caller
@@ -159,9 +173,11 @@ unsafe fn outputs<'a>(o: &gyrofuse_flow_outputs, inputs: &[(usize, usize)]) -> R
         flow: unsafe { core::slice::from_raw_parts_mut(o.flow, o.flow_len) },
         fusion_map: (!o.fusion_map.is_null())
             .then(|| unsafe { core::slice::from_raw_parts_mut(o.fusion_map, o.fusion_map_len) }),
-        homography_field: (!o.homography_field.is_null())
-            .then(|| unsafe { core::slice::from_raw_parts_mut(o.homography_field, o.homography_field_len) }),
-        homography: (!o.homography.is_null()).then(|| unsafe { &mut *o.homography.cast::<[f64; 9]>() }),
+        homography_field: (!o.homography_field.is_null()).then(|| unsafe {
+            core::slice::from_raw_parts_mut(o.homography_field, o.homography_field_len)
+        }),
+        homography: (!o.homography.is_null())
+            .then(|| unsafe { &mut *o.homography.cast::<[f64; 9]>() }),
     })
 }
 
@@ -178,7 +194,10 @@ fn network<'a>(m: *const gyrofuse_flow_model) -> Result<&'a Network, ModelError>
 ///
 /// # Safety
 /// `out` is non-NULL, aligned and writable.
-unsafe fn store(loaded: Result<Box<Network>, ModelError>, out: *mut *mut gyrofuse_flow_model) -> gyrofuse_result {
+unsafe fn store(
+    loaded: Result<Box<Network>, ModelError>,
+    out: *mut *mut gyrofuse_flow_model,
+) -> gyrofuse_result {
     match loaded {
         Ok(n) => {
             // SAFETY: checked by the caller.
@@ -304,7 +323,11 @@ pub unsafe extern "C" fn gyrofuse_flow_model_info(
 }
 
 /// The inputs' byte ranges, for the overlap check of the outputs.
-fn input_spans(a: &gyrofuse_rgb8_frame, b: &gyrofuse_rgb8_frame, gyro: (*const f32, usize)) -> [(usize, usize); 3] {
+fn input_spans(
+    a: &gyrofuse_rgb8_frame,
+    b: &gyrofuse_rgb8_frame,
+    gyro: (*const f32, usize),
+) -> [(usize, usize); 3] {
     [span(a.data, a.len), span(b.data, b.len), span(gyro.0, gyro.1)]
 }
 
@@ -330,8 +353,11 @@ pub unsafe extern "C" fn gyrofuse_flow_model_run(
     boundary(GYROFUSE_PANIC, || {
         // SAFETY: the caller's promises, as documented; each helper checks before it reads.
         let run = || unsafe {
-            let (fa, fb, o) =
-                (handle_ref(frame_a, "frame_a")?, handle_ref(frame_b, "frame_b")?, handle_ref(outputs, "outputs")?);
+            let (fa, fb, o) = (
+                handle_ref(frame_a, "frame_a")?,
+                handle_ref(frame_b, "frame_b")?,
+                handle_ref(outputs, "outputs")?,
+            );
             if gyro_field.is_null() {
                 return Err(ModelError::new(GYROFUSE_NULL_POINTER, "gyro_field is NULL"));
             }
@@ -388,10 +414,14 @@ pub unsafe extern "C" fn gyrofuse_engine_fused_flow(
     boundary(GYROFUSE_PANIC, || {
         // SAFETY: the caller's promises, as documented; each helper checks before it reads.
         let run = || unsafe {
-            let e = super::engine(engine)
-                .map_err(|code| ModelError::new(code, "the engine is NULL, or not a live engine"))?;
-            let (ia, ib, o) =
-                (handle_ref(image_a, "image_a")?, handle_ref(image_b, "image_b")?, handle_ref(outputs, "outputs")?);
+            let e = super::engine(engine).map_err(|code| {
+                ModelError::new(code, "the engine is NULL, or not a live engine")
+            })?;
+            let (ia, ib, o) = (
+                handle_ref(image_a, "image_a")?,
+                handle_ref(image_b, "image_b")?,
+                handle_ref(outputs, "outputs")?,
+            );
             let (a, b) = (frame(ia, "image a")?, frame(ib, "image b")?);
             let out = self::outputs(o, &input_spans(ia, ib, (core::ptr::null(), 0)))?;
             e.fused_flow(network(model)?, frame_a, frame_b, a, b, out)
@@ -414,7 +444,10 @@ mod tests {
         let mut m = core::ptr::null_mut();
         // SAFETY: NULL and valid pointers only.
         unsafe {
-            assert_eq!(gyrofuse_flow_model_load_file(core::ptr::null(), 1, &mut m), GYROFUSE_NULL_POINTER);
+            assert_eq!(
+                gyrofuse_flow_model_load_file(core::ptr::null(), 1, &mut m),
+                GYROFUSE_NULL_POINTER
+            );
             assert_eq!(last_error(), "path is NULL");
             assert_eq!(
                 gyrofuse_flow_model_load_bytes(b"x".as_ptr(), 1, 1, core::ptr::null_mut()),
@@ -440,7 +473,8 @@ mod tests {
     fn garbage_bytes_are_an_invalid_model() {
         let mut m = core::ptr::null_mut();
         // SAFETY: valid pointers.
-        let code = unsafe { gyrofuse_flow_model_load_bytes(b"not an onnx model".as_ptr(), 17, 1, &mut m) };
+        let code =
+            unsafe { gyrofuse_flow_model_load_bytes(b"not an onnx model".as_ptr(), 17, 1, &mut m) };
         assert_eq!(code, GYROFUSE_MODEL_INVALID);
         assert!(last_error().starts_with("not an ONNX model"), "{}", last_error());
         let missing = c"/nonexistent/gyroflow.onnx";

@@ -40,10 +40,16 @@ impl Region {
     pub fn new<T>(address: usize, len: usize, name: &str) -> Result<Self, Error> {
         let size = size_of::<T>();
         if address == 0 {
-            return Err(Error::detail(GYROFUSE_BAD_BUFFER, format!("{name} is not a direct buffer")));
+            return Err(Error::detail(
+                GYROFUSE_BAD_BUFFER,
+                format!("{name} is not a direct buffer"),
+            ));
         }
         if !address.is_multiple_of(align_of::<T>()) {
-            return Err(Error::detail(GYROFUSE_BAD_BUFFER, format!("{name} is not aligned for its elements")));
+            return Err(Error::detail(
+                GYROFUSE_BAD_BUFFER,
+                format!("{name} is not aligned for its elements"),
+            ));
         }
         let fits = len
             .checked_mul(size)
@@ -88,7 +94,11 @@ pub fn slice<'b, T>(env: &Env<'_>, buf: &'b JBuffer<'_>, name: &str) -> Result<&
 /// The direct buffer `buf`'s `T`s, to write. The caller must not hold another slice of the
 /// same memory (see [`Region::overlaps`]).
 #[allow(clippy::mut_from_ref)] // The memory is the Java buffer's, not the reference's.
-pub fn slice_mut<'b, T>(env: &Env<'_>, buf: &'b JBuffer<'_>, name: &str) -> Result<&'b mut [T], Error> {
+pub fn slice_mut<'b, T>(
+    env: &Env<'_>,
+    buf: &'b JBuffer<'_>,
+    name: &str,
+) -> Result<&'b mut [T], Error> {
     let r = region::<T>(env, buf, name)?;
     // SAFETY: as in `slice`; GyroFuse.java refused a read-only buffer, and no other Rust
     // reference to this memory exists during the call (the caller checked overlaps).
@@ -110,8 +120,14 @@ mod tests {
     fn regions_are_checked() {
         assert_eq!(code(Region::new::<f32>(0, 10, "out").unwrap_err()), GYROFUSE_BAD_BUFFER);
         assert_eq!(code(Region::new::<f32>(0x1002, 10, "out").unwrap_err()), GYROFUSE_BAD_BUFFER);
-        assert_eq!(code(Region::new::<f32>(0x1000, usize::MAX / 2, "out").unwrap_err()), GYROFUSE_BAD_LENGTH);
-        assert_eq!(Region::new::<f32>(0x1000, 10, "out").unwrap(), Region { address: 0x1000, len: 10, size: 4 });
+        assert_eq!(
+            code(Region::new::<f32>(0x1000, usize::MAX / 2, "out").unwrap_err()),
+            GYROFUSE_BAD_LENGTH
+        );
+        assert_eq!(
+            Region::new::<f32>(0x1000, 10, "out").unwrap(),
+            Region { address: 0x1000, len: 10, size: 4 }
+        );
         assert!(Region::new::<u8>(0x1001, 3, "src").is_ok());
     }
 

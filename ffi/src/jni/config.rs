@@ -7,7 +7,8 @@
 use crate::config::gyrofuse_config;
 use crate::result::gyrofuse_result::{self, GYROFUSE_BAD_CONFIG};
 
-/// Values in `Config.packScalars()` (crate-private: cbindgen would put a public one in the C header).
+/// Values in `Config.packScalars()` (crate-private: cbindgen would put a public one in the C
+/// header).
 pub(crate) const SCALARS: usize = 19;
 /// Values in `Config.packReals()`.
 pub(crate) const REALS: usize = 27;

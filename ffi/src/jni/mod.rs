@@ -49,7 +49,10 @@ const PUSH_CHUNK: usize = 256;
 /// # Safety
 /// Only the JVM calls it, with its own `JavaVM` pointer.
 #[unsafe(no_mangle)]
-pub unsafe extern "system" fn JNI_OnLoad(vm: *mut jni::sys::JavaVM, _reserved: *mut c_void) -> jint {
+pub unsafe extern "system" fn JNI_OnLoad(
+    vm: *mut jni::sys::JavaVM,
+    _reserved: *mut c_void,
+) -> jint {
     let loaded = std::panic::catch_unwind(|| {
         if vm.is_null() {
             return false;
@@ -99,7 +102,11 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeNew<'l>(
     env.with_env(|env| new(env, &scalars, &reals)).resolve::<ProjectPolicy>()
 }
 
-fn new(env: &mut Env<'_>, scalars: &JLongArray<'_>, reals: &JDoubleArray<'_>) -> Result<jlong, Error> {
+fn new(
+    env: &mut Env<'_>,
+    scalars: &JLongArray<'_>,
+    reals: &JDoubleArray<'_>,
+) -> Result<jlong, Error> {
     if scalars.is_null() || reals.is_null() {
         return Err(Error::detail(GYROFUSE_NULL_POINTER, "config arrays are null"));
     }
@@ -114,7 +121,11 @@ fn new(env: &mut Env<'_>, scalars: &JLongArray<'_>, reals: &JDoubleArray<'_>) ->
 }
 
 #[unsafe(no_mangle)]
-extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeFree<'l>(mut env: EnvUnowned<'l>, _: JClass<'l>, handle: jlong) {
+extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeFree<'l>(
+    mut env: EnvUnowned<'l>,
+    _: JClass<'l>,
+    handle: jlong,
+) {
     env.with_env(|_| -> Result<(), Error> {
         if handle != 0 && engine(handle)?.retire() {
             // SAFETY: from `nativeNew`, freed once (`close()` frees behind a compare-and-set,
@@ -128,7 +139,10 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeFree<'l>(mut env: EnvUnowned
 }
 
 #[unsafe(no_mangle)]
-extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeVersion<'l>(mut env: EnvUnowned<'l>, _: JClass<'l>) -> JString<'l> {
+extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeVersion<'l>(
+    mut env: EnvUnowned<'l>,
+    _: JClass<'l>,
+) -> JString<'l> {
     env.with_env(|env| -> Result<_, Error> { Ok(env.new_string(env!("CARGO_PKG_VERSION"))?) })
         .resolve::<ProjectPolicy>()
 }
@@ -143,7 +157,8 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativePushOne<'l>(
     y: jfloat,
     z: jfloat,
 ) {
-    env.with_env(|_| check(engine(handle)?.push_gyro(&[t_ns], &[x, y, z]))).resolve::<ProjectPolicy>()
+    env.with_env(|_| check(engine(handle)?.push_gyro(&[t_ns], &[x, y, z])))
+        .resolve::<ProjectPolicy>()
 }
 
 #[unsafe(no_mangle)]
@@ -157,13 +172,21 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativePushMany<'l>(
     env.with_env(|env| push_many(env, engine(handle)?, &t_ns, &rates)).resolve::<ProjectPolicy>()
 }
 
-fn push_many(env: &Env<'_>, e: &Engine, t_ns: &JLongArray<'_>, rates: &JFloatArray<'_>) -> Result<(), Error> {
+fn push_many(
+    env: &Env<'_>,
+    e: &Engine,
+    t_ns: &JLongArray<'_>,
+    rates: &JFloatArray<'_>,
+) -> Result<(), Error> {
     if t_ns.is_null() || rates.is_null() {
         return Err(Error::detail(GYROFUSE_NULL_POINTER, "timestampsNs or ratesXyz is null"));
     }
     let n = t_ns.len(env)?;
     if rates.len(env)? != n.saturating_mul(3) {
-        return Err(Error::detail(GYROFUSE_BAD_LENGTH, "ratesXyz.length must be 3 * timestampsNs.length"));
+        return Err(Error::detail(
+            GYROFUSE_BAD_LENGTH,
+            "ratesXyz.length must be 3 * timestampsNs.length",
+        ));
     }
     let (mut t, mut r) = ([0i64; PUSH_CHUNK], [0f32; 3 * PUSH_CHUNK]);
     let mut first = GYROFUSE_OK;
@@ -193,9 +216,15 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativePushSensorEvents<'l>(
     env.with_env(|env| {
         let e = engine(handle)?;
         let all = buffers::slice::<u8>(env, &events, "events")?;
-        let range = usize::try_from(offset).ok().zip(usize::try_from(bytes).ok()).map(|(o, n)| o..o.saturating_add(n));
+        let range = usize::try_from(offset)
+            .ok()
+            .zip(usize::try_from(bytes).ok())
+            .map(|(o, n)| o..o.saturating_add(n));
         let Some(records) = range.and_then(|r| all.get(r)) else {
-            return Err(Error::detail(GYROFUSE_BAD_LENGTH, "events' position and remaining are outside it"));
+            return Err(Error::detail(
+                GYROFUSE_BAD_LENGTH,
+                "events' position and remaining are outside it",
+            ));
         };
         check(e.push_sensor_events(records))
     })
@@ -212,11 +241,16 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativePushFrame<'l>(
     exposure_ns: jlong,
     skew_ns: jlong,
 ) {
-    env.with_env(|_| check(engine(handle)?.push_frame(number, t_ns, exposure_ns, skew_ns))).resolve::<ProjectPolicy>()
+    env.with_env(|_| check(engine(handle)?.push_frame(number, t_ns, exposure_ns, skew_ns)))
+        .resolve::<ProjectPolicy>()
 }
 
 #[unsafe(no_mangle)]
-extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeReset<'l>(mut env: EnvUnowned<'l>, _: JClass<'l>, handle: jlong) {
+extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeReset<'l>(
+    mut env: EnvUnowned<'l>,
+    _: JClass<'l>,
+    handle: jlong,
+) {
     env.with_env(|_| -> Result<(), Error> {
         engine(handle)?.reset();
         Ok(())
@@ -266,8 +300,10 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeField<'l>(
         let e = engine(handle)?;
         let out = buffers::slice_mut::<f32>(env, &out, "out")?;
         let level = unsigned(level, GYROFUSE_BAD_LEVEL, "level")?;
-        let (w, h) =
-            (unsigned(width, GYROFUSE_SIZE_MISMATCH, "width")?, unsigned(height, GYROFUSE_SIZE_MISMATCH, "height")?);
+        let (w, h) = (
+            unsigned(width, GYROFUSE_SIZE_MISMATCH, "width")?,
+            unsigned(height, GYROFUSE_SIZE_MISMATCH, "height")?,
+        );
         let stride = unsigned(stride, GYROFUSE_STRIDE_TOO_SMALL, "strideFloats")?;
         Ok(e.field(a, b, level, direction, out, w, h, stride as usize)?)
     })
@@ -295,9 +331,21 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeWarp<'l>(
 ) {
     env.with_env(|env| {
         let Ok(value) = u8::try_from(border_value) else {
-            return Err(Error::detail(GYROFUSE_BAD_BORDER, format!("borderValue {border_value} is not 0..=255")));
+            return Err(Error::detail(
+                GYROFUSE_BAD_BORDER,
+                format!("borderValue {border_value} is not 0..=255"),
+            ));
         };
-        let planes = Planes { src: &src, src_stride, dst: &dst, dst_stride, width, height, channels, unit: "Bytes" };
+        let planes = Planes {
+            src: &src,
+            src_stride,
+            dst: &dst,
+            dst_stride,
+            width,
+            height,
+            channels,
+            unit: "Bytes",
+        };
         warp(env, engine(handle)?, a, b, level, planes, border, value)
     })
     .resolve::<ProjectPolicy>()
@@ -323,7 +371,16 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeWarpFloat<'l>(
     border_value: jfloat,
 ) {
     env.with_env(|env| {
-        let planes = Planes { src: &src, src_stride, dst: &dst, dst_stride, width, height, channels, unit: "Floats" };
+        let planes = Planes {
+            src: &src,
+            src_stride,
+            dst: &dst,
+            dst_stride,
+            width,
+            height,
+            channels,
+            unit: "Floats",
+        };
         warp(env, engine(handle)?, a, b, level, planes, border, border_value)
     })
     .resolve::<ProjectPolicy>()
@@ -355,7 +412,8 @@ fn warp<T: Pixel>(
     border: jint,
     border_value: T,
 ) -> Result<(), Error> {
-    let (rs, rd) = (buffers::region::<T>(env, p.src, "src")?, buffers::region::<T>(env, p.dst, "dst")?);
+    let (rs, rd) =
+        (buffers::region::<T>(env, p.src, "src")?, buffers::region::<T>(env, p.dst, "dst")?);
     if rs.overlaps(&rd) {
         return Err(Error::detail(GYROFUSE_BAD_BUFFER, "src and dst overlap"));
     }
@@ -364,7 +422,8 @@ fn warp<T: Pixel>(
     let level = unsigned(level, GYROFUSE_BAD_LEVEL, "level")?;
     let size = |v, what| unsigned(v, GYROFUSE_SIZE_MISMATCH, what).map(|v| v as usize);
     let (width, height) = (size(p.width, "width")?, size(p.height, "height")?);
-    let stride = |v, what: &str| unsigned(v, GYROFUSE_STRIDE_TOO_SMALL, &format!("{what}{}", p.unit));
+    let stride =
+        |v, what: &str| unsigned(v, GYROFUSE_STRIDE_TOO_SMALL, &format!("{what}{}", p.unit));
     let src_stride = stride(p.src_stride, "srcStride")? as usize;
     let dst_stride = stride(p.dst_stride, "dstStride")? as usize;
     let channels = unsigned(p.channels, GYROFUSE_BAD_CHANNELS, "channels")? as usize;
@@ -456,5 +515,6 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeDefaultReals<'l>(
 #[cfg(feature = "jni-test-hooks")]
 #[unsafe(no_mangle)]
 extern "system" fn Java_dev_gyrofuse_PanicProbe_panic<'l>(mut env: EnvUnowned<'l>, _: JClass<'l>) {
-    env.with_env(|_| -> Result<(), Error> { panic!("PanicProbe.panic was called") }).resolve::<ProjectPolicy>()
+    env.with_env(|_| -> Result<(), Error> { panic!("PanicProbe.panic was called") })
+        .resolve::<ProjectPolicy>()
 }

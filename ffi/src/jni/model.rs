@@ -84,7 +84,10 @@ extern "system" fn Java_dev_gyrofuse_FlowModel_nativeLoadBuffer<'l>(
 ) -> jlong {
     env.with_env(|env| {
         let all = buffers::slice::<u8>(env, &bytes, "onnx")?;
-        let (offset, len) = (count(offset, GYROFUSE_BAD_LENGTH, "offset")?, count(len, GYROFUSE_BAD_LENGTH, "length")?);
+        let (offset, len) = (
+            count(offset, GYROFUSE_BAD_LENGTH, "offset")?,
+            count(len, GYROFUSE_BAD_LENGTH, "length")?,
+        );
         let Some(bytes) = all.get(offset..offset.saturating_add(len)) else {
             return Err(Error::detail(
                 GYROFUSE_BAD_LENGTH,
@@ -98,7 +101,11 @@ extern "system" fn Java_dev_gyrofuse_FlowModel_nativeLoadBuffer<'l>(
 }
 
 #[unsafe(no_mangle)]
-extern "system" fn Java_dev_gyrofuse_FlowModel_nativeFree<'l>(mut env: EnvUnowned<'l>, _: JClass<'l>, handle: jlong) {
+extern "system" fn Java_dev_gyrofuse_FlowModel_nativeFree<'l>(
+    mut env: EnvUnowned<'l>,
+    _: JClass<'l>,
+    handle: jlong,
+) {
     env.with_env(|_| -> Result<(), Error> {
         if handle != 0 {
             // SAFETY: from a `nativeLoad*`, freed once (`close()` frees behind a compare-and-set),
@@ -123,7 +130,9 @@ extern "system" fn Java_dev_gyrofuse_FlowModel_nativeInfo<'l>(
             return Err(Error::detail(GYROFUSE_NULL_POINTER, "out is null"));
         }
         let as_int = |v: u32| jint::try_from(v).unwrap_or(jint::MAX);
-        let values = [info.input_width, info.input_height, info.precision, info.field_mode, info.threads].map(as_int);
+        let values =
+            [info.input_width, info.input_height, info.precision, info.field_mode, info.threads]
+                .map(as_int);
         if out.len(env)? < values.len() {
             return Err(Error::detail(GYROFUSE_BUFFER_TOO_SMALL, "info needs an int[5]"));
         }
@@ -177,17 +186,33 @@ impl Run<'_, '_> {
             }
             let r = buffers::region::<f32>(env, buf, name)?;
             if regions.iter().any(|o| o.overlaps(&r)) {
-                return Err(Error::detail(GYROFUSE_BAD_BUFFER, format!("{name} overlaps another buffer of the call")));
+                return Err(Error::detail(
+                    GYROFUSE_BAD_BUFFER,
+                    format!("{name} overlaps another buffer of the call"),
+                ));
             }
             regions.push(r);
         }
-        let a = Rgb8 { data: buffers::slice::<u8>(env, self.frame_a, "frameA")?, width: w, height: h, stride };
-        let b = Rgb8 { data: buffers::slice::<u8>(env, self.frame_b, "frameB")?, width: w, height: h, stride };
+        let a = Rgb8 {
+            data: buffers::slice::<u8>(env, self.frame_a, "frameA")?,
+            width: w,
+            height: h,
+            stride,
+        };
+        let b = Rgb8 {
+            data: buffers::slice::<u8>(env, self.frame_b, "frameB")?,
+            width: w,
+            height: h,
+            stride,
+        };
         let fusion_map = optional_slice(env, self.fusion_map, "fusionMapOut")?;
         let homography_field = optional_slice(env, self.homography_field, "homographyFieldOut")?;
         let flow = buffers::slice_mut::<f32>(env, self.flow, "flowOut")?;
         if !self.homography.is_null() && self.homography.len(env)? < 9 {
-            return Err(Error::detail(GYROFUSE_BUFFER_TOO_SMALL, "homographyOut needs a double[9]"));
+            return Err(Error::detail(
+                GYROFUSE_BUFFER_TOO_SMALL,
+                "homographyOut needs a double[9]",
+            ));
         }
         let mut homography = [f64::NAN; 9];
         f(a, b, Outputs { flow, fusion_map, homography_field, homography: Some(&mut homography) })?;
@@ -199,7 +224,11 @@ impl Run<'_, '_> {
 }
 
 /// A writable direct buffer's floats, or `None` for a null buffer (an output not asked for).
-fn optional_slice<'b>(env: &Env<'_>, buf: &'b JBuffer<'_>, name: &str) -> Result<Option<&'b mut [f32]>, Error> {
+fn optional_slice<'b>(
+    env: &Env<'_>,
+    buf: &'b JBuffer<'_>,
+    name: &str,
+) -> Result<Option<&'b mut [f32]>, Error> {
     if buf.is_null() { Ok(None) } else { buffers::slice_mut::<f32>(env, buf, name).map(Some) }
 }
 
@@ -236,7 +265,10 @@ extern "system" fn Java_dev_gyrofuse_FlowModel_nativeRun<'l>(
             homography: &homography,
         };
         // The gyro field buffer may be larger than the frame's; the network takes its start.
-        let (w, h) = (count(width, GYROFUSE_SIZE_MISMATCH, "width")?, count(height, GYROFUSE_SIZE_MISMATCH, "height")?);
+        let (w, h) = (
+            count(width, GYROFUSE_SIZE_MISMATCH, "width")?,
+            count(height, GYROFUSE_SIZE_MISMATCH, "height")?,
+        );
         let needed = w.saturating_mul(h).saturating_mul(2);
         let Some(gyro) = gyro.get(..needed) else {
             return Err(Error::detail(

@@ -1,7 +1,8 @@
 //! The project's one JNI error policy: every error of a native method and every panic becomes
 //! a typed Java exception, `dev.gyrofuse.GyroFuseException`'s subclass for the code's area
 //! (1xx `InvalidArgumentException`, 2xx `GyroRejectedException`, 3xx
-//! `FrameUnavailableException`, 4xx `ModelException`, 9xx `GyroFuseInternalException`), carrying the code and the C
+//! `FrameUnavailableException`, 4xx `ModelException`, 9xx `GyroFuseInternalException`), carrying
+//! the code and the C
 //! message. A Java exception already pending (the JVM ran out of memory, say) is left to
 //! propagate unchanged; any other failed JNI call is `GYROFUSE_INTERNAL`; a panic is
 //! `GYROFUSE_PANIC`. The exception classes are looked up once, when the library is loaded
@@ -41,7 +42,10 @@ impl Error {
             Self::Gyro(code, detail) if detail.is_empty() => Some((*code, message(*code))),
             Self::Gyro(code, detail) => Some((*code, format!("{}: {detail}", message(*code)))),
             Self::Jni(jni::errors::Error::JavaException) => None,
-            Self::Jni(e) => Some((GYROFUSE_INTERNAL, format!("{}: JNI call failed: {e}", message(GYROFUSE_INTERNAL)))),
+            Self::Jni(e) => Some((
+                GYROFUSE_INTERNAL,
+                format!("{}: JNI call failed: {e}", message(GYROFUSE_INTERNAL)),
+            )),
         }
     }
 }
@@ -92,7 +96,8 @@ pub enum Area {
     FrameUnavailable,
     /// 4xx: `ModelException`.
     Model,
-    /// 9xx and anything else (`GYROFUSE_OK` as an error would be a bug): `GyroFuseInternalException`.
+    /// 9xx and anything else (`GYROFUSE_OK` as an error would be a bug):
+    /// `GyroFuseInternalException`.
     Internal,
 }
 
@@ -140,7 +145,9 @@ pub fn cache_classes(env: &mut Env<'_>) -> jni::errors::Result<()> {
 /// Throws the exception of `code` with `message`; returns the JNI error if that failed.
 fn throw(env: &mut Env<'_>, code: gyrofuse_result, message: &str) -> jni::errors::Result<()> {
     cache_classes(env)?;
-    let Some(Classes(classes)) = CLASSES.get() else { return Err(jni::errors::Error::UninitializedJavaVM) };
+    let Some(Classes(classes)) = CLASSES.get() else {
+        return Err(jni::errors::Error::UninitializedJavaVM);
+    };
     let class = match Area::of(code) {
         Area::InvalidArgument => &classes[0],
         Area::GyroRejected => &classes[1],
@@ -167,7 +174,8 @@ fn throw(env: &mut Env<'_>, code: gyrofuse_result, message: &str) -> jni::errors
 /// without leaving one pending, a `java.lang.Error` with the same message.
 fn throw_or_fallback(env: &mut Env<'_>, code: gyrofuse_result, message: &str) {
     if throw(env, code, message).is_err() && !env.exception_check() {
-        let fallback = format!("{message} (gyrofuse code {}; its exception could not be made)", code as i32);
+        let fallback =
+            format!("{message} (gyrofuse code {}; its exception could not be made)", code as i32);
         let fallback = jni::strings::JNIString::from(fallback);
         let _ = env.throw_new(jni_str!("java/lang/Error"), fallback);
     }
@@ -213,10 +221,15 @@ impl<T: Default> ErrorPolicy<T, Error> for ProjectPolicy {
         if env.exception_check() {
             env.exception_clear();
         }
-        let message = format!("{}: {}", GYROFUSE_PANIC.message().to_string_lossy(), panic_text(payload.as_ref()));
+        let message = format!(
+            "{}: {}",
+            GYROFUSE_PANIC.message().to_string_lossy(),
+            panic_text(payload.as_ref())
+        );
         throw_or_fallback(env, GYROFUSE_PANIC, &message);
         // Dropping a payload can itself panic; keep it out of the JVM's frames.
-        if let Err(again) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| drop(payload))) {
+        if let Err(again) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| drop(payload)))
+        {
             std::mem::forget(again);
         }
         Ok(T::default())
@@ -245,7 +258,10 @@ mod tests {
     #[test]
     fn messages_carry_the_c_message_and_detail() {
         let e = Error::detail(GYROFUSE_BUFFER_TOO_SMALL, "out holds 3 floats");
-        assert_eq!(e.to_string(), "the output buffer is too small: out holds 3 floats (gyrofuse code 102)");
+        assert_eq!(
+            e.to_string(),
+            "the output buffer is too small: out holds 3 floats (gyrofuse code 102)"
+        );
         assert_eq!(Error::from(GYROFUSE_GAP).code_and_message().unwrap().0, GYROFUSE_GAP);
         assert!(Error::Jni(jni::errors::Error::JavaException).code_and_message().is_none());
         let (code, m) = Error::Jni(jni::errors::Error::WrongObjectType).code_and_message().unwrap();

@@ -90,8 +90,17 @@ pub fn toolchain_cargo() -> Command {
 /// `cargo rustc` arguments that build gyrofuse-ffi as a static library only (not the cdylib,
 /// which would need a linker for the target) into `target_dir`: the ThreadSanitizer build.
 pub fn staticlib_args(cmd: &mut Command, target_dir: &Path) {
-    cmd.args(["rustc", "--quiet", "-p", "gyrofuse-ffi", "--lib", "--crate-type", "staticlib", "--target-dir"])
-        .arg(target_dir);
+    cmd.args([
+        "rustc",
+        "--quiet",
+        "-p",
+        "gyrofuse-ffi",
+        "--lib",
+        "--crate-type",
+        "staticlib",
+        "--target-dir",
+    ])
+    .arg(target_dir);
 }
 
 /// `file` in the folder the environment variable `var` names: a library built before the tests
@@ -133,7 +142,9 @@ pub fn host_triple() -> String {
 
 /// The gcc flags of every C client: C99/C11 as given, warnings as errors, debug info.
 pub fn strict_c(cmd: &mut Command, std: &str) {
-    cmd.arg(format!("-std={std}")).args(["-pedantic", "-Wall", "-Wextra", "-Werror", "-g", "-I"]).arg(include_dir());
+    cmd.arg(format!("-std={std}"))
+        .args(["-pedantic", "-Wall", "-Wextra", "-Werror", "-g", "-I"])
+        .arg(include_dir());
 }
 
 /// The libraries a program linking `libgyrofuse.a` needs (Rust's std: threads, dl, libm).
@@ -146,9 +157,13 @@ pub fn system_libs(cmd: &mut Command) {
 pub fn gcc_asan(source: &Path, lib: &Path, exe: &Path, std: &str) {
     let mut cmd = Command::new("gcc");
     strict_c(&mut cmd, std);
-    cmd.args(["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all"])
-        .arg(source)
-        .arg(lib);
+    cmd.args([
+        "-fsanitize=address,undefined",
+        "-fno-omit-frame-pointer",
+        "-fno-sanitize-recover=all",
+    ])
+    .arg(source)
+    .arg(lib);
     system_libs(&mut cmd);
     run(cmd.arg("-o").arg(exe));
 }

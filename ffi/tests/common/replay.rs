@@ -2,7 +2,8 @@
 //! (`tests/c_client.rs`) and the aarch64 run under qemu-user (`tests/c_aarch64.rs`).
 //!
 //! The input: the real recording (`../shared/data/xiaomi-cc9-20200109`, or `$GYROFUSE_DATA`)
-//! converted into a gyrofuse recording as `gyrofuse convert` does (gyrofuse-io), and a source plane for
+//! converted into a gyrofuse recording as `gyrofuse convert` does (gyrofuse-io), and a source plane
+//! for
 //! the warps. The reference: gyrofuse_core's engine on the host, fed the same samples (rates
 //! rounded to f32 as the C API takes them) and frames, parsed here as replay.c parses them.
 //! Tolerance: none, every homography, field and warp value must have the same bits.
@@ -11,8 +12,8 @@
 use std::path::{Path, PathBuf};
 
 use gyrofuse_core::{
-    Border, CameraModel, DeviceToCamera, Engine, FieldDirection, FieldSettings, Frame, GyroSample, HistoryConfig,
-    Intrinsics, LensFacing, Plane, PlaneMut, ReadoutDirection, RowInstant,
+    Border, CameraModel, DeviceToCamera, Engine, FieldDirection, FieldSettings, Frame, GyroSample,
+    HistoryConfig, Intrinsics, LensFacing, Plane, PlaneMut, ReadoutDirection, RowInstant,
 };
 
 /// The frames replay.c pushes, and the pairs it writes.
@@ -34,10 +35,19 @@ pub fn data_dir() -> PathBuf {
 /// Converts the real HAL log into a gyrofuse recording at `out` as `gyrofuse convert` does.
 pub fn convert_recording(out: &Path) {
     let log = data_dir().join("gyro_dump.txt");
-    assert!(log.exists(), "{} is missing (set GYROFUSE_DATA to the recording's folder)", log.display());
-    let camera = Path::new(env!("CARGO_MANIFEST_DIR")).join("../model/cameras/xiaomi-mi-cc9-pro.toml");
+    assert!(
+        log.exists(),
+        "{} is missing (set GYROFUSE_DATA to the recording's folder)",
+        log.display()
+    );
+    let camera =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../model/cameras/xiaomi-mi-cc9-pro.toml");
     let (loaded, profile) = gyrofuse_io::input::load(&log, None, Some(&camera)).unwrap();
-    std::fs::write(out, gyrofuse_io::input::recording_text(&loaded, &profile, "gyrofuse-ffi's tests")).unwrap();
+    std::fs::write(
+        out,
+        gyrofuse_io::input::recording_text(&loaded, &profile, "gyrofuse-ffi's tests"),
+    )
+    .unwrap();
 }
 
 /// The 8-bit source plane of the warps: `channels` interleaved samples per pixel, rows packed.
@@ -69,8 +79,11 @@ impl SourcePlane {
 
     /// Writes the plane as replay.c reads it: `gyrofuse-plane LEVEL W H C\n`, then the bytes.
     pub fn write(&self, path: &Path) {
-        let mut bytes =
-            format!("gyrofuse-plane {} {} {} {}\n", self.level, self.width, self.height, self.channels).into_bytes();
+        let mut bytes = format!(
+            "gyrofuse-plane {} {} {} {}\n",
+            self.level, self.width, self.height, self.channels
+        )
+        .into_bytes();
         bytes.extend_from_slice(&self.data);
         std::fs::write(path, bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     }
@@ -105,12 +118,17 @@ impl Recording {
 /// Parses a gyrofuse recording's text.
 pub fn parse(text: &str) -> Recording {
     let field = |line: &str, key: &str| {
-        line.split_ascii_whitespace().find_map(|t| t.strip_prefix(key)).map(|v| v.parse::<i64>().unwrap())
+        line.split_ascii_whitespace()
+            .find_map(|t| t.strip_prefix(key))
+            .map(|v| v.parse::<i64>().unwrap())
     };
     let camera_value = |key: &str| {
-        text.lines().find_map(|l| l.strip_prefix("camera ")?.strip_prefix(key)).unwrap_or_else(|| panic!("{key}"))
+        text.lines()
+            .find_map(|l| l.strip_prefix("camera ")?.strip_prefix(key))
+            .unwrap_or_else(|| panic!("{key}"))
     };
-    let nums = |s: &str| s.split_ascii_whitespace().map(|v| v.parse::<f64>().unwrap()).collect::<Vec<_>>();
+    let nums =
+        |s: &str| s.split_ascii_whitespace().map(|v| v.parse::<f64>().unwrap()).collect::<Vec<_>>();
     let size = nums(camera_value("stream_size "));
     let k = nums(camera_value("stream_intrinsics "));
     let degrees = camera_value("sensor_orientation ").trim().parse().unwrap();
@@ -163,14 +181,16 @@ pub fn parse(text: &str) -> Recording {
 pub fn check_output(recording: &Path, plane: &SourcePlane, out: &str, who: &str) {
     let rec = parse(&std::fs::read_to_string(recording).unwrap());
     assert_eq!(rec.readout_ns, 33_312_000);
-    let mut engine: Engine = Engine::new(rec.camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
+    let mut engine: Engine =
+        Engine::new(rec.camera, FieldSettings::default(), HistoryConfig::default()).unwrap();
     for s in &rec.gyro {
         let _ = engine.push_gyro(*s);
     }
     let frame = |n: u64| *rec.frames.iter().find(|f| f.number == n).unwrap();
     let (a, b) = (frame(PAIR_FROM), frame(PAIR_FROM + 1));
     let mut lines = out.lines();
-    let mut next = |what: &str| lines.next().unwrap_or_else(|| panic!("{who}: output ends before {what}"));
+    let mut next =
+        |what: &str| lines.next().unwrap_or_else(|| panic!("{who}: output ends before {what}"));
 
     assert_eq!(next("accepted"), format!("accepted {}", engine.stats().accepted), "{who}");
     for n in PAIR_FROM..=PAIR_TO {
@@ -186,20 +206,24 @@ pub fn check_output(recording: &Path, plane: &SourcePlane, out: &str, who: &str)
     assert_eq!(next("the field"), format!("field {w} {h}"), "{who}");
     let mut field = vec![0.0f32; 2 * w * h];
     engine.write_field(&a, &b, 2, FieldDirection::Forward, &mut field, w, h, 2 * w).unwrap();
-    let got: Vec<u32> = (0..field.len()).map(|_| u32::from_str_radix(next("a field value"), 16).unwrap()).collect();
+    let got: Vec<u32> =
+        (0..field.len()).map(|_| u32::from_str_radix(next("a field value"), 16).unwrap()).collect();
     same_bits(who, "level-2 field", &field.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), &got);
 
     let (pw, ph, pc) = (plane.width, plane.height, plane.channels);
     let src = Plane { data: &plane.data, width: pw, height: ph, stride: pw * pc, channels: pc };
     let mut warped = vec![0u8; pw * ph * pc];
-    let mut dst = PlaneMut { data: &mut warped, width: pw, height: ph, stride: pw * pc, channels: pc };
+    let mut dst =
+        PlaneMut { data: &mut warped, width: pw, height: ph, stride: pw * pc, channels: pc };
     engine.warp(&a, &b, plane.level, &src, &mut dst, Border::Constant(WARP_BORDER_U8)).unwrap();
     assert_eq!(next("the u8 warp"), format!("warp_u8 {pw} {ph} {pc}"), "{who}");
     let got: Vec<u32> = (0..ph)
         .flat_map(|_| {
             let row = next("a u8 warp row");
             assert_eq!(row.len(), 2 * pw * pc, "{who}: a u8 warp row");
-            (0..pw * pc).map(|i| u32::from_str_radix(&row[2 * i..2 * i + 2], 16).unwrap()).collect::<Vec<_>>()
+            (0..pw * pc)
+                .map(|i| u32::from_str_radix(&row[2 * i..2 * i + 2], 16).unwrap())
+                .collect::<Vec<_>>()
         })
         .collect();
     same_bits(who, "u8 warp", &warped.iter().map(|v| u32::from(*v)).collect::<Vec<_>>(), &got);
@@ -212,7 +236,10 @@ pub fn check_output(recording: &Path, plane: &SourcePlane, out: &str, who: &str)
     assert_eq!(next("the f32 warp"), format!("warp_f32 {pw} {ph} 1"), "{who}");
     let got: Vec<u32> = (0..ph)
         .flat_map(|_| {
-            next("an f32 warp row").split(' ').map(|v| u32::from_str_radix(v, 16).unwrap()).collect::<Vec<_>>()
+            next("an f32 warp row")
+                .split(' ')
+                .map(|v| u32::from_str_radix(v, 16).unwrap())
+                .collect::<Vec<_>>()
         })
         .collect();
     same_bits(who, "f32 warp", &fwarped.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), &got);

@@ -13,7 +13,10 @@ const QUEUE_CAPACITY: u64 = 4096;
 /// every counter is where the kinds pushed put it.
 pub fn check_summary(stdout: &str, who: &str) {
     eprintln!("{who}: {stdout}");
-    let line = stdout.lines().find_map(|l| l.strip_prefix("stress ")).unwrap_or_else(|| panic!("{who}: {stdout}"));
+    let line = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("stress "))
+        .unwrap_or_else(|| panic!("{who}: {stdout}"));
     let v: HashMap<&str, f64> = line
         .split_ascii_whitespace()
         .map(|kv| {
@@ -25,7 +28,16 @@ pub fn check_summary(stdout: &str, who: &str) {
     assert_eq!(get("failures"), 0, "{who}");
     assert_eq!(get("seconds"), SECONDS, "{who}");
     assert_eq!(get("pushed_good"), SECONDS * 1000, "{who}");
-    let kinds = ["good", "nan", "negative", "absurd", "out_of_order", "conflict", "duplicate", "bad_version"];
+    let kinds = [
+        "good",
+        "nan",
+        "negative",
+        "absurd",
+        "out_of_order",
+        "conflict",
+        "duplicate",
+        "bad_version",
+    ];
     let pushed: u64 = kinds.iter().map(|k| get(&format!("pushed_{k}"))).sum::<u64>() + get("burst");
     assert_eq!(get("pushed"), pushed, "{who}: accelerometer records are not gyro samples");
     assert_eq!(get("burst"), BURST, "{who}");
@@ -35,16 +47,36 @@ pub fn check_summary(stdout: &str, who: &str) {
         "{who}: a sample was lost without being counted"
     );
     assert_eq!(get("held") + get("dropped_oldest"), get("accepted"), "{who}");
-    for k in ["nan", "negative", "absurd", "out_of_order", "conflict", "duplicate", "bad_version", "accel"] {
-        assert!(get(&format!("pushed_{k}")) > 0, "{who}: no {k} sample was pushed: the mix does not exercise it");
+    for k in [
+        "nan",
+        "negative",
+        "absurd",
+        "out_of_order",
+        "conflict",
+        "duplicate",
+        "bad_version",
+        "accel",
+    ] {
+        assert!(
+            get(&format!("pushed_{k}")) > 0,
+            "{who}: no {k} sample was pushed: the mix does not exercise it"
+        );
     }
     // Before the backlog nothing can have filled the queue unless the camera thread stalled
     // for 4 s; stress.c then skips the exact per-kind checks and says so on stderr.
     if get("snapshot_queue_dropped") == 0 {
         assert_eq!(get("snapshot_accepted"), get("pushed_good"), "{who}");
         assert_eq!(get("snapshot_duplicates"), get("pushed_duplicate"), "{who}");
-        assert_eq!(get("snapshot_rejected"), get("refused_at_push") + get("refused_at_drain"), "{who}");
-        assert_eq!(get("queue_dropped"), BURST - QUEUE_CAPACITY, "{who}: the stalled backlog overflows the queue");
+        assert_eq!(
+            get("snapshot_rejected"),
+            get("refused_at_push") + get("refused_at_drain"),
+            "{who}"
+        );
+        assert_eq!(
+            get("queue_dropped"),
+            BURST - QUEUE_CAPACITY,
+            "{who}: the stalled backlog overflows the queue"
+        );
     }
     assert!(get("queue_full_results") > 0, "{who}");
     assert!(get("f_ok") > 0 && get("h_ok") > 0, "{who}: no pair was computed");

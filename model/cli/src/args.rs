@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use clap::ValueEnum;
 use gyrofuse_core::log::Format;
 use gyrofuse_core::{
-    FieldMode, FieldSettings, HistoryConfig, Integrator, LandingRow, PatchAnchor, PatchLayout, RateModel,
+    FieldMode, FieldSettings, HistoryConfig, Integrator, LandingRow, PatchAnchor, PatchLayout,
+    RateModel,
 };
 use gyrofuse_io::input::Loaded;
 use gyrofuse_io::logs::LoadedLog;
@@ -53,7 +54,8 @@ pub struct LogArgs {
     /// auto: the first row with `--integrator official` (the authors' pipeline), else the middle.
     #[arg(long, value_enum, default_value_t = AnchorArg::Auto)]
     pub anchor: AnchorArg,
-    /// Rates → rotations: the authors' code, or the physical model (linear or zero-order-hold rates).
+    /// Rates → rotations: the authors' code, or the physical model (linear or zero-order-hold
+    /// rates).
     #[arg(long, value_enum, default_value_t = IntegratorArg::Exact)]
     pub integrator: IntegratorArg,
     /// Spacing between gyro samples above which a pair is refused, ms.
@@ -117,10 +119,13 @@ pub enum DirectionArg {
 impl LogArgs {
     pub fn settings(&self, mode: FieldMode) -> Result<FieldSettings, CliError> {
         let anchor = match (self.anchor, self.integrator) {
-            (AnchorArg::Start, _) | (AnchorArg::Auto, IntegratorArg::Official) => PatchAnchor::BandStart,
+            (AnchorArg::Start, _) | (AnchorArg::Auto, IntegratorArg::Official) => {
+                PatchAnchor::BandStart
+            }
             (AnchorArg::Center | AnchorArg::Auto, _) => PatchAnchor::BandCenter,
         };
-        let layout = PatchLayout::new(self.patches, anchor).map_err(|e| CliError::Usage(format!("--patches: {e}")))?;
+        let layout = PatchLayout::new(self.patches, anchor)
+            .map_err(|e| CliError::Usage(format!("--patches: {e}")))?;
         let integrator = match self.integrator {
             IntegratorArg::Official => Integrator::Official,
             IntegratorArg::Exact => Integrator::Exact(RateModel::Linear),
@@ -132,7 +137,10 @@ impl LogArgs {
     pub fn history_config(&self) -> Result<HistoryConfig, CliError> {
         let ns = self.max_gap_ms * 1e6;
         if !(1.0..1e15).contains(&ns) {
-            return Err(CliError::Usage(format!("--max-gap-ms must be positive, not {}", self.max_gap_ms)));
+            return Err(CliError::Usage(format!(
+                "--max-gap-ms must be positive, not {}",
+                self.max_gap_ms
+            )));
         }
         Ok(HistoryConfig { max_gap_ns: ns as i64, ..HistoryConfig::default() })
     }
@@ -146,7 +154,8 @@ impl InputArgs {
     /// Loads the log and the camera: the profile given, with the log's own characteristics
     /// overriding it, else the log's characteristics; reports rejected lines on stderr.
     pub fn load(&self) -> Result<(Loaded, CameraProfile), CliError> {
-        let (loaded, profile) = gyrofuse_io::input::load(&self.log, self.format, self.camera.as_deref())?;
+        let (loaded, profile) =
+            gyrofuse_io::input::load(&self.log, self.format, self.camera.as_deref())?;
         report_rejections(&loaded.log);
         Ok((loaded, profile))
     }
@@ -167,7 +176,8 @@ fn report_rejections(log: &LoadedLog) {
 pub fn parse_pairs(s: &str) -> Result<(u64, u64), CliError> {
     let bad = || CliError::Usage(format!("--pairs must be A..B with A <= B, not {s:?}"));
     let (a, b) = s.split_once("..").ok_or_else(bad)?;
-    let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+    let (a, b): (u64, u64) =
+        (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
     if a > b {
         return Err(bad());
     }

@@ -68,7 +68,12 @@ impl PairInput {
 
     /// A replay of the log (fed up to the pairs asked for).
     pub fn replay(&self) -> Result<Replay<'_>, CliError> {
-        Ok(Replay::new(&self.loaded.log.gyro, &self.loaded.frames, self.profile.clone(), HistoryConfig::default())?)
+        Ok(Replay::new(
+            &self.loaded.log.gyro,
+            &self.loaded.frames,
+            self.profile.clone(),
+            HistoryConfig::default(),
+        )?)
     }
 }
 
@@ -91,10 +96,13 @@ pub fn run_model(
     n: u64,
 ) -> Result<(FlowOutput, Duration), CliError> {
     let t0 = Instant::now();
-    let gyro = pair.replay()?.forward_field(n, &model.field_settings(), (pair.width, pair.height))?;
+    let gyro =
+        pair.replay()?.forward_field(n, &model.field_settings(), (pair.width, pair.height))?;
     let gyro_time = t0.elapsed();
-    let a = RgbView::new(&pair.frame_a, pair.width, pair.height).map_err(|e| model_error(model_path, e))?;
-    let b = RgbView::new(&pair.frame_b, pair.width, pair.height).map_err(|e| model_error(model_path, e))?;
+    let a = RgbView::new(&pair.frame_a, pair.width, pair.height)
+        .map_err(|e| model_error(model_path, e))?;
+    let b = RgbView::new(&pair.frame_b, pair.width, pair.height)
+        .map_err(|e| model_error(model_path, e))?;
     let out = model.run(a, b, &gyro).map_err(|e| model_error(model_path, e))?;
     Ok((out, gyro_time))
 }

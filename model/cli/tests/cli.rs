@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn data_dir() -> PathBuf {
-    std::env::var_os("GYROFUSE_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/xiaomi-cc9-20200109"))
+    std::env::var_os("GYROFUSE_DATA").map(PathBuf::from).unwrap_or_else(|| {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/xiaomi-cc9-20200109")
+    })
 }
 
 fn dump() -> PathBuf {
@@ -55,8 +55,10 @@ fn homographies_reproduce_the_authors_array() {
     ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let ours = gyrofuse_io::npy::read_f64(&std::fs::read(&out).unwrap()).unwrap();
-    let theirs =
-        gyrofuse_io::npy::read_f64(&std::fs::read(data_dir().join("gyro_homo_h33_source.npy")).unwrap()).unwrap();
+    let theirs = gyrofuse_io::npy::read_f64(
+        &std::fs::read(data_dir().join("gyro_homo_h33_source.npy")).unwrap(),
+    )
+    .unwrap();
     assert_eq!(ours.shape, theirs.shape);
     let worst = ours.data.iter().zip(&theirs.data).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(worst <= 1e-6, "max difference {worst:e}");
@@ -100,7 +102,11 @@ fn report_cell(report: &str, row: &str, col: usize) -> f64 {
         .lines()
         .find(|l| l.starts_with(&format!("| {row} |")))
         .unwrap_or_else(|| panic!("no row {row:?} in the report:\n{report}"));
-    let cell = line.split('|').nth(col + 1).unwrap_or_else(|| panic!("no column {col} in {line:?}")).trim();
+    let cell = line
+        .split('|')
+        .nth(col + 1)
+        .unwrap_or_else(|| panic!("no column {col} in {line:?}"))
+        .trim();
     cell.parse().unwrap_or_else(|_| panic!("{cell:?} of {line:?} is not a number"))
 }
 
@@ -120,19 +126,27 @@ fn mean_epe(f: &[f32], g: &[f32], valid: &[u8]) -> f64 {
 fn demo_runs_the_pipeline_and_writes_every_picture_and_the_report() {
     let dir = scratch("demo");
     let run = gyrofuse(&["demo", "--out", s(&dir)]);
-    let (stdout, stderr) = (String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
+    let (stdout, stderr) =
+        (String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
     assert!(run.status.success(), "{stderr}");
     assert!(stdout.contains(s(&dir)), "the folder it wrote is printed: {stdout}");
     assert!(stderr.contains("[1/") && stderr.contains("done in"), "progress on stderr: {stderr}");
 
     // Every picture decodes at the frame size: the embedded Mi CC9 profile's 800×600 stream.
     let mut methods = vec!["none", "gyro", "truth"];
-    let mut pictures = vec![("frame-a.png", 3), ("frame-b.png", 3), ("flow-truth.png", 3), ("flow-gyro.png", 3)];
+    let mut pictures =
+        vec![("frame-a.png", 3), ("frame-b.png", 3), ("flow-truth.png", 3), ("flow-gyro.png", 3)];
     methods.extend(["homography", "flow"]);
     pictures.extend([("flow-fused.png", 3), ("flow-homography.png", 3), ("fusion-map.png", 1)]);
     let names: Vec<(String, usize)> = methods
         .iter()
-        .flat_map(|m| [(format!("aligned-{m}.png"), 3), (format!("ghost-{m}.png"), 3), (format!("error-{m}.png"), 1)])
+        .flat_map(|m| {
+            [
+                (format!("aligned-{m}.png"), 3),
+                (format!("ghost-{m}.png"), 3),
+                (format!("error-{m}.png"), 1),
+            ]
+        })
         .chain(pictures.iter().map(|(n, c)| (n.to_string(), *c)))
         .collect();
     for (name, channels) in &names {
@@ -153,7 +167,15 @@ fn demo_runs_the_pipeline_and_writes_every_picture_and_the_report() {
         data
     };
     let reference = dir.join("reference-gyro.flo");
-    let field = gyrofuse(&["field", "--log", s(&sample.join("recording.txt")), "--pair", "1", "--out", s(&reference)]);
+    let field = gyrofuse(&[
+        "field",
+        "--log",
+        s(&sample.join("recording.txt")),
+        "--pair",
+        "1",
+        "--out",
+        s(&reference),
+    ]);
     assert!(field.status.success(), "{}", String::from_utf8_lossy(&field.stderr));
     let gyro = flo(&dir.join("flow-gyro.flo"));
     assert!(gyro == flo(&reference), "flow-gyro.flo is not the core's field of the recording");
@@ -172,7 +194,10 @@ fn demo_runs_the_pipeline_and_writes_every_picture_and_the_report() {
     assert!(identity_epe > 1.0 && gyro_epe < 0.5 * identity_epe, "{report}");
     let psnr = |m: &str| report_cell(&report, m, 1);
     assert!(psnr("gyro") > psnr("none") + 1.0, "gyro alignment beats none:\n{report}");
-    assert!(psnr("truth") > psnr("gyro") - 0.5, "the ground truth aligns at least about as well:\n{report}");
+    assert!(
+        psnr("truth") > psnr("gyro") - 0.5,
+        "the ground truth aligns at least about as well:\n{report}"
+    );
     assert!(report_cell(&report, "gyro field (core, from the recording)", 1) >= 0.0);
 
     // The network roughly keeps the gyro field (docs/network.md): its flow must be finite and
@@ -191,7 +216,11 @@ fn demo_runs_the_pipeline_and_writes_every_picture_and_the_report() {
     let h: Vec<f64> = block
         .lines()
         .take(3)
-        .flat_map(|l| l.trim_matches(|c| c == '[' || c == ']').split(',').map(|v| v.trim().parse::<f64>().unwrap()))
+        .flat_map(|l| {
+            l.trim_matches(|c| c == '[' || c == ']')
+                .split(',')
+                .map(|v| v.trim().parse::<f64>().unwrap())
+        })
         .collect();
     assert_eq!(h.len(), 9, "{block}");
     assert_eq!(h[8], 1.0);
@@ -254,10 +283,16 @@ fn bad_inputs_are_named_and_exit_non_zero() {
     assert!(unknown.contains("no frame 99999"), "{unknown}");
     let gap = run(base(s(&dump()), s(&profile()), "2119..2119"));
     assert!(gap.contains("gyro gap"), "{gap}");
-    let reversed = usage_error(&base(s(&dump()), s(&profile()), "5..3").iter().map(String::as_str).collect::<Vec<_>>());
+    let reversed = usage_error(
+        &base(s(&dump()), s(&profile()), "5..3").iter().map(String::as_str).collect::<Vec<_>>(),
+    );
     assert!(reversed.contains("--pairs"), "{reversed}");
     let bad_profile = scratch("bad").join("bad.toml");
-    std::fs::write(&bad_profile, std::fs::read_to_string(profile()).unwrap().replace("\"back\"", "\"up\"")).unwrap();
+    std::fs::write(
+        &bad_profile,
+        std::fs::read_to_string(profile()).unwrap().replace("\"back\"", "\"up\""),
+    )
+    .unwrap();
     let profile_err = run(base(s(&dump()), s(&bad_profile), "100..100"));
     assert!(profile_err.contains("facing"), "{profile_err}");
     let not_a_log = run(base(s(&profile()), s(&profile()), "1..1"));
@@ -287,7 +322,15 @@ fn bad_inputs_are_named_and_exit_non_zero() {
 fn a_converted_recording_replays_to_bit_identical_homographies() {
     let dir = scratch("convert");
     let recording = dir.join("cc9.gfrec");
-    let run = gyrofuse(&["convert", "--log", s(&dump()), "--camera", s(&profile()), "--out", s(&recording)]);
+    let run = gyrofuse(&[
+        "convert",
+        "--log",
+        s(&dump()),
+        "--camera",
+        s(&profile()),
+        "--out",
+        s(&recording),
+    ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let text = std::fs::read_to_string(&recording).unwrap();
     assert!(text.starts_with("gyrofuse-recording 1\n"));
@@ -322,13 +365,19 @@ fn a_converted_recording_replays_to_bit_identical_homographies() {
             s(&from_rec),
         ]);
         assert!(a.status.success() && b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
-        assert_eq!(std::fs::read(&from_dump).unwrap(), std::fs::read(&from_rec).unwrap(), "{integrator}");
+        assert_eq!(
+            std::fs::read(&from_dump).unwrap(),
+            std::fs::read(&from_rec).unwrap(),
+            "{integrator}"
+        );
     }
     // The recording converted again is the same file but for the comment naming its source.
     let again = dir.join("again.gfrec");
     let run = gyrofuse(&["convert", "--log", s(&recording), "--out", s(&again)]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let strip = |t: String| t.lines().filter(|l| !l.starts_with('#')).map(str::to_owned).collect::<Vec<_>>();
+    let strip = |t: String| {
+        t.lines().filter(|l| !l.starts_with('#')).map(str::to_owned).collect::<Vec<_>>()
+    };
     assert_eq!(strip(text), strip(std::fs::read_to_string(&again).unwrap()));
 }
 
@@ -337,10 +386,18 @@ fn every_format_is_read_by_the_tools() {
     // The authors' split pair converts to the same frames and samples as the dump.
     let dir = scratch("split");
     let (a, b) = (dir.join("from-dump.gfrec"), dir.join("from-split.gfrec"));
-    let run = gyrofuse(&["convert", "--log", s(&dump()), "--camera", s(&profile()), "--out", s(&a)]);
-    assert!(run.status.success());
     let run =
-        gyrofuse(&["convert", "--log", s(&data_dir().join("gyro.txt")), "--camera", s(&profile()), "--out", s(&b)]);
+        gyrofuse(&["convert", "--log", s(&dump()), "--camera", s(&profile()), "--out", s(&a)]);
+    assert!(run.status.success());
+    let run = gyrofuse(&[
+        "convert",
+        "--log",
+        s(&data_dir().join("gyro.txt")),
+        "--camera",
+        s(&profile()),
+        "--out",
+        s(&b),
+    ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let frames = |p: &Path| {
         std::fs::read_to_string(p)
@@ -383,8 +440,14 @@ fn gcsv_opencamera_and_binary_event_logs_convert() {
     let gyro: Vec<&String> = lines.iter().filter(|l| l.starts_with("gyro ")).collect();
     // YxZ: out = (imu_y, -imu_x, imu_z), then × 0.5.
     assert_eq!(gyro, ["gyro 1000000000 2.0 -1.0 3.0", "gyro 1002500000 2.0 -1.0 3.0"]);
-    assert!(lines.contains(&"camera readout_time_ns 15500000".to_string()), "the log's readout wins");
-    assert!(lines.iter().any(|l| l.starts_with("camera axis_map 1.0 0.0 0.0 0.0 -1.0")), "{lines:?}");
+    assert!(
+        lines.contains(&"camera readout_time_ns 15500000".to_string()),
+        "the log's readout wins"
+    );
+    assert!(
+        lines.iter().any(|l| l.starts_with("camera axis_map 1.0 0.0 0.0 0.0 -1.0")),
+        "{lines:?}"
+    );
     // OpenCamera Sensors: VID_gyro.csv brings VID_timestamps.csv.
     std::fs::write(dir.join("VID_gyro.csv"), "0.1,0.2,0.3,1000000\n0.1,0.2,0.3,2000000\n").unwrap();
     std::fs::write(dir.join("VID_timestamps.csv"), "1500000\n34833333\n").unwrap();
@@ -396,7 +459,13 @@ fn gcsv_opencamera_and_binary_event_logs_convert() {
     use gyrofuse_core::log::sensor_event::encode;
     let mut bytes = Vec::new();
     bytes.extend_from_slice(&encode(GyroKind::Calibrated, 1, 5_000, [0.5, 0.25, -1.0], [0.0; 3]));
-    bytes.extend_from_slice(&encode(GyroKind::Uncalibrated, 2, 6_000, [0.5, 0.25, -1.0], [0.01; 3]));
+    bytes.extend_from_slice(&encode(
+        GyroKind::Uncalibrated,
+        2,
+        6_000,
+        [0.5, 0.25, -1.0],
+        [0.01; 3],
+    ));
     bytes.extend_from_slice(&[104, 0, 0]);
     let events = dir.join("events.bin");
     std::fs::write(&events, &bytes).unwrap();
@@ -486,7 +555,12 @@ fn gyro_fields_are_bit_identical_to_the_field_command_and_kept_without_force() {
         let rec = dir.join("recording.txt");
         let forward = std::fs::read(dir.join("gyro_slerp_forward.flo")).unwrap();
         let backward = std::fs::read(dir.join("gyro_slerp_backward.flo")).unwrap();
-        assert_eq!(forward, field_bytes(&rec, &reference, &["--mode", "slerp"]), "{}", dir.display());
+        assert_eq!(
+            forward,
+            field_bytes(&rec, &reference, &["--mode", "slerp"]),
+            "{}",
+            dir.display()
+        );
         assert_eq!(
             backward,
             field_bytes(&rec, &reference, &["--mode", "slerp", "--direction", "backward"]),
@@ -500,7 +574,11 @@ fn gyro_fields_are_bit_identical_to_the_field_command_and_kept_without_force() {
     let rec = samples[1].join("recording.txt");
     assert_eq!(
         std::fs::read(samples[1].join("gyro_banded-solved_backward.flo")).unwrap(),
-        field_bytes(&rec, &reference, &["--mode", "banded", "--landing", "solved", "--direction", "backward"])
+        field_bytes(
+            &rec,
+            &reference,
+            &["--mode", "banded", "--landing", "solved", "--direction", "backward"]
+        )
     );
     // A second run keeps what is there (a marker in place of one file survives); --force
     // rewrites it.
@@ -555,8 +633,10 @@ fn a_ghof_sample_gives_the_banded_field_of_its_homographies() {
     assert!(err.contains("sample_00000") && err.contains("--mode banded"), "{err}");
     let run = gyrofuse(&["gyro-fields", "--data", s(&data), "--mode", "banded"]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let read = |name: &str| gyrofuse_io::flo::read(&std::fs::read(dir.join(name)).unwrap()).unwrap();
-    let ((fw, fh, forward), (_, _, backward)) = (read("gyro_banded_forward.flo"), read("gyro_banded_backward.flo"));
+    let read =
+        |name: &str| gyrofuse_io::flo::read(&std::fs::read(dir.join(name)).unwrap()).unwrap();
+    let ((fw, fh, forward), (_, _, backward)) =
+        (read("gyro_banded_forward.flo"), read("gyro_banded_backward.flo"));
     assert_eq!((fw, fh), (w, h));
     let apply = |m: &[f64; 9], x: f64, y: f64| {
         let z = m[6] * x + m[7] * y + m[8];
@@ -572,6 +652,9 @@ fn a_ghof_sample_gives_the_banded_field_of_its_homographies() {
         // Backward: the inverse's field, so H maps p + backward(p) back onto p.
         let (qx, qy) = (xf + f64::from(backward[i]), yf + f64::from(backward[i + 1]));
         let (px, py) = apply(&hs[band], qx, qy);
-        assert!((px - xf).abs() < 1e-4 && (py - yf).abs() < 1e-4, "backward at ({x}, {y}): ({px}, {py})");
+        assert!(
+            (px - xf).abs() < 1e-4 && (py - yf).abs() < 1e-4,
+            "backward at ({x}, {y}): ({px}, {py})"
+        );
     }
 }

@@ -28,7 +28,11 @@ fn gyrofuse(args: &[&str]) -> Output {
 
 fn ok(args: &[&str]) -> String {
     let out = gyrofuse(args);
-    assert!(out.status.success(), "gyrofuse {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "gyrofuse {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
@@ -89,7 +93,18 @@ fn dataset() -> &'static Path {
         std::fs::write(&profile, SMALL_PROFILE).unwrap();
         let data = dir.join("synth");
         let count = COUNT.to_string();
-        ok(&["synth", "--out", s(&data), "--count", &count, "--camera", s(&profile), "--no-movers", "--seed", "5"]);
+        ok(&[
+            "synth",
+            "--out",
+            s(&data),
+            "--count",
+            &count,
+            "--camera",
+            s(&profile),
+            "--no-movers",
+            "--seed",
+            "5",
+        ]);
         data
     })
 }
@@ -108,12 +123,15 @@ fn read_flo(path: &Path) -> (usize, usize, Vec<f32>) {
 }
 
 fn samples(data: &Path) -> Vec<(String, String)> {
-    let index: serde_json::Value = serde_json::from_slice(&std::fs::read(data.join("index.json")).unwrap()).unwrap();
+    let index: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(data.join("index.json")).unwrap()).unwrap();
     index["samples"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|e| (e["sample"].as_str().unwrap().to_string(), e["category"].as_str().unwrap().to_string()))
+        .map(|e| {
+            (e["sample"].as_str().unwrap().to_string(), e["category"].as_str().unwrap().to_string())
+        })
         .collect()
 }
 
@@ -147,14 +165,22 @@ fn end_to_end_on_a_tiny_synthetic_dataset() {
     let partial = work.join("partial");
     for (i, (name, _)) in list.iter().enumerate() {
         std::fs::create_dir_all(gt_pred.join(name)).unwrap();
-        std::fs::copy(data.join(name).join("flow.flo"), gt_pred.join(name).join("flow.flo")).unwrap();
+        std::fs::copy(data.join(name).join("flow.flo"), gt_pred.join(name).join("flow.flo"))
+            .unwrap();
         if i >= 2 {
             std::fs::create_dir_all(partial.join(name)).unwrap();
-            std::fs::write(partial.join(name).join("homography.json"), r#"{"h": [1,0,0, 0,1,0, 0,0,1]}"#).unwrap();
+            std::fs::write(
+                partial.join(name).join("homography.json"),
+                r#"{"h": [1,0,0, 0,1,0, 0,0,1]}"#,
+            )
+            .unwrap();
         }
     }
-    std::fs::write(partial.join("method.json"), r#"{"name": "I", "kind": "homography", "details": "identity H"}"#)
-        .unwrap();
+    std::fs::write(
+        partial.join("method.json"),
+        r#"{"name": "I", "kind": "homography", "details": "identity H"}"#,
+    )
+    .unwrap();
     let (json, md) = (work.join("report.json"), work.join("report.md"));
     let gt_arg = format!("truth={}", s(&gt_pred));
     let partial_arg = format!("partial={}", s(&partial));
@@ -195,16 +221,22 @@ fn end_to_end_on_a_tiny_synthetic_dataset() {
             .chunks_exact(2)
             .zip(&valid)
             .filter(|(_, v)| **v)
-            .fold((0.0f64, 0usize), |(s, n), (uv, _)| (s + f64::from(uv[0]).hypot(f64::from(uv[1])), n + 1));
+            .fold((0.0f64, 0usize), |(s, n), (uv, _)| {
+                (s + f64::from(uv[0]).hypot(f64::from(uv[1])), n + 1)
+            });
         let expected = sum / n as f64;
         let got = value(&report, "identity", name, "aepe").unwrap();
-        assert!((got - expected).abs() <= 1e-9 * expected, "{name}: identity AEPE {got} vs {expected}");
+        assert!(
+            (got - expected).abs() <= 1e-9 * expected,
+            "{name}: identity AEPE {got} vs {expected}"
+        );
 
         // The ground truth as a prediction: AEPE 0, and PME the bilinear-sampling error of the
         // flow at the sub-pixel points, computed here.
         assert_eq!(value(&report, "truth", name, "aepe"), Some(0.0));
         assert_eq!(value(&report, "truth", name, "pck1"), Some(1.0));
-        let points: Vec<[f64; 4]> = serde_json::from_slice(&std::fs::read(dir.join("points.json")).unwrap()).unwrap();
+        let points: Vec<[f64; 4]> =
+            serde_json::from_slice(&std::fs::read(dir.join("points.json")).unwrap()).unwrap();
         let pme: f64 = points
             .iter()
             .map(|p| {
@@ -221,8 +253,10 @@ fn end_to_end_on_a_tiny_synthetic_dataset() {
         if category == "RE" {
             for m in ["gyro-banded", "gyro-slerp", "gyro-per-row"] {
                 for key in ["aepe", "pme", "camera_epe"] {
-                    let (g, i) =
-                        (value(&report, m, name, key).unwrap(), value(&report, "identity", name, key).unwrap());
+                    let (g, i) = (
+                        value(&report, m, name, key).unwrap(),
+                        value(&report, "identity", name, key).unwrap(),
+                    );
                     assert!(g < i, "{name}: {m} {key} {g} is not below identity's {i}");
                 }
             }
@@ -235,11 +269,15 @@ fn end_to_end_on_a_tiny_synthetic_dataset() {
     // identity too (identity H).
     let partial = report.methods.iter().find(|m| m.name == "partial").unwrap();
     assert_eq!((partial.failures, partial.kind.as_str()), (2, "homography"));
-    assert!(partial.per_sample[0].failure.as_ref().unwrap().contains("no flow.flo or homography.json"));
+    assert!(
+        partial.per_sample[0].failure.as_ref().unwrap().contains("no flow.flo or homography.json")
+    );
     for (name, _) in &list {
         for key in ["aepe", "pme", "camera_epe"] {
-            let (p, i) =
-                (value(&report, "partial", name, key).unwrap(), value(&report, "identity", name, key).unwrap());
+            let (p, i) = (
+                value(&report, "partial", name, key).unwrap(),
+                value(&report, "identity", name, key).unwrap(),
+            );
             assert!((p - i).abs() < 1e-9, "{name} {key}: {p} vs identity {i}");
         }
     }
@@ -248,8 +286,12 @@ fn end_to_end_on_a_tiny_synthetic_dataset() {
     for m in &report.methods {
         let mut means = Vec::new();
         for c in &report.categories {
-            let v: Vec<f64> =
-                m.per_sample.iter().filter(|s| &s.category == c).map(|s| s.values["aepe"].unwrap()).collect();
+            let v: Vec<f64> = m
+                .per_sample
+                .iter()
+                .filter(|s| &s.category == c)
+                .map(|s| s.values["aepe"].unwrap())
+                .collect();
             let mean = v.iter().sum::<f64>() / v.len() as f64;
             assert!((m.scores["aepe"][c].unwrap() - mean).abs() < 1e-12);
             means.push(mean);
@@ -262,12 +304,24 @@ fn end_to_end_on_a_tiny_synthetic_dataset() {
     let again = work.join("again.json");
     report.save(&again).unwrap();
     assert_eq!(Report::load(&again).unwrap(), report);
-    let original: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
-    let rewritten: serde_json::Value = serde_json::from_slice(&std::fs::read(&again).unwrap()).unwrap();
+    let original: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let rewritten: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&again).unwrap()).unwrap();
     assert_eq!(original, rewritten);
     let re_only = work.join("re.json");
     let renamed = format!("truth-again={}", s(&gt_pred));
-    ok(&["eval", "--data", s(data), "--categories", "re", "--predictions", &renamed, "--out", s(&re_only)]);
+    ok(&[
+        "eval",
+        "--data",
+        s(data),
+        "--categories",
+        "re",
+        "--predictions",
+        &renamed,
+        "--out",
+        s(&re_only),
+    ]);
     let second = Report::load(&re_only).unwrap();
     assert_eq!(second.categories, ["RE"]);
     assert_eq!(second.methods[0].samples, 2);
@@ -356,8 +410,10 @@ fn a_non_finite_prediction_is_a_failure_scored_as_identity() {
     // So the category mean of sample 0's category is the mean of identity's AEPE on sample 0
     // and truth's (0) on the others, worked out here.
     let category = &list[0].1;
-    let in_category: Vec<&String> = list.iter().filter(|(_, c)| c == category).map(|(n, _)| n).collect();
-    let expected = value(&report, "identity", &list[0].0, "aepe").unwrap() / in_category.len() as f64;
+    let in_category: Vec<&String> =
+        list.iter().filter(|(_, c)| c == category).map(|(n, _)| n).collect();
+    let expected =
+        value(&report, "identity", &list[0].0, "aepe").unwrap() / in_category.len() as f64;
     let got = flow_m.scores["aepe"][category].unwrap();
     assert!((got - expected).abs() < 1e-12, "{category}: {got} vs {expected}");
     assert!(identity.scores["aepe"]["Avg"].is_some());
@@ -377,7 +433,8 @@ fn a_non_finite_prediction_is_a_failure_scored_as_identity() {
     let mut bytes = Vec::new();
     gyrofuse_io::flo::write(&mut bytes, w, h, &gt).unwrap();
     std::fs::write(bad.join(name).join("flow.flo"), bytes).unwrap();
-    let index = serde_json::json!({"samples": [{"sample": name, "category": "RE", "split": "test"}]});
+    let index =
+        serde_json::json!({"samples": [{"sample": name, "category": "RE", "split": "test"}]});
     std::fs::write(bad.join("index.json"), index.to_string()).unwrap();
     fails_with(&["eval", "--data", s(&bad), "--method", "identity"], "non-finite flow at pixel");
 }
@@ -405,7 +462,10 @@ fn every_bad_input_names_its_cause() {
     let mut small = Vec::new();
     gyrofuse_io::flo::write(&mut small, 10, 10, &[0.0; 200]).unwrap();
     std::fs::write(bad.join(sample).join("flow.flo"), small).unwrap();
-    fails_with(&["eval", "--data", d, "--predictions", &arg], "the flow is 10×10 but the sample is 200×150");
+    fails_with(
+        &["eval", "--data", d, "--predictions", &arg],
+        "the flow is 10×10 but the sample is 200×150",
+    );
     std::fs::remove_file(bad.join(sample).join("flow.flo")).unwrap();
     std::fs::write(bad.join(sample).join("homography.json"), r#"{"h": [1, 2]}"#).unwrap();
     fails_with(&["eval", "--data", d, "--predictions", &arg], "needs {\"h\": [9 numbers");
@@ -415,20 +475,24 @@ fn every_bad_input_names_its_cause() {
     std::fs::write(&junk, "{\"format\": 3}").unwrap();
     fails_with(&["eval", "--compare", s(&junk)], "not a gyrofuse eval report");
     fails_with(&["eval", "--compare", s(&work.join("missing.json"))], "missing.json");
-    fails_with(&["eval", "--real", "--log", s(&junk), "--frames", s(&work), "--pairs", "5..2"], "--pairs must be A..B");
+    fails_with(
+        &["eval", "--real", "--log", s(&junk), "--frames", s(&work), "--pairs", "5..2"],
+        "--pairs must be A..B",
+    );
 }
 
 // ---------------------------------------------------------------- the real recording
 
 fn data_dir() -> PathBuf {
-    std::env::var_os("GYROFUSE_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/xiaomi-cc9-20200109"))
+    std::env::var_os("GYROFUSE_DATA").map(PathBuf::from).unwrap_or_else(|| {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/xiaomi-cc9-20200109")
+    })
 }
 
 fn frame_rgb(n: u64) -> (usize, usize, Vec<u8>) {
     let path = data_dir().join(format!("frames/RE_frame-{n}.jpg"));
-    let mut decoder = jpeg_decoder::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+    let mut decoder =
+        jpeg_decoder::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
     let rgb = decoder.decode().unwrap();
     let info = decoder.info().unwrap();
     (usize::from(info.width), usize::from(info.height), rgb)
@@ -483,12 +547,17 @@ fn the_gyro_field_improves_the_photometric_score_on_real_pairs() {
     let mut gain = 0.0;
     for a in 99..=101u64 {
         let pair = format!("pair_{a}");
-        let (identity, slerp) =
-            (value(&report, "identity", &pair, "psnr").unwrap(), value(&report, "gyro-slerp", &pair, "psnr").unwrap());
+        let (identity, slerp) = (
+            value(&report, "identity", &pair, "psnr").unwrap(),
+            value(&report, "gyro-slerp", &pair, "psnr").unwrap(),
+        );
         eprintln!("{pair}: identity {identity:.2} dB, gyro-slerp {slerp:.2} dB");
         assert!(slerp > identity + 0.5, "{pair}: gyro-slerp {slerp} dB vs identity {identity} dB");
         gain += (slerp - identity) / 3.0;
-        assert!(value(&report, "gyro-slerp", &pair, "l1").unwrap() < value(&report, "identity", &pair, "l1").unwrap());
+        assert!(
+            value(&report, "gyro-slerp", &pair, "l1").unwrap()
+                < value(&report, "identity", &pair, "l1").unwrap()
+        );
         // Every method is scored over the same pixels, within its own mask.
         let scored = value(&report, "identity", &pair, "scored").unwrap();
         for m in ["identity", "gyro-slerp", "zero"] {
@@ -512,14 +581,23 @@ fn the_gyro_field_improves_the_photometric_score_on_real_pairs() {
     let shift = work.join("shift");
     write_flow(&shift.join("pair_100/flow.flo"), 800, 600, [5.0, 0.0]);
     let arg = format!("shift={}", s(&shift));
-    let report = real("100..100", "0", &["--method", "identity", "--predictions", &arg], &work.join("shift.json"));
+    let report = real(
+        "100..100",
+        "0",
+        &["--method", "identity", "--predictions", &arg],
+        &work.join("shift.json"),
+    );
     let ((w, h, fa), (_, _, fb)) = (frame_rgb(100), frame_rgb(101));
     let b_cropped = columns(&fb, w, 5, w - 5);
-    let references = [("identity", columns(&fa, w, 5, w - 5)), ("shift", columns(&fa, w, 0, w - 5))];
+    let references =
+        [("identity", columns(&fa, w, 5, w - 5)), ("shift", columns(&fa, w, 0, w - 5))];
     for (m, a_cropped) in references {
         let reference = gyrofuse_eval::photometric::psnr_rgb8(&a_cropped, &b_cropped, w - 5, h, 0);
         let got = value(&report, m, "pair_100", "psnr").unwrap();
-        assert!((got - reference).abs() < 1e-9, "{m}: {got} vs psnr_rgb8 of the cropped frames {reference}");
+        assert!(
+            (got - reference).abs() < 1e-9,
+            "{m}: {got} vs psnr_rgb8 of the cropped frames {reference}"
+        );
         let scored = value(&report, m, "pair_100", "scored").unwrap();
         assert_eq!((scored * (w * h) as f64).round() as usize, (w - 5) * h, "{m}");
     }
@@ -550,12 +628,23 @@ fn gyro_homo_npy_gives_the_banded_field_and_slerp_needs_the_recording() {
         "samples": [{"sample": name, "category": "RE", "split": "test", "seed": 0}]});
     std::fs::write(ghof.join("index.json"), index.to_string()).unwrap();
     let p = 4;
-    let hs: Vec<f64> = (0..p).flat_map(|i| [1.0, 0.0, 0.5 + i as f64, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]).collect();
+    let hs: Vec<f64> =
+        (0..p).flat_map(|i| [1.0, 0.0, 0.5 + i as f64, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]).collect();
     let mut npy = Vec::new();
     gyrofuse_io::npy::write_f64(&mut npy, &[p, 3, 3], &hs).unwrap();
     std::fs::write(dir.join("gyro_homo.npy"), npy).unwrap();
     let json = ghof.join("r.json");
-    ok(&["eval", "--data", s(&ghof), "--method", "gyro-banded", "--method", "gyro-slerp", "--out", s(&json)]);
+    ok(&[
+        "eval",
+        "--data",
+        s(&ghof),
+        "--method",
+        "gyro-banded",
+        "--method",
+        "gyro-slerp",
+        "--out",
+        s(&json),
+    ]);
     let report = Report::load(&json).unwrap();
 
     let (w, h, gt) = read_flo(&dir.join("flow.flo"));
@@ -592,10 +681,16 @@ fn a_homography_method_is_read_by_its_homography() {
     match read_prediction(&dir, true, w, h).unwrap() {
         Outcome::Predicted(Prediction::Homography(m, field)) => {
             assert_eq!(m[2], 2.0);
-            assert!(field.chunks_exact(2).all(|uv| uv == [2.0, -1.0]), "the field of a translation");
+            assert!(
+                field.chunks_exact(2).all(|uv| uv == [2.0, -1.0]),
+                "the field of a translation"
+            );
         }
         other => panic!("{other:?}"),
     }
-    assert!(matches!(read_prediction(&dir, false, w, h).unwrap(), Outcome::Predicted(Prediction::Flow(_))));
+    assert!(matches!(
+        read_prediction(&dir, false, w, h).unwrap(),
+        Outcome::Predicted(Prediction::Flow(_))
+    ));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -55,7 +55,18 @@ fn tiny_sample(name: &str) -> (PathBuf, PathBuf) {
     std::fs::write(&profile, QUARTER_PROFILE).unwrap();
     let data = dir.join("d");
     let _ = std::fs::remove_dir_all(&data);
-    let args = ["synth", "--out", s(&data), "--count", "1", "--camera", s(&profile), "--no-movers", "--seed", "3"];
+    let args = [
+        "synth",
+        "--out",
+        s(&data),
+        "--count",
+        "1",
+        "--camera",
+        s(&profile),
+        "--no-movers",
+        "--seed",
+        "3",
+    ];
     let run = gyrofuse(&args);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let sample = data.join("sample_00000");
@@ -127,7 +138,10 @@ fn align_by_gyro_beats_no_alignment_and_the_flow_of_the_gyro_field_agrees() {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let stdout = String::from_utf8_lossy(&run.stdout).to_string();
     let psnr = |method: &str| -> f64 {
-        let line = stdout.lines().find(|l| l.trim_start().starts_with(&format!("{method}:"))).expect(method);
+        let line = stdout
+            .lines()
+            .find(|l| l.trim_start().starts_with(&format!("{method}:")))
+            .expect(method);
         line.split("PSNR").nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap()
     };
     for method in ["none", "gyro", "homography", "flow"] {
@@ -145,9 +159,9 @@ fn align_by_gyro_beats_no_alignment_and_the_flow_of_the_gyro_field_agrees() {
 
 /// The real recording (`$GYROFUSE_DATA`, else `../shared/data/xiaomi-cc9-20200109`).
 fn real_data() -> PathBuf {
-    std::env::var_os("GYROFUSE_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/xiaomi-cc9-20200109"))
+    std::env::var_os("GYROFUSE_DATA").map(PathBuf::from).unwrap_or_else(|| {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/xiaomi-cc9-20200109")
+    })
 }
 
 /// The shipped int8 network on the real recording through `gyrofuse align`: on pairs 100 → 101
@@ -167,17 +181,34 @@ fn the_shipped_network_aligns_the_real_recording_better_than_the_gyro_field() {
     let (log, frames) = (data.join("gyro_dump.txt"), data.join("frames"));
     for pair in ["100", "140"] {
         let out = scratch(&format!("real-{pair}"));
-        let args = ["align", "--model", s(&model), "--log", s(&log), "--camera", s(&camera), "--frames", s(&frames)];
-        let run = gyrofuse(&[&args[..], &["--pair", pair, "--by", "all", "--out", s(&out)]].concat());
+        let args = [
+            "align",
+            "--model",
+            s(&model),
+            "--log",
+            s(&log),
+            "--camera",
+            s(&camera),
+            "--frames",
+            s(&frames),
+        ];
+        let run =
+            gyrofuse(&[&args[..], &["--pair", pair, "--by", "all", "--out", s(&out)]].concat());
         assert!(run.status.success(), "pair {pair}: {}", String::from_utf8_lossy(&run.stderr));
         let stdout = String::from_utf8_lossy(&run.stdout).to_string();
         let psnr = |method: &str| -> f64 {
-            let line = stdout.lines().find(|l| l.trim_start().starts_with(&format!("{method}:"))).expect(method);
+            let line = stdout
+                .lines()
+                .find(|l| l.trim_start().starts_with(&format!("{method}:")))
+                .expect(method);
             line.split("PSNR").nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap()
         };
         let (gyro, flow) = (psnr("gyro"), psnr("flow"));
         eprintln!("pair {pair}: PSNR gyro field {gyro:.3} dB, fused flow {flow:.3} dB");
-        assert!(flow > gyro + 0.2, "pair {pair}: fused flow {flow} dB against the gyro field's {gyro} dB\n{stdout}");
+        assert!(
+            flow > gyro + 0.2,
+            "pair {pair}: fused flow {flow} dB against the gyro field's {gyro} dB\n{stdout}"
+        );
     }
 }
 
@@ -190,10 +221,11 @@ fn bad_models_and_arguments_are_named_and_exit_non_zero() {
     let recording = sample.join("recording.txt");
     let out = dir.join("f.flo");
     let base = |model: &Path, pair: &str| {
-        let mut v: Vec<String> = ["flow", "--model", s(model), "--log", s(&recording), "--frames", s(&sample)]
-            .iter()
-            .map(|x| x.to_string())
-            .collect();
+        let mut v: Vec<String> =
+            ["flow", "--model", s(model), "--log", s(&recording), "--frames", s(&sample)]
+                .iter()
+                .map(|x| x.to_string())
+                .collect();
         v.extend(["--pair".into(), pair.into(), "--out".into(), s(&out).into()]);
         v
     };
@@ -207,17 +239,26 @@ fn bad_models_and_arguments_are_named_and_exit_non_zero() {
     fails(base(&dir.join("missing.onnx"), "1"), "missing.onnx");
     fails(base(&fixture("wrong-shape.onnx"), "1"), "gyro_field");
     fails(base(&fixture("identity.onnx"), "5"), "no frame numbered 5");
-    let align: Vec<String> = ["align", "--log", s(&recording), "--frames", s(&sample), "--pair", "1", "--by", "flow"]
-        .iter()
-        .map(|x| x.to_string())
-        .chain(["--out".into(), s(&dir.join("o")).into()])
-        .collect();
+    let align: Vec<String> =
+        ["align", "--log", s(&recording), "--frames", s(&sample), "--pair", "1", "--by", "flow"]
+            .iter()
+            .map(|x| x.to_string())
+            .chain(["--out".into(), s(&dir.join("o")).into()])
+            .collect();
     fails(align, "needs --model");
 }
 
 #[test]
 fn bench_network_times_every_node_within_the_run() {
-    let run = gyrofuse(&["bench-network", "--model", s(&fixture("identity.onnx")), "--runs", "2", "--nodes", "3"]);
+    let run = gyrofuse(&[
+        "bench-network",
+        "--model",
+        s(&fixture("identity.onnx")),
+        "--runs",
+        "2",
+        "--nodes",
+        "3",
+    ]);
     let stdout = String::from_utf8_lossy(&run.stdout).to_string();
     assert!(run.status.success(), "{stdout}{}", String::from_utf8_lossy(&run.stderr));
     let total: f64 = stdout

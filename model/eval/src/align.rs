@@ -65,7 +65,8 @@ pub fn score(
     let valid: Vec<bool> = (0..w * h)
         .map(|i| {
             let (x, y) = (i % w, i / w);
-            let (sx, sy) = (x as f64 + f64::from(flow[2 * i]), y as f64 + f64::from(flow[2 * i + 1]));
+            let (sx, sy) =
+                (x as f64 + f64::from(flow[2 * i]), y as f64 + f64::from(flow[2 * i + 1]));
             x >= margin
                 && y >= margin
                 && x + margin < w
@@ -82,7 +83,11 @@ pub fn score(
             count += 1;
         }
     }
-    let psnr = if count == 0 { f64::NAN } else { 10.0 * (255.0f64 * 255.0 / (squared / count as f64)).log10() };
+    let psnr = if count == 0 {
+        f64::NAN
+    } else {
+        10.0 * (255.0f64 * 255.0 / (squared / count as f64)).log10()
+    };
     Alignment { method, aligned, valid, psnr }
 }
 
@@ -124,8 +129,18 @@ pub fn gyro_warp(
     let src = Plane { data: frame_b, width, height, stride: 3 * width, channels: 3 };
     let mut dst = PlaneMut { data: &mut aligned, width, height, stride: 3 * width, channels: 3 };
     // (b, a): the core resamples its first frame onto its second's grid.
-    gyrofuse_core::warp_plane(replay.history(), &camera, &settings, &fb, &fa, 0, &src, &mut dst, Border::Constant(0))
-        .map_err(EvalError::Field)?;
+    gyrofuse_core::warp_plane(
+        replay.history(),
+        &camera,
+        &settings,
+        &fb,
+        &fa,
+        0,
+        &src,
+        &mut dst,
+        Border::Constant(0),
+    )
+    .map_err(EvalError::Field)?;
     Ok(aligned)
 }
 
@@ -138,17 +153,22 @@ pub fn write_pictures(
     height: usize,
     r: &Alignment,
 ) -> Result<[PathBuf; 3], EvalError> {
-    let ghost: Vec<u8> =
-        frame_a.iter().zip(&r.aligned).map(|(a, b)| (u16::from(*a) + u16::from(*b)).div_ceil(2) as u8).collect();
+    let ghost: Vec<u8> = frame_a
+        .iter()
+        .zip(&r.aligned)
+        .map(|(a, b)| (u16::from(*a) + u16::from(*b)).div_ceil(2) as u8)
+        .collect();
     let error: Vec<u8> = crate::photometric::error_map_rgb8(frame_a, &r.aligned)
         .into_iter()
         .zip(&r.valid)
         .map(|(e, v)| if *v { e } else { 0 })
         .collect();
     let mut paths = [PathBuf::new(), PathBuf::new(), PathBuf::new()];
-    for (slot, (name, channels, data)) in
-        paths.iter_mut().zip([("aligned", 3, &r.aligned), ("ghost", 3, &ghost), ("error", 1, &error)])
-    {
+    for (slot, (name, channels, data)) in paths.iter_mut().zip([
+        ("aligned", 3, &r.aligned),
+        ("ghost", 3, &ghost),
+        ("error", 1, &error),
+    ]) {
         let path = dir.join(format!("{name}-{}.png", r.method));
         gyrofuse_io::image::write_png(&path, width, height, channels, data)?;
         *slot = path;

@@ -63,8 +63,10 @@ pub fn read_index(data: &Path, split: &str) -> Result<Vec<Entry>, EvalError> {
     let bytes = read(&path)?;
     let json: serde_json::Value =
         serde_json::from_slice(&bytes).map_err(|e| malformed(&path, format!("not JSON: {e}")))?;
-    let samples =
-        json.get("samples").and_then(|s| s.as_array()).ok_or_else(|| malformed(&path, "no \"samples\" array"))?;
+    let samples = json
+        .get("samples")
+        .and_then(|s| s.as_array())
+        .ok_or_else(|| malformed(&path, "no \"samples\" array"))?;
     let mut entries = Vec::new();
     for (i, s) in samples.iter().enumerate() {
         let field = |k: &str| {
@@ -73,9 +75,16 @@ pub fn read_index(data: &Path, split: &str) -> Result<Vec<Entry>, EvalError> {
                 .map(str::to_string)
                 .ok_or_else(|| malformed(&path, format!("samples[{i}] has no string \"{k}\"")))
         };
-        let entry = Entry { sample: field("sample")?, category: field("category")?, split: field("split")? };
+        let entry = Entry {
+            sample: field("sample")?,
+            category: field("category")?,
+            split: field("split")?,
+        };
         if entry.sample.contains(['/', '\\']) || entry.sample.starts_with('.') {
-            return Err(malformed(&path, format!("samples[{i}]: {:?} is not a folder name", entry.sample)));
+            return Err(malformed(
+                &path,
+                format!("samples[{i}]: {:?} is not a folder name", entry.sample),
+            ));
         }
         if split == "all" || entry.split == split {
             entries.push(entry);
@@ -94,7 +103,10 @@ pub fn read_flo(path: &Path) -> Result<(usize, usize, Vec<f32>), EvalError> {
 pub fn read_flo_sized(path: &Path, width: usize, height: usize) -> Result<Vec<f32>, EvalError> {
     let (w, h, data) = read_flo(path)?;
     if (w, h) != (width, height) {
-        return Err(malformed(path, format!("the flow is {w}×{h} but the sample is {width}×{height}")));
+        return Err(malformed(
+            path,
+            format!("the flow is {w}×{h} but the sample is {width}×{height}"),
+        ));
     }
     Ok(data)
 }
@@ -103,7 +115,10 @@ pub fn read_flo_sized(path: &Path, width: usize, height: usize) -> Result<Vec<f3
 pub fn read_mask(path: &Path, width: usize, height: usize) -> Result<Vec<bool>, EvalError> {
     let Image { width: w, height: h, channels, data } = read_png(path)?;
     if (w, h) != (width, height) {
-        return Err(malformed(path, format!("the mask is {w}×{h} but the sample is {width}×{height}")));
+        return Err(malformed(
+            path,
+            format!("the mask is {w}×{h} but the sample is {width}×{height}"),
+        ));
     }
     Ok(data.chunks_exact(channels).map(|p| p[0] > 127).collect())
 }
@@ -125,9 +140,12 @@ pub fn read_gyro_homo(path: &Path) -> Result<Vec<[f64; 9]>, EvalError> {
     let npy = gyrofuse_io::npy::read_f64(&bytes).map_err(|e| malformed(path, e))?;
     let p = match npy.shape.as_slice() {
         [p, 9] | [p, 3, 3] if *p > 0 => *p,
-        other => return Err(malformed(path, format!("shape {other:?}, (P, 9) or (P, 3, 3) expected"))),
+        other => {
+            return Err(malformed(path, format!("shape {other:?}, (P, 9) or (P, 3, 3) expected")));
+        }
     };
-    let hs: Vec<[f64; 9]> = npy.data.chunks_exact(9).map(|c| std::array::from_fn(|i| c[i])).collect();
+    let hs: Vec<[f64; 9]> =
+        npy.data.chunks_exact(9).map(|c| std::array::from_fn(|i| c[i])).collect();
     if hs.len() != p || hs.iter().flatten().any(|v| !v.is_finite()) {
         return Err(malformed(path, "homographies are not finite"));
     }
@@ -163,12 +181,18 @@ impl Truth {
             }
             let flow = read_flo_sized(&path, width, height)?;
             let valid = read_mask(&dir.join(mask), width, height)?;
-            if let Some(i) =
-                flow.chunks_exact(2).zip(&valid).position(|(uv, v)| *v && !uv.iter().all(|c| c.is_finite()))
+            if let Some(i) = flow
+                .chunks_exact(2)
+                .zip(&valid)
+                .position(|(uv, v)| *v && !uv.iter().all(|c| c.is_finite()))
             {
                 return Err(malformed(
                     &path,
-                    format!("non-finite flow at pixel ({}, {}), which {mask} counts", i % width, i / width),
+                    format!(
+                        "non-finite flow at pixel ({}, {}), which {mask} counts",
+                        i % width,
+                        i / width
+                    ),
                 ));
             }
             Ok(Some(MaskedFlow { flow, valid }))

@@ -63,9 +63,15 @@ impl Outcome {
     pub fn checked(prediction: Prediction, what: impl FnOnce() -> String) -> Self {
         let finite = match &prediction {
             Prediction::Flow(f) => f.iter().all(|v| v.is_finite()),
-            Prediction::Homography(h, f) => h.iter().all(|v| v.is_finite()) && f.iter().all(|v| v.is_finite()),
+            Prediction::Homography(h, f) => {
+                h.iter().all(|v| v.is_finite()) && f.iter().all(|v| v.is_finite())
+            }
         };
-        if finite { Self::Predicted(prediction) } else { Self::Missing(format!("non-finite values in {}", what())) }
+        if finite {
+            Self::Predicted(prediction)
+        } else {
+            Self::Missing(format!("non-finite values in {}", what()))
+        }
     }
 }
 
@@ -100,24 +106,32 @@ impl Method {
 
     /// Parses `--predictions NAME=DIR`, reading `DIR/method.json` when there is one.
     pub fn predictions(spec: &str) -> Result<Self, EvalError> {
-        let (name, dir) = spec
-            .split_once('=')
-            .filter(|(n, d)| !n.is_empty() && !d.is_empty())
-            .ok_or_else(|| EvalError::Method(format!("--predictions must be NAME=DIR, not {spec:?}")))?;
+        let (name, dir) =
+            spec.split_once('=').filter(|(n, d)| !n.is_empty() && !d.is_empty()).ok_or_else(
+                || EvalError::Method(format!("--predictions must be NAME=DIR, not {spec:?}")),
+            )?;
         let dir = PathBuf::from(dir);
         if !dir.is_dir() {
-            return Err(EvalError::Method(format!("--predictions {name}: {} is not a folder", dir.display())));
+            return Err(EvalError::Method(format!(
+                "--predictions {name}: {} is not a folder",
+                dir.display()
+            )));
         }
         let (mut kind, mut details) = ("flow".to_string(), None);
         let meta = dir.join("method.json");
         if meta.exists() {
             let bytes = gyrofuse_io::read_file(&meta)?;
-            let json: serde_json::Value =
-                serde_json::from_slice(&bytes).map_err(|e| malformed(&meta, format!("not JSON: {e}")))?;
+            let json: serde_json::Value = serde_json::from_slice(&bytes)
+                .map_err(|e| malformed(&meta, format!("not JSON: {e}")))?;
             if let Some(k) = json.get("kind") {
                 match k.as_str() {
                     Some(k @ ("flow" | "homography")) => kind = k.to_string(),
-                    _ => return Err(malformed(&meta, "\"kind\" must be \"flow\" or \"homography\"")),
+                    _ => {
+                        return Err(malformed(
+                            &meta,
+                            "\"kind\" must be \"flow\" or \"homography\"",
+                        ));
+                    }
                 }
             }
             details = json.get("details").and_then(|d| d.as_str()).map(str::to_string);
@@ -168,9 +182,17 @@ impl Method {
 
     /// The method's prediction for the sample folder `dir` (named `sample`) of `width ×
     /// height`. Hard errors (a malformed or mis-sized file) are `Err`.
-    pub fn predict(&self, dir: &Path, sample: &str, width: usize, height: usize) -> Result<Outcome, EvalError> {
+    pub fn predict(
+        &self,
+        dir: &Path,
+        sample: &str,
+        width: usize,
+        height: usize,
+    ) -> Result<Outcome, EvalError> {
         match self {
-            Self::Identity => Ok(Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * width * height]))),
+            Self::Identity => {
+                Ok(Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * width * height])))
+            }
             Self::Gyro(mode, landing) => {
                 let npy = dir.join("gyro_homo.npy");
                 if uses_gyro_homo(*mode, *landing) && npy.exists() {
@@ -187,9 +209,12 @@ impl Method {
                         if *mode == FieldMode::Banded { " or gyro_homo.npy" } else { "" }
                     )));
                 }
-                let settings = FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
+                let settings =
+                    FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
                 let field = gyro_field(&recording, settings, width, height)?;
-                Ok(Outcome::checked(Prediction::Flow(field), || format!("the gyro field of {}", recording.display())))
+                Ok(Outcome::checked(Prediction::Flow(field), || {
+                    format!("the gyro field of {}", recording.display())
+                }))
             }
             Self::Predictions { dir: pred, kind, .. } => {
                 read_prediction(&pred.join(sample), kind == "homography", width, height)
@@ -202,7 +227,12 @@ impl Method {
 /// `homography.json` — or the other way round for a homography method (`prefer_homography`),
 /// whose points are then mapped by H itself rather than by its sampled field. Neither file, or
 /// a non-finite value in the file or in H's field, is a [`Outcome::Missing`].
-pub fn read_prediction(dir: &Path, prefer_homography: bool, width: usize, height: usize) -> Result<Outcome, EvalError> {
+pub fn read_prediction(
+    dir: &Path,
+    prefer_homography: bool,
+    width: usize,
+    height: usize,
+) -> Result<Outcome, EvalError> {
     let flo = dir.join("flow.flo");
     let homography = dir.join("homography.json");
     let read_h = || -> Result<Outcome, EvalError> {
@@ -211,7 +241,9 @@ pub fn read_prediction(dir: &Path, prefer_homography: bool, width: usize, height
             return Ok(Outcome::Missing(format!("non-finite values in {}", homography.display())));
         }
         let field = homography_field(&h, width, height);
-        Ok(Outcome::checked(Prediction::Homography(h, field), || format!("the field of {}", homography.display())))
+        Ok(Outcome::checked(Prediction::Homography(h, field), || {
+            format!("the field of {}", homography.display())
+        }))
     };
     if prefer_homography && homography.exists() {
         return read_h();
@@ -232,8 +264,8 @@ pub fn read_prediction(dir: &Path, prefer_homography: bool, width: usize, height
 pub fn read_homography(path: &Path) -> Result<[f64; 9], EvalError> {
     let bytes = gyrofuse_io::read_file(path)?;
     let text = String::from_utf8(bytes).map_err(|_| malformed(path, "not UTF-8 JSON"))?;
-    let json: serde_json::Value =
-        serde_json::from_str(&non_finite_as_null(&text)).map_err(|e| malformed(path, format!("not JSON: {e}")))?;
+    let json: serde_json::Value = serde_json::from_str(&non_finite_as_null(&text))
+        .map_err(|e| malformed(path, format!("not JSON: {e}")))?;
     let h: [Option<f64>; 9] = json
         .get("h")
         .and_then(|h| serde_json::from_value(h.clone()).ok())
@@ -252,7 +284,9 @@ fn non_finite_as_null(text: &str) -> String {
             (in_string, escaped) = (escaped || c != '"', !escaped && c == '\\');
         } else if c == '"' {
             in_string = true;
-        } else if let Some(token) = ["-Infinity", "Infinity", "NaN"].into_iter().find(|t| rest.starts_with(t)) {
+        } else if let Some(token) =
+            ["-Infinity", "Infinity", "NaN"].into_iter().find(|t| rest.starts_with(t))
+        {
             out.push_str("null");
             rest = &rest[token.len()..];
             continue;
@@ -290,7 +324,9 @@ pub fn gyro_homo_field(
                         .try_inverse()
                         .filter(|m| m.iter().all(|v| v.is_finite()))
                         .map(|m| std::array::from_fn(|k| m[(k / 3, k % 3)]))
-                        .ok_or_else(|| malformed(npy, format!("homography {i} is singular: it has no inverse")))
+                        .ok_or_else(|| {
+                            malformed(npy, format!("homography {i} is singular: it has no inverse"))
+                        })
                 })
                 .collect::<Result<Vec<[f64; 9]>, EvalError>>()?;
             Ok(banded_field(&inverses, width, height))
@@ -307,7 +343,12 @@ pub fn gyro_field(
     width: usize,
     height: usize,
 ) -> Result<Vec<f32>, EvalError> {
-    let mut fields = SampleRecording::load(recording)?.fields(settings, &[FieldDirection::Forward], width, height)?;
+    let mut fields = SampleRecording::load(recording)?.fields(
+        settings,
+        &[FieldDirection::Forward],
+        width,
+        height,
+    )?;
     Ok(fields.remove(0))
 }
 
@@ -321,9 +362,13 @@ pub struct SampleRecording {
 impl SampleRecording {
     /// Reads the recording, its frames and the camera it carries.
     pub fn load(recording: &Path) -> Result<Self, EvalError> {
-        let (loaded, profile) = gyrofuse_io::input::load(recording, None, None).map_err(EvalError::Recording)?;
-        let first =
-            loaded.frames.first().and_then(|f| f.number).ok_or_else(|| EvalError::NoFrames(recording.to_path_buf()))?;
+        let (loaded, profile) =
+            gyrofuse_io::input::load(recording, None, None).map_err(EvalError::Recording)?;
+        let first = loaded
+            .frames
+            .first()
+            .and_then(|f| f.number)
+            .ok_or_else(|| EvalError::NoFrames(recording.to_path_buf()))?;
         Ok(Self { loaded, profile, first })
     }
 
@@ -351,8 +396,13 @@ impl SampleRecording {
 
     /// A fresh replay of the recording through a core history of the core's default limits.
     pub fn replay(&self) -> Result<Replay<'_>, EvalError> {
-        Replay::new(&self.loaded.log.gyro, &self.loaded.frames, self.profile.clone(), HistoryConfig::default())
-            .map_err(EvalError::History)
+        Replay::new(
+            &self.loaded.log.gyro,
+            &self.loaded.frames,
+            self.profile.clone(),
+            HistoryConfig::default(),
+        )
+        .map_err(EvalError::History)
     }
 }
 
@@ -363,7 +413,8 @@ mod tests {
     #[test]
     fn non_finite_tokens_become_null_outside_strings_only() {
         let text = r#"{"h": [NaN, -Infinity, Infinity, -1.5e3], "s": "NaN \" Infinity\\", "t": "-Infinity"}"#;
-        let expected = r#"{"h": [null, null, null, -1.5e3], "s": "NaN \" Infinity\\", "t": "-Infinity"}"#;
+        let expected =
+            r#"{"h": [null, null, null, -1.5e3], "s": "NaN \" Infinity\\", "t": "-Infinity"}"#;
         assert_eq!(non_finite_as_null(text), expected);
     }
 }

@@ -59,7 +59,10 @@ pub fn mean_epe(flow: &[f32], gt: &[f32], valid: &[bool]) -> Option<f64> {
 
 /// PME and PCK-1px of `map` (a's pixel → b's) over `points` `[x_a, y_a, x_b, y_b]`. `None`
 /// without points.
-pub fn point_scores(points: &[[f64; 4]], map: impl Fn(f64, f64) -> (f64, f64)) -> Option<PointScores> {
+pub fn point_scores(
+    points: &[[f64; 4]],
+    map: impl Fn(f64, f64) -> (f64, f64),
+) -> Option<PointScores> {
     if points.is_empty() {
         return None;
     }
@@ -102,7 +105,10 @@ pub fn apply_homography(h: &[f64; 9], x: f64, y: f64) -> (f64, f64) {
 
 /// The homography (row-major) as three printed rows, as `gyrofuse flow` prints it.
 pub fn format_homography(h: &[f64; 9]) -> String {
-    h.chunks_exact(3).map(|r| format!("[{:+.9e}, {:+.9e}, {:+.9e}]", r[0], r[1], r[2])).collect::<Vec<_>>().join("\n")
+    h.chunks_exact(3)
+        .map(|r| format!("[{:+.9e}, {:+.9e}, {:+.9e}]", r[0], r[1], r[2]))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// The field `H p − p` of one homography on the `width × height` pixel grid, interleaved.
@@ -138,7 +144,8 @@ mod tests {
     #[test]
     fn bilinear_sampling_is_exact_on_an_affine_field() {
         let (w, h) = (5, 4);
-        let flow: Vec<f32> = (0..w * h).flat_map(|i| [(i % w) as f32 * 0.5, (i / w) as f32 * 2.0]).collect();
+        let flow: Vec<f32> =
+            (0..w * h).flat_map(|i| [(i % w) as f32 * 0.5, (i / w) as f32 * 2.0]).collect();
         assert_eq!(sample_flow(&flow, w, h, 1.25, 2.5), (0.625, 5.0));
         // Clamped at the edge.
         assert_eq!(sample_flow(&flow, w, h, 9.0, -1.0), (2.0, 0.0));

@@ -82,7 +82,10 @@ pub fn score_common(
         return Err(EvalError::Size(format!("the frames are not {width}×{height} RGB8")));
     }
     if let Some(f) = flows.iter().find(|f| f.len() != 2 * pixels) {
-        return Err(EvalError::Size(format!("a flow of {} values is not {width}×{height}", f.len())));
+        return Err(EvalError::Size(format!(
+            "a flow of {} values is not {width}×{height}",
+            f.len()
+        )));
     }
     let all: Vec<Vec<[f64; 2]>> = flows.iter().map(|f| sources(f, width, height, margin)).collect();
     let common: Vec<bool> = (0..pixels).map(|i| all.iter().all(|s| !s[i][0].is_nan())).collect();
@@ -173,7 +176,8 @@ mod tests {
         for y in 0..h {
             for x in 3..w {
                 let i = 3 * (y * w + x);
-                sum += (0..3).map(|c| (f64::from(a[i + c]) - f64::from(b[i + c])).abs()).sum::<f64>();
+                sum +=
+                    (0..3).map(|c| (f64::from(a[i + c]) - f64::from(b[i + c])).abs()).sum::<f64>();
             }
         }
         let l1 = sum / (3 * (w - 3) * h) as f64;

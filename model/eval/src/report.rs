@@ -36,8 +36,18 @@ pub const DATASET_METRICS: [Metric; 6] = [
     Metric { key: "pck1", title: "Optical flow PCK-1px (%)", share: true, lower_is_better: false },
     Metric { key: "pck5", title: "Optical flow PCK-5px (%)", share: true, lower_is_better: false },
     Metric { key: "pme", title: "Homography PME (px)", share: false, lower_is_better: true },
-    Metric { key: "pme_pck1", title: "Homography PCK-1px, matched points (%)", share: true, lower_is_better: false },
-    Metric { key: "camera_epe", title: "Camera-motion field EPE (px)", share: false, lower_is_better: true },
+    Metric {
+        key: "pme_pck1",
+        title: "Homography PCK-1px, matched points (%)",
+        share: true,
+        lower_is_better: false,
+    },
+    Metric {
+        key: "camera_epe",
+        title: "Camera-motion field EPE (px)",
+        share: false,
+        lower_is_better: true,
+    },
 ];
 
 /// The real-recording metrics, in table order.
@@ -60,7 +70,12 @@ pub const REAL_METRICS: [Metric; 4] = [
         share: true,
         lower_is_better: false,
     },
-    Metric { key: "coverage", title: "The method's own mask (% of the frame)", share: true, lower_is_better: false },
+    Metric {
+        key: "coverage",
+        title: "The method's own mask (% of the frame)",
+        share: true,
+        lower_is_better: false,
+    },
 ];
 
 /// The whole report.
@@ -152,7 +167,8 @@ impl MethodReport {
                     .filter(|s| &s.category == c)
                     .filter_map(|s| s.values.get(m.key).copied().flatten())
                     .collect();
-                let mean = (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64);
+                let mean =
+                    (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64);
                 means.extend(mean);
                 row.insert(c.clone(), mean);
             }
@@ -161,7 +177,16 @@ impl MethodReport {
             scores.insert(m.key.to_string(), row);
         }
         let failures = per_sample.iter().filter(|s| s.failure.is_some()).count();
-        Self { name, kind, details, samples: per_sample.len(), failures, non_finite, scores, per_sample }
+        Self {
+            name,
+            kind,
+            details,
+            samples: per_sample.len(),
+            failures,
+            non_finite,
+            scores,
+            per_sample,
+        }
     }
 }
 
@@ -169,19 +194,26 @@ impl Report {
     /// The report without its per-sample records: the means, counts and metadata only (what
     /// docs/ keeps; the per-sample records of a benchmark run are megabytes).
     pub fn summary(&self) -> Self {
-        let methods = self.methods.iter().map(|m| MethodReport { per_sample: Vec::new(), ..m.clone() }).collect();
+        let methods = self
+            .methods
+            .iter()
+            .map(|m| MethodReport { per_sample: Vec::new(), ..m.clone() })
+            .collect();
         Self { methods, ..self.clone() }
     }
 
     /// Reads a report written by [`Report::save`].
     pub fn load(path: &Path) -> Result<Self, EvalError> {
         let bytes = gyrofuse_io::read_file(path)?;
-        let report: Self =
-            serde_json::from_slice(&bytes).map_err(|e| malformed(path, format!("not a gyrofuse eval report: {e}")))?;
+        let report: Self = serde_json::from_slice(&bytes)
+            .map_err(|e| malformed(path, format!("not a gyrofuse eval report: {e}")))?;
         if report.format != FORMAT || report.version != VERSION {
             return Err(malformed(
                 path,
-                format!("format {:?} version {}, expected {FORMAT} {VERSION}", report.format, report.version),
+                format!(
+                    "format {:?} version {}, expected {FORMAT} {VERSION}",
+                    report.format, report.version
+                ),
             ));
         }
         Ok(report)
@@ -189,7 +221,9 @@ impl Report {
 
     /// Writes the report as pretty JSON.
     pub fn save(&self, path: &Path) -> Result<(), EvalError> {
-        let text = serde_json::to_string_pretty(self).map_err(|e| malformed(path, format!("report: {e}")))? + "\n";
+        let text = serde_json::to_string_pretty(self)
+            .map_err(|e| malformed(path, format!("report: {e}")))?
+            + "\n";
         Ok(gyrofuse_io::write_file(path, |f| std::io::Write::write_all(f, text.as_bytes()))?)
     }
 
@@ -238,7 +272,11 @@ pub fn compare_markdown(reports: &[Report]) -> String {
     for m in &rows {
         let left_out: Vec<String> = m.non_finite.iter().map(|(k, n)| format!("{k}: {n}")).collect();
         let left_out = if left_out.is_empty() { "0".to_string() } else { left_out.join(", ") };
-        let _ = writeln!(out, "| {} | {} | {} | {} | {left_out} |", m.name, m.kind, m.samples, m.failures);
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {left_out} |",
+            m.name, m.kind, m.samples, m.failures
+        );
     }
     for key in &metrics {
         let info = metric(key);
@@ -273,8 +311,19 @@ mod tests {
     #[test]
     fn a_summary_keeps_the_means_and_reads_back_without_per_sample_records() {
         let categories = vec!["RE".to_string(), "Fog".to_string()];
-        let per_sample = vec![sample("sample_0", "RE", 1.0), sample("sample_1", "RE", 3.0), sample("sample_2", "Fog", 6.0)];
-        let method = MethodReport::aggregate("m".into(), "flow".into(), None, &DATASET_METRICS, &categories, per_sample);
+        let per_sample = vec![
+            sample("sample_0", "RE", 1.0),
+            sample("sample_1", "RE", 3.0),
+            sample("sample_2", "Fog", 6.0),
+        ];
+        let method = MethodReport::aggregate(
+            "m".into(),
+            "flow".into(),
+            None,
+            &DATASET_METRICS,
+            &categories,
+            per_sample,
+        );
         let report = Report {
             format: FORMAT.into(),
             version: VERSION,

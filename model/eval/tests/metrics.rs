@@ -9,7 +9,8 @@ use gyrofuse_eval::metrics::{
 fn flow_metrics_of_a_constant_error_field() {
     let (w, h) = (8usize, 6usize);
     // Ground truth: some field of exactly representable values.
-    let gt: Vec<f32> = (0..w * h).flat_map(|i| [(i % w) as f32 * 0.25, -((i / w) as f32) * 0.5]).collect();
+    let gt: Vec<f32> =
+        (0..w * h).flat_map(|i| [(i % w) as f32 * 0.25, -((i / w) as f32) * 0.5]).collect();
     // Every error is 1.5 px long, in directions whose components are exact in f32 (±1.5, 0)
     // and (0, ±1.5); the invalid pixels carry a 100 px error that must not count.
     let dirs = [(1.5f32, 0.0f32), (0.0, 1.5), (-1.5, 0.0), (0.0, -1.5)];

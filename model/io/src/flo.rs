@@ -53,7 +53,11 @@ impl fmt::Display for FloError {
             Self::BadMagic => f.write_str("not a .flo file (bad magic)"),
             Self::NegativeSize => f.write_str(".flo header has a negative width or height"),
             Self::BodyLength { width, height, bytes } => {
-                write!(f, ".flo body holds {bytes} bytes, {width}x{height} needs {}", width * height * 8)
+                write!(
+                    f,
+                    ".flo body holds {bytes} bytes, {width}x{height} needs {}",
+                    width * height * 8
+                )
             }
         }
     }

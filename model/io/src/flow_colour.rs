@@ -31,7 +31,11 @@ fn colour_wheel() -> Vec<[f32; 3]> {
 pub fn flow_to_rgb(data: &[f32], width: usize, height: usize, max_len: Option<f32>) -> Vec<u8> {
     let wheel = colour_wheel();
     let n = wheel.len();
-    let longest = data.chunks_exact(2).map(|uv| uv[0].hypot(uv[1])).filter(|l| l.is_finite()).fold(0.0f32, f32::max);
+    let longest = data
+        .chunks_exact(2)
+        .map(|uv| uv[0].hypot(uv[1]))
+        .filter(|l| l.is_finite())
+        .fold(0.0f32, f32::max);
     let max_len = max_len.unwrap_or(longest).max(1e-6);
     let mut rgb = Vec::with_capacity(width * height * 3);
     for uv in data.chunks_exact(2).take(width * height) {

@@ -61,7 +61,9 @@ impl fmt::Display for ImageError {
         match self {
             Self::File(e) => write!(f, "{e}"),
             Self::Malformed { path, reason } => write!(f, "{}: {reason}", path.display()),
-            Self::Unsupported { path, what } => write!(f, "{}: {what} is not supported", path.display()),
+            Self::Unsupported { path, what } => {
+                write!(f, "{}: {what} is not supported", path.display())
+            }
         }
     }
 }
@@ -103,12 +105,19 @@ pub fn read_rgb8(path: &Path) -> Result<(usize, usize, Vec<u8>), ImageError> {
 
 fn decode_png(path: &Path, bytes: &[u8]) -> Result<Image, ImageError> {
     let decoder = png::Decoder::new(io::Cursor::new(bytes));
-    let mut reader = decoder.read_info().map_err(|e| malformed(path, format!("malformed PNG: {e}")))?;
-    let size = reader.output_buffer_size().ok_or_else(|| unsupported(path, "a PNG too large for memory"))?;
+    let mut reader =
+        decoder.read_info().map_err(|e| malformed(path, format!("malformed PNG: {e}")))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| unsupported(path, "a PNG too large for memory"))?;
     let mut buf = vec![0; size];
-    let info = reader.next_frame(&mut buf).map_err(|e| malformed(path, format!("malformed PNG: {e}")))?;
+    let info =
+        reader.next_frame(&mut buf).map_err(|e| malformed(path, format!("malformed PNG: {e}")))?;
     if info.bit_depth != png::BitDepth::Eight {
-        return Err(unsupported(path, format!("a PNG of bit depth {:?} (8 expected)", info.bit_depth)));
+        return Err(unsupported(
+            path,
+            format!("a PNG of bit depth {:?} (8 expected)", info.bit_depth),
+        ));
     }
     let channels = match info.color_type {
         png::ColorType::Grayscale => 1,
@@ -134,7 +143,13 @@ fn decode_jpeg(path: &Path, bytes: &[u8]) -> Result<Image, ImageError> {
 }
 
 /// Writes an 8-bit PNG with 1 (gray) or 3 (RGB) channels.
-pub fn write_png(path: &Path, width: usize, height: usize, channels: usize, data: &[u8]) -> Result<(), ImageError> {
+pub fn write_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    channels: usize,
+    data: &[u8],
+) -> Result<(), ImageError> {
     let colour = match channels {
         1 => png::ColorType::Grayscale,
         3 => png::ColorType::Rgb,
@@ -184,7 +199,8 @@ mod tests {
     use super::*;
 
     fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("gyrofuse-io-image-{}-{name}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("gyrofuse-io-image-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         dir
     }
@@ -195,7 +211,10 @@ mod tests {
         let path = dir.join("a.png");
         let rgb: Vec<u8> = (0..4 * 3 * 3).map(|i| i as u8 * 7).collect();
         write_png(&path, 4, 3, 3, &rgb).unwrap();
-        assert_eq!(read_image(&path).unwrap(), Image { width: 4, height: 3, channels: 3, data: rgb.clone() });
+        assert_eq!(
+            read_image(&path).unwrap(),
+            Image { width: 4, height: 3, channels: 3, data: rgb.clone() }
+        );
         assert_eq!(read_rgb8(&path).unwrap(), (4, 3, rgb));
         assert!(matches!(write_png(&path, 1, 1, 2, &[0, 0]), Err(ImageError::Unsupported { .. })));
         std::fs::write(dir.join("bad.jpg"), b"not an image").unwrap();

@@ -33,13 +33,22 @@ impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             // LoadError names its file where it has one.
-            Self::Log(_, e @ (LoadError::Io(..) | LoadError::UnknownFormat(_) | LoadError::MissingPartner(..))) => {
+            Self::Log(
+                _,
+                e @ (LoadError::Io(..)
+                | LoadError::UnknownFormat(_)
+                | LoadError::MissingPartner(..)),
+            ) => {
                 write!(f, "{e}")
             }
             Self::Log(p, e) => write!(f, "{}: {e}", p.display()),
             Self::Profile(p, e) => write!(f, "{}: {e}", p.display()),
             Self::NoCamera(p) => {
-                write!(f, "{} carries no camera characteristics: pass --camera <profile.toml>", p.display())
+                write!(
+                    f,
+                    "{} carries no camera characteristics: pass --camera <profile.toml>",
+                    p.display()
+                )
             }
         }
     }
@@ -55,18 +64,25 @@ pub fn load(
     format: Option<Format>,
     camera: Option<&Path>,
 ) -> Result<(Loaded, CameraProfile), InputError> {
-    let log = logs::load(log_path, format).map_err(|e| InputError::Log(log_path.to_path_buf(), e))?;
+    let log =
+        logs::load(log_path, format).map_err(|e| InputError::Log(log_path.to_path_buf(), e))?;
     let frames = log.frames().map_err(|e| InputError::Log(log_path.to_path_buf(), e))?;
     let profile = match camera {
         Some(path) => {
-            let profile = CameraProfile::load(path).map_err(|e| InputError::Profile(path.to_path_buf(), e))?;
+            let profile = CameraProfile::load(path)
+                .map_err(|e| InputError::Profile(path.to_path_buf(), e))?;
             if log.camera.is_empty() {
                 profile
             } else {
                 let mut records = profile.spec.to_records();
                 records.extend_from_slice(&log.camera);
                 CameraSpec::from_records(&records)
-                    .and_then(|spec| CameraProfile::from_spec(format!("{} with the log's values", profile.name), spec))
+                    .and_then(|spec| {
+                        CameraProfile::from_spec(
+                            format!("{} with the log's values", profile.name),
+                            spec,
+                        )
+                    })
                     .map_err(|e| InputError::Profile(path.to_path_buf(), e))?
             }
         }
@@ -85,7 +101,11 @@ pub fn recording_text(loaded: &Loaded, profile: &CameraProfile, producer: &str) 
     // Writing into a String cannot fail; the fmt::Result is the trait's.
     let _ = recording::write_header(&mut text);
     for (path, format) in &loaded.log.files {
-        text.push_str(&format!("# converted from {} ({}) by {producer}\n", path.display(), format.name()));
+        text.push_str(&format!(
+            "# converted from {} ({}) by {producer}\n",
+            path.display(),
+            format.name()
+        ));
     }
     text.push_str(&format!("# camera: {}\n", profile.name));
     let records = profile
@@ -95,7 +115,9 @@ pub fn recording_text(loaded: &Loaded, profile: &CameraProfile, producer: &str) 
         .map(Record::Camera)
         .chain(loaded.frames.iter().map(|f| Record::Frame(*f)))
         .chain(loaded.log.gyro.iter().map(|s| Record::Gyro(*s, GyroKind::Calibrated)))
-        .chain(loaded.log.gyro_uncalibrated.iter().map(|s| Record::Gyro(*s, GyroKind::Uncalibrated)));
+        .chain(
+            loaded.log.gyro_uncalibrated.iter().map(|s| Record::Gyro(*s, GyroKind::Uncalibrated)),
+        );
     for r in records {
         let _ = recording::write_record(&mut text, &r);
     }

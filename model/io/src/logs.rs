@@ -15,7 +15,8 @@ use gyrofuse_core::log::recording::RecordingParser;
 use gyrofuse_core::log::sensor_event::SensorEventReader;
 use gyrofuse_core::log::split_text::{FramestampTxtParser, GyroTxtParser};
 use gyrofuse_core::log::{
-    CameraRecord, Format, FrameRecord, GyroKind, LineParser, LogError, ReadStats, Reader, Record, TextReader, detect,
+    CameraRecord, Format, FrameRecord, GyroKind, LineParser, LogError, ReadStats, Reader, Record,
+    TextReader, detect,
 };
 
 /// Longest line the loader accepts, bytes.
@@ -59,7 +60,9 @@ impl fmt::Display for LoadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Io(p, e) => write!(f, "{}: {e}", p.display()),
-            Self::UnknownFormat(p) => write!(f, "{}: not a log format gyrofuse reads (see --format)", p.display()),
+            Self::UnknownFormat(p) => {
+                write!(f, "{}: not a log format gyrofuse reads (see --format)", p.display())
+            }
             Self::MissingPartner(p, q) => {
                 write!(f, "{}: its partner file {} is missing", p.display(), q.display())
             }
@@ -89,7 +92,14 @@ impl LoadedLog {
         Ok(by_number.into_values().collect())
     }
 
-    fn take(&mut self, path: &Path, format: Format, records: Vec<Record>, errors: Vec<LogError>, stats: ReadStats) {
+    fn take(
+        &mut self,
+        path: &Path,
+        format: Format,
+        records: Vec<Record>,
+        errors: Vec<LogError>,
+        stats: ReadStats,
+    ) {
         for r in records {
             match r {
                 Record::Gyro(s, GyroKind::Calibrated) => self.gyro.push(s),
@@ -113,15 +123,14 @@ pub fn load(path: &Path, format: Option<Format>) -> Result<LoadedLog, LoadError>
     let bytes = std::fs::read(path).map_err(|e| LoadError::Io(path.to_path_buf(), e))?;
     let format = match format {
         Some(f) => f,
-        None => {
-            detect(bytes.get(..4096).unwrap_or(&bytes)).ok_or_else(|| LoadError::UnknownFormat(path.to_path_buf()))?
-        }
+        None => detect(bytes.get(..4096).unwrap_or(&bytes))
+            .ok_or_else(|| LoadError::UnknownFormat(path.to_path_buf()))?,
     };
     let mut log = LoadedLog::default();
     read_into(&mut log, path, format, &bytes);
     if let Some((partner, partner_format)) = partner(path, format) {
-        let bytes =
-            std::fs::read(&partner).map_err(|_| LoadError::MissingPartner(path.to_path_buf(), partner.clone()))?;
+        let bytes = std::fs::read(&partner)
+            .map_err(|_| LoadError::MissingPartner(path.to_path_buf(), partner.clone()))?;
         read_into(&mut log, &partner, partner_format, &bytes);
     }
     Ok(log)
@@ -172,9 +181,10 @@ fn partner(path: &Path, format: Format) -> Option<(PathBuf, Format)> {
             sibling(&format!("{}_timestamps.csv", name.strip_suffix("_gyro.csv")?)),
             Format::OpenCameraTimestamps,
         )),
-        Format::OpenCameraTimestamps => {
-            Some((sibling(&format!("{}_gyro.csv", name.strip_suffix("_timestamps.csv")?)), Format::OpenCameraGyro))
-        }
+        Format::OpenCameraTimestamps => Some((
+            sibling(&format!("{}_gyro.csv", name.strip_suffix("_timestamps.csv")?)),
+            Format::OpenCameraGyro,
+        )),
         _ => None,
     }
 }
@@ -212,22 +222,32 @@ mod tests {
 
     #[test]
     fn frames_are_numbered_deduplicated_and_checked() {
-        let mut log =
-            LoadedLog { frame_records: vec![frame(2, 50), frame(1, 10), frame(2, 50)], ..LoadedLog::default() };
+        let mut log = LoadedLog {
+            frame_records: vec![frame(2, 50), frame(1, 10), frame(2, 50)],
+            ..LoadedLog::default()
+        };
         let frames = log.frames().unwrap();
         assert_eq!(frames.iter().map(|f| f.number).collect::<Vec<_>>(), [Some(1), Some(2)]);
         log.frame_records.push(frame(1, 11));
         assert!(matches!(log.frames(), Err(LoadError::ConflictingFrames(1))));
-        let unnumbered =
-            LoadedLog { frame_records: vec![FrameRecord::at(5), FrameRecord::at(9)], ..LoadedLog::default() };
+        let unnumbered = LoadedLog {
+            frame_records: vec![FrameRecord::at(5), FrameRecord::at(9)],
+            ..LoadedLog::default()
+        };
         assert_eq!(unnumbered.frames().unwrap()[1].number, Some(2));
     }
 
     #[test]
     fn split_formats_find_their_partner() {
         let p = |s: &str| PathBuf::from(s);
-        assert_eq!(partner(&p("/d/gyro.txt"), Format::GyroTxt), Some((p("/d/framestamp.txt"), Format::FramestampTxt)));
-        assert_eq!(partner(&p("/d/framestamp.txt"), Format::FramestampTxt), Some((p("/d/gyro.txt"), Format::GyroTxt)));
+        assert_eq!(
+            partner(&p("/d/gyro.txt"), Format::GyroTxt),
+            Some((p("/d/framestamp.txt"), Format::FramestampTxt))
+        );
+        assert_eq!(
+            partner(&p("/d/framestamp.txt"), Format::FramestampTxt),
+            Some((p("/d/gyro.txt"), Format::GyroTxt))
+        );
         assert_eq!(
             partner(&p("/d/VID_1_gyro.csv"), Format::OpenCameraGyro),
             Some((p("/d/VID_1_timestamps.csv"), Format::OpenCameraTimestamps))

@@ -52,7 +52,10 @@ impl std::error::Error for NpyError {}
 /// Writes `data` with `shape` as `<f8`, C order. `data.len()` must be the shape's product.
 pub fn write_f64(out: &mut impl Write, shape: &[usize], data: &[f64]) -> io::Result<()> {
     if shape.iter().product::<usize>() != data.len() {
-        return Err(io::Error::new(io::ErrorKind::InvalidInput, "npy shape does not match the data length"));
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "npy shape does not match the data length",
+        ));
     }
     let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
     let shape_text = match dims.len() {
@@ -81,7 +84,9 @@ pub fn read_f64(bytes: &[u8]) -> Result<NpyF64, NpyError> {
     }
     let (header_len, start) = match bytes[6] {
         1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
+        2 | 3 if bytes.len() >= 12 => {
+            (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12)
+        }
         _ => return Err(NpyError::UnsupportedVersion),
     };
     let header = bytes.get(start..start + header_len).ok_or(NpyError::MalformedHeader)?;
@@ -109,7 +114,8 @@ pub fn read_f64(bytes: &[u8]) -> Result<NpyF64, NpyError> {
     if Some(body.len()) != count {
         return Err(NpyError::DataLength);
     }
-    let data = body.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect();
+    let data =
+        body.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect();
     Ok(NpyF64 { shape, data })
 }
 

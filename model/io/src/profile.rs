@@ -33,8 +33,8 @@ use std::path::Path;
 
 use gyrofuse_core::log::{CameraRecord, TimestampSource};
 use gyrofuse_core::{
-    AndroidCameraMetadata, CameraError, CameraModel, DeviceToCamera, Intrinsics, LensFacing, ReadoutDirection, Rect,
-    RowInstant,
+    AndroidCameraMetadata, CameraError, CameraModel, DeviceToCamera, Intrinsics, LensFacing,
+    ReadoutDirection, Rect, RowInstant,
 };
 use serde::Deserialize;
 
@@ -276,20 +276,23 @@ impl CameraSpec {
                 self.readout_direction,
                 self.row_instant,
             ),
-            IntrinsicsSpec::Android { calibration, pre_correction_active_array, active_array, crop_region } => {
-                CameraModel::from_android(&AndroidCameraMetadata {
-                    stream_width: self.width,
-                    stream_height: self.height,
-                    intrinsic_calibration: calibration,
-                    pre_correction_active_array,
-                    active_array,
-                    crop_region,
-                    device_to_camera: self.orientation,
-                    gyro_time_offset_ns: self.gyro_time_offset_ns,
-                    readout_direction: self.readout_direction,
-                    row_instant: self.row_instant,
-                })
-            }
+            IntrinsicsSpec::Android {
+                calibration,
+                pre_correction_active_array,
+                active_array,
+                crop_region,
+            } => CameraModel::from_android(&AndroidCameraMetadata {
+                stream_width: self.width,
+                stream_height: self.height,
+                intrinsic_calibration: calibration,
+                pre_correction_active_array,
+                active_array,
+                crop_region,
+                device_to_camera: self.orientation,
+                gyro_time_offset_ns: self.gyro_time_offset_ns,
+                readout_direction: self.readout_direction,
+                row_instant: self.row_instant,
+            }),
         }
         .map_err(ProfileError::Camera)
     }
@@ -299,7 +302,12 @@ impl CameraSpec {
         let mut out = vec![CameraRecord::StreamSize { width: self.width, height: self.height }];
         match self.intrinsics {
             IntrinsicsSpec::Stream(k) => out.push(CameraRecord::StreamIntrinsics(k)),
-            IntrinsicsSpec::Android { calibration, pre_correction_active_array, active_array, crop_region } => {
+            IntrinsicsSpec::Android {
+                calibration,
+                pre_correction_active_array,
+                active_array,
+                crop_region,
+            } => {
                 out.push(CameraRecord::IntrinsicCalibration(calibration));
                 out.push(CameraRecord::PreCorrectionActiveArray(pre_correction_active_array));
                 out.push(CameraRecord::ActiveArray(active_array));
@@ -330,10 +338,12 @@ impl CameraSpec {
     pub fn from_records(records: &[CameraRecord]) -> Result<Self, ProfileError> {
         let (mut size, mut stream_k, mut calibration, mut pre, mut active, mut crop) =
             (None, None, None, None, None, None);
-        let (mut degrees, mut facing, mut pose, mut axis_map, mut readout) = (None, None, None, None, None);
+        let (mut degrees, mut facing, mut pose, mut axis_map, mut readout) =
+            (None, None, None, None, None);
         // The orientation form given last wins, so a log's own axis map overrides a profile's.
         let mut last_form = None;
-        let mut spec_rest = (0i64, ReadoutDirection::TopToBottom, RowInstant::ExposureStart, None, None);
+        let mut spec_rest =
+            (0i64, ReadoutDirection::TopToBottom, RowInstant::ExposureStart, None, None);
         for r in records {
             match *r {
                 CameraRecord::StreamSize { width, height } => size = Some((width, height)),
@@ -368,7 +378,9 @@ impl CameraSpec {
             _ => return Err(ProfileError::IntrinsicsSource),
         };
         let orientation = match (last_form, degrees, facing, pose, axis_map) {
-            (Some(0), Some(degrees), Some(facing), _, _) => DeviceToCamera::SensorOrientation { degrees, facing },
+            (Some(0), Some(degrees), Some(facing), _, _) => {
+                DeviceToCamera::SensorOrientation { degrees, facing }
+            }
             (Some(1), _, _, Some(q), _) => DeviceToCamera::PoseRotation(q),
             (Some(2), _, _, _, Some(m)) => DeviceToCamera::Matrix(m),
             _ => return Err(ProfileError::OrientationSource),
@@ -377,7 +389,8 @@ impl CameraSpec {
         if !(0..=1_000_000_000).contains(&readout_ns) {
             return Err(ProfileError::Readout(readout_ns));
         }
-        let (gyro_time_offset_ns, readout_direction, row_instant, distortion, timestamp_source) = spec_rest;
+        let (gyro_time_offset_ns, readout_direction, row_instant, distortion, timestamp_source) =
+            spec_rest;
         Ok(Self {
             width,
             height,
@@ -419,7 +432,10 @@ mod tests {
     fn the_shipped_profile_has_the_authors_constants() {
         let p = CameraProfile::parse(SHIPPED).unwrap();
         let k = p.camera.intrinsics();
-        assert_eq!((k.fx, k.fy, k.cx, k.cy, k.skew), (573.8534, 575.0448, 406.0101, 309.0112, -0.6974));
+        assert_eq!(
+            (k.fx, k.fy, k.cx, k.cy, k.skew),
+            (573.8534, 575.0448, 406.0101, 309.0112, -0.6974)
+        );
         assert_eq!(p.readout_ns, 33_312_000);
         assert_eq!((p.camera.width(), p.camera.height()), (800, 600));
     }
@@ -431,11 +447,20 @@ mod tests {
         let bad_facing = SHIPPED.replace("\"back\"", "\"sideways\"");
         assert!(matches!(CameraProfile::parse(&bad_facing), Err(ProfileError::Facing(_))));
         let bad_deg = SHIPPED.replace("sensor_orientation = 90", "sensor_orientation = 45");
-        assert!(matches!(CameraProfile::parse(&bad_deg), Err(ProfileError::Camera(CameraError::BadSensorOrientation))));
-        let two = SHIPPED.replace("facing = \"back\"", "facing = \"back\"\npose_rotation = [0.0, 0.0, 0.0, 1.0]");
+        assert!(matches!(
+            CameraProfile::parse(&bad_deg),
+            Err(ProfileError::Camera(CameraError::BadSensorOrientation))
+        ));
+        let two = SHIPPED.replace(
+            "facing = \"back\"",
+            "facing = \"back\"\npose_rotation = [0.0, 0.0, 0.0, 1.0]",
+        );
         assert!(matches!(CameraProfile::parse(&two), Err(ProfileError::OrientationSource)));
         let bad_fx = SHIPPED.replace("fx = 573.8534", "fx = -1.0");
-        assert!(matches!(CameraProfile::parse(&bad_fx), Err(ProfileError::Camera(CameraError::BadIntrinsics))));
+        assert!(matches!(
+            CameraProfile::parse(&bad_fx),
+            Err(ProfileError::Camera(CameraError::BadIntrinsics))
+        ));
         let bad_readout = SHIPPED.replace("readout_ns = 33312000", "readout_ns = -5");
         assert!(matches!(CameraProfile::parse(&bad_readout), Err(ProfileError::Readout(-5))));
     }
@@ -453,7 +478,10 @@ mod tests {
         assert_eq!(spec.orientation, DeviceToCamera::Matrix(m));
         assert_eq!(spec.readout_ns, 15_000_000);
         let missing = &records[1..];
-        assert!(matches!(CameraSpec::from_records(missing), Err(ProfileError::Missing("stream_size"))));
+        assert!(matches!(
+            CameraSpec::from_records(missing),
+            Err(ProfileError::Missing("stream_size"))
+        ));
     }
 
     #[test]

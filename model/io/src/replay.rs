@@ -5,8 +5,8 @@
 use std::fmt;
 
 use gyrofuse_core::{
-    FieldDirection, FieldError, FieldSettings, Frame, GyroHistory, GyroRejected, GyroSample, GyroStats, HistoryConfig,
-    PairError, PatchHomographies,
+    FieldDirection, FieldError, FieldSettings, Frame, GyroHistory, GyroRejected, GyroSample,
+    GyroStats, HistoryConfig, PairError, PatchHomographies,
 };
 
 use crate::profile::CameraProfile;
@@ -52,7 +52,9 @@ impl fmt::Display for ReplayError {
         match self {
             Self::UnknownFrame(n) => write!(f, "the log has no frame {n}"),
             Self::Pair { a, error } => write!(f, "pair {a}→{}: {error}", a + 1),
-            Self::NotInOrder(n) => write!(f, "pair {n} requested after later pairs; replay pairs in order"),
+            Self::NotInOrder(n) => {
+                write!(f, "pair {n} requested after later pairs; replay pairs in order")
+            }
             Self::FrameSize { expected, given } => write!(
                 f,
                 "the camera's stream is {}×{} but the frames are {}×{}",
@@ -93,7 +95,8 @@ impl<'log> Replay<'log> {
         })
     }
 
-    /// The frame numbered `number`; without a skew in the log it gets the profile's readout, without
+    /// The frame numbered `number`; without a skew in the log it gets the profile's readout,
+    /// without
     /// an exposure 0.
     pub fn frame(&self, number: u64) -> Result<Frame, ReplayError> {
         let i = self
@@ -123,18 +126,35 @@ impl<'log> Replay<'log> {
     /// Frames `a` and `a + 1` with the history fed far enough for them.
     pub fn prepare_pair(&mut self, a: u64) -> Result<(Frame, Frame), ReplayError> {
         let (fa, fb) = (self.frame(a)?, self.frame(a + 1)?);
-        self.feed_until(fb.timestamp_ns.saturating_add(fb.rolling_shutter_skew_ns).saturating_add(fb.exposure_ns));
-        if self.history.oldest().is_some_and(|s| s.t_ns > fa.timestamp_ns) && self.history.stats().dropped_oldest > 0 {
+        self.feed_until(
+            fb.timestamp_ns
+                .saturating_add(fb.rolling_shutter_skew_ns)
+                .saturating_add(fb.exposure_ns),
+        );
+        if self.history.oldest().is_some_and(|s| s.t_ns > fa.timestamp_ns)
+            && self.history.stats().dropped_oldest > 0
+        {
             return Err(ReplayError::NotInOrder(a));
         }
         Ok((fa, fb))
     }
 
     /// Per-patch homographies of pair `a` → `a + 1`.
-    pub fn homographies(&mut self, a: u64, settings: &FieldSettings) -> Result<PatchHomographies, ReplayError> {
+    pub fn homographies(
+        &mut self,
+        a: u64,
+        settings: &FieldSettings,
+    ) -> Result<PatchHomographies, ReplayError> {
         let (fa, fb) = self.prepare_pair(a)?;
-        PatchHomographies::compute(&self.history, &self.profile.camera, settings.integrator, settings.layout, &fa, &fb)
-            .map_err(|error| ReplayError::Pair { a, error })
+        PatchHomographies::compute(
+            &self.history,
+            &self.profile.camera,
+            settings.integrator,
+            settings.layout,
+            &fa,
+            &fb,
+        )
+        .map_err(|error| ReplayError::Pair { a, error })
     }
 
     /// The core's gyro fields of pair `a` → `a + 1` at pyramid `level`, one per entry of
@@ -169,7 +189,9 @@ impl<'log> Replay<'log> {
                 )
                 .map_err(|e| match e {
                     FieldError::Pair(error) => ReplayError::Pair { a, error },
-                    FieldError::SizeMismatch { expected, given } => ReplayError::FrameSize { expected, given },
+                    FieldError::SizeMismatch { expected, given } => {
+                        ReplayError::FrameSize { expected, given }
+                    }
                     other => ReplayError::Field(other),
                 })?;
                 Ok(out)

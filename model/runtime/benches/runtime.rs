@@ -30,14 +30,17 @@ const PROFILE: &str = include_str!("../../cameras/xiaomi-mi-cc9-pro.toml");
 fn model_path(file: &str, env: &str, fallback: Option<&str>) -> Option<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let shipped = root.join("model/weights").join(file);
-    let candidates = [Some(shipped), std::env::var_os(env).map(PathBuf::from), fallback.map(|f| root.join(f))];
+    let candidates =
+        [Some(shipped), std::env::var_os(env).map(PathBuf::from), fallback.map(|f| root.join(f))];
     candidates.into_iter().flatten().find(|p| p.is_file())
 }
 
 fn pipeline(c: &mut Criterion) {
-    let config = SynthConfig::new(CameraProfile::parse(PROFILE).expect("the shipped profile parses"), 1);
+    let config =
+        SynthConfig::new(CameraProfile::parse(PROFILE).expect("the shipped profile parses"), 1);
     let sample = generate(&config, 0, Category::Re).expect("a sample renders");
-    let recording = std::env::temp_dir().join(format!("gyrofuse-bench-runtime-{}.txt", std::process::id()));
+    let recording =
+        std::env::temp_dir().join(format!("gyrofuse-bench-runtime-{}.txt", std::process::id()));
     std::fs::write(&recording, &sample.recording).expect("the recording is written");
     let log = gyrofuse_io::logs::load(&recording, None).expect("the recording loads");
     let _ = std::fs::remove_file(&recording);
@@ -75,9 +78,12 @@ fn pipeline(c: &mut Criterion) {
             // then the network.
             let run = || {
                 let t0 = std::time::Instant::now();
-                let mut replay = Replay::new(&log.gyro, &frames, profile.clone(), HistoryConfig::default())
-                    .expect("the recording replays");
-                let gyro = replay.forward_field(1, &model.field_settings(), (w, h)).expect("the pair's gyro field");
+                let mut replay =
+                    Replay::new(&log.gyro, &frames, profile.clone(), HistoryConfig::default())
+                        .expect("the recording replays");
+                let gyro = replay
+                    .forward_field(1, &model.field_settings(), (w, h))
+                    .expect("the pair's gyro field");
                 let spent = t0.elapsed();
                 (model.run(a, b, &gyro).expect("the pair runs"), spent)
             };
@@ -92,7 +98,9 @@ fn pipeline(c: &mut Criterion) {
                 ms(t.network),
                 ms(t.postprocess)
             );
-            group.bench_function(format!("{precision}/{threads}-thread"), |bench| bench.iter(|| black_box(run())));
+            group.bench_function(format!("{precision}/{threads}-thread"), |bench| {
+                bench.iter(|| black_box(run()))
+            });
         }
     }
     group.finish();

@@ -58,13 +58,21 @@ impl fmt::Display for RuntimeError {
             Self::MissingOutput(n) => write!(f, "the model has no output named {n:?}"),
             Self::NotFloat(n) => write!(f, "the model's {n:?} is not float32"),
             Self::ShapeMismatch { name, expected, found } => {
-                write!(f, "the model's {name:?} is {found}, not {expected:?} (the size its metadata declares)")
+                write!(
+                    f,
+                    "the model's {name:?} is {found}, not {expected:?} (the size its metadata declares)"
+                )
             }
             Self::MissingMetadata(key) => write!(f, "the model has no metadata property {key:?}"),
             Self::BadMetadata { key, value, expected } => {
-                write!(f, "the model's metadata {key:?} is {value:?}; this runtime takes {expected}")
+                write!(
+                    f,
+                    "the model's metadata {key:?} is {value:?}; this runtime takes {expected}"
+                )
             }
-            Self::UnsupportedOp(ops) => write!(f, "tract 0.23 does not implement the operators {}", ops.join(", ")),
+            Self::UnsupportedOp(ops) => {
+                write!(f, "tract 0.23 does not implement the operators {}", ops.join(", "))
+            }
             Self::Load(e) => write!(f, "tract could not prepare the model: {e}"),
             Self::Threads(e) => write!(f, "could not start the thread pool: {e}"),
             Self::Run(e) => write!(f, "running the model failed: {e}"),

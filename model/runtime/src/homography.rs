@@ -70,7 +70,9 @@ pub fn fit_homography_to_points(pairs: &[[f64; 4]]) -> Option<[f64; 9]> {
 fn normaliser(points: impl Iterator<Item = (f64, f64)> + Clone, n: usize) -> Matrix3<f64> {
     let (sx, sy) = points.clone().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
     let (cx, cy) = (sx / n as f64, sy / n as f64);
-    let spread = points.map(|(x, y)| (x - cx).hypot(y - cy)).sum::<f64>() / n as f64 / std::f64::consts::SQRT_2;
+    let spread = points.map(|(x, y)| (x - cx).hypot(y - cy)).sum::<f64>()
+        / n as f64
+        / std::f64::consts::SQRT_2;
     let k = 1.0 / spread.max(1e-12);
     Matrix3::new(k, 0.0, -k * cx, 0.0, k, -k * cy, 0.0, 0.0, 1.0)
 }

@@ -39,4 +39,7 @@ pub mod node_times;
 pub mod resize;
 
 pub use error::RuntimeError;
-pub use model::{FIT_STEP, FlowModel, FlowOutput, INPUTS, ModelInfo, OUTPUTS, Options, Precision, RgbView, Timings};
+pub use model::{
+    FIT_STEP, FlowModel, FlowOutput, INPUTS, ModelInfo, OUTPUTS, Options, Precision, RgbView,
+    Timings,
+};

@@ -80,7 +80,12 @@ impl<'a> RgbView<'a> {
     }
 
     /// A `width × height` RGB8 frame whose rows start `stride` bytes apart.
-    pub fn with_stride(data: &'a [u8], width: usize, height: usize, stride: usize) -> Result<Self, RuntimeError> {
+    pub fn with_stride(
+        data: &'a [u8],
+        width: usize,
+        height: usize,
+        stride: usize,
+    ) -> Result<Self, RuntimeError> {
         if width == 0 || height == 0 {
             return Err(RuntimeError::FrameSize(format!("a frame of {width}×{height} pixels")));
         }
@@ -169,10 +174,16 @@ impl FlowModel {
         let mut info = read_metadata(&proto)?;
         let (w, h) = (info.input_width, info.input_height);
         let graph = proto.graph.as_ref().ok_or_else(|| RuntimeError::NotOnnx("no graph".into()))?;
-        let inputs: Vec<(&str, Vec<usize>)> =
-            vec![(INPUTS[0], vec![1, 3, h, w]), (INPUTS[1], vec![1, 3, h, w]), (INPUTS[2], vec![1, 2, h, w])];
-        let outputs: Vec<(&str, Vec<usize>)> =
-            vec![(OUTPUTS[0], vec![1, 2, h, w]), (OUTPUTS[1], vec![1, 1, h, w]), (OUTPUTS[2], vec![1, 2, h, w])];
+        let inputs: Vec<(&str, Vec<usize>)> = vec![
+            (INPUTS[0], vec![1, 3, h, w]),
+            (INPUTS[1], vec![1, 3, h, w]),
+            (INPUTS[2], vec![1, 2, h, w]),
+        ];
+        let outputs: Vec<(&str, Vec<usize>)> = vec![
+            (OUTPUTS[0], vec![1, 2, h, w]),
+            (OUTPUTS[1], vec![1, 1, h, w]),
+            (OUTPUTS[2], vec![1, 2, h, w]),
+        ];
         for (name, shape) in &inputs {
             let vi = graph
                 .input
@@ -195,7 +206,11 @@ impl FlowModel {
         let unimplemented: Vec<String> = model
             .nodes()
             .iter()
-            .filter_map(|n| n.op.name().strip_prefix("Unimplemented(").map(|s| s.trim_end_matches(')').to_string()))
+            .filter_map(|n| {
+                n.op.name()
+                    .strip_prefix("Unimplemented(")
+                    .map(|s| s.trim_end_matches(')').to_string())
+            })
             .collect();
         if !unimplemented.is_empty() {
             let mut ops = unimplemented;
@@ -292,19 +307,22 @@ impl FlowModel {
                 .map(IntoTValue::into_tvalue)
                 .map_err(|e| RuntimeError::Run(format!("{e:#}")))
         };
-        let inputs = tvec![tensor([1, 3, h, w], &a)?, tensor([1, 3, h, w], &b)?, tensor([1, 2, h, w], &g)?];
+        let inputs =
+            tvec![tensor([1, 3, h, w], &a)?, tensor([1, 3, h, w], &b)?, tensor([1, 2, h, w], &g)?];
         let t1 = Instant::now();
         let outputs = self.plan.run(inputs).map_err(|e| RuntimeError::Run(format!("{e:#}")))?;
         let t2 = Instant::now();
         let slice = |i: usize| -> Result<Vec<f32>, RuntimeError> {
-            let view = outputs[i].try_as_plain_ram().map_err(|e| RuntimeError::Run(format!("{e:#}")))?;
+            let view =
+                outputs[i].try_as_plain_ram().map_err(|e| RuntimeError::Run(format!("{e:#}")))?;
             Ok(view.as_slice::<f32>().map_err(|e| RuntimeError::Run(format!("{e:#}")))?.to_vec())
         };
         let (flow, fusion, hfield) = (slice(0)?, slice(1)?, slice(2)?);
         let flow = to_frame_flow(&flow, &g, gyro_field, (w, h), (fw, fh));
         let homography_field = to_frame_flow(&hfield, &g, gyro_field, (w, h), (fw, fh));
         let fusion_map = resize_planar(&fusion, 1, (w, h), (fw, fh), &[1.0]);
-        let homography = fit_homography(&homography_field, fw, fh, FIT_STEP).unwrap_or([f64::NAN; 9]);
+        let homography =
+            fit_homography(&homography_field, fw, fh, FIT_STEP).unwrap_or([f64::NAN; 9]);
         let t3 = Instant::now();
         Ok(FlowOutput {
             width: fw,
@@ -328,7 +346,11 @@ fn to_frame_flow(
 ) -> Vec<f32> {
     let residual: Vec<f32> = net.iter().zip(gyro_net).map(|(n, g)| n - g).collect();
     let scale = [fw as f32 / w as f32, fh as f32 / h as f32];
-    let resized = if (w, h) == (fw, fh) { residual } else { resize_planar(&residual, 2, (w, h), (fw, fh), &scale) };
+    let resized = if (w, h) == (fw, fh) {
+        residual
+    } else {
+        resize_planar(&residual, 2, (w, h), (fw, fh), &scale)
+    };
     let mut out = planar_to_interleaved(&resized, 2);
     out.iter_mut().zip(gyro_frame).for_each(|(o, g)| *o += g);
     out
@@ -357,7 +379,9 @@ fn load_error(e: &TractError) -> RuntimeError {
 /// dimensions are accepted (the loader fixes them).
 fn check_declared(vi: &pb::ValueInfoProto, expected: &[usize]) -> Result<(), RuntimeError> {
     use pb::tensor_shape_proto::dimension::Value;
-    let Some(pb::type_proto::Value::TensorType(t)) = vi.r#type.as_ref().and_then(|t| t.value.as_ref()) else {
+    let Some(pb::type_proto::Value::TensorType(t)) =
+        vi.r#type.as_ref().and_then(|t| t.value.as_ref())
+    else {
         return Err(RuntimeError::NotFloat(vi.name.clone()));
     };
     if t.elem_type != pb::tensor_proto::DataType::Float as i32 {
@@ -377,7 +401,8 @@ fn check_declared(vi: &pb::ValueInfoProto, expected: &[usize]) -> Result<(), Run
     if fits {
         return Ok(());
     }
-    let found: Vec<String> = dims.iter().map(|d| d.map_or("?".to_string(), |v| v.to_string())).collect();
+    let found: Vec<String> =
+        dims.iter().map(|d| d.map_or("?".to_string(), |v| v.to_string())).collect();
     Err(RuntimeError::ShapeMismatch {
         name: vi.name.clone(),
         expected: expected.to_vec(),
@@ -386,19 +411,27 @@ fn check_declared(vi: &pb::ValueInfoProto, expected: &[usize]) -> Result<(), Run
 }
 
 fn read_metadata(proto: &pb::ModelProto) -> Result<ModelInfo, RuntimeError> {
-    let meta: HashMap<&str, &str> = proto.metadata_props.iter().map(|p| (p.key.as_str(), p.value.as_str())).collect();
+    let meta: HashMap<&str, &str> =
+        proto.metadata_props.iter().map(|p| (p.key.as_str(), p.value.as_str())).collect();
     let get = |key: &'static str| meta.get(key).copied().ok_or(RuntimeError::MissingMetadata(key));
     let exact = |key: &'static str, want: &'static str| -> Result<(), RuntimeError> {
         let value = get(key)?;
-        if value == want { Ok(()) } else { Err(RuntimeError::BadMetadata { key, value: value.into(), expected: want }) }
+        if value == want {
+            Ok(())
+        } else {
+            Err(RuntimeError::BadMetadata { key, value: value.into(), expected: want })
+        }
     };
-    let size =
-        |key: &'static str| -> Result<usize, RuntimeError> {
-            let value = get(key)?;
-            value.trim().parse::<usize>().ok().filter(|v| (1..=16384).contains(v)).ok_or_else(|| {
-                RuntimeError::BadMetadata { key, value: value.into(), expected: "a size of 1 to 16384 px" }
-            })
-        };
+    let size = |key: &'static str| -> Result<usize, RuntimeError> {
+        let value = get(key)?;
+        value.trim().parse::<usize>().ok().filter(|v| (1..=16384).contains(v)).ok_or_else(|| {
+            RuntimeError::BadMetadata {
+                key,
+                value: value.into(),
+                expected: "a size of 1 to 16384 px",
+            }
+        })
+    };
     let input_width = size("gyrofuse.input_width")?;
     let input_height = size("gyrofuse.input_height")?;
     exact("gyrofuse.color", "rgb")?;

@@ -64,7 +64,9 @@ fn inputs(w: usize, h: usize) -> Result<TVec<TValue>, RuntimeError> {
         }
     }
     let tensor = |shape: [usize; 4], data: &[f32]| {
-        Tensor::from_shape(&shape, data).map(IntoTValue::into_tvalue).map_err(|e| RuntimeError::Run(format!("{e:#}")))
+        Tensor::from_shape(&shape, data)
+            .map(IntoTValue::into_tvalue)
+            .map_err(|e| RuntimeError::Run(format!("{e:#}")))
     };
     Ok(tvec![tensor([1, 3, h, w], &a)?, tensor([1, 3, h, w], &b)?, tensor([1, 2, h, w], &g)?])
 }
@@ -97,8 +99,10 @@ pub fn profile(model: &FlowModel, runs: usize) -> Result<RunProfile, RuntimeErro
             per_node.entry(id).or_insert_with(|| (name, op, Vec::new())).2.push(t);
         }
     }
-    let mut nodes: Vec<NodeTime> =
-        per_node.into_values().map(|(name, op, mut t)| NodeTime { name, op, nodes: 1, time: median(&mut t) }).collect();
+    let mut nodes: Vec<NodeTime> = per_node
+        .into_values()
+        .map(|(name, op, mut t)| NodeTime { name, op, nodes: 1, time: median(&mut t) })
+        .collect();
     nodes.sort_by_key(|n| std::cmp::Reverse(n.time));
     let mut kinds: BTreeMap<String, NodeTime> = BTreeMap::new();
     for n in &nodes {

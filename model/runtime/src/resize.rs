@@ -60,7 +60,9 @@ pub fn resize_planar(
     for c in 0..channels {
         let plane = &src[c * in_w * in_h..(c + 1) * in_w * in_h];
         let k = scale[c];
-        for (y, row) in out[c * out_w * out_h..(c + 1) * out_w * out_h].chunks_exact_mut(out_w).enumerate() {
+        for (y, row) in
+            out[c * out_w * out_h..(c + 1) * out_w * out_h].chunks_exact_mut(out_w).enumerate()
+        {
             let (r0, r1) = (&plane[ty.lo[y] * in_w..][..in_w], &plane[ty.hi[y] * in_w..][..in_w]);
             let (h0, h1) = (ty.w_lo[y], ty.w_hi[y]);
             for (x, o) in row.iter_mut().enumerate() {
@@ -73,7 +75,8 @@ pub fn resize_planar(
 }
 
 /// An interleaved RGB8 frame (`stride` bytes per row) as the network's planar `3 × out_h × out_w`
-/// input in [0, 1]: each byte divided by 255 (as `gyrofuse_py.training.data.to_tensor`), then resized.
+/// input in [0, 1]: each byte divided by 255 (as `gyrofuse_py.training.data.to_tensor`), then
+/// resized.
 pub fn rgb8_to_planar(
     data: &[u8],
     (in_w, in_h): (usize, usize),
@@ -90,8 +93,8 @@ pub fn rgb8_to_planar(
         for x in 0..out_w {
             let (x0, x1, w0, w1) = (tx.lo[x], tx.hi[x], tx.w_lo[x], tx.w_hi[x]);
             for c in 0..3 {
-                out[c * plane + y * out_w + x] =
-                    h0 * (w0 * v(r0, x0, c) + w1 * v(r0, x1, c)) + h1 * (w0 * v(r1, x0, c) + w1 * v(r1, x1, c));
+                out[c * plane + y * out_w + x] = h0 * (w0 * v(r0, x0, c) + w1 * v(r0, x1, c))
+                    + h1 * (w0 * v(r1, x0, c) + w1 * v(r1, x1, c));
             }
         }
     }
@@ -101,7 +104,11 @@ pub fn rgb8_to_planar(
 /// An interleaved frame-size flow (`in_h × in_w × 2`, px) as the network's planar
 /// `2 × out_h × out_w` input, in the network's pixels (x scaled by `out_w / in_w`, y by
 /// `out_h / in_h`).
-pub fn flow_to_planar(flow: &[f32], (in_w, in_h): (usize, usize), (out_w, out_h): (usize, usize)) -> Vec<f32> {
+pub fn flow_to_planar(
+    flow: &[f32],
+    (in_w, in_h): (usize, usize),
+    (out_w, out_h): (usize, usize),
+) -> Vec<f32> {
     let planar = interleaved_to_planar(flow, 2);
     let scale = [out_w as f32 / in_w as f32, out_h as f32 / in_h as f32];
     if (in_w, in_h) == (out_w, out_h) {

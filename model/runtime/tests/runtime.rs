@@ -88,7 +88,8 @@ fn frames_are_divided_by_255_and_fields_scaled_to_the_network_pixels() {
     let data: Vec<u8> = (0..w * h * 3).map(|i| (i * 10) as u8).collect();
     let out = rgb8_to_planar(&data, (w, h), 3 * w, (2, 1));
     let px = |x: usize, y: usize, c: usize| f32::from(data[3 * (y * w + x) + c]) / 255.0;
-    let block = |x: usize, c: usize| (px(x, 0, c) + px(x + 1, 0, c) + px(x, 1, c) + px(x + 1, 1, c)) / 4.0;
+    let block =
+        |x: usize, c: usize| (px(x, 0, c) + px(x + 1, 0, c) + px(x, 1, c) + px(x + 1, 1, c)) / 4.0;
     for c in 0..3 {
         for x in 0..2 {
             assert!((out[c * 2 + x] - block(2 * x, c)).abs() < 1e-6, "channel {c} x {x}");
@@ -176,7 +177,10 @@ fn missing_metadata_and_unsupported_operators_are_named() {
     assert!(matches!(&e, RuntimeError::UnsupportedOp(ops) if ops == &["NoSuchOperator"]), "{e}");
     assert!(e.to_string().contains("NoSuchOperator"), "{e}");
     let e = FlowModel::from_path("/nonexistent/model.onnx", &Options::default()).unwrap_err();
-    assert!(matches!(e, RuntimeError::Io(..)) && e.to_string().contains("/nonexistent/model.onnx"), "{e}");
+    assert!(
+        matches!(e, RuntimeError::Io(..)) && e.to_string().contains("/nonexistent/model.onnx"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -201,7 +205,8 @@ fn a_network_that_keeps_its_gyro_input_returns_the_frame_size_gyro_field_exactly
     for threads in [1, 2] {
         let m = FlowModel::from_path(fixture("identity.onnx"), &Options { threads }).unwrap();
         assert_eq!(m.info().threads, threads);
-        let out = m.run(RgbView::new(&a, w, h).unwrap(), RgbView::new(&b, w, h).unwrap(), &gyro).unwrap();
+        let out =
+            m.run(RgbView::new(&a, w, h).unwrap(), RgbView::new(&b, w, h).unwrap(), &gyro).unwrap();
         assert_eq!((out.width, out.height), (w, h));
         assert_eq!(out.flow, gyro);
         assert_eq!(out.homography_field, gyro);
@@ -223,9 +228,13 @@ fn a_network_that_keeps_its_gyro_input_returns_the_frame_size_gyro_field_exactly
 fn frames_and_fields_of_the_wrong_size_are_refused() {
     let m = load("identity.onnx").unwrap();
     let (a, b) = (frame(10, 8, 1), frame(12, 8, 2));
-    let e = m.run(RgbView::new(&a, 10, 8).unwrap(), RgbView::new(&b, 12, 8).unwrap(), &[0.0; 160]).unwrap_err();
+    let e = m
+        .run(RgbView::new(&a, 10, 8).unwrap(), RgbView::new(&b, 12, 8).unwrap(), &[0.0; 160])
+        .unwrap_err();
     assert!(matches!(e, RuntimeError::FrameSize(_)) && e.to_string().contains("12×8"), "{e}");
-    let e = m.run(RgbView::new(&a, 10, 8).unwrap(), RgbView::new(&a, 10, 8).unwrap(), &[0.0; 10]).unwrap_err();
+    let e = m
+        .run(RgbView::new(&a, 10, 8).unwrap(), RgbView::new(&a, 10, 8).unwrap(), &[0.0; 10])
+        .unwrap_err();
     assert!(matches!(e, RuntimeError::FrameSize(_)), "{e}");
     assert!(matches!(RgbView::new(&a, 11, 8), Err(RuntimeError::FrameSize(_))));
     assert!(matches!(RgbView::with_stride(&a, 10, 8, 20), Err(RuntimeError::FrameSize(_))));
@@ -270,11 +279,16 @@ fn the_real_graph_runs_when_given() {
     }
     if let Some(reference) = std::env::var_os("GYROFUSE_RUNTIME_REFERENCE") {
         let bytes = std::fs::read(&reference).unwrap();
-        let r: Vec<f32> = bytes.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect();
+        let r: Vec<f32> =
+            bytes.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect();
         assert_eq!(r.len(), v1.len());
         let n = one.flow.len();
         let part = |range: std::ops::Range<usize>| {
-            v1[range.clone()].iter().zip(&r[range]).map(|(p, q)| (p - q).abs()).fold(0.0f32, f32::max)
+            v1[range.clone()]
+                .iter()
+                .zip(&r[range])
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0f32, f32::max)
         };
         let (flow, fusion, hfield) = (part(0..n), part(n..n + w * h), part(n + w * h..v1.len()));
         eprintln!(

@@ -16,7 +16,8 @@ use gyrofuse_synth::weather::Category;
 const PROFILE: &str = include_str!("../../cameras/xiaomi-mi-cc9-pro.toml");
 
 fn pair(c: &mut Criterion) {
-    let config = SynthConfig::new(CameraProfile::parse(PROFILE).expect("the shipped profile parses"), 1);
+    let config =
+        SynthConfig::new(CameraProfile::parse(PROFILE).expect("the shipped profile parses"), 1);
     let mut group = c.benchmark_group("synth/800x600");
     group.sample_size(10);
     for (name, category) in [("re", Category::Re), ("snow", Category::Snow)] {

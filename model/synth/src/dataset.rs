@@ -44,8 +44,12 @@ pub fn write_sample(out: &Path, sample: &Sample) -> Result<(), SynthError> {
     write_file(&dir.join("points.json"), |f| {
         std::io::Write::write_all(f, json(&serde_json::json!(t.points)).as_bytes())
     })?;
-    write_file(&dir.join("meta.json"), |f| std::io::Write::write_all(f, json(&sample.meta).as_bytes()))?;
-    write_file(&dir.join("recording.txt"), |f| std::io::Write::write_all(f, sample.recording.as_bytes()))?;
+    write_file(&dir.join("meta.json"), |f| {
+        std::io::Write::write_all(f, json(&sample.meta).as_bytes())
+    })?;
+    write_file(&dir.join("recording.txt"), |f| {
+        std::io::Write::write_all(f, sample.recording.as_bytes())
+    })?;
     Ok(())
 }
 

@@ -38,10 +38,15 @@ impl fmt::Display for SynthError {
         match self {
             Self::Camera(why) => f.write_str(why),
             Self::Photo(e) => write!(f, "photo: {e}"),
-            Self::PhotoTooSmall(p) => write!(f, "{}: the photo is smaller than 2×2 pixels", p.display()),
+            Self::PhotoTooSmall(p) => {
+                write!(f, "{}: the photo is smaller than 2×2 pixels", p.display())
+            }
             Self::NoPhotos(p) => write!(f, "{}: no .png or .jpg files", p.display()),
             Self::NoMatchableScene { index, attempts, min_points } => {
-                write!(f, "sample {index}: no scene with {min_points} matchable static points in {attempts} attempts")
+                write!(
+                    f,
+                    "sample {index}: no scene with {min_points} matchable static points in {attempts} attempts"
+                )
             }
             Self::File(e) => write!(f, "{e}"),
             Self::Image(e) => write!(f, "{e}"),

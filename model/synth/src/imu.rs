@@ -80,7 +80,8 @@ pub fn sample(
             break;
         }
         // Jitter within a third of a period keeps the samples in order.
-        let jitter = (model.jitter_ns * rng.normal()).clamp(-(period_ns as f64) / 3.0, period_ns as f64 / 3.0);
+        let jitter = (model.jitter_ns * rng.normal())
+            .clamp(-(period_ns as f64) / 3.0, period_ns as f64 / 3.0);
         let true_ns = nominal + jitter.round() as i64;
         let t = (true_ns - origin_ns) as f64 * 1e-9;
         let rate = device_to_camera.transpose() * motion.body_rate(t);
@@ -115,7 +116,8 @@ mod tests {
     fn an_ideal_gyro_reads_the_body_rate_on_time() {
         let motion = CameraMotion::shake(&mut Rng::new(2, 0), &ShakeRanges::HANDHELD, false);
         let m = device_to_camera(90, true);
-        let s = sample(&motion, &m, &GyroModel::ideal(200.0), 0, (0, 100_000_000), &mut Rng::new(0, 0));
+        let s =
+            sample(&motion, &m, &GyroModel::ideal(200.0), 0, (0, 100_000_000), &mut Rng::new(0, 0));
         assert_eq!(s.len(), 22, "0..=100 ms at 5 ms, one more past the end");
         for (t, r) in &s {
             let want = m.transpose() * motion.body_rate(*t as f64 * 1e-9);

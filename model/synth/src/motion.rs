@@ -116,7 +116,8 @@ impl CameraMotion {
             r.rate = rng.range(-ranges.pan_rate, ranges.pan_rate) * weight;
             for _ in 0..ranges.terms {
                 let f = rng.log_range(ranges.frequency_hz.0, ranges.frequency_hz.1);
-                let peak_rate = rng.log_range(ranges.rate_amplitude.0, ranges.rate_amplitude.1) * weight;
+                let peak_rate =
+                    rng.log_range(ranges.rate_amplitude.0, ranges.rate_amplitude.1) * weight;
                 r.terms.push(Sinusoid {
                     amplitude: peak_rate / (TAU * f),
                     frequency_hz: f,
@@ -125,7 +126,8 @@ impl CameraMotion {
             }
             if translation {
                 let p = &mut position[axis];
-                p.rate = rng.range(-ranges.walk_speed, ranges.walk_speed) * if axis == 1 { 0.2 } else { 1.0 };
+                p.rate = rng.range(-ranges.walk_speed, ranges.walk_speed)
+                    * if axis == 1 { 0.2 } else { 1.0 };
                 for _ in 0..2 {
                     let f = rng.log_range(0.5, 4.0);
                     let speed = rng.range(0.0, ranges.translation_speed);
@@ -142,7 +144,11 @@ impl CameraMotion {
 
     /// The rotation vector `θ(t)`.
     pub fn theta(&self, t: f64) -> Vector3<f64> {
-        Vector3::new(self.rotation[0].value(t), self.rotation[1].value(t), self.rotation[2].value(t))
+        Vector3::new(
+            self.rotation[0].value(t),
+            self.rotation[1].value(t),
+            self.rotation[2].value(t),
+        )
     }
 
     /// Camera-to-world rotation `R(t)`.
@@ -152,7 +158,11 @@ impl CameraMotion {
 
     /// The camera centre `c(t)`, world, m.
     pub fn centre(&self, t: f64) -> Vector3<f64> {
-        Vector3::new(self.position[0].value(t), self.position[1].value(t), self.position[2].value(t))
+        Vector3::new(
+            self.position[0].value(t),
+            self.position[1].value(t),
+            self.position[2].value(t),
+        )
     }
 
     /// Body rate in camera axes at `t`, rad/s: `ω = J_r(θ) θ̇`.
@@ -196,8 +206,12 @@ impl<'a> MotionTable<'a> {
             .enumerate()
             .flat_map(|(i, s)| s.terms.iter().map(move |t| (i, TAU * t.frequency_hz, t.amplitude)))
             .collect();
-        let phases: Vec<f64> =
-            motion.rotation.iter().chain(&motion.position).flat_map(|s| s.terms.iter().map(|t| t.phase)).collect();
+        let phases: Vec<f64> = motion
+            .rotation
+            .iter()
+            .chain(&motion.position)
+            .flat_map(|s| s.terms.iter().map(|t| t.phase))
+            .collect();
         let knots = (0..count)
             .map(|k| {
                 let t = t0 + k as f64 * dt;
@@ -225,7 +239,8 @@ impl<'a> MotionTable<'a> {
         for ((i, w, a), (sin_p, cos_p)) in self.terms.iter().zip(knot) {
             let x = w * delta;
             let x2 = x * x;
-            let sin_x = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
+            let sin_x =
+                x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
             let cos_x = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
             v[*i] += a * (sin_p * cos_x + cos_p * sin_x);
         }
@@ -312,13 +327,21 @@ mod tests {
             let d = (m.camera_to_world(t + h) - m.camera_to_world(t - h)) / (2.0 * h);
             let w = m.camera_to_world(t).transpose() * d;
             let numeric = Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
-            assert!((numeric - m.body_rate(t)).norm() < 1e-7, "t={t}: {numeric} vs {}", m.body_rate(t));
+            assert!(
+                (numeric - m.body_rate(t)).norm() < 1e-7,
+                "t={t}: {numeric} vs {}",
+                m.body_rate(t)
+            );
         }
     }
 
     #[test]
     fn exp_is_orthonormal_and_small_angles_are_continuous() {
-        for theta in [Vector3::new(1e-9, -2e-9, 3e-10), Vector3::new(1e-4, 0.0, 0.0), Vector3::new(0.3, -1.2, 2.0)] {
+        for theta in [
+            Vector3::new(1e-9, -2e-9, 3e-10),
+            Vector3::new(1e-4, 0.0, 0.0),
+            Vector3::new(0.3, -1.2, 2.0),
+        ] {
             let r = exp_so3(&theta);
             assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-14);
             assert!((r.determinant() - 1.0).abs() < 1e-14);

@@ -59,7 +59,8 @@ pub fn render(
                 let t = if blur == 1 {
                     capture.row_time(sy, h)
                 } else {
-                    capture.row_exposure_start(sy, h) + capture.exposure * (b as f64 + 0.5) / blur as f64
+                    capture.row_exposure_start(sy, h)
+                        + capture.exposure * (b as f64 + 0.5) / blur as f64
                 };
                 let pose = Pose::at(motion, t);
                 let posed = scene.at(t);
@@ -99,7 +100,12 @@ mod tests {
         let grey = Texture::Flat { colour: [0.25; 3], grain: 0.0, seed: 0 };
         let white = Texture::Flat { colour: [1.0; 3], grain: 0.0, seed: 0 };
         let scene = Scene {
-            background: Background { sky: white.clone(), land: white, horizon: 0.0, units_per_radian: 10.0 },
+            background: Background {
+                sky: white.clone(),
+                land: white,
+                horizon: 0.0,
+                units_per_radian: 10.0,
+            },
             surfaces: vec![Surface {
                 shape: Shape::Rect { half_width: 100.0, half_height: 100.0 },
                 motion: ObjectMotion::fixed(
@@ -115,6 +121,9 @@ mod tests {
         let r = render(&scene, &CameraMotion::still(), &cam, &cap, &RenderOptions::default());
         assert!(r.rgb.iter().all(|c| c.iter().all(|v| (v - 0.25).abs() < 1e-6)));
         // The centre pixel looks straight at the plane 5 m away.
-        assert!((r.depth[14 * 40 + 19] - 5.0 * (1.0f32 + 2.0 * (0.5 / 30.0f32).powi(2)).sqrt()).abs() < 1e-4);
+        assert!(
+            (r.depth[14 * 40 + 19] - 5.0 * (1.0f32 + 2.0 * (0.5 / 30.0f32).powi(2)).sqrt()).abs()
+                < 1e-4
+        );
     }
 }

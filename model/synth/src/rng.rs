@@ -115,7 +115,10 @@ mod tests {
             let xs: Vec<f64> = (0..n / 4).map(|_| r.poisson(lambda)).collect();
             let m = xs.iter().sum::<f64>() / xs.len() as f64;
             let v = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / xs.len() as f64;
-            assert!((m / lambda - 1.0).abs() < 0.03 && (v / lambda - 1.0).abs() < 0.06, "poisson {lambda}: {m} {v}");
+            assert!(
+                (m / lambda - 1.0).abs() < 0.03 && (v / lambda - 1.0).abs() < 0.06,
+                "poisson {lambda}: {m} {v}"
+            );
         }
         assert!((0..1000).all(|_| r.below(7) < 7));
     }

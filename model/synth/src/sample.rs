@@ -78,15 +78,23 @@ impl SynthConfig {
     pub fn camera(&self) -> Result<(Pinhole, u32, bool), SynthError> {
         let spec = &self.profile.spec;
         let IntrinsicsSpec::Stream(k) = spec.intrinsics else {
-            return Err(SynthError::Camera("synth needs a profile with [intrinsics] at the stream size"));
+            return Err(SynthError::Camera(
+                "synth needs a profile with [intrinsics] at the stream size",
+            ));
         };
         let DeviceToCamera::SensorOrientation { degrees, facing } = spec.orientation else {
-            return Err(SynthError::Camera("synth needs a profile with sensor_orientation and facing"));
+            return Err(SynthError::Camera(
+                "synth needs a profile with sensor_orientation and facing",
+            ));
         };
         if spec.readout_direction != ReadoutDirection::TopToBottom {
             return Err(SynthError::Camera("synth renders top-to-bottom readouts only"));
         }
-        Ok((Pinhole::new(spec.width as usize, spec.height as usize, k), degrees, facing == LensFacing::Back))
+        Ok((
+            Pinhole::new(spec.width as usize, spec.height as usize, k),
+            degrees,
+            facing == LensFacing::Back,
+        ))
     }
 }
 
@@ -116,7 +124,11 @@ pub fn sample_seed(dataset_seed: u64, index: usize) -> u64 {
 }
 
 /// Renders sample `index` of `category`.
-pub fn generate(config: &SynthConfig, index: usize, category: Category) -> Result<Sample, SynthError> {
+pub fn generate(
+    config: &SynthConfig,
+    index: usize,
+    category: Category,
+) -> Result<Sample, SynthError> {
     let (camera, degrees, back) = config.camera()?;
     let seed = sample_seed(config.seed, index);
     // A scene whose static part shows fewer than MIN_POINTS matchable points is redrawn.
@@ -124,7 +136,13 @@ pub fn generate(config: &SynthConfig, index: usize, category: Category) -> Resul
     for attempt in 0..ATTEMPTS {
         let stream = |k: u64| Rng::new(seed, k + 16 * attempt);
         let motion = CameraMotion::shake(&mut stream(1), &config.shake, config.translation);
-        let scene = Scene::random(&mut stream(2), &config.scene, camera.k[(0, 0)], camera.half_fov(), &config.photos);
+        let scene = Scene::random(
+            &mut stream(2),
+            &config.scene,
+            camera.k[(0, 0)],
+            camera.half_fov(),
+            &config.photos,
+        );
         let mut timing = stream(3);
         let exposure_ms = match category {
             Category::Dark => timing.range(16.0, 33.0),
@@ -149,7 +167,8 @@ pub fn generate(config: &SynthConfig, index: usize, category: Category) -> Resul
         }
         let weather = Weather::draw(category, &mut stream(5));
         let frames = [&ca, &cb].map(|c| render(&scene, &motion, &camera, c, &config.render));
-        let frames = [weather.apply(&frames[0], &mut stream(6)), weather.apply(&frames[1], &mut stream(7))];
+        let frames =
+            [weather.apply(&frames[0], &mut stream(6)), weather.apply(&frames[1], &mut stream(7))];
 
         let gyro_model = if config.ideal_gyro {
             GyroModel::ideal(config.gyro_rate_hz)
@@ -168,8 +187,14 @@ pub fn generate(config: &SynthConfig, index: usize, category: Category) -> Resul
             row_instant: if blur { RowInstant::MidExposure } else { RowInstant::ExposureStart },
             ..config.profile.spec
         };
-        let recording =
-            recording_text(&spec, &[(1, a_ns), (2, b_ns)], exposure_ns, config.frame_interval_ns, skew, &gyro);
+        let recording = recording_text(
+            &spec,
+            &[(1, a_ns), (2, b_ns)],
+            exposure_ns,
+            config.frame_interval_ns,
+            skew,
+            &gyro,
+        );
         let meta = serde_json::json!({
             "index": index,
             "seed": seed,
@@ -221,7 +246,9 @@ fn recording_text(
     for c in spec.to_records() {
         put(Record::Camera(c));
     }
-    put(Record::Camera(CameraRecord::TimestampSource(gyrofuse_core::log::TimestampSource::Realtime)));
+    put(Record::Camera(CameraRecord::TimestampSource(
+        gyrofuse_core::log::TimestampSource::Realtime,
+    )));
     for &(number, t) in frames {
         put(Record::Frame(FrameRecord {
             number: Some(number),

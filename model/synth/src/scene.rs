@@ -36,7 +36,9 @@ pub enum Shape {
 impl Shape {
     fn contains(&self, u: f64, v: f64) -> bool {
         match *self {
-            Self::Rect { half_width, half_height } => u.abs() <= half_width && v.abs() <= half_height,
+            Self::Rect { half_width, half_height } => {
+                u.abs() <= half_width && v.abs() <= half_height
+            }
             Self::Disc { radius } => u * u + v * v <= radius * radius,
         }
     }
@@ -165,9 +167,14 @@ impl Scene {
             Texture::random_procedural(rng)
         };
         let feature = |rng: &mut Rng| rng.range(ranges.feature_px.0, ranges.feature_px.1);
-        let sky_colour = [rng.range(0.45, 0.75) as f32, rng.range(0.6, 0.85) as f32, rng.range(0.8, 1.0) as f32];
+        let sky_colour =
+            [rng.range(0.45, 0.75) as f32, rng.range(0.6, 0.85) as f32, rng.range(0.8, 1.0) as f32];
         let background = Background {
-            sky: Texture::Flat { colour: sky_colour, grain: rng.range(0.0, 0.05) as f32, seed: rng.next_u64() as u32 },
+            sky: Texture::Flat {
+                colour: sky_colour,
+                grain: rng.range(0.0, 0.05) as f32,
+                seed: rng.next_u64() as u32,
+            },
             land: texture(rng, false),
             horizon: rng.range(-0.35, 0.1),
             units_per_radian: focal_px / feature(rng),
@@ -204,12 +211,17 @@ impl Scene {
             let shape = if rng.chance(0.3) {
                 Shape::Disc { radius: size }
             } else {
-                Shape::Rect { half_width: size * rng.range(0.8, 1.8), half_height: size * rng.range(0.5, 1.2) }
+                Shape::Rect {
+                    half_width: size * rng.range(0.8, 1.8),
+                    half_height: size * rng.range(0.5, 1.2),
+                }
             };
             let speed = rng.range(ranges.mover_speed.0, ranges.mover_speed.1);
             let heading = rng.range(0.0, std::f64::consts::TAU);
-            let velocity = Vector3::new(heading.cos(), 0.4 * heading.sin(), rng.range(-0.3, 0.3)) * speed;
-            let angular_velocity = Vector3::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-0.6, 0.6));
+            let velocity =
+                Vector3::new(heading.cos(), 0.4 * heading.sin(), rng.range(-0.3, 0.3)) * speed;
+            let angular_velocity =
+                Vector3::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-0.6, 0.6));
             // A car panel: half of the movers are nearly uniform.
             let homogeneous = rng.chance(0.5);
             surfaces.push(Surface {
@@ -236,7 +248,9 @@ impl Scene {
         match hit {
             Hit::Infinity(d) => self.background.colour(d),
             Hit::Surface { index, local, .. } => match self.surfaces.get(*index) {
-                Some(s) => s.texture.sample(local.0 * s.units_per_metre, local.1 * s.units_per_metre),
+                Some(s) => {
+                    s.texture.sample(local.0 * s.units_per_metre, local.1 * s.units_per_metre)
+                }
                 None => [0.0; 3],
             },
         }
@@ -325,7 +339,12 @@ mod tests {
     fn one_plane(depth: f64) -> Scene {
         let flat = Texture::Flat { colour: [0.5; 3], grain: 0.0, seed: 0 };
         Scene {
-            background: Background { sky: flat.clone(), land: flat.clone(), horizon: 0.0, units_per_radian: 50.0 },
+            background: Background {
+                sky: flat.clone(),
+                land: flat.clone(),
+                horizon: 0.0,
+                units_per_radian: 50.0,
+            },
             surfaces: vec![Surface {
                 shape: Shape::Rect { half_width: 1.0, half_height: 1.0 },
                 motion: ObjectMotion::fixed(
@@ -349,8 +368,14 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        assert!(matches!(s.at(0.0).cast(&o, &Vector3::new(0.5, 0.0, 1.0).normalize(), true), Hit::Infinity(_)));
-        assert!(matches!(s.at(0.0).cast(&o, &Vector3::new(0.0, 0.0, -1.0), true), Hit::Infinity(_)), "behind");
+        assert!(matches!(
+            s.at(0.0).cast(&o, &Vector3::new(0.5, 0.0, 1.0).normalize(), true),
+            Hit::Infinity(_)
+        ));
+        assert!(
+            matches!(s.at(0.0).cast(&o, &Vector3::new(0.0, 0.0, -1.0), true), Hit::Infinity(_)),
+            "behind"
+        );
     }
 
     #[test]
@@ -361,19 +386,34 @@ mod tests {
         near.motion.velocity = Vector3::new(0.1, 0.0, 0.0);
         s.surfaces.push(near);
         let d = Vector3::z();
-        assert!(matches!(s.at(0.0).cast(&Vector3::zeros(), &d, true), Hit::Surface { index: 1, .. }));
-        assert!(matches!(s.at(0.0).cast(&Vector3::zeros(), &d, false), Hit::Surface { index: 0, .. }));
+        assert!(matches!(
+            s.at(0.0).cast(&Vector3::zeros(), &d, true),
+            Hit::Surface { index: 1, .. }
+        ));
+        assert!(matches!(
+            s.at(0.0).cast(&Vector3::zeros(), &d, false),
+            Hit::Surface { index: 0, .. }
+        ));
         assert!(s.is_moving(1) && !s.is_moving(0));
     }
 
     #[test]
     fn random_scenes_put_something_in_view() {
         for seed in 0..20 {
-            let s = Scene::random(&mut Rng::new(seed, 0), &SceneRanges::DEFAULT, 574.0, (0.7, 0.52), &[]);
+            let s = Scene::random(
+                &mut Rng::new(seed, 0),
+                &SceneRanges::DEFAULT,
+                574.0,
+                (0.7, 0.52),
+                &[],
+            );
             assert!(!s.surfaces.is_empty());
             let centre = s.surfaces[0].motion.origin;
             let hit = s.at(0.0).cast(&Vector3::zeros(), &centre.normalize(), true);
-            assert!(matches!(hit, Hit::Surface { .. }), "seed {seed}: the first plane's centre is visible or covered");
+            assert!(
+                matches!(hit, Hit::Surface { .. }),
+                "seed {seed}: the first plane's centre is visible or covered"
+            );
         }
     }
 }

@@ -57,11 +57,14 @@ impl Photo {
             if m > (n - 1) as f64 { period - m } else { m }
         };
         let (x, y) = (mirror(x, self.width), mirror(y, self.height));
-        let (x0, y0) = ((x.floor() as usize).min(self.width - 2), (y.floor() as usize).min(self.height - 2));
+        let (x0, y0) =
+            ((x.floor() as usize).min(self.width - 2), (y.floor() as usize).min(self.height - 2));
         let (fx, fy) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
         let at = |xx: usize, yy: usize| self.rgb[yy * self.width + xx];
         let (a, b, c, d) = (at(x0, y0), at(x0 + 1, y0), at(x0, y0 + 1), at(x0 + 1, y0 + 1));
-        [0, 1, 2].map(|i| (a[i] * (1.0 - fx) + b[i] * fx) * (1.0 - fy) + (c[i] * (1.0 - fx) + d[i] * fx) * fy)
+        [0, 1, 2].map(|i| {
+            (a[i] * (1.0 - fx) + b[i] * fx) * (1.0 - fy) + (c[i] * (1.0 - fx) + d[i] * fx) * fy
+        })
     }
 }
 
@@ -175,7 +178,9 @@ impl Texture {
             }
             Self::Stripes { colours, angle, seed } => {
                 let s = u * angle.cos() + v * angle.sin();
-                let t = 0.5 + 0.35 * (std::f64::consts::TAU * s * 0.25).sin() + 0.15 * (value_noise(u, v, *seed) - 0.5);
+                let t = 0.5
+                    + 0.35 * (std::f64::consts::TAU * s * 0.25).sin()
+                    + 0.15 * (value_noise(u, v, *seed) - 0.5);
                 mix(colours, t as f32)
             }
             Self::Checker { colours } => {

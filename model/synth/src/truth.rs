@@ -31,7 +31,8 @@ const EDGE_PX: f64 = 1e-6;
 
 /// Whether (`x`, `y`) lies on the grid of pixel centres `0..=w−1 × 0..=h−1`.
 fn in_frame(x: f64, y: f64, w: usize, h: usize) -> bool {
-    (-EDGE_PX..=(w - 1) as f64 + EDGE_PX).contains(&x) && (-EDGE_PX..=(h - 1) as f64 + EDGE_PX).contains(&y)
+    (-EDGE_PX..=(w - 1) as f64 + EDGE_PX).contains(&x)
+        && (-EDGE_PX..=(h - 1) as f64 + EDGE_PX).contains(&y)
 }
 
 /// Ground truth of one frame pair.
@@ -115,13 +116,20 @@ impl Pair<'_> {
         MotionTable::new(self.motion, t0, row.max(1e-9), 2 * h + 1)
     }
 
-    fn land_hit(&self, hit: &Hit, y_start: f64, moving: bool, table_b: Option<&MotionTable<'_>>) -> Landing {
+    fn land_hit(
+        &self,
+        hit: &Hit,
+        y_start: f64,
+        moving: bool,
+        table_b: Option<&MotionTable<'_>>,
+    ) -> Landing {
         let (w, h) = (self.camera.width, self.camera.height);
         let mut y_b = y_start;
         let mut found = None;
         for _ in 0..MAX_ITERATIONS {
             let t = self.b.row_time(y_b, h);
-            let pose = table_b.map_or_else(|| Pose::at(self.motion, t), |table| Pose::from_table(table, t));
+            let pose = table_b
+                .map_or_else(|| Pose::at(self.motion, t), |table| Pose::from_table(table, t));
             let in_camera = match self.scene.point_at(hit, t) {
                 ScenePoint::Point(p) => pose.to_camera(&p),
                 ScenePoint::Direction(d) => pose.direction_to_camera(&d),
@@ -141,7 +149,8 @@ impl Pair<'_> {
         if !in_frame(px, py, w, h) {
             return Landing::Hidden(px, py);
         }
-        let seen = self.scene.at(t).cast(&pose.centre, &(pose.rotation * self.camera.ray(px, py)), moving);
+        let seen =
+            self.scene.at(t).cast(&pose.centre, &(pose.rotation * self.camera.ray(px, py)), moving);
         let same = match (hit, seen) {
             (Hit::Infinity(_), Hit::Infinity(_)) => true,
             (Hit::Surface { index: i, local: a, .. }, Hit::Surface { index: j, local: b, .. }) => {
@@ -169,7 +178,8 @@ impl Pair<'_> {
             for x in 0..w {
                 let i = y * w + x;
                 let xf = x as f64;
-                let (landing, hit) = self.land_from(&pose_a, &posed_a, (xf, yf), guess, true, Some(&table_b));
+                let (landing, hit) =
+                    self.land_from(&pose_a, &posed_a, (xf, yf), guess, true, Some(&table_b));
                 if let Landing::Visible(_, py) | Landing::Hidden(_, py) = landing {
                     guess = py;
                 }
@@ -178,7 +188,8 @@ impl Pair<'_> {
                     flow[2 * i + 1] = (py - yf) as f32;
                     valid[i] = true;
                 }
-                let moving = matches!(hit, Hit::Surface { index, .. } if self.scene.is_moving(index));
+                let moving =
+                    matches!(hit, Hit::Surface { index, .. } if self.scene.is_moving(index));
                 moving_pixels += usize::from(moving);
                 // The static scene's landing is the same as above wherever a static point is seen.
                 let static_landing = if moving {
@@ -222,7 +233,8 @@ impl Pair<'_> {
                     let x = (cx as f64 + rng.range(0.1, 0.9)) * (w - 1.0) / 3.0;
                     let y = (cy as f64 + rng.range(0.1, 0.9)) * (h - 1.0) / 3.0;
                     let (landing, hit) = self.land(x, y, true);
-                    let is_static = !matches!(hit, Hit::Surface { index, .. } if self.scene.is_moving(index));
+                    let is_static =
+                        !matches!(hit, Hit::Surface { index, .. } if self.scene.is_moving(index));
                     if let (Landing::Visible(px, py), true) = (landing, is_static) {
                         points.push([x, y, px, py]);
                         break;
@@ -248,7 +260,12 @@ mod tests {
 
     fn background_only() -> Scene {
         Scene {
-            background: Background { sky: flat(), land: flat(), horizon: 0.0, units_per_radian: 10.0 },
+            background: Background {
+                sky: flat(),
+                land: flat(),
+                horizon: 0.0,
+                units_per_radian: 10.0,
+            },
             surfaces: vec![],
         }
     }
@@ -261,7 +278,8 @@ mod tests {
         let a = Capture { start: 0.0, skew: 0.033, exposure: 0.01, mid_exposure: false };
         let b = Capture { start: 0.0333, ..a };
         let scene = background_only();
-        let pair = Pair { scene: &scene, motion: &CameraMotion::still(), camera: &cam, a: &a, b: &b };
+        let pair =
+            Pair { scene: &scene, motion: &CameraMotion::still(), camera: &cam, a: &a, b: &b };
         let t = pair.truth(&mut Rng::new(0, 0));
         assert!(t.valid.iter().all(|v| *v));
         assert!(t.flow.iter().all(|v| v.abs() < 1e-9));
@@ -274,12 +292,19 @@ mod tests {
         let motion = CameraMotion::shake(&mut Rng::new(11, 0), &ShakeRanges::HANDHELD, true);
         let a = Capture { start: 0.1, skew: 0.0333, exposure: 0.01, mid_exposure: false };
         let b = Capture { start: 0.1 + 1.0 / 30.0, ..a };
-        let scene =
-            Scene::random(&mut Rng::new(11, 1), &crate::scene::SceneRanges::DEFAULT, 574.0, cam.half_fov(), &[]);
+        let scene = Scene::random(
+            &mut Rng::new(11, 1),
+            &crate::scene::SceneRanges::DEFAULT,
+            574.0,
+            cam.half_fov(),
+            &[],
+        );
         let pair = Pair { scene: &scene, motion: &motion, camera: &cam, a: &a, b: &b };
         for (x, y) in [(100.0, 50.0), (400.0, 300.0), (700.0, 550.0)] {
             let (landing, hit) = pair.land(x, y, true);
-            let (Landing::Visible(px, py) | Landing::Hidden(px, py)) = landing else { panic!("lost") };
+            let (Landing::Visible(px, py) | Landing::Hidden(px, py)) = landing else {
+                panic!("lost")
+            };
             // Re-project the hit point with the pose at frame b's time of row py.
             let t = b.row_time(py, 600);
             let pose = Pose::at(&motion, t);
@@ -312,14 +337,18 @@ mod tests {
             texture: flat(),
             units_per_metre: 1.0,
         });
-        let pair = Pair { scene: &scene, motion: &CameraMotion::still(), camera: &cam, a: &a, b: &b };
+        let pair =
+            Pair { scene: &scene, motion: &CameraMotion::still(), camera: &cam, a: &a, b: &b };
         let t = pair.truth(&mut Rng::new(0, 0));
         // Moving 0.3 m at 2 m depth with f = 57.4 px: 8.6 px to the right.
         let centre = 30 * 80 + 36; // on the plane in a
         assert!(t.valid[centre], "the plane's own pixel is visible in b");
         assert!((t.flow[2 * centre] - 8.61).abs() < 0.02, "{}", t.flow[2 * centre]);
         let covered = 30 * 80 + 47; // background in a, under the plane in b
-        assert!(!t.valid[covered] && t.camera_valid[covered], "hidden in b, but the camera's motion is defined");
+        assert!(
+            !t.valid[covered] && t.camera_valid[covered],
+            "hidden in b, but the camera's motion is defined"
+        );
         assert!(t.moving_fraction > 0.0);
     }
 }

@@ -114,7 +114,11 @@ impl Weather {
                 read_noise: rng.range(1.5, 4.0),
                 brightness: rng.range(0.12, 0.4),
             },
-            Category::Fog => Self::Fog { beta: rng.log_range(0.05, 0.5), airlight: rng.range(0.55, 0.9), far_m: 60.0 },
+            Category::Fog => Self::Fog {
+                beta: rng.log_range(0.05, 0.5),
+                airlight: rng.range(0.55, 0.9),
+                far_m: 60.0,
+            },
             Category::Rain => Self::Rain {
                 streaks: 150 + rng.below(551),
                 angle: rng.range(-0.3, 0.3),
@@ -122,9 +126,11 @@ impl Weather {
                 opacity: rng.range(0.08, 0.3),
                 veil: rng.range(0.05, 0.25),
             },
-            Category::Snow => {
-                Self::Snow { flakes: 200 + rng.below(1301), radius: rng.range(1.0, 3.5), veil: rng.range(0.05, 0.3) }
-            }
+            Category::Snow => Self::Snow {
+                flakes: 200 + rng.below(1301),
+                radius: rng.range(1.0, 3.5),
+                veil: rng.range(0.05, 0.3),
+            },
         }
     }
 
@@ -139,7 +145,8 @@ impl Weather {
                 let gain = (brightness / electrons_at_white) as f32;
                 for px in &mut rgb {
                     for v in px.iter_mut() {
-                        let e = rng.poisson(f64::from(*v) * electrons_at_white) + read_noise * rng.normal();
+                        let e = rng.poisson(f64::from(*v) * electrons_at_white)
+                            + read_noise * rng.normal();
                         *v = e as f32 * gain;
                     }
                 }
@@ -159,7 +166,16 @@ impl Weather {
                     let (x0, y0) = (rng.range(-length, w as f64), rng.range(-length, h as f64));
                     let len = length * rng.range(0.6, 1.4);
                     let a = (opacity * rng.range(0.5, 1.5)) as f32;
-                    draw_segment(&mut rgb, w, h, (x0, y0), (x0 + dx * len, y0 + dy * len), 0.7, a, 0.85);
+                    draw_segment(
+                        &mut rgb,
+                        w,
+                        h,
+                        (x0, y0),
+                        (x0 + dx * len, y0 + dy * len),
+                        0.7,
+                        a,
+                        0.85,
+                    );
                 }
             }
             Self::Snow { flakes, radius, veil } => {
@@ -213,7 +229,15 @@ fn draw_segment(
 }
 
 /// Blends `colour` at `alpha` over an anti-aliased disc.
-fn draw_disc(rgb: &mut [[f32; 3]], w: usize, h: usize, c: (f64, f64), r: f64, alpha: f32, colour: f32) {
+fn draw_disc(
+    rgb: &mut [[f32; 3]],
+    w: usize,
+    h: usize,
+    c: (f64, f64),
+    r: f64,
+    alpha: f32,
+    colour: f32,
+) {
     for y in ((c.1 - r - 1.0).max(0.0) as usize)..((c.1 + r + 2.0).min(h as f64) as usize) {
         for x in ((c.0 - r - 1.0).max(0.0) as usize)..((c.0 + r + 2.0).min(w as f64) as usize) {
             let d = ((x as f64 - c.0).powi(2) + (y as f64 - c.1).powi(2)).sqrt();
@@ -257,7 +281,8 @@ mod tests {
         // A flat 0.2 patch with 100 e- at white: 20 e- mean, sd √(20 + r²) e-, scaled by the gain.
         let dark = Weather::Dark { electrons_at_white: 100.0, read_noise: 2.0, brightness: 0.5 };
         let out = dark.apply(&grey(200, 200, 1.0), &mut Rng::new(1, 0));
-        let lin: Vec<f64> = out.iter().map(|v| f64::from(super::super::texture::srgb_to_linear(*v))).collect();
+        let lin: Vec<f64> =
+            out.iter().map(|v| f64::from(super::super::texture::srgb_to_linear(*v))).collect();
         let mean = lin.iter().sum::<f64>() / lin.len() as f64;
         let sd = (lin.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / lin.len() as f64).sqrt();
         let (want_mean, want_sd) = (0.2 * 0.5, (20.0f64 + 4.0).sqrt() * 0.5 / 100.0);
@@ -269,8 +294,10 @@ mod tests {
     fn rain_and_snow_differ_between_frames() {
         for c in [Category::Rain, Category::Snow] {
             let wx = Weather::draw(c, &mut Rng::new(3, 0));
-            let (a, b) =
-                (wx.apply(&grey(64, 48, 5.0), &mut Rng::new(3, 1)), wx.apply(&grey(64, 48, 5.0), &mut Rng::new(3, 2)));
+            let (a, b) = (
+                wx.apply(&grey(64, 48, 5.0), &mut Rng::new(3, 1)),
+                wx.apply(&grey(64, 48, 5.0), &mut Rng::new(3, 2)),
+            );
             assert_ne!(a, b, "{c}");
         }
     }

@@ -12,9 +12,9 @@
 
 use gyrofuse_core::integrate::relative_rotation;
 use gyrofuse_core::{
-    CameraModel, DeviceToCamera, FieldDirection, FieldMode, FieldSettings, Frame, GyroHistory, GyroSample,
-    HistoryConfig, Integrator, Intrinsics, LandingRow, LensFacing, RateModel, ReadoutDirection, RowInstant,
-    write_field,
+    CameraModel, DeviceToCamera, FieldDirection, FieldMode, FieldSettings, Frame, GyroHistory,
+    GyroSample, HistoryConfig, Integrator, Intrinsics, LandingRow, LensFacing, RateModel,
+    ReadoutDirection, RowInstant, write_field,
 };
 use gyrofuse_io::profile::CameraProfile;
 use gyrofuse_synth::imu::{self, GyroModel};
@@ -49,7 +49,8 @@ fn pure_rotation_truth_equals_the_core_rotations_with_the_landing_row_solved() {
         (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for seed in 0..3 {
         let motion = CameraMotion::shake(&mut Rng::new(seed, 1), &ShakeRanges::HANDHELD, false);
-        let scene = Scene::random(&mut Rng::new(seed, 2), &SceneRanges::STATIC, K[0], cam.half_fov(), &[]);
+        let scene =
+            Scene::random(&mut Rng::new(seed, 2), &SceneRanges::STATIC, K[0], cam.half_fov(), &[]);
         let a_ns = ORIGIN_NS + 200_000_000;
         let b_ns = a_ns + 33_333_333;
         let capture = |ns: i64| Capture {
@@ -69,12 +70,18 @@ fn pure_rotation_truth_equals_the_core_rotations_with_the_landing_row_solved() {
             (a_ns - 50_000_000, b_ns + 100_000_000),
             &mut Rng::new(0, 0),
         );
-        let mut history: Box<GyroHistory<1024>> = Box::new(GyroHistory::new(HistoryConfig::default()).unwrap());
+        let mut history: Box<GyroHistory<1024>> =
+            Box::new(GyroHistory::new(HistoryConfig::default()).unwrap());
         for (t, r) in samples {
             history.push(GyroSample::new(t, r)).unwrap();
         }
         let (fa, fb) = [a_ns, b_ns]
-            .map(|t| Frame { number: 0, timestamp_ns: t, exposure_ns: 5_000_000, rolling_shutter_skew_ns: SKEW_NS })
+            .map(|t| Frame {
+                number: 0,
+                timestamp_ns: t,
+                exposure_ns: 5_000_000,
+                rolling_shutter_skew_ns: SKEW_NS,
+            })
             .into();
         let field = |settings: FieldSettings| {
             let mut out = vec![0.0f32; 2 * 800 * 600];
@@ -97,7 +104,8 @@ fn pure_rotation_truth_equals_the_core_rotations_with_the_landing_row_solved() {
         let per_row_mode = FieldSettings { mode: FieldMode::PerRow, ..FieldSettings::default() };
         let per_row = field(per_row_mode);
         let solved = field(FieldSettings { landing: LandingRow::Solved, ..per_row_mode });
-        let slerp_solved = field(FieldSettings { landing: LandingRow::Solved, ..FieldSettings::default() });
+        let slerp_solved =
+            field(FieldSettings { landing: LandingRow::Solved, ..FieldSettings::default() });
         let k = cam.k;
         let integrator = Integrator::Exact(RateModel::Linear);
         for y in (0..600).step_by(23) {
@@ -111,13 +119,16 @@ fn pure_rotation_truth_equals_the_core_rotations_with_the_landing_row_solved() {
                 for _ in 0..20 {
                     let t_b = b_ns + (SKEW_NS as f64 * y_b / 600.0).round() as i64;
                     let g = relative_rotation(&history, &m, integrator, t_a, t_b).unwrap();
-                    let q = k * (gyrofuse_core::rotation::to_matrix(&g) * (cam.k_inv * Vector3::new(xf, yf, 1.0)));
+                    let q = k
+                        * (gyrofuse_core::rotation::to_matrix(&g)
+                            * (cam.k_inv * Vector3::new(xf, yf, 1.0)));
                     p = (q.x / q.z, q.y / q.z);
                     y_b = p.1;
                 }
                 worst_landing = worst_landing.max((p.0 - gx).hypot(p.1 - gy));
                 let i = 2 * (y * 800 + x);
-                let off = |f: &[f32]| (xf + f64::from(f[i]) - gx).hypot(yf + f64::from(f[i + 1]) - gy);
+                let off =
+                    |f: &[f32]| (xf + f64::from(f[i]) - gx).hypot(yf + f64::from(f[i + 1]) - gy);
                 worst_per_row = worst_per_row.max(off(&per_row));
                 worst_solved = worst_solved.max(off(&solved));
                 worst_slerp_solved = worst_slerp_solved.max(off(&slerp_solved));
@@ -149,7 +160,8 @@ fn warping_frame_b_by_the_truth_reproduces_frame_a() {
                 if !t.valid[i] {
                     continue;
                 }
-                let (sx, sy) = (x as f64 + f64::from(t.flow[2 * i]), y as f64 + f64::from(t.flow[2 * i + 1]));
+                let (sx, sy) =
+                    (x as f64 + f64::from(t.flow[2 * i]), y as f64 + f64::from(t.flow[2 * i + 1]));
                 let (x0, y0) = ((sx.floor() as usize).min(w - 2), (sy.floor() as usize).min(h - 2));
                 let (fx, fy) = (sx - x0 as f64, sy - y0 as f64);
                 for c in 0..3 {
@@ -162,7 +174,9 @@ fn warping_frame_b_by_the_truth_reproduces_frame_a() {
             }
         }
         let psnr = 10.0 * (255.0f64.powi(2) / (se / n as f64)).log10();
-        eprintln!("sample {index}: PSNR of frame b warped by the truth vs frame a, valid region: {psnr:.2} dB");
+        eprintln!(
+            "sample {index}: PSNR of frame b warped by the truth vs frame a, valid region: {psnr:.2} dB"
+        );
         assert!(psnr >= 35.0, "sample {index}: {psnr} dB");
         assert!(n > w * h * 3 / 2, "most pixels are valid");
     }
@@ -173,7 +187,10 @@ fn the_same_seed_gives_the_same_sample() {
     let profile = CameraProfile::parse(PROFILE).unwrap();
     let mut config = SynthConfig::new(profile, 3);
     config.render.supersample = 1;
-    let (a, b) = (generate(&config, 2, Category::Fog).unwrap(), generate(&config, 2, Category::Fog).unwrap());
+    let (a, b) = (
+        generate(&config, 2, Category::Fog).unwrap(),
+        generate(&config, 2, Category::Fog).unwrap(),
+    );
     assert_eq!(a.frames, b.frames);
     assert_eq!(a.recording, b.recording);
     assert_eq!(a.truth.flow, b.truth.flow);
@@ -185,7 +202,10 @@ fn the_same_seed_gives_the_same_sample() {
 fn photographs_texture_the_surfaces() {
     // The real recording's JPEG frames as textures (../shared/data, or $GYROFUSE_DATA).
     let data = std::env::var_os("GYROFUSE_DATA").map_or_else(
-        || std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/xiaomi-cc9-20200109"),
+        || {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../../shared/data/xiaomi-cc9-20200109")
+        },
         std::path::PathBuf::from,
     );
     let photos = gyrofuse_synth::texture::Photo::load_dir(&data.join("frames")).unwrap();
@@ -193,7 +213,13 @@ fn photographs_texture_the_surfaces() {
     // About half of the surfaces of scenes made with photographs show one.
     let (mut photo_surfaces, mut surfaces) = (0, 0);
     for seed in 0..20 {
-        let scene = Scene::random(&mut Rng::new(seed, 2), &SceneRanges::DEFAULT, K[0], (0.7, 0.52), &photos);
+        let scene = Scene::random(
+            &mut Rng::new(seed, 2),
+            &SceneRanges::DEFAULT,
+            K[0],
+            (0.7, 0.52),
+            &photos,
+        );
         surfaces += scene.surfaces.len();
         photo_surfaces += scene
             .surfaces
@@ -201,12 +227,17 @@ fn photographs_texture_the_surfaces() {
             .filter(|s| matches!(s.texture, gyrofuse_synth::texture::Texture::Photo { .. }))
             .count();
     }
-    assert!(photo_surfaces * 5 > surfaces && photo_surfaces * 5 < surfaces * 4, "{photo_surfaces} of {surfaces}");
+    assert!(
+        photo_surfaces * 5 > surfaces && photo_surfaces * 5 < surfaces * 4,
+        "{photo_surfaces} of {surfaces}"
+    );
     let profile = CameraProfile::parse(PROFILE).unwrap();
     let mut config = SynthConfig::new(profile, 4);
     config.photos = photos;
     let with = generate(&config, 0, Category::Re).unwrap();
-    assert!(with.truth.points.len() >= 6 && with.truth.valid.iter().filter(|v| **v).count() > 400 * 300);
+    assert!(
+        with.truth.points.len() >= 6 && with.truth.valid.iter().filter(|v| **v).count() > 400 * 300
+    );
 }
 
 #[test]
@@ -218,9 +249,20 @@ fn the_recording_declares_the_nominal_clock_offset_not_the_true_one() {
     let s = generate(&cfg, 1, Category::Re).unwrap();
     let true_offset = s.meta["gyro"]["time_offset_ns"].as_i64().unwrap();
     assert!(true_offset != 0 && true_offset.abs() <= 1_000_000, "{true_offset}");
-    assert!(s.recording.lines().any(|l| l == "camera gyro_time_offset_ns 0"), "the profile's nominal 0");
+    assert!(
+        s.recording.lines().any(|l| l == "camera gyro_time_offset_ns 0"),
+        "the profile's nominal 0"
+    );
     // Gyro timestamps sit on the nominal 1 kHz grid shifted by the true offset.
-    let first_gyro: i64 =
-        s.recording.lines().find_map(|l| l.strip_prefix("gyro ")).unwrap().split(' ').next().unwrap().parse().unwrap();
+    let first_gyro: i64 = s
+        .recording
+        .lines()
+        .find_map(|l| l.strip_prefix("gyro "))
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
     assert_eq!((first_gyro - true_offset).rem_euclid(1_000_000), 0);
 }

@@ -71,15 +71,28 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
     let needs_model = args.by != AlignBy::Gyro;
     let model = match (&args.model, needs_model) {
         (Some(path), _) => Some(load_model(path, args.threads)?),
-        (None, true) => return Err(CliError::Usage(format!("--by {:?} needs --model <onnx>", args.by).to_lowercase())),
+        (None, true) => {
+            return Err(CliError::Usage(
+                format!("--by {:?} needs --model <onnx>", args.by).to_lowercase(),
+            ));
+        }
         (None, false) => None,
     };
     let pair = PairInput::load(&args.input, &args.frames, args.pair)?;
     let (w, h) = (pair.width, pair.height);
-    let settings = model.as_ref().map_or_else(gyrofuse_core::FieldSettings::default, FlowModel::field_settings);
+    let settings = model
+        .as_ref()
+        .map_or_else(gyrofuse_core::FieldSettings::default, FlowModel::field_settings);
 
-    let mut results =
-        vec![score("none", &pair.frame_a, w, h, pair.frame_b.clone(), &vec![0.0; 2 * w * h], args.margin)];
+    let mut results = vec![score(
+        "none",
+        &pair.frame_a,
+        w,
+        h,
+        pair.frame_b.clone(),
+        &vec![0.0; 2 * w * h],
+        args.margin,
+    )];
     if matches!(args.by, AlignBy::Gyro | AlignBy::All) {
         results.push(gyro_alignment(&pair, args.pair, settings, args.margin)?);
     }
@@ -92,11 +105,17 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
                 return Err(CliError::Model {
                     path: path.clone(),
                     error: gyrofuse_runtime::RuntimeError::Run(
-                        "the network's homography field gives no homography (degenerate fit)".into(),
+                        "the network's homography field gives no homography (degenerate fit)"
+                            .into(),
                     ),
                 });
             }
-            println!("homography {}→{}:\n{}", args.pair, args.pair + 1, format_homography(&out.homography));
+            println!(
+                "homography {}→{}:\n{}",
+                args.pair,
+                args.pair + 1,
+                format_homography(&out.homography)
+            );
             let field = homography_field(&out.homography, w, h);
             results.push(score(
                 "homography",
@@ -134,7 +153,12 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         args.margin
     );
     for r in &results {
-        println!("{:>10}: PSNR {:7.3} dB over {:5.1}% of the frame", r.method, r.psnr, 100.0 * r.coverage());
+        println!(
+            "{:>10}: PSNR {:7.3} dB over {:5.1}% of the frame",
+            r.method,
+            r.psnr,
+            100.0 * r.coverage()
+        );
     }
     Ok(())
 }

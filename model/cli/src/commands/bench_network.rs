@@ -37,7 +37,12 @@ pub fn run(args: &BenchNetworkArgs) -> Result<(), CliError> {
         for &threads in &args.threads {
             let model = load_model(path, threads)?;
             let info = model.info().clone();
-            eprintln!("{}: {} runs on {} thread(s) ...", path.display(), args.runs + 1, info.threads);
+            eprintln!(
+                "{}: {} runs on {} thread(s) ...",
+                path.display(),
+                args.runs + 1,
+                info.threads
+            );
             let p = profile(&model, args.runs).map_err(|e| model_error(path, e))?;
             let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
             println!(

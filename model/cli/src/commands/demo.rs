@@ -12,7 +12,8 @@
 //!    model embedded in the binary (or `--model`): fused flow, fusion map, homography field and
 //!    the fitted 3×3 homography.
 //! 4. Frame b aligned onto frame a's grid by nothing, the gyro field (the core's warp), the
-//!    homography, the fused flow and the ground truth (`gyrofuse_eval::align`, as `gyrofuse align`),
+//!    homography, the fused flow and the ground truth (`gyrofuse_eval::align`, as `gyrofuse
+//!    align`),
 //!    the PSNR of each, and the end-point error of every field against the ground truth
 //!    (`gyrofuse_eval::metrics`, as `gyrofuse eval`).
 //!
@@ -26,7 +27,9 @@ use gyrofuse_core::{FieldDirection, FieldMode, FieldSettings};
 
 use gyrofuse_eval::align::{Alignment, gyro_warp, remap, score, write_pictures};
 use gyrofuse_eval::methods::SampleRecording;
-use gyrofuse_eval::metrics::{FlowScores, flow_scores, format_homography, homography_field, mean_epe};
+use gyrofuse_eval::metrics::{
+    FlowScores, flow_scores, format_homography, homography_field, mean_epe,
+};
 use gyrofuse_io::image::write_png;
 use gyrofuse_io::profile::CameraProfile;
 use gyrofuse_io::{FileError, flo, flow_colour, write_file};
@@ -109,8 +112,10 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     let mut progress = Progress { steps: 5, done: 0, started: Instant::now() };
     std::fs::create_dir_all(&args.out).map_err(|e| FileError::new(&args.out, e))?;
     // The shipped profile parses: gyrofuse-io's tests parse the same file.
-    let profile = CameraProfile::parse(PROFILE)
-        .map_err(|e| CliError::Malformed { path: "embedded profile".into(), what: e.to_string() })?;
+    let profile = CameraProfile::parse(PROFILE).map_err(|e| CliError::Malformed {
+        path: "embedded profile".into(),
+        what: e.to_string(),
+    })?;
     let config = SynthConfig::new(profile, args.seed);
     let (w, h) = (config.profile.spec.width as usize, config.profile.spec.height as usize);
 
@@ -138,7 +143,10 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     let [frame_a, frame_b] = &sample.frames;
     let truth = &sample.truth;
 
-    progress.begin(&format!("gyro field ({}) from the recording's gyro samples", mode_name(settings.mode)));
+    progress.begin(&format!(
+        "gyro field ({}) from the recording's gyro samples",
+        mode_name(settings.mode)
+    ));
     let recording_path = args.out.join(sample_name(0)).join("recording.txt");
     let recording = SampleRecording::load(&recording_path)?;
     let t0 = Instant::now();
@@ -184,15 +192,41 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     let gyro_aligned = gyro_warp(&mut replay, recording.first(), settings, frame_b, w, h)?;
     alignments.push(score("gyro", frame_a, w, h, gyro_aligned, &gyro, MARGIN));
     if let Some(field) = &h3_field {
-        alignments.push(score("homography", frame_a, w, h, remap(frame_b, w, h, field), field, MARGIN));
+        alignments.push(score(
+            "homography",
+            frame_a,
+            w,
+            h,
+            remap(frame_b, w, h, field),
+            field,
+            MARGIN,
+        ));
     }
     if let Some(f) = &fused {
-        alignments.push(score("flow", frame_a, w, h, remap(frame_b, w, h, &f.flow), &f.flow, MARGIN));
+        alignments.push(score(
+            "flow",
+            frame_a,
+            w,
+            h,
+            remap(frame_b, w, h, &f.flow),
+            &f.flow,
+            MARGIN,
+        ));
     }
-    alignments.push(score("truth", frame_a, w, h, remap(frame_b, w, h, &truth_nan), &truth_nan, MARGIN));
+    alignments.push(score(
+        "truth",
+        frame_a,
+        w,
+        h,
+        remap(frame_b, w, h, &truth_nan),
+        &truth_nan,
+        MARGIN,
+    ));
 
-    let mut fields: Vec<(String, &[f32])> =
-        vec![("identity (zero flow)".into(), &zero), (format!("gyro field ({})", mode_name(settings.mode)), &gyro)];
+    let mut fields: Vec<(String, &[f32])> = vec![
+        ("identity (zero flow)".into(), &zero),
+        (format!("gyro field ({})", mode_name(settings.mode)), &gyro),
+    ];
     if let Some(f) = &fused {
         fields.push(("fused flow".into(), &f.flow));
         fields.push(("homography field".into(), &f.homography_field));
@@ -219,7 +253,8 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     png("frame-a.png", 3, frame_a)?;
     png("frame-b.png", 3, frame_b)?;
     // One colour scale for every field: the longest vector of any of them.
-    let mut drawn: Vec<(&str, &[f32])> = vec![("flow-truth.png", &truth_nan), ("flow-gyro.png", &gyro)];
+    let mut drawn: Vec<(&str, &[f32])> =
+        vec![("flow-truth.png", &truth_nan), ("flow-gyro.png", &gyro)];
     if let Some(f) = &fused {
         drawn.push(("flow-fused.png", &f.flow));
         drawn.push(("flow-homography.png", &f.homography_field));
@@ -235,7 +270,8 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     write_file(&out.join("flow-gyro.flo"), |file| flo::write(file, w, h, &gyro))?;
     if let Some(f) = &fused {
         write_file(&out.join("flow-fused.flo"), |file| flo::write(file, w, h, &f.flow))?;
-        let map: Vec<u8> = f.fusion_map.iter().map(|v| (v * 255.0).round().clamp(0.0, 255.0) as u8).collect();
+        let map: Vec<u8> =
+            f.fusion_map.iter().map(|v| (v * 255.0).round().clamp(0.0, 255.0) as u8).collect();
         png("fusion-map.png", 1, &map)?;
     }
     for a in &alignments {
@@ -271,13 +307,17 @@ fn mode_name(mode: FieldMode) -> &'static str {
 
 /// The embedded model or `--model`, with `--threads`, and a line saying which it is.
 fn load_network(args: &DemoArgs) -> Result<(FlowModel, String), CliError> {
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get().min(2)));
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get().min(2)));
     let options = Options { threads };
     let (model, source) = match &args.model {
         Some(path) => (load_model(path, threads)?, path.display().to_string()),
         None => (
-            FlowModel::from_bytes(MODEL, &options)
-                .map_err(|error| CliError::Model { path: format!("the embedded {MODEL_NAME}").into(), error })?,
+            FlowModel::from_bytes(MODEL, &options).map_err(|error| CliError::Model {
+                path: format!("the embedded {MODEL_NAME}").into(),
+                error,
+            })?,
             format!("{MODEL_NAME} (embedded, {:.1} MB)", MODEL.len() as f64 / 1e6),
         ),
     };
@@ -368,12 +408,17 @@ impl Report<'_> {
                 let _ = writeln!(r, "```\n{}\n```\n", format_homography(&f.homography));
             }
             None => {
-                let _ = writeln!(r, "Network: not run (gyrofuse built without the `runtime` feature).\n");
+                let _ = writeln!(
+                    r,
+                    "Network: not run (gyrofuse built without the `runtime` feature).\n"
+                );
             }
         }
         let _ = writeln!(r, "## Flow against the ground truth\n");
-        let _ =
-            writeln!(r, "| field | AEPE (px) | PCK-1px | PCK-5px | camera-motion EPE (px) |\n|---|---|---|---|---|");
+        let _ = writeln!(
+            r,
+            "| field | AEPE (px) | PCK-1px | PCK-5px | camera-motion EPE (px) |\n|---|---|---|---|---|"
+        );
         for (name, s, cam) in self.epe {
             let _ = writeln!(
                 r,
@@ -392,7 +437,13 @@ impl Report<'_> {
         let _ = writeln!(r, "## Alignment of frame b onto frame a\n");
         let _ = writeln!(r, "| alignment | PSNR (dB) | scored (% of frame) |\n|---|---|---|");
         for a in self.alignments {
-            let _ = writeln!(r, "| {} | {} | {:.1} |", a.method, number(Some(a.psnr), 2), 100.0 * a.coverage());
+            let _ = writeln!(
+                r,
+                "| {} | {} | {:.1} |",
+                a.method,
+                number(Some(a.psnr), 2),
+                100.0 * a.coverage()
+            );
         }
         let _ = writeln!(
             r,
@@ -402,13 +453,22 @@ impl Report<'_> {
              and the weather leave.\n"
         );
         let _ = writeln!(r, "## Timings\n\n| step | ms |\n|---|---|");
-        let _ = writeln!(r, "| render the pair, its ground truth and gyro | {:.1} |", ms(self.render));
+        let _ =
+            writeln!(r, "| render the pair, its ground truth and gyro | {:.1} |", ms(self.render));
         let _ = writeln!(r, "| gyro field (core, from the recording) | {:.1} |", ms(self.gyro));
         if let Some(f) = self.fused {
             let _ = writeln!(r, "| load and optimise the network | {:.1} |", ms(f.load));
-            let _ = writeln!(r, "| network: frames and gyro field resized in | {:.1} |", ms(f.preprocess));
+            let _ = writeln!(
+                r,
+                "| network: frames and gyro field resized in | {:.1} |",
+                ms(f.preprocess)
+            );
             let _ = writeln!(r, "| network (tract) | {:.1} |", ms(f.network));
-            let _ = writeln!(r, "| network: outputs at frame size, homography fit | {:.1} |", ms(f.postprocess));
+            let _ = writeln!(
+                r,
+                "| network: outputs at frame size, homography fit | {:.1} |",
+                ms(f.postprocess)
+            );
         }
         let _ = writeln!(r, "\n## Files\n");
         let _ = writeln!(r, "- `frame-a.png`, `frame-b.png`: the rendered pair.");
@@ -433,7 +493,8 @@ impl Report<'_> {
                 self.fusion_stats()
             );
         }
-        let methods: Vec<String> = self.alignments.iter().map(|a| format!("`{}`", a.method)).collect();
+        let methods: Vec<String> =
+            self.alignments.iter().map(|a| format!("`{}`", a.method)).collect();
         let _ = writeln!(
             r,
             "- `aligned-<m>.png`, `ghost-<m>.png`, `error-<m>.png` for {}: frame b on frame a's grid, its 50/50 \
@@ -460,9 +521,12 @@ impl Report<'_> {
     /// The fusion map's range and mean, in words.
     fn fusion_stats(&self) -> String {
         let Some(f) = self.fused else { return String::new() };
-        let (lo, hi) =
-            f.fusion_map.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
-        let mean = f.fusion_map.iter().map(|v| f64::from(*v)).sum::<f64>() / f.fusion_map.len().max(1) as f64;
+        let (lo, hi) = f
+            .fusion_map
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+        let mean = f.fusion_map.iter().map(|v| f64::from(*v)).sum::<f64>()
+            / f.fusion_map.len().max(1) as f64;
         format!("here from {lo:.3} to {hi:.3}, mean {mean:.3}")
     }
 
@@ -477,11 +541,17 @@ impl Report<'_> {
         if let Some(f) = self.fused {
             let _ = writeln!(r, "  network: {}", f.description);
         }
-        let epe: Vec<String> =
-            self.epe.iter().map(|(n, s, _)| format!("{n} {}", number(s.map(|s| s.aepe), 3))).collect();
+        let epe: Vec<String> = self
+            .epe
+            .iter()
+            .map(|(n, s, _)| format!("{n} {}", number(s.map(|s| s.aepe), 3)))
+            .collect();
         let _ = writeln!(r, "  AEPE vs ground truth (px): {}", epe.join(", "));
-        let psnr: Vec<String> =
-            self.alignments.iter().map(|a| format!("{} {}", a.method, number(Some(a.psnr), 2))).collect();
+        let psnr: Vec<String> = self
+            .alignments
+            .iter()
+            .map(|a| format!("{} {}", a.method, number(Some(a.psnr), 2)))
+            .collect();
         let _ = writeln!(r, "  PSNR of frame b aligned onto a (dB): {}", psnr.join(", "));
         let mut timings = format!("  timings: gyro field {:.1} ms", ms(self.gyro));
         if let Some(f) = self.fused {
@@ -492,7 +562,8 @@ impl Report<'_> {
                 ms(f.preprocess + f.postprocess)
             );
             let _ = writeln!(r, "{timings}");
-            let _ = writeln!(r, "  homography (a → b):\n{}", indent(&format_homography(&f.homography)));
+            let _ =
+                writeln!(r, "  homography (a → b):\n{}", indent(&format_homography(&f.homography)));
         } else {
             let _ = writeln!(r, "{timings}");
         }

@@ -15,7 +15,8 @@ use gyrofuse_eval::methods::{BUILT_IN, Method, Outcome, Prediction, read_predict
 use gyrofuse_eval::metrics::{apply_homography, flow_scores, mean_epe, point_scores, sample_flow};
 use gyrofuse_eval::real;
 use gyrofuse_eval::report::{
-    DATASET_METRICS, FORMAT, MethodReport, Metric, REAL_METRICS, Report, SampleScores, VERSION, compare_markdown,
+    DATASET_METRICS, FORMAT, MethodReport, Metric, REAL_METRICS, Report, SampleScores, VERSION,
+    compare_markdown,
 };
 use gyrofuse_io::image::{frame_files, read_rgb8};
 use gyrofuse_io::replay::Replay;
@@ -84,7 +85,8 @@ pub struct EvalArgs {
 /// Runs `gyrofuse eval`.
 pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     if !args.compare.is_empty() {
-        let reports = args.compare.iter().map(|p| Report::load(p)).collect::<Result<Vec<_>, _>>()?;
+        let reports =
+            args.compare.iter().map(|p| Report::load(p)).collect::<Result<Vec<_>, _>>()?;
         let text = compare_markdown(&reports);
         print!("{text}");
         if let Some(path) = &args.markdown {
@@ -93,13 +95,18 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
         return Ok(());
     }
     let methods = methods(args)?;
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
     let start = Instant::now();
     let report = if args.real {
         real_report(args, &methods, threads)?
     } else {
         let data = args.data.as_ref().ok_or_else(|| {
-            CliError::Usage("name a dataset with --data DIR, reports with --compare, or --real".into())
+            CliError::Usage(
+                "name a dataset with --data DIR, reports with --compare, or --real".into(),
+            )
         })?;
         dataset_report(args, data, &methods, threads)?
     };
@@ -111,11 +118,18 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     );
     for m in &report.methods {
         if m.failures > 0 {
-            eprintln!("{}: {} samples without a prediction, scored as identity", m.name, m.failures);
+            eprintln!(
+                "{}: {} samples without a prediction, scored as identity",
+                m.name, m.failures
+            );
         }
     }
     if let Some(path) = &args.out {
-        if args.summary { report.summary().save(path)? } else { report.save(path)? }
+        if args.summary {
+            report.summary().save(path)?
+        } else {
+            report.save(path)?
+        }
         eprintln!("wrote {}", path.display());
     }
     let text = report.markdown();
@@ -129,7 +143,8 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
 
 /// The methods asked for, in order: `--method`s, then `--predictions`.
 fn methods(args: &EvalArgs) -> Result<Vec<Method>, CliError> {
-    let mut methods = args.methods.iter().map(|m| Method::built_in(m)).collect::<Result<Vec<_>, _>>()?;
+    let mut methods =
+        args.methods.iter().map(|m| Method::built_in(m)).collect::<Result<Vec<_>, _>>()?;
     for p in &args.predictions {
         methods.push(Method::predictions(p)?);
     }
@@ -154,7 +169,8 @@ fn parallel<T: Send>(
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let failed = std::sync::atomic::AtomicBool::new(false);
-    let slots: Mutex<Vec<Option<Result<T, CliError>>>> = Mutex::new((0..count).map(|_| None).collect());
+    let slots: Mutex<Vec<Option<Result<T, CliError>>>> =
+        Mutex::new((0..count).map(|_| None).collect());
     let start = Instant::now();
     std::thread::scope(|s| {
         for _ in 0..threads.min(count.max(1)) {
@@ -193,17 +209,26 @@ fn parallel<T: Send>(
 /// Scores of one method's outcome on one sample of the dataset. A prediction with a non-finite
 /// score (H sends a matched point to infinity) is a failure too: the sample is scored as
 /// identity.
-fn dataset_scores(truth: &Truth, outcome: Outcome) -> (Option<String>, BTreeMap<String, Option<f64>>) {
+fn dataset_scores(
+    truth: &Truth,
+    outcome: Outcome,
+) -> (Option<String>, BTreeMap<String, Option<f64>>) {
     let identity = || Prediction::Flow(vec![0.0; 2 * truth.width * truth.height]);
     match outcome {
         Outcome::Predicted(p) => {
             let values = prediction_scores(truth, &p);
-            let bad: Vec<&str> =
-                values.iter().filter(|(_, v)| v.is_some_and(|v| !v.is_finite())).map(|(k, _)| k.as_str()).collect();
+            let bad: Vec<&str> = values
+                .iter()
+                .filter(|(_, v)| v.is_some_and(|v| !v.is_finite()))
+                .map(|(k, _)| k.as_str())
+                .collect();
             if bad.is_empty() {
                 return (None, values);
             }
-            (Some(format!("non-finite {} of the prediction", bad.join(", "))), prediction_scores(truth, &identity()))
+            (
+                Some(format!("non-finite {} of the prediction", bad.join(", "))),
+                prediction_scores(truth, &identity()),
+            )
         }
         Outcome::Missing(why) => (Some(why), prediction_scores(truth, &identity())),
     }
@@ -229,7 +254,10 @@ fn prediction_scores(truth: &Truth, prediction: &Prediction) -> BTreeMap<String,
     });
     values.insert("pme".to_string(), ps.map(|s| s.pme));
     values.insert("pme_pck1".to_string(), ps.map(|s| s.pck1));
-    values.insert("camera_epe".to_string(), truth.camera.as_ref().and_then(|gt| mean_epe(flow, &gt.flow, &gt.valid)));
+    values.insert(
+        "camera_epe".to_string(),
+        truth.camera.as_ref().and_then(|gt| mean_epe(flow, &gt.flow, &gt.valid)),
+    );
     values
 }
 
@@ -253,7 +281,11 @@ fn dataset_report(
             "{}: no samples of split {:?}{}",
             data.join("index.json").display(),
             args.split,
-            if args.categories.is_empty() { String::new() } else { format!(" in {}", args.categories.join(",")) }
+            if args.categories.is_empty() {
+                String::new()
+            } else {
+                format!(" in {}", args.categories.join(","))
+            }
         )));
     }
     let per_sample = parallel(entries.len(), threads, |i| {
@@ -265,7 +297,12 @@ fn dataset_report(
             .map(|m| {
                 let outcome = m.predict(&dir, &entry.sample, truth.width, truth.height)?;
                 let (failure, values) = dataset_scores(&truth, outcome);
-                Ok(SampleScores { sample: entry.sample.clone(), category: entry.category.clone(), failure, values })
+                Ok(SampleScores {
+                    sample: entry.sample.clone(),
+                    category: entry.category.clone(),
+                    failure,
+                    values,
+                })
             })
             .collect::<Result<Vec<_>, CliError>>()
     })?;
@@ -291,7 +328,8 @@ fn assemble(
     methods: &[Method],
     mut per_sample: Vec<Vec<SampleScores>>,
 ) -> Report {
-    let mut columns: Vec<Vec<SampleScores>> = methods.iter().map(|_| Vec::with_capacity(per_sample.len())).collect();
+    let mut columns: Vec<Vec<SampleScores>> =
+        methods.iter().map(|_| Vec::with_capacity(per_sample.len())).collect();
     for row in &mut per_sample {
         for (column, s) in columns.iter_mut().zip(row.drain(..)) {
             column.push(s);
@@ -300,7 +338,9 @@ fn assemble(
     let methods = methods
         .iter()
         .zip(columns)
-        .map(|(m, column)| MethodReport::aggregate(m.name(), m.kind(), m.details(), metrics, &categories, column))
+        .map(|(m, column)| {
+            MethodReport::aggregate(m.name(), m.kind(), m.details(), metrics, &categories, column)
+        })
         .collect();
     Report {
         format: FORMAT.into(),
@@ -339,7 +379,12 @@ fn real_report(args: &EvalArgs, methods: &[Method], threads: usize) -> Result<Re
     let chunk = count.div_ceil(workers);
     // One job per worker: its contiguous run of pairs.
     let runs = parallel(workers, workers, |k| {
-        let mut replay = Replay::new(&loaded.log.gyro, &loaded.frames, profile.clone(), HistoryConfig::default())?;
+        let mut replay = Replay::new(
+            &loaded.log.gyro,
+            &loaded.frames,
+            profile.clone(),
+            HistoryConfig::default(),
+        )?;
         let lo = first + (k * chunk) as u64;
         let hi = (lo + chunk as u64).min(last + 1);
         let mut rows = Vec::new();
@@ -349,7 +394,15 @@ fn real_report(args: &EvalArgs, methods: &[Method], threads: usize) -> Result<Re
         Ok(rows)
     })?;
     let per_sample: Vec<Vec<SampleScores>> = runs.into_iter().flatten().collect();
-    Ok(assemble("real", log.display().to_string(), None, vec!["real".into()], &REAL_METRICS, methods, per_sample))
+    Ok(assemble(
+        "real",
+        log.display().to_string(),
+        None,
+        vec!["real".into()],
+        &REAL_METRICS,
+        methods,
+        per_sample,
+    ))
 }
 
 fn real_pair(
@@ -360,7 +413,8 @@ fn real_pair(
     a: u64,
 ) -> Result<Vec<SampleScores>, CliError> {
     let frame = |n: u64| -> Result<(usize, usize, Vec<u8>), CliError> {
-        let path = files.get(&n).ok_or_else(|| CliError::Usage(format!("no frame numbered {n}")))?;
+        let path =
+            files.get(&n).ok_or_else(|| CliError::Usage(format!("no frame numbered {n}")))?;
         Ok(read_rgb8(path)?)
     };
     let ((w, h, img_a), (wb, hb, img_b)) = (frame(a)?, frame(a + 1)?);
@@ -373,11 +427,16 @@ fn real_pair(
         outcomes.push(match m {
             Method::Identity => Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * w * h])),
             Method::Gyro(mode, landing) => {
-                let settings = FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
+                let settings =
+                    FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
                 let field = replay.forward_field(a, &settings, (w, h))?;
-                Outcome::checked(Prediction::Flow(field), || format!("the {} field of {name}", m.name()))
+                Outcome::checked(Prediction::Flow(field), || {
+                    format!("the {} field of {name}", m.name())
+                })
             }
-            Method::Predictions { dir, kind, .. } => read_prediction(&dir.join(&name), kind == "homography", w, h)?,
+            Method::Predictions { dir, kind, .. } => {
+                read_prediction(&dir.join(&name), kind == "homography", w, h)?
+            }
         });
     }
     let (failures, flows): (Vec<Option<String>>, Vec<Vec<f32>>) = outcomes
@@ -388,7 +447,8 @@ fn real_pair(
         })
         .unzip();
     let flows: Vec<&[f32]> = flows.iter().map(Vec::as_slice).collect();
-    let scores = real::score_common(&img_a, &img_b, &flows, w, h, args.margin).map_err(|e| pair_error(a, e))?;
+    let scores = real::score_common(&img_a, &img_b, &flows, w, h, args.margin)
+        .map_err(|e| pair_error(a, e))?;
     Ok(failures
         .into_iter()
         .zip(scores)

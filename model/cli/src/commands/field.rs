@@ -26,7 +26,8 @@ pub struct FieldArgs {
     /// Pyramid level: the field at 1/2^level of the stream size, in that level's pixels.
     #[arg(long, default_value_t = 0)]
     pub level: u32,
-    /// Forward (frame N into N+1), backward (from the inverse rotations) or the negated forward field.
+    /// Forward (frame N into N+1), backward (from the inverse rotations) or the negated forward
+    /// field.
     #[arg(long, value_enum, default_value_t = DirectionArg::Forward)]
     pub direction: DirectionArg,
     /// Which row of the other frame a pixel is read at: the same row (the paper's field) or the
@@ -61,8 +62,12 @@ pub fn run(args: &FieldArgs) -> Result<(), CliError> {
     let (loaded, profile) = args.log.load()?;
     let camera = profile.camera;
     let (w, h) = gyrofuse_core::level_size(&camera, args.level).map_err(CliError::Field)?;
-    let mut replay = Replay::new(&loaded.log.gyro, &loaded.frames, profile, args.log.history_config()?)?;
-    let data = replay.fields(args.pair, &settings, args.level, &[direction], (w, h))?.pop().unwrap_or_default();
+    let mut replay =
+        Replay::new(&loaded.log.gyro, &loaded.frames, profile, args.log.history_config()?)?;
+    let data = replay
+        .fields(args.pair, &settings, args.level, &[direction], (w, h))?
+        .pop()
+        .unwrap_or_default();
     report_push_stats(&replay);
     write_file(&args.out, |f| flo::write(f, w, h, &data))?;
     let longest = data.chunks_exact(2).map(|uv| uv[0].hypot(uv[1])).fold(0.0f32, f32::max);

@@ -69,7 +69,13 @@ pub fn run(args: &FlowArgs) -> Result<(), CliError> {
         if model.info().threads == 1 { "" } else { "s" },
         ms(t.postprocess)
     );
-    println!("homography {}→{} (frame {} pixels to frame {}):", args.pair, args.pair + 1, args.pair, args.pair + 1);
+    println!(
+        "homography {}→{} (frame {} pixels to frame {}):",
+        args.pair,
+        args.pair + 1,
+        args.pair,
+        args.pair + 1
+    );
     println!("{}", format_homography(&out.homography));
     Ok(())
 }

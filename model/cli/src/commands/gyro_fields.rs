@@ -27,7 +27,8 @@ use crate::error::CliError;
 /// `gyrofuse gyro-fields`.
 #[derive(Debug, clap::Args)]
 pub struct GyroFieldsArgs {
-    /// Dataset folder (index.json + sample_*/), as `gyrofuse synth` or the GHOF converter writes it.
+    /// Dataset folder (index.json + sample_*/), as `gyrofuse synth` or the GHOF converter writes
+    /// it.
     #[arg(long)]
     pub data: PathBuf,
     /// Split to write (`all`: every split).
@@ -82,7 +83,10 @@ pub fn run(args: &GyroFieldsArgs) -> Result<(), CliError> {
             args.split
         )));
     }
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
     let names = file_names(mode, landing);
     let start = Instant::now();
     let results = for_each_sample(&entries, threads, |entry| {
@@ -124,7 +128,8 @@ fn for_each_sample(
 ) -> Vec<Result<Done, CliError>> {
     let count = entries.len();
     let (next, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let slots: Mutex<Vec<Option<Result<Done, CliError>>>> = Mutex::new((0..count).map(|_| None).collect());
+    let slots: Mutex<Vec<Option<Result<Done, CliError>>>> =
+        Mutex::new((0..count).map(|_| None).collect());
     let start = Instant::now();
     std::thread::scope(|s| {
         for _ in 0..threads.min(count.max(1)) {
@@ -144,7 +149,10 @@ fn for_each_sample(
         }
     });
     let slots = slots.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
-    slots.into_iter().map(|s| s.unwrap_or(Err(CliError::Worker("its worker thread panicked")))).collect()
+    slots
+        .into_iter()
+        .map(|s| s.unwrap_or(Err(CliError::Worker("its worker thread panicked"))))
+        .collect()
 }
 
 /// Writes the sample folder `dir`'s missing fields (all of them with `force`).
@@ -156,7 +164,10 @@ fn sample(
     force: bool,
 ) -> Result<Done, CliError> {
     if !dir.is_dir() {
-        return Err(CliError::Malformed { path: dir.to_path_buf(), what: "the sample folder is missing".into() });
+        return Err(CliError::Malformed {
+            path: dir.to_path_buf(),
+            what: "the sample folder is missing".into(),
+        });
     }
     let paths: [PathBuf; 2] = [dir.join(&names[0]), dir.join(&names[1])];
     let todo: Vec<bool> = paths.iter().map(|p| force || !p.exists()).collect();
@@ -172,8 +183,10 @@ fn sample(
             path: dir.to_path_buf(),
             what: "no flow.flo, camera_flow.flo or img1.png to size the field".into(),
         })?;
-        let fields =
-            directions.iter().map(|&d| gyro_homo_field(&npy, d, width, height)).collect::<Result<Vec<_>, _>>()?;
+        let fields = directions
+            .iter()
+            .map(|&d| gyro_homo_field(&npy, d, width, height))
+            .collect::<Result<Vec<_>, _>>()?;
         (width, height, fields)
     } else if recording.exists() {
         let recording = SampleRecording::load(&recording)?;
@@ -183,7 +196,9 @@ fn sample(
         {
             return Err(CliError::Malformed {
                 path: dir.to_path_buf(),
-                what: format!("the recording's camera is {width}×{height} but the sample's frames are {w}×{h}"),
+                what: format!(
+                    "the recording's camera is {width}×{height} but the sample's frames are {w}×{h}"
+                ),
             });
         }
         let settings = FieldSettings { mode, landing, ..FieldSettings::default() };
@@ -194,7 +209,10 @@ fn sample(
             dir.display()
         )));
     } else {
-        return Err(CliError::Malformed { path: dir.to_path_buf(), what: "no recording.txt or gyro_homo.npy".into() });
+        return Err(CliError::Malformed {
+            path: dir.to_path_buf(),
+            what: "no recording.txt or gyro_homo.npy".into(),
+        });
     };
     for ((path, field), todo) in paths.iter().zip(&fields).zip(todo) {
         if !todo {
@@ -203,7 +221,11 @@ fn sample(
         if let Some(i) = field.iter().position(|v| !v.is_finite()) {
             return Err(CliError::Malformed {
                 path: path.clone(),
-                what: format!("non-finite value at pixel ({}, {})", (i / 2) % width, (i / 2) / width),
+                what: format!(
+                    "non-finite value at pixel ({}, {})",
+                    (i / 2) % width,
+                    (i / 2) / width
+                ),
             });
         }
         // Written under a temporary name and renamed, so that an interrupted run leaves no

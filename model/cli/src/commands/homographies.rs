@@ -28,7 +28,8 @@ pub fn run(args: &HomographiesArgs) -> Result<(), CliError> {
     let (first, last) = parse_pairs(&args.pairs)?;
     let settings = args.log.settings(FieldMode::Banded)?;
     let (loaded, profile) = args.log.load()?;
-    let mut replay = Replay::new(&loaded.log.gyro, &loaded.frames, profile, args.log.history_config()?)?;
+    let mut replay =
+        Replay::new(&loaded.log.gyro, &loaded.frames, profile, args.log.history_config()?)?;
     let p = settings.layout.count();
     let mut data = Vec::with_capacity(((last - first + 1) as usize) * p * 9);
     for a in first..=last {

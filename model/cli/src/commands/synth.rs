@@ -74,17 +74,21 @@ pub fn run(args: &SynthArgs) -> Result<(), CliError> {
         return Err(CliError::Usage("--categories: name at least one category".into()));
     }
     if !(args.gyro_rate >= 1.0 && args.gyro_rate <= 10_000.0) {
-        return Err(CliError::Usage(format!("--gyro-rate {}: must be 1..=10000 Hz", args.gyro_rate)));
+        return Err(CliError::Usage(format!(
+            "--gyro-rate {}: must be 1..=10000 Hz",
+            args.gyro_rate
+        )));
     }
     if args.blur == 0 || args.supersample == 0 || args.supersample > 8 || args.blur > 64 {
         return Err(CliError::Usage("--blur must be 1..=64 and --supersample 1..=8".into()));
     }
     let profile = match &args.camera {
-        Some(path) => {
-            CameraProfile::load(path).map_err(|e| CliError::Malformed { path: path.clone(), what: e.to_string() })?
-        }
-        None => CameraProfile::parse(DEFAULT_PROFILE)
-            .map_err(|e| CliError::Malformed { path: "embedded profile".into(), what: e.to_string() })?,
+        Some(path) => CameraProfile::load(path)
+            .map_err(|e| CliError::Malformed { path: path.clone(), what: e.to_string() })?,
+        None => CameraProfile::parse(DEFAULT_PROFILE).map_err(|e| CliError::Malformed {
+            path: "embedded profile".into(),
+            what: e.to_string(),
+        })?,
     };
     let mut config = SynthConfig::new(profile, args.seed);
     config.camera()?;
@@ -100,7 +104,10 @@ pub fn run(args: &SynthArgs) -> Result<(), CliError> {
     }
     std::fs::create_dir_all(&args.out).map_err(|e| FileError::new(&args.out, e))?;
 
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let entries = Mutex::new(vec![serde_json::Value::Null; args.count]);
