@@ -17,17 +17,18 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
+source scripts/release-args.sh
 
 echo "== machine"
 lscpu | grep -E 'Model name|^CPU\(s\)|Flags' | sed 's/\(Flags:\).*\(amx[a-z_0-9 ]*\).*/\1 ... \2 .../'
 nproc
 
 echo "== 1. tract, default kernels"
-cargo bench -p gyrofuse-runtime --bench runtime --locked -- --noplot 2>&1 | grep -E 'thread\(s\)|time:|^runtime'
+cargo bench "${RELEASE_ARGS[@]}" --bench runtime -- --noplot 2>&1 | grep -E 'thread\(s\)|time:|^runtime'
 
 if grep -q amx_int8 /proc/cpuinfo; then
     echo "== 2. tract, AMX int8 kernels off (TRACT_CPU_ISA=-amx-int8)"
-    TRACT_CPU_ISA=-amx-int8 cargo bench -p gyrofuse-runtime --bench runtime --locked -- --noplot int8 2>&1 |
+    TRACT_CPU_ISA=-amx-int8 cargo bench "${RELEASE_ARGS[@]}" --bench runtime -- --noplot int8 2>&1 |
         grep -E 'thread\(s\)|time:|^runtime'
 fi
 
@@ -37,7 +38,7 @@ echo "== 3. onnxruntime"
     ../weights/gyroflow-mobile-f32.onnx ../weights/gyroflow-mobile-int8.onnx)
 
 echo "== 4. peak memory of gyrofuse flow (one pair, 800×600)"
-cargo build --release -p gyrofuse-cli --bin gyrofuse --locked -q
+cargo build --release --all-targets -q "${RELEASE_ARGS[@]}"
 for precision in f32 int8; do
     for threads in 1 2; do
         python3 - "$precision" "$threads" "$data" <<'PY'

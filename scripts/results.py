@@ -14,7 +14,7 @@ Outputs: docs/results.md (whole file) and the table of README.md between the lin
 
 Only the summary of each report is read (format, version, mode, data, split, categories and,
 per method, name, kind, details, samples, failures, non_finite, scores); `per_sample` is never
-read, so the reports may be stored as summaries. Python 3 standard library only, so that the
+read: the reports in docs/ are `gyrofuse eval --summary` ones. Python 3 standard library only, so that the
 test scripts can call it with the system python3 before any venv exists.
 """
 

@@ -8,6 +8,7 @@ export GYROFUSE_DATA="${GYROFUSE_DATA:-$PWD/../shared/data/xiaomi-cc9-20200109}"
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /usr/aarch64-linux-gnu"
 VENV_PYTHON="$PWD/target/python-venv/bin/python"
+source scripts/release-args.sh
 
 stage_help_lint="rustfmt, and clippy with warnings as errors (also with the JNI and network features)"
 stage_lint() {
@@ -57,16 +58,16 @@ stage_c_abi_fast() {
 
 stage_help_network="the shipped int8 network (release builds): aligning the real recording better than the gyro field; gyrofuse-ffi's network unit tests; the same flow through the command line, C and the JVM"
 stage_network() {
-    # The tool and the libraries in one invocation, so that tract is built once for both; copied
-    # out of target/release, which the test builds below may overwrite.
+    # The tool, the libraries and the tests in one build (scripts/release-args.sh); the tool and
+    # libraries copied out of target/release, which later builds overwrite.
     local dir=target/ffi-libs/network
-    cargo build --release -q -p gyrofuse-cli -p gyrofuse-ffi --features gyrofuse-ffi/jni,gyrofuse-ffi/network --locked
+    cargo build --release --all-targets -q "${RELEASE_ARGS[@]}"
     rm -rf "$dir" && mkdir -p "$dir"
     cp target/release/libgyrofuse.a target/release/libgyrofuse.so target/release/gyrofuse "$dir/"
-    cargo test --release -p gyrofuse-cli --test network --locked -- --ignored
-    cargo test --release -p gyrofuse-ffi --features network --lib --locked
+    cargo test --release "${RELEASE_ARGS[@]}" --test network -- --ignored
+    cargo test --release "${RELEASE_ARGS[@]}" --lib
     GYROFUSE_E2E_LIB_DIR="$PWD/$dir" GYROFUSE_E2E_TOOL="$PWD/$dir/gyrofuse" \
-        cargo test --release -p gyrofuse-ffi --test model_e2e --locked -- --ignored --nocapture
+        cargo test --release "${RELEASE_ARGS[@]}" --test model_e2e -- --ignored --nocapture
 }
 
 stage_help_loom="the sensor queue's loom model: every interleaving of one and of two producers"

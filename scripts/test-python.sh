@@ -17,7 +17,8 @@ if [ ! -x "$VENV/bin/python" ] || ! cmp -s "$REQ" "$VENV/requirements.txt"; then
     exit 1
 fi
 
-cargo build -q --release -p gyrofuse-cli --bin gyrofuse --locked
+source scripts/release-args.sh
+cargo build -q --release --all-targets "${RELEASE_ARGS[@]}"
 export GYROFUSE_BIN="$PWD/target/release/gyrofuse"
 cd model/python
 PYTHONDONTWRITEBYTECODE=1 "../../$VENV/bin/python" -m unittest discover -s tests -t . -v

@@ -21,6 +21,7 @@ cd "$(dirname "$0")/.."
 for tool in aarch64-linux-gnu-gcc qemu-aarch64-static target/python-venv/bin/python; do
     command -v "$tool" >/dev/null || { echo "$0: $tool is missing: run scripts/setup.sh" >&2; exit 1; }
 done
+source scripts/release-args.sh
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /usr/aarch64-linux-gnu"
 dir="$PWD/target/runtime-fixtures"
@@ -31,27 +32,26 @@ tiny="$dir/tiny-gyroflow.onnx"
 
 echo "== x86-64 reference outputs of the tiny GyroFlowPlus"
 GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_DUMP="$dir/x86_64.f32" \
-    cargo test --release -p gyrofuse-runtime --test runtime --locked -- the_real_graph_runs_when_given --nocapture
+    cargo test --release "${RELEASE_ARGS[@]}" --test runtime -- the_real_graph_runs_when_given --nocapture
 
 echo "== gyrofuse-runtime's tests for aarch64 under qemu-user against the x86-64 outputs"
-cargo build --release --target aarch64-unknown-linux-gnu -p gyrofuse-cli --bin gyrofuse --locked
+# One aarch64 set, the tool and the runtime's tests, so that tract is built once for both.
+aarch64=(--release --target aarch64-unknown-linux-gnu --locked -p gyrofuse-cli -p gyrofuse-runtime)
+cargo build --all-targets "${aarch64[@]}"
 GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_REFERENCE="$dir/x86_64.f32" \
-    cargo test --release --target aarch64-unknown-linux-gnu -p gyrofuse-runtime --test runtime --locked -- --nocapture
+    cargo test "${aarch64[@]}" --test runtime -- --nocapture
 
 echo "== the shipped networks: gyrofuse flow for aarch64 under qemu-user against x86-64 on a real pair"
 # The shipped graphs have the HD's registration step, which the tiny graph leaves out: its
 # float32 solve carries last-bit differences of its first step into its fourth larger, and ARM's
-# kernels differ from x86's in every convolution before it. The x86-64 side differs between
-# hosts too: the homography field was 3.1e-2 / 2.6e-2 px apart at most (f32 / int8) on one host
-# and 1.4e-2 / 5.4e-2 px on another, both AVX2 (docs/runtime.md), so its bound is ARM's
-# flow-mean bound, 1e-1 px, not x86's 5e-2. The motion search after it is a choice among
-# displacements that flips at a few pixels for such a difference, so the searched flows are
-# compared by training/parity.py's rule for ARM, whose bounds come from validation pairs (measured:
-# mean 2.6e-2 / 2.1e-2 px, p99 0.21 / 0.17 px, f32 / int8, 2026-12-15; with the colour
-# aggregation alone 4.0e-2 / 3.7e-2 px, 0.44 / 0.47 px; docs/network.md, "Parity of the searched
-# flow").
+# kernels differ from x86's in every convolution before it. The x86-64 side differs between AVX2
+# hosts too (docs/runtime.md), so the homography field's bound is ARM's flow-mean bound, 1e-1 px,
+# not x86's 5e-2. The motion search after it is a choice among displacements that flips at a few
+# pixels for such a difference, so the searched flows are compared by training/parity.py's rule
+# for ARM, whose bounds come from validation pairs (docs/network.md, "Parity of the searched
+# flow", has the measured gaps).
 data="${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}"
-cargo build --release -p gyrofuse-cli --bin gyrofuse --locked -q
+cargo build --release --all-targets -q "${RELEASE_ARGS[@]}"
 for precision in f32 int8; do
     args=(flow --model "model/weights/gyroflow-mobile-$precision.onnx" --log "$data/gyro_dump.txt"
           --camera model/cameras/xiaomi-mi-cc9-pro.toml --frames "$data/frames" --pair 100 --threads 1)

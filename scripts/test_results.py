@@ -121,13 +121,14 @@ class Copy(unittest.TestCase):
         self.assertEqual(outside(before), outside(after))
         self.assertNotEqual(before, after)
 
-    def test_per_sample_records_are_not_needed(self):
-        expected = (self.root / "docs/results.md").read_text()
+    def test_the_reports_in_docs_are_summaries(self):
+        # docs/ keeps `gyrofuse eval --summary` reports: means and counts, no per-sample
+        # records, well under the 1 MB the house allows a JSON report in git.
         for rel in REPORTS:
-            self.edit_report(rel, lambda r: [m.pop("per_sample") for m in r["methods"]])
-        checked = run(self.root, "--check")
-        self.assertEqual(checked.returncode, 0, checked.stderr)
-        self.assertEqual((self.root / "docs/results.md").read_text(), expected)
+            path = ROOT / rel
+            self.assertLess(path.stat().st_size, 1_000_000, rel)
+            for method in json.loads(path.read_text())["methods"]:
+                self.assertNotIn("per_sample", method, f"{rel}: {method['name']}")
 
     def test_benchmark_reports_of_different_data_are_refused(self):
         self.edit_report("docs/network-results.json", lambda r: r.update(data="elsewhere"))

@@ -232,7 +232,7 @@ class HomographyDecoder(nn.Module):
 
 WEIGHT_INITS = ("he", "pytorch")
 """How :class:`GyroFlowPlus` draws its convolutions: ``he`` (He's normal initialisation,
-:func:`layers.he_initialise`; the default since 2026-12-14) or ``pytorch`` (PyTorch's default,
+:func:`layers.he_initialise`; the default) or ``pytorch`` (PyTorch's default,
 what the shipped weights were trained from). The zero-start last layers are zero either way."""
 
 
