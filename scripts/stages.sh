@@ -10,11 +10,12 @@ export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /us
 VENV_PYTHON="$PWD/target/python-venv/bin/python"
 source scripts/release-args.sh
 
-stage_help_lint="rustfmt, and clippy with warnings as errors (also with the JNI and network features)"
+stage_help_lint="rustfmt, and clippy with warnings as errors (the workspace with gyrofuse-ffi's JNI and network features, and gyrofuse-ffi without them)"
 stage_lint() {
     cargo fmt --all -- --check
-    cargo clippy --workspace --all-targets --locked -- -D warnings
-    cargo clippy -p gyrofuse-ffi --features jni-test-hooks,network --all-targets --locked -- -D warnings
+    cargo clippy --workspace --all-targets --locked --features gyrofuse-ffi/jni-test-hooks,gyrofuse-ffi/network \
+        -- -D warnings
+    cargo clippy -p gyrofuse-ffi --all-targets --locked -- -D warnings
 }
 
 stage_help_unit="unit tests of every crate, the core's property tests, doc tests"
@@ -24,10 +25,16 @@ stage_unit() {
     cargo test --workspace --doc --locked
 }
 
-stage_help_workspace="every test target of the workspace (unit, property, real recording, CLI, benches once), doc tests"
+stage_help_workspace="every test target of the workspace in release (unit, property, real recording, CLI, benches once), doc tests; the unit and property tests of the crates without tract in a debug build too"
 stage_workspace() {
-    cargo test --workspace --all-targets --locked
-    cargo test --workspace --doc --locked
+    # Release, sharing tract's build with every later stage (scripts/release-args.sh): the
+    # network in an unoptimised build takes minutes a run.
+    cargo test --release --all-targets "${RELEASE_ARGS[@]}"
+    cargo test --release --doc "${RELEASE_ARGS[@]}"
+    # Debug builds check integer overflow: the core's, gyrofuse-ffi's (default features) and
+    # gyrofuse-io's unit tests and the core's property tests again.
+    cargo test --locked -p gyrofuse-core --lib --tests
+    cargo test --locked -p gyrofuse-ffi -p gyrofuse-io --lib
 }
 
 # The libraries the C and JVM tests link, built from the current sources (cargo test does not
@@ -56,7 +63,7 @@ stage_c_abi_fast() {
     cargo test -p gyrofuse-ffi --locked --test c_client --test c_abuse --test c_stress -- --ignored --skip thread_sanitizer
 }
 
-stage_help_network="the shipped int8 network (release builds): aligning the real recording better than the gyro field; gyrofuse-ffi's network unit tests; the same flow through the command line, C and the JVM"
+stage_help_network="the shipped int8 network (release builds): aligning the real recording better than the gyro field; the same flow through the command line, C and the JVM"
 stage_network() {
     # The tool, the libraries and the tests in one build (scripts/release-args.sh); the tool and
     # libraries copied out of target/release, which later builds overwrite.
@@ -65,7 +72,6 @@ stage_network() {
     rm -rf "$dir" && mkdir -p "$dir"
     cp target/release/libgyrofuse.a target/release/libgyrofuse.so target/release/gyrofuse "$dir/"
     cargo test --release "${RELEASE_ARGS[@]}" --test network -- --ignored
-    cargo test --release "${RELEASE_ARGS[@]}" --lib
     GYROFUSE_E2E_LIB_DIR="$PWD/$dir" GYROFUSE_E2E_TOOL="$PWD/$dir/gyrofuse" \
         cargo test --release "${RELEASE_ARGS[@]}" --test model_e2e -- --ignored --nocapture
 }

@@ -2,8 +2,8 @@
 # The network runtime (gyrofuse-runtime: tract-onnx 0.23.10) on aarch64.
 #
 # Builds gyrofuse-runtime's tests and the `gyrofuse` tool for aarch64-unknown-linux-gnu
-# (release) and runs them under qemu-user. First the runtime tests (model/runtime/tests/
-# runtime.rs) with the real graph: a tiny GyroFlowPlus written by model/runtime/tests/fixtures/
+# (profile `qemu`: release at opt-level 1) and runs them under qemu-user. First the runtime
+# tests (model/runtime/tests/runtime.rs) with the real graph: a tiny GyroFlowPlus written by model/runtime/tests/fixtures/
 # runtime/make_fixtures.py (the Python venv with torch, from scripts/setup.sh). Its outputs on
 # x86-64 are written first and the aarch64 run compares with them: flow and homography field
 # within 1e-4 px, fusion map within 1e-5 (different SIMD kernels sum in other orders; measured
@@ -35,8 +35,9 @@ GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_DUMP="$dir/x86_64.f32" \
     cargo test --release "${RELEASE_ARGS[@]}" --test runtime -- the_real_graph_runs_when_given --nocapture
 
 echo "== gyrofuse-runtime's tests for aarch64 under qemu-user against the x86-64 outputs"
-# One aarch64 set, the tool and the runtime's tests, so that tract is built once for both.
-aarch64=(--release --target aarch64-unknown-linux-gnu --locked -p gyrofuse-cli -p gyrofuse-runtime)
+# One aarch64 set, the tool and the runtime's tests, so that tract is built once for both, in the
+# profile `qemu` (the root Cargo.toml: release at opt-level 1, for the build's time).
+aarch64=(--profile qemu --target aarch64-unknown-linux-gnu --locked -p gyrofuse-cli -p gyrofuse-runtime)
 cargo build --all-targets "${aarch64[@]}"
 GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_REFERENCE="$dir/x86_64.f32" \
     cargo test "${aarch64[@]}" --test runtime -- --nocapture
@@ -57,7 +58,7 @@ for precision in f32 int8; do
           --camera model/cameras/xiaomi-mi-cc9-pro.toml --frames "$data/frames" --pair 100 --threads 1)
     target/release/gyrofuse "${args[@]}" --out "$dir/x86_64-$precision.flo" \
         --homography-field "$dir/x86_64-$precision-homography.flo" >/dev/null
-    qemu-aarch64-static -L /usr/aarch64-linux-gnu target/aarch64-unknown-linux-gnu/release/gyrofuse \
+    qemu-aarch64-static -L /usr/aarch64-linux-gnu target/aarch64-unknown-linux-gnu/qemu/gyrofuse \
         "${args[@]}" --out "$dir/aarch64-$precision.flo" --homography-field "$dir/aarch64-$precision-homography.flo" >/dev/null
     (cd model/python && PYTHONPATH=. ../../target/python-venv/bin/python - "$dir" "$precision" <<'PY'
 import sys
