@@ -3,11 +3,11 @@
 #
 # Builds gyrofuse-runtime's tests and the `gyrofuse` tool for aarch64-unknown-linux-gnu
 # (profile `qemu`: release at opt-level 1) and runs them under qemu-user. First the runtime
-# tests (model/runtime/tests/runtime.rs) with the real graph: a tiny GyroFlowPlus written by model/runtime/tests/fixtures/
-# runtime/make_fixtures.py (the Python venv with torch, from scripts/setup.sh). Its outputs on
-# x86-64 are written first and the aarch64 run compares with them: flow and homography field
-# within 1e-4 px, fusion map within 1e-5 (different SIMD kernels sum in other orders; measured
-# 9.5e-6 px, 9.1e-6 px, 1.8e-7). Then the shipped f32 and int8 networks (with the HD's
+# tests (model/runtime/tests/runtime.rs) with the real graph: a tiny GyroFlowPlus written by
+# model/runtime/tests/fixtures/runtime/make_fixtures.py (the Python venv with torch, from
+# scripts/setup.sh). Its outputs on x86-64 are written first and the aarch64 run compares with
+# them: flow and homography field within 1e-4 px, fusion map within 1e-5 (different SIMD kernels
+# sum in other orders; docs/runtime.md has the measured gaps). Then the shipped f32 and int8 networks (with the HD's
 # registration step and the motion search, which the tiny graph leaves out): `gyrofuse flow` on
 # the real recording's pair 100 built for aarch64 and run under qemu-user against the x86-64
 # build: the homography field (before the search) within 1e-1 px everywhere, and the searched
