@@ -2,8 +2,8 @@
 # The fast test command, to run before each commit: formatting and lints, every crate's unit
 # tests and the core's property tests, the C ABI's clients under ASan and UBSan, the no_std
 # build, the fuzz targets on their seeds, the network's learning tests and the generated
-# results. About 10 minutes on 2 cores once scripts/setup.sh has run and the first build is
-# done; it downloads nothing. scripts/test-all.sh runs everything.
+# results. Meant for 10 minutes or less on 2 cores once scripts/setup.sh has run and the first
+# build is done; it downloads nothing. scripts/test-all.sh runs everything.
 #
 #   ./scripts/test.sh                    # every fast stage
 #   ./scripts/test.sh --only lint,unit   # some of them
