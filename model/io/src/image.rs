@@ -174,17 +174,26 @@ pub fn write_png(
     writer.finish().map_err(encode)
 }
 
-/// The frames of a folder by number: the trailing digits of each `.jpg`/`.jpeg`/`.png` name's
-/// stem (`RE_frame-100.jpg` is frame 100).
-pub fn frame_files(dir: &Path) -> Result<BTreeMap<u64, PathBuf>, FileError> {
+/// The `.png`, `.jpg` and `.jpeg` files of `dir` (any case), sorted by name.
+pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>, FileError> {
     let entries = std::fs::read_dir(dir).map_err(|e| FileError::new(dir, e))?;
+    let mut paths: Vec<PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            let ext = p.extension().and_then(|x| x.to_str()).unwrap_or("").to_ascii_lowercase();
+            matches!(ext.as_str(), "jpg" | "jpeg" | "png")
+        })
+        .collect();
+    paths.sort();
+    Ok(paths)
+}
+
+/// The frames of a folder by number: the trailing digits of each [`image_files`] name's stem
+/// (`RE_frame-100.jpg` is frame 100).
+pub fn frame_files(dir: &Path) -> Result<BTreeMap<u64, PathBuf>, FileError> {
     let mut frames = BTreeMap::new();
-    for e in entries.flatten() {
-        let path = e.path();
-        let ext = path.extension().and_then(|x| x.to_str()).unwrap_or("").to_ascii_lowercase();
-        if !matches!(ext.as_str(), "jpg" | "jpeg" | "png") {
-            continue;
-        }
+    for path in image_files(dir)? {
         let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else { continue };
         let digits = stem.len() - stem.trim_end_matches(|c: char| c.is_ascii_digit()).len();
         if let Ok(n) = stem[stem.len() - digits..].parse::<u64>() {

@@ -10,8 +10,7 @@ use std::sync::Arc;
 
 use crate::error::SynthError;
 use crate::rng::Rng;
-use gyrofuse_io::FileError;
-use gyrofuse_io::image::read_rgb8;
+use gyrofuse_io::image::{image_files, read_rgb8};
 
 /// Linear RGB.
 pub type Rgb = [f32; 3];
@@ -42,7 +41,7 @@ impl Photo {
 
     /// Every PNG and JPEG in `dir`, sorted by name (so a seed picks the same photo everywhere).
     pub fn load_dir(dir: &Path) -> Result<Vec<Arc<Self>>, SynthError> {
-        let files = image_files(dir)?;
+        let files = image_files(dir).map_err(SynthError::File)?;
         if files.is_empty() {
             return Err(SynthError::NoPhotos(dir.to_path_buf()));
         }
@@ -238,20 +237,6 @@ pub fn value_noise(u: f64, v: f64, seed: u32) -> f64 {
     let a = hash(xi, yi, seed) * (1.0 - fx) + hash(xi + 1, yi, seed) * fx;
     let b = hash(xi, yi + 1, seed) * (1.0 - fx) + hash(xi + 1, yi + 1, seed) * fx;
     a * (1.0 - fy) + b * fy
-}
-
-/// The PNG and JPEG files of `dir`, sorted by name.
-fn image_files(dir: &Path) -> Result<Vec<std::path::PathBuf>, SynthError> {
-    let entries = std::fs::read_dir(dir).map_err(|e| SynthError::File(FileError::new(dir, e)))?;
-    let mut paths: Vec<_> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-            matches!(ext.as_str(), "png" | "jpg" | "jpeg")
-        })
-        .collect();
-    paths.sort();
-    Ok(paths)
 }
 
 #[cfg(test)]
