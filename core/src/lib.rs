@@ -64,6 +64,7 @@ pub mod log;
 mod math;
 pub mod patches;
 pub mod rotation;
+pub mod sync;
 pub mod warp;
 
 pub use camera::{
@@ -81,4 +82,5 @@ pub use gyro::{
 };
 pub use integrate::{Integrator, PairError, RateModel, relative_rotation};
 pub use patches::{PatchAnchor, PatchHomographies, PatchLayout};
+pub use sync::PointMatch;
 pub use warp::{Border, Pixel, Plane, PlaneMut, warp_plane};
