@@ -429,6 +429,15 @@ class Training(unittest.TestCase):
         self.assertIs(jitter_gyro(gyro, 0.0, rng), gyro)
         self.assertEqual(rng.bit_generator.state, state, "no jitter draws nothing: older runs resume as they were")
 
+    def test_a_share_of_the_jitter_leaves_the_other_pairs_exact(self):
+        from gyrofuse_py.training.data import jitter_gyro
+
+        gyro = torch.randn(400, 2, 2, 2)
+        error = jitter_gyro(gyro, 1.0, np.random.default_rng(1), share=0.25) - gyro
+        moved = (error.abs().amax(dim=(1, 2, 3)) > 0).float().mean()
+        self.assertGreater(float(moved), 0.15)
+        self.assertLess(float(moved), 0.35)
+
     def test_a_few_steps_lower_the_loss_and_the_error(self):
         for w in (losses.LossWeights(), losses.NORMALISED, losses.CENSUS):
             with self.subTest(normalise=w.normalise, data=w.data):

@@ -84,6 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--gyro-jitter", type=float, default=0.0, metavar="PX",
                    help="add to each training pair's gyro field input a constant error, uniform in ±PX px per axis "
                         "at the input size (data.jitter_gyro); validation sees the gyro field as it is")
+    p.add_argument("--gyro-jitter-share", type=float, default=1.0, metavar="F",
+                   help="the share of training pairs that get the --gyro-jitter error (default: all)")
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--log-every", type=int, default=20)
     args = p.parse_args(argv)
@@ -114,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         picks = rng.integers(0, a_all.shape[0], size=args.batch)
         y0, x0 = int(rng.integers(0, h - ch + 1)), int(rng.integers(0, w - cw + 1))
         crop = (picks, slice(None), slice(y0, y0 + ch), slice(x0, x0 + cw))
-        out_f = net(a_all[crop], b_all[crop], jitter_gyro(g_all[crop], args.gyro_jitter, rng))
+        out_f = net(a_all[crop], b_all[crop], jitter_gyro(g_all[crop], args.gyro_jitter, rng, args.gyro_jitter_share))
         truth, valid = t_all[crop], v_all[crop]
         loss = mean_epe(out_f.flow, truth, valid)
         opt.zero_grad(set_to_none=True)

@@ -207,8 +207,10 @@ class PairSet:
         return [torch.stack(x) for x in out]
 
 
-def jitter_gyro(gyro: torch.Tensor, px: float, rng: np.random.Generator) -> torch.Tensor:
-    """``gyro`` ``(N, 2, H, W)`` plus a constant error per pair, uniform in ±``px`` px per axis.
+def jitter_gyro(gyro: torch.Tensor, px: float, rng: np.random.Generator, share: float = 1.0) -> torch.Tensor:
+    """``gyro`` ``(N, 2, H, W)`` plus a constant error per pair, uniform in ±``px`` px per axis,
+    on a random ``share`` of the pairs (the rest keep their gyro field, so that the network also
+    learns to keep a right one).
 
     Why (docs/network.md, "What keeps the learned layers from learning"): a network shown only
     pairs whose gyro field is right almost everywhere, as the benchmark's are outside the movers,
@@ -217,4 +219,6 @@ def jitter_gyro(gyro: torch.Tensor, px: float, rng: np.random.Generator) -> torc
     if px <= 0:
         return gyro
     error = (rng.random((gyro.shape[0], 2, 1, 1)) * 2 - 1) * px
+    if share < 1.0:
+        error *= rng.random((gyro.shape[0], 1, 1, 1)) < share
     return gyro + torch.from_numpy(error.astype(np.float32)).to(gyro.device)

@@ -100,6 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gyro-jitter", type=float, default=0.0, metavar="PX",
                    help="add to the gyro field the network sees a constant error per pair, uniform in ±PX px per axis at the "
                         "input size (data.jitter_gyro); the losses keep the gyro field as it is")
+    p.add_argument("--gyro-jitter-share", type=float, default=1.0, metavar="F",
+                   help="the share of training pairs that get the --gyro-jitter error (default: all)")
     p.add_argument("--lr", type=float, default=2e-4)
     p.add_argument("--lr-final", type=float, default=2e-5, help="cosine decay to this at the last step")
     p.add_argument("--seed", type=int, default=20241213)
@@ -215,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
         picks = rng.integers(0, len(train), size=args.batch * world)
         mine = picks[rank * args.batch : (rank + 1) * args.batch]
         a, b, gf, gb = (t.to(device) for t in train.batch(mine, crop, rng))
-        seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng)
+        seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng, args.gyro_jitter_share)
         both = model(torch.cat([a, b]), torch.cat([b, a]), seen)
         forward, backward = split_outputs(both, a.shape[0])
         loss = total_loss(forward, backward, a, b, gf, gb, STAGE3 if stage == 3 else weights, use_occlusion=stage >= 2, use_census=stage >= 2)
