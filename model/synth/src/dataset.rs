@@ -22,17 +22,24 @@ use gyrofuse_io::{FileError, flo, write_file};
 
 use crate::error::SynthError;
 use crate::sample::Sample;
+use crate::truth::Truth;
 
 /// Writes one sample's folder `<out>/sample_<index>/`.
 pub fn write_sample(out: &Path, sample: &Sample) -> Result<(), SynthError> {
     let dir = out.join(sample_name(sample.index));
-    std::fs::create_dir_all(&dir).map_err(|e| FileError::new(&dir, e))?;
+    create_dir(&dir)?;
     let t = &sample.truth;
+    write_rgb(&dir.join("img1.png"), t.width, t.height, &sample.frames[0])?;
+    write_rgb(&dir.join("img2.png"), t.width, t.height, &sample.frames[1])?;
+    write_truth(&dir, t)?;
+    write_json(&dir.join("meta.json"), &sample.meta)?;
+    write_text(&dir.join("recording.txt"), &sample.recording)
+}
+
+/// Writes the ground truth of one pair into `dir`: `flow.flo`, `valid.png`, `camera_flow.flo`,
+/// `camera_valid.png` and `points.json`, as the module doc describes them.
+pub fn write_truth(dir: &Path, t: &Truth) -> Result<(), SynthError> {
     let (w, h) = (t.width, t.height);
-    for (name, data) in [("img1.png", &sample.frames[0]), ("img2.png", &sample.frames[1])] {
-        let path = dir.join(name);
-        write_png(&path, w, h, 3, data).map_err(SynthError::Image)?;
-    }
     for (name, mask) in [("valid.png", &t.valid), ("camera_valid.png", &t.camera_valid)] {
         let path = dir.join(name);
         let bytes: Vec<u8> = mask.iter().map(|v| if *v { 255 } else { 0 }).collect();
@@ -40,17 +47,7 @@ pub fn write_sample(out: &Path, sample: &Sample) -> Result<(), SynthError> {
     }
     write_file(&dir.join("flow.flo"), |f| flo::write(f, w, h, &t.flow))?;
     write_file(&dir.join("camera_flow.flo"), |f| flo::write(f, w, h, &t.camera_flow))?;
-    let json = |v: &serde_json::Value| serde_json::to_string_pretty(v).unwrap_or_default() + "\n";
-    write_file(&dir.join("points.json"), |f| {
-        std::io::Write::write_all(f, json(&serde_json::json!(t.points)).as_bytes())
-    })?;
-    write_file(&dir.join("meta.json"), |f| {
-        std::io::Write::write_all(f, json(&sample.meta).as_bytes())
-    })?;
-    write_file(&dir.join("recording.txt"), |f| {
-        std::io::Write::write_all(f, sample.recording.as_bytes())
-    })?;
-    Ok(())
+    write_json(&dir.join("points.json"), &serde_json::json!(t.points))
 }
 
 /// `sample_<index>`, zero-padded to 5 digits so that names sort in order.
@@ -61,7 +58,25 @@ pub fn sample_name(index: usize) -> String {
 /// Writes `<out>/index.json` for `entries` (one per sample, as the module doc says).
 pub fn write_index(out: &Path, entries: &[serde_json::Value]) -> Result<(), SynthError> {
     let index = serde_json::json!({ "format": "gyrofuse-synth", "version": 1, "samples": entries });
-    let text = serde_json::to_string_pretty(&index).unwrap_or_default() + "\n";
-    write_file(&out.join("index.json"), |f| std::io::Write::write_all(f, text.as_bytes()))?;
-    Ok(())
+    write_json(&out.join("index.json"), &index)
+}
+
+/// Creates `dir` and its parents.
+pub(crate) fn create_dir(dir: &Path) -> Result<(), SynthError> {
+    std::fs::create_dir_all(dir).map_err(|e| FileError::new(dir, e).into())
+}
+
+/// Writes an interleaved 8-bit sRGB frame as an RGB8 PNG.
+pub(crate) fn write_rgb(path: &Path, w: usize, h: usize, rgb: &[u8]) -> Result<(), SynthError> {
+    write_png(path, w, h, 3, rgb).map_err(SynthError::Image)
+}
+
+/// Writes `value` as pretty JSON with a final newline.
+pub(crate) fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), SynthError> {
+    write_text(path, &(serde_json::to_string_pretty(value).unwrap_or_default() + "\n"))
+}
+
+/// Writes `text` to `path`.
+pub(crate) fn write_text(path: &Path, text: &str) -> Result<(), SynthError> {
+    Ok(write_file(path, |f| std::io::Write::write_all(f, text.as_bytes()))?)
 }

@@ -28,6 +28,8 @@ const FRAME_A_AFTER_ORIGIN_NS: i64 = 200_000_000;
 const GYRO_MARGIN_NS: i64 = 100_000_000;
 /// Matched points a sample must have (the paper's labels have 6 per image).
 pub const MIN_POINTS: usize = 6;
+/// Scenes drawn for a sample before it fails with [`SynthError::NoMatchableScene`].
+pub(crate) const ATTEMPTS: u64 = 8;
 
 /// What every sample of a dataset shares.
 #[derive(Clone, Debug)]
@@ -96,6 +98,25 @@ impl SynthConfig {
             facing == LensFacing::Back,
         ))
     }
+
+    /// The gyroscope of one sample or sequence at `rate_hz`: ideal, or drawn from `rng`.
+    pub(crate) fn gyro_model(&self, rate_hz: f64, rng: &mut Rng) -> GyroModel {
+        if self.ideal_gyro { GyroModel::ideal(rate_hz) } else { GyroModel::draw(rate_hz, rng) }
+    }
+
+    /// The camera as a recording declares it: the profile's nominal values, rows taken at
+    /// mid-exposure when blur is on.
+    pub(crate) fn declared_spec(&self) -> CameraSpec {
+        // The nominal offset, not the true one: like a phone whose camera and gyro both report
+        // CLOCK_BOOTTIME but differ by an unknown latency, the residual is an error the methods
+        // must live with (or estimate). The true offset is in meta.json.
+        let blur = self.render.blur_samples > 1;
+        CameraSpec {
+            gyro_time_offset_ns: self.profile.spec.gyro_time_offset_ns,
+            row_instant: if blur { RowInstant::MidExposure } else { RowInstant::ExposureStart },
+            ..self.profile.spec
+        }
+    }
 }
 
 /// One rendered sample.
@@ -130,106 +151,153 @@ pub fn generate(
     category: Category,
 ) -> Result<Sample, SynthError> {
     let (camera, degrees, back) = config.camera()?;
+    let m = imu::device_to_camera(degrees, back);
     let seed = sample_seed(config.seed, index);
     // A scene whose static part shows fewer than MIN_POINTS matchable points is redrawn.
-    const ATTEMPTS: u64 = 8;
     for attempt in 0..ATTEMPTS {
-        let stream = |k: u64| Rng::new(seed, k + 16 * attempt);
-        let motion = CameraMotion::shake(&mut stream(1), &config.shake, config.translation);
-        let scene = Scene::random(
-            &mut stream(2),
-            &config.scene,
-            camera.k[(0, 0)],
-            camera.half_fov(),
-            &config.photos,
-        );
-        let mut timing = stream(3);
-        let exposure_ms = match category {
-            Category::Dark => timing.range(16.0, 33.0),
-            _ => timing.log_range(1.0, 12.0),
-        };
-        let blur = config.render.blur_samples > 1;
+        let streams = Streams { seed, attempt };
+        let shot = Shot::draw(config, &camera, category, &streams);
         let skew = config.profile.readout_ns;
         let a_ns = ORIGIN_NS + FRAME_A_AFTER_ORIGIN_NS;
         let b_ns = a_ns + config.frame_interval_ns;
-        let exposure_ns = (exposure_ms * 1e6).round() as i64;
-        let capture = |ns: i64| Capture {
-            start: (ns - ORIGIN_NS) as f64 * 1e-9,
-            skew: skew as f64 * 1e-9,
-            exposure: exposure_ns as f64 * 1e-9,
-            mid_exposure: blur,
-        };
-        let (ca, cb) = (capture(a_ns), capture(b_ns));
-        let pair = Pair { scene: &scene, motion: &motion, camera: &camera, a: &ca, b: &cb };
-        let truth = pair.truth(&mut stream(4));
+        let (ca, cb) = (shot.capture(config, a_ns, skew), shot.capture(config, b_ns, skew));
+        let pair =
+            Pair { scene: &shot.scene, motion: &shot.motion, camera: &camera, a: &ca, b: &cb };
+        let truth = pair.truth(&mut streams.get(4));
         if truth.points.len() < MIN_POINTS {
             continue;
         }
-        let weather = Weather::draw(category, &mut stream(5));
-        let frames = [&ca, &cb].map(|c| render(&scene, &motion, &camera, c, &config.render));
+        let weather = Weather::draw(category, &mut streams.get(5));
         let frames =
-            [weather.apply(&frames[0], &mut stream(6)), weather.apply(&frames[1], &mut stream(7))];
+            [&ca, &cb].map(|c| render(&shot.scene, &shot.motion, &camera, c, &config.render));
+        let frames = [
+            weather.apply(&frames[0], &mut streams.get(6)),
+            weather.apply(&frames[1], &mut streams.get(7)),
+        ];
 
-        let gyro_model = if config.ideal_gyro {
-            GyroModel::ideal(config.gyro_rate_hz)
-        } else {
-            GyroModel::draw(config.gyro_rate_hz, &mut stream(8))
-        };
-        let m = imu::device_to_camera(degrees, back);
-        let window = (a_ns - GYRO_MARGIN_NS, b_ns + skew + exposure_ns + GYRO_MARGIN_NS);
-        let gyro = imu::sample(&motion, &m, &gyro_model, ORIGIN_NS, window, &mut stream(9));
-        // The recording declares the profile's nominal offset, not the true one: like a phone
-        // whose camera and gyro both report CLOCK_BOOTTIME but differ by an unknown latency, the
-        // residual is an error the methods must live with (or estimate). The true offset is in
-        // meta.json.
-        let spec = CameraSpec {
-            gyro_time_offset_ns: config.profile.spec.gyro_time_offset_ns,
-            row_instant: if blur { RowInstant::MidExposure } else { RowInstant::ExposureStart },
-            ..config.profile.spec
-        };
+        let gyro_model = config.gyro_model(config.gyro_rate_hz, &mut streams.get(8));
+        let window = (a_ns - GYRO_MARGIN_NS, b_ns + skew + shot.exposure_ns + GYRO_MARGIN_NS);
+        let gyro =
+            imu::sample(&shot.motion, &m, &gyro_model, ORIGIN_NS, window, &mut streams.get(9));
         let recording = recording_text(
-            &spec,
+            &config.declared_spec(),
             &[(1, a_ns), (2, b_ns)],
-            exposure_ns,
+            shot.exposure_ns,
             config.frame_interval_ns,
             skew,
             &gyro,
         );
-        let meta = serde_json::json!({
-            "index": index,
-            "seed": seed,
-            "attempt": attempt,
-            "category": category.name(),
-            "camera": config.profile.name,
-            "width": camera.width,
-            "height": camera.height,
-            "frame_interval_ns": config.frame_interval_ns,
-            "exposure_ns": exposure_ns,
-            "rolling_shutter_skew_ns": skew,
-            "motion_blur": blur,
-            "translation": config.translation,
-            "surfaces": scene.surfaces.len(),
-            "moving_surfaces": scene.surfaces.iter().filter(|s| s.motion.is_moving()).count(),
-            "moving_fraction": truth.moving_fraction,
-            "valid_fraction": truth.valid.iter().filter(|v| **v).count() as f64 / truth.valid.len() as f64,
-            "weather": format!("{weather:?}"),
-            "gyro": {
-                "rate_hz": gyro_model.rate_hz,
-                "noise_rad_s": gyro_model.noise,
-                "bias_rad_s": gyro_model.bias,
-                "bias_walk_rad_s_per_sqrt_s": gyro_model.bias_walk,
-                "jitter_ns": gyro_model.jitter_ns,
-                "time_offset_ns": gyro_model.offset_ns,
-                "declared_time_offset_ns": config.profile.spec.gyro_time_offset_ns,
-            },
-        });
+        let mut meta = shot.meta(config, &camera, &streams, category, &weather, &gyro_model);
+        meta["index"] = index.into();
+        meta["rolling_shutter_skew_ns"] = skew.into();
+        meta["moving_fraction"] = truth.moving_fraction.into();
+        meta["valid_fraction"] =
+            (truth.valid.iter().filter(|v| **v).count() as f64 / truth.valid.len() as f64).into();
+        meta["gyro"]["time_offset_ns"] = gyro_model.offset_ns.into();
+        meta["gyro"]["declared_time_offset_ns"] = config.profile.spec.gyro_time_offset_ns.into();
         return Ok(Sample { index, seed, category, frames, truth, recording, meta });
     }
     Err(SynthError::NoMatchableScene { index, attempts: ATTEMPTS, min_points: MIN_POINTS })
 }
 
-/// The gyrofuse recording of one sample.
-fn recording_text(
+/// The random streams of one attempt at a sample or a sequence: stream `k` is
+/// `Rng::new(seed, k + 16 · attempt)`, so that every part of the sample (motion 1, scene 2,
+/// exposure 3, matched points 4, weather 5, the frames' noise 6 and 7, the gyro's errors 8 and
+/// noise 9) draws from its own stream and a redrawn scene changes them all.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Streams {
+    pub(crate) seed: u64,
+    pub(crate) attempt: u64,
+}
+
+impl Streams {
+    /// Stream `k` of this attempt.
+    pub(crate) fn get(&self, k: u64) -> Rng {
+        Rng::new(self.seed, k + 16 * self.attempt)
+    }
+}
+
+/// What an attempt draws first: the camera's trajectory, the scene and the exposure.
+pub(crate) struct Shot {
+    pub(crate) motion: CameraMotion,
+    pub(crate) scene: Scene,
+    pub(crate) exposure_ns: i64,
+}
+
+impl Shot {
+    /// Draws the trajectory (stream 1), the scene (2) and the exposure of `category` (3).
+    pub(crate) fn draw(
+        config: &SynthConfig,
+        camera: &Pinhole,
+        category: Category,
+        streams: &Streams,
+    ) -> Self {
+        let motion = CameraMotion::shake(&mut streams.get(1), &config.shake, config.translation);
+        let scene = Scene::random(
+            &mut streams.get(2),
+            &config.scene,
+            camera.k[(0, 0)],
+            camera.half_fov(),
+            &config.photos,
+        );
+        let mut timing = streams.get(3);
+        let exposure_ms = match category {
+            Category::Dark => timing.range(16.0, 33.0),
+            _ => timing.log_range(1.0, 12.0),
+        };
+        Self { motion, scene, exposure_ns: (exposure_ms * 1e6).round() as i64 }
+    }
+
+    /// The capture of a frame whose `android.sensor.timestamp` is `ns` (camera clock) and whose
+    /// rows are read out over `skew_ns`.
+    pub(crate) fn capture(&self, config: &SynthConfig, ns: i64, skew_ns: i64) -> Capture {
+        Capture {
+            start: (ns - ORIGIN_NS) as f64 * 1e-9,
+            skew: skew_ns as f64 * 1e-9,
+            exposure: self.exposure_ns as f64 * 1e-9,
+            mid_exposure: config.render.blur_samples > 1,
+        }
+    }
+
+    /// The parameters a sample and a sequence both record in `meta.json`.
+    pub(crate) fn meta(
+        &self,
+        config: &SynthConfig,
+        camera: &Pinhole,
+        streams: &Streams,
+        category: Category,
+        weather: &Weather,
+        gyro: &GyroModel,
+    ) -> serde_json::Value {
+        let surfaces = &self.scene.surfaces;
+        serde_json::json!({
+            "seed": streams.seed,
+            "attempt": streams.attempt,
+            "category": category.name(),
+            "camera": config.profile.name,
+            "width": camera.width,
+            "height": camera.height,
+            "frame_interval_ns": config.frame_interval_ns,
+            "exposure_ns": self.exposure_ns,
+            "motion_blur": config.render.blur_samples > 1,
+            "translation": config.translation,
+            "surfaces": surfaces.len(),
+            "moving_surfaces": surfaces.iter().filter(|s| s.motion.is_moving()).count(),
+            "weather": format!("{weather:?}"),
+            "gyro": {
+                "rate_hz": gyro.rate_hz,
+                "noise_rad_s": gyro.noise,
+                "bias_rad_s": gyro.bias,
+                "bias_walk_rad_s_per_sqrt_s": gyro.bias_walk,
+                "jitter_ns": gyro.jitter_ns,
+            },
+        })
+    }
+}
+
+/// The gyrofuse recording of a sample or a sequence: camera, frames `(number, timestamp)`, the
+/// gyro.
+pub(crate) fn recording_text(
     spec: &CameraSpec,
     frames: &[(u64, i64)],
     exposure_ns: i64,
