@@ -65,6 +65,7 @@ mod math;
 pub mod patches;
 pub mod rotation;
 pub mod sync;
+pub mod track;
 pub mod warp;
 
 pub use camera::{
@@ -83,4 +84,5 @@ pub use gyro::{
 pub use integrate::{Integrator, PairError, RateModel, relative_rotation};
 pub use patches::{PatchAnchor, PatchHomographies, PatchLayout};
 pub use sync::PointMatch;
+pub use track::{TrackError, TrackerConfig, track, workspace_len};
 pub use warp::{Border, Pixel, Plane, PlaneMut, warp_plane};

@@ -35,3 +35,8 @@ pub(crate) fn floorf(x: f32) -> f32 {
 pub(crate) fn abs(x: f64) -> f64 {
     libm::fabs(x)
 }
+
+#[inline]
+pub(crate) fn sqrtf(x: f32) -> f32 {
+    libm::sqrtf(x)
+}
