@@ -199,20 +199,27 @@ impl<const N: usize> Track<'_, N> {
         let v = match self.integrator {
             Integrator::Official => -w0 * h,
             Integrator::Exact(RateModel::ZeroOrderHold) => w0 * h,
-            Integrator::Exact(RateModel::Linear) => {
-                // Full steps (the common case) skip the division.
-                let w_end = if tau >= span {
-                    w1
-                } else if span > 0.0 {
-                    w0 + (w1 - w0) * (tau / span)
-                } else {
-                    w0
-                };
-                (w0 + w_end) * (0.5 * h) + w0.cross(&w_end) * (h * h * (1.0 / 12.0))
-            }
+            Integrator::Exact(RateModel::Linear) => return linear_step(w0, w1, span, tau),
         };
         rotation::from_rotation_vector(v)
     }
+}
+
+/// Rotation over the first `tau` ns of an interval of `span` ns whose rate varies linearly from
+/// `w0` to `w1` (rad/s): the fourth-order Magnus step.
+#[inline]
+pub(crate) fn linear_step(w0: Vector3<f64>, w1: Vector3<f64>, span: f64, tau: f64) -> Rotation {
+    let h = tau * 1e-9;
+    // Full steps (the common case) skip the division.
+    let w_end = if tau >= span {
+        w1
+    } else if span > 0.0 {
+        w0 + (w1 - w0) * (tau / span)
+    } else {
+        w0
+    };
+    let v = (w0 + w_end) * (0.5 * h) + w0.cross(&w_end) * (h * h * (1.0 / 12.0));
+    rotation::from_rotation_vector(v)
 }
 
 /// The rotation `G` between the camera orientations at `t_a_ns` and `t_b_ns` (gyro clock, ns):

@@ -83,6 +83,6 @@ pub use gyro::{
 };
 pub use integrate::{Integrator, PairError, RateModel, relative_rotation};
 pub use patches::{PatchAnchor, PatchHomographies, PatchLayout};
-pub use sync::PointMatch;
+pub use sync::{AddedPair, PointMatch, SyncConfig, SyncError, SyncEstimate, SyncEstimator};
 pub use track::{TrackError, TrackerConfig, track, workspace_len};
 pub use warp::{Border, Pixel, Plane, PlaneMut, warp_plane};
