@@ -8,6 +8,8 @@
 //! ([`weather`]). The ground truth comes from the geometry alone ([`truth`]); the gyroscope is
 //! sampled from the same trajectory with noise, bias, drift, jitter and a clock offset
 //! ([`imu`]) into a gyrofuse recording ([`sample`]); [`dataset`] writes the folder format.
+//! [`sequence`] renders `N` consecutive frames of one trajectory instead, with a drawn gyro time
+//! offset and readout that the recording does not declare, for estimators of both.
 //! Everything is deterministic from the dataset's seed ([`rng`]). Parameter ranges and the
 //! folder format are documented in `docs/synth.md`.
 
@@ -21,6 +23,7 @@ pub mod render;
 pub mod rng;
 pub mod sample;
 pub mod scene;
+pub mod sequence;
 pub mod texture;
 pub mod truth;
 pub mod view;

@@ -23,9 +23,9 @@ use gyrofuse_io::profile::{CameraProfile, CameraSpec, IntrinsicsSpec};
 /// The trajectory's `t = 0` on the camera clock, ns (a phone 1000 s after boot).
 pub const ORIGIN_NS: i64 = 1_000_000_000_000;
 /// Frame a's `android.sensor.timestamp`, ns after the origin.
-const FRAME_A_AFTER_ORIGIN_NS: i64 = 200_000_000;
+pub(crate) const FRAME_A_AFTER_ORIGIN_NS: i64 = 200_000_000;
 /// Gyro samples extend this far beyond the pair's exposure on both sides, ns.
-const GYRO_MARGIN_NS: i64 = 100_000_000;
+pub(crate) const GYRO_MARGIN_NS: i64 = 100_000_000;
 /// Matched points a sample must have (the paper's labels have 6 per image).
 pub const MIN_POINTS: usize = 6;
 /// Scenes drawn for a sample before it fails with [`SynthError::NoMatchableScene`].
@@ -215,9 +215,15 @@ impl Streams {
     pub(crate) fn get(&self, k: u64) -> Rng {
         Rng::new(self.seed, k + 16 * self.attempt)
     }
+
+    /// Stream `k` of frame or pair `i` of a sequence, apart from every stream of [`Self::get`].
+    pub(crate) fn of(&self, k: u64, i: usize) -> Rng {
+        Rng::new(self.seed, k + 16 * self.attempt + ((i as u64 + 1) << 32))
+    }
 }
 
 /// What an attempt draws first: the camera's trajectory, the scene and the exposure.
+#[derive(Clone, Debug)]
 pub(crate) struct Shot {
     pub(crate) motion: CameraMotion,
     pub(crate) scene: Scene,
