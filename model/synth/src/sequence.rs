@@ -10,6 +10,8 @@
 //! `frame_interval_ns` apart; movers keep moving across the sequence; the weather's parameters
 //! are drawn once and its random parts (noise, streaks, flakes) per frame. `at_rest` holds the
 //! camera still (no rotation, no translation) for checking that an estimator refuses.
+//! A readout drawn longer than the frame interval (the Mi CC9's 33.312 ms × 1.2 at 30 fps)
+//! overlaps consecutive frames, which no real sensor does; the geometry does not mind.
 //!
 //! [`Sequence::draw`] draws everything and writes the recording, which is cheap; the frames and
 //! the pairs' ground truth are rendered one at a time ([`Sequence::frame`],
