@@ -146,6 +146,5 @@ fn bad_sequence_options_are_refused_with_a_reason() {
         assert!(!r.status.success(), "{args:?} succeeded");
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
-    assert!(!out.join("index.json").exists());
-    let _ = std::fs::remove_dir_all(out);
+    assert!(!out.exists(), "nothing is written before the options are checked");
 }

@@ -42,7 +42,7 @@ use crate::dataset::{create_dir, write_json, write_rgb, write_text, write_truth}
 use crate::error::SynthError;
 use crate::imu::{self, GyroModel};
 use crate::motion::CameraMotion;
-use crate::render::render;
+use crate::render::{RenderOptions, render};
 use crate::sample::{
     ATTEMPTS, FRAME_A_AFTER_ORIGIN_NS, GYRO_MARGIN_NS, MIN_POINTS, ORIGIN_NS, Shot, Streams,
     SynthConfig, recording_text, sample_seed,
@@ -166,7 +166,7 @@ pub struct Sequence {
     weather: Weather,
     captures: Vec<Capture>,
     streams: Streams,
-    config: SynthConfig,
+    render: RenderOptions,
 }
 
 /// One file or folder of a sequence's folder, to be rendered and written on its own.
@@ -279,7 +279,7 @@ impl Sequence {
                 weather,
                 captures,
                 streams,
-                config: base.clone(),
+                render: base.render,
             });
         }
         Err(SynthError::NoMatchableScene { index, attempts: ATTEMPTS, min_points: MIN_POINTS })
@@ -299,8 +299,7 @@ impl Sequence {
     /// weather and its own noise.
     pub fn frame(&self, k: usize) -> Vec<u8> {
         let s = &self.shot;
-        let rendered =
-            render(&s.scene, &s.motion, &self.camera, &self.captures[k], &self.config.render);
+        let rendered = render(&s.scene, &s.motion, &self.camera, &self.captures[k], &self.render);
         self.weather.apply(&rendered, &mut self.streams.of(6, k))
     }
 

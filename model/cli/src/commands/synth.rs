@@ -1,7 +1,7 @@
 //! The `gyrofuse synth` subcommand: arguments, the worker threads, the index; pairs by default,
 //! or with `--sequence N` sequences of N frames (`gyrofuse_synth::sequence`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -135,8 +135,6 @@ pub fn run(args: &SynthArgs) -> Result<(), CliError> {
     if let Some(dir) = &args.textures {
         config.photos = Photo::load_dir(dir)?;
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| FileError::new(&args.out, e))?;
-
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -156,6 +154,7 @@ pub fn run(args: &SynthArgs) -> Result<(), CliError> {
 
 /// Renders and writes `args.count` pair samples and the index.
 fn write_pairs(args: &SynthArgs, config: &SynthConfig, threads: usize) -> Result<String, CliError> {
+    create_out(&args.out)?;
     let entries = Mutex::new(vec![serde_json::Value::Null; args.count]);
     run_jobs(threads, args.count, |i| {
         let category = args.categories[i % args.categories.len()];
@@ -196,6 +195,7 @@ fn write_sequences(
     let sequences = (0..args.count)
         .map(|i| Sequence::draw(&config, i, args.categories[i % args.categories.len()]))
         .collect::<Result<Vec<Sequence>, _>>()?;
+    create_out(&args.out)?;
     let mut parts = Vec::new();
     for s in &sequences {
         sequence::write_head(&args.out, s)?;
@@ -209,6 +209,11 @@ fn write_sequences(
         sequences.iter().map(|s| s.index_entry(&args.split)).collect();
     sequence::write_index(&args.out, &entries)?;
     Ok(format!("{} sequences of {frames} frames", args.count))
+}
+
+/// Creates the dataset folder.
+fn create_out(out: &Path) -> Result<(), CliError> {
+    Ok(std::fs::create_dir_all(out).map_err(|e| FileError::new(out, e))?)
 }
 
 /// Runs `job(0)`, …, `job(count − 1)` on `threads` workers with a progress line; the first
