@@ -13,35 +13,35 @@ use gyrofuse_core::{
 pub const CAPACITY: usize = 64;
 
 /// Reads the input front to back; past its end every read is 0.
-struct Input<'a>(&'a [u8]);
+pub(crate) struct Input<'a>(pub(crate) &'a [u8]);
 
 impl Input<'_> {
-    fn bytes<const N: usize>(&mut self) -> [u8; N] {
+    pub(crate) fn bytes<const N: usize>(&mut self) -> [u8; N] {
         let mut out = [0u8; N];
         let n = N.min(self.0.len());
         out[..n].copy_from_slice(&self.0[..n]);
         self.0 = &self.0[n..];
         out
     }
-    fn u8(&mut self) -> u8 {
+    pub(crate) fn u8(&mut self) -> u8 {
         self.bytes::<1>()[0]
     }
-    fn i16(&mut self) -> i16 {
+    pub(crate) fn i16(&mut self) -> i16 {
         i16::from_le_bytes(self.bytes())
     }
-    fn i64(&mut self) -> i64 {
+    pub(crate) fn i64(&mut self) -> i64 {
         i64::from_le_bytes(self.bytes())
     }
-    fn f64(&mut self) -> f64 {
+    pub(crate) fn f64(&mut self) -> f64 {
         f64::from_le_bytes(self.bytes())
     }
-    fn is_empty(&self) -> bool {
+    pub(crate) fn is_empty(&self) -> bool {
         self.0.is_empty()
     }
 }
 
 /// A frame time: mostly near the oldest sample (`base` + up to ±327 ms in 10 µs steps), else raw.
-struct FrameSpec {
+pub(crate) struct FrameSpec {
     raw: bool,
     offset: i64,
     exposure_ns: i64,
@@ -49,7 +49,7 @@ struct FrameSpec {
 }
 
 impl FrameSpec {
-    fn read(input: &mut Input) -> Self {
+    pub(crate) fn read(input: &mut Input) -> Self {
         let mode = input.u8();
         let raw = mode & 0x80 != 0;
         let offset = if raw { input.i64() } else { i64::from(input.i16()) * 10_000 };
@@ -61,7 +61,7 @@ impl FrameSpec {
         Self { raw, offset, exposure_ns, skew_ns }
     }
 
-    fn frame(&self, number: u64, base: i64) -> Frame {
+    pub(crate) fn frame(&self, number: u64, base: i64) -> Frame {
         let timestamp_ns = if self.raw { self.offset } else { base.saturating_add(self.offset) };
         Frame {
             number,

@@ -294,10 +294,12 @@ pub mod capi;
 pub mod ingest;
 pub mod recording;
 pub mod sensor_events;
+pub mod sync;
 pub use capi::fuzz_capi;
 pub use ingest::fuzz_ingest;
 pub use recording::fuzz_recording_roundtrip;
 pub use sensor_events::fuzz_sensor_events;
+pub use sync::fuzz_sync;
 
 #[cfg(test)]
 mod tests {
@@ -318,6 +320,22 @@ mod tests {
         }
         assert!(seeds > 0, "no seeds in {}", dir.display());
         entry(&[]);
+    }
+
+    #[test]
+    fn sync_seeds() {
+        run_corpus("sync", fuzz_sync);
+    }
+
+    /// 300 deterministic random inputs, so that stable meets more than the seeds.
+    #[test]
+    fn sync_random_inputs() {
+        let mut rng = SplitMix(26);
+        for _ in 0..300 {
+            let len = 8 + (rng.next() % 1200) as usize;
+            let data: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+            fuzz_sync(&data);
+        }
     }
 
     #[test]
@@ -531,5 +549,63 @@ mod seeds {
             &ingest(0x80 | 0x04 | 0x01, 1000, 4333, 150, usize::MAX, 0),
         );
         write("ingest", "gap_235ms", &ingest(0, 1000, 4333, 60, 20, 23535));
+        write("sync", "wobble_4_pairs", &sync(0x10 | 0x01, 400, 4, 20));
+        write("sync", "wobble_bias_wide", &sync(0x10 | 0x20 | 0x02, 255, 3, 24));
+        write("sync", "still_short", &sync(0x02, 100, 2, 6));
+    }
+
+    /// A `sync` input: `samples` 1 ms apart with a wobbling rate, then `pairs` frame pairs
+    /// 33.3 ms apart from 60 ms in, each with `matches` grid points carried by the gyro's own
+    /// rotation (the core's integrator, at a true offset of 0), so that the seed reaches the
+    /// solver instead of stopping at a refusal.
+    fn sync(flags: u8, samples: usize, pairs: usize, matches: usize) -> Vec<u8> {
+        use gyrofuse_core::*;
+        let samples = samples.min(255);
+        let mut v = vec![flags, 0, 1];
+        v.extend(0i16.to_le_bytes()); // declared offset
+        v.push(u8::try_from(samples).unwrap());
+        let mut history = GyroHistory::<256>::new(HistoryConfig::default()).unwrap();
+        for i in 0..samples {
+            v.push(2); // a step forward, i16 rates
+            v.extend(10_000i16.to_le_bytes()); // 1 ms in 100 ns
+            let rate = [0, 1, 2].map(|axis| (300.0 * ((i + 5 * axis) as f64 * 0.05).sin()) as i16);
+            for r in rate {
+                v.extend(r.to_le_bytes());
+            }
+            let t = 1_000_000_000 + (i as i64 + 1) * 1_000_000;
+            history.push(GyroSample::new(t, rate.map(|r| f64::from(r) / 1000.0))).unwrap();
+        }
+        let k = Intrinsics { fx: 28.7, fy: 28.75, cx: 15.5, cy: 11.5, skew: 0.0 };
+        let m = camera::device_to_camera_matrix(&DeviceToCamera::SensorOrientation {
+            degrees: 90,
+            facing: LensFacing::Back,
+        })
+        .unwrap();
+        let base = 1_001_000_000i64;
+        for p in 0..pairs {
+            let start = |frame: usize| base + (6_000 + 3_333 * frame as i64) * 10_000;
+            for frame in [p, p + 1] {
+                v.push(0); // near the oldest sample, small exposure and skew
+                v.extend((6_000 + 3_333 * frame as i16).to_le_bytes()); // 10 µs units
+                v.push(40); // 4 ms exposure
+                v.push(150); // 30 ms skew
+            }
+            v.push(u8::try_from(matches).unwrap() & !1); // even: i16 coordinates
+            for j in 0..matches & !1 {
+                let (x, y) = ((2 + (j % 6) * 5) as f64, (2 + (j / 6) * 5) as f64);
+                let row = |frame: usize| start(frame) + (30_000_000.0 * y / 24.0) as i64;
+                // Past the gyro's end (the short seed) the point stays where it was.
+                let g = relative_rotation(&history, &m, Integrator::default(), row(p), row(p + 1))
+                    .unwrap_or_else(|_| rotation::Rotation::identity());
+                let km = k.matrix();
+                let q = km
+                    * (rotation::to_matrix(&g)
+                        * (km.try_inverse().unwrap() * nalgebra::Vector3::new(x, y, 1.0)));
+                for c in [x, y, q.x / q.z, q.y / q.z] {
+                    v.extend(((c * 16.0).round() as i16).to_le_bytes());
+                }
+            }
+        }
+        v
     }
 }
