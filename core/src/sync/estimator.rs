@@ -14,12 +14,15 @@ use crate::gyro::GyroHistory;
 use crate::sync::config::{MAX_GRID_POINTS, SyncConfig, SyncError};
 use crate::sync::observation::PointMatch;
 use crate::sync::orientations::{OrientationTable, TableError};
-use crate::sync::solve::{Geometry, PairView, Problem, Unknowns};
+use crate::sync::solve::{Geometry, PairView, Problem, Skip, Unknowns};
 
 /// Golden-section steps after the grid: the bracket of two grid steps shrinks by 0.618 each.
 const GOLDEN_STEPS: usize = 30;
 /// Solver steps of each jackknife refit (it starts at the full estimate).
 const JACKKNIFE_ITERATIONS: usize = 6;
+/// Most jackknife groups: with more pairs than this, each group leaves out every
+/// `groups`-th pair (the delete-d jackknife), which bounds the refits.
+const JACKKNIFE_GROUPS: usize = 8;
 
 /// The estimate and how far to trust it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,7 +31,7 @@ pub struct SyncEstimate {
     pub gyro_time_offset_ns: i64,
     /// Rolling-shutter readout (first row to one past the last row), ns.
     pub readout_ns: i64,
-    /// The offset's standard deviation, ns: a jackknife over the pairs.
+    /// The offset's standard deviation, ns: a jackknife over (up to 8 groups of) the pairs.
     pub offset_std_ns: f64,
     /// The readout's standard deviation, ns (0 when the readout is not estimated).
     pub readout_std_ns: f64,
@@ -306,12 +309,16 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         }
         let first_row = |x: &Unknowns| x[0] - x[1] * u_c;
 
-        // Jackknife over the pairs.
-        let n = covered.len() as f64;
+        // Jackknife over groups of pairs: the variance of the g leave-one-group-out refits
+        // times (g − 1) / g.
+        let groups = covered.len().min(JACKKNIFE_GROUPS);
+        let n = groups as f64;
         let (mut sum, mut sum_r) = (0.0, 0.0);
-        let mut refits = Vec::<(f64, f64), PAIRS>::new();
-        for p in 0..covered.len() {
-            let (xp, _) = problem.minimise(x, Some(p), JACKKNIFE_ITERATIONS.min(config.iterations));
+        let mut refits = Vec::<(f64, f64), JACKKNIFE_GROUPS>::new();
+        for group in 0..groups {
+            let skip = Skip { group, groups };
+            let (xp, _) =
+                problem.minimise(x, Some(skip), JACKKNIFE_ITERATIONS.min(config.iterations));
             sum += first_row(&xp);
             sum_r += xp[1];
             let _ = refits.push((first_row(&xp), xp[1]));

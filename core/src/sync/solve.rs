@@ -30,6 +30,19 @@ const TIME_STEP_MS: f64 = 1e-3;
 /// Cost of a point whose prediction falls behind the camera: as if 100 px off.
 const BEHIND_ERROR_PX: f64 = 100.0;
 
+/// A jackknife group left out: the pairs `p` with `p % groups == group`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Skip {
+    pub(crate) group: usize,
+    pub(crate) groups: usize,
+}
+
+impl Skip {
+    fn skips(&self, p: usize) -> bool {
+        self.groups > 0 && p % self.groups == self.group
+    }
+}
+
 /// What the objective needs of the camera: the projection and each row's readout fraction.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Geometry {
@@ -134,10 +147,10 @@ impl<const N: usize> Problem<'_, '_, N> {
     }
 
     /// The cost summed over every pair but `skip`.
-    pub(crate) fn cost(&mut self, x: &Unknowns, skip: Option<usize>) -> f64 {
+    pub(crate) fn cost(&mut self, x: &Unknowns, skip: Option<Skip>) -> f64 {
         let mut cost = 0.0;
         for p in 0..self.pairs.len() {
-            if Some(p) == skip || self.table_for_pair(p, x).is_err() {
+            if skip.is_some_and(|s| s.skips(p)) || self.table_for_pair(p, x).is_err() {
                 continue;
             }
             let Some(pair) = self.pairs.get(p) else { continue };
@@ -150,15 +163,11 @@ impl<const N: usize> Problem<'_, '_, N> {
     }
 
     /// Gauss–Newton normal equations of the IRLS-weighted problem, and the totals at `x`.
-    fn normal_equations(
-        &mut self,
-        x: &Unknowns,
-        skip: Option<usize>,
-    ) -> (Normal, Gradient, Totals) {
+    fn normal_equations(&mut self, x: &Unknowns, skip: Option<Skip>) -> (Normal, Gradient, Totals) {
         let (mut a, mut g, mut totals) = (Normal::zeros(), Gradient::zeros(), Totals::default());
         let c2 = self.scale_px * self.scale_px;
         for p in 0..self.pairs.len() {
-            if Some(p) == skip || self.table_for_pair(p, x).is_err() {
+            if skip.is_some_and(|s| s.skips(p)) || self.table_for_pair(p, x).is_err() {
                 continue;
             }
             let Some(pair) = self.pairs.get(p) else { continue };
@@ -232,7 +241,7 @@ impl<const N: usize> Problem<'_, '_, N> {
     pub(crate) fn minimise(
         &mut self,
         mut x: Unknowns,
-        skip: Option<usize>,
+        skip: Option<Skip>,
         iterations: usize,
     ) -> (Unknowns, Totals) {
         let mut lambda = 1e-3;
