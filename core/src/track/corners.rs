@@ -4,10 +4,10 @@ use super::TrackerConfig;
 use super::lk::Margin;
 use super::pyramid::Pyramid;
 
-/// f32 elements of the scorer's rolling rows for a `width`-px plane: three rows of the three
-/// structure-tensor products.
+/// f32 elements of the scorer's rows for a `width`-px plane: three rolling rows of the three
+/// structure-tensor products summed across, and one row of them as computed.
 pub(super) fn rows_len(width: usize) -> Option<usize> {
-    width.checked_mul(9)
+    width.checked_mul(12)
 }
 
 /// f32 elements of the grid tables: score, x, y and a sorted copy per cell, one per grid row.
@@ -163,6 +163,11 @@ fn kth_largest(values: &[f32], k: usize) -> Option<f32> {
 }
 
 /// The best minimum eigenvalue of each cell, with its pixel, over `margin` of level 0.
+///
+/// Rows of products `[gx², gx·gy, gy²]` (central differences), summed over x − 1..=x + 1, roll
+/// through three slots of `rows`; each output row adds the three slots and scores every pixel.
+/// Slices are laid out by product (`[xx; w] [xy; w] [yy; w]`) so that the loops are plain
+/// zips over slices.
 #[allow(clippy::too_many_arguments)] // The scorer's tables, each its own slice of the workspace.
 fn score_cells(
     pyr: &Pyramid<'_>,
@@ -177,40 +182,55 @@ fn score_cells(
     let Some(level) = pyr.level(0) else { return };
     let w = level.w;
     let ((x0, x1), (y0, y1)) = (margin.x, margin.y);
-    let Some(ring) = rows.get_mut(..9 * w) else { return };
-    // Row `r`'s products, summed over x−1..=x+1, for x in x0..=x1, into ring slot r % 3.
-    let fill = |ring: &mut [f32], r: usize| {
+    if x0 < 2 || y0 < 2 || x1 + 2 >= w || y1 + 2 >= level.h || x0 > x1 || y0 > y1 {
+        return;
+    }
+    let Some((ring, rest)) = rows.split_at_mut_checked(9 * w) else { return };
+    let Some(raw) = rest.get_mut(..3 * w) else { return };
+    let line = |y: usize| level.data.get(y * w..(y + 1) * w).unwrap_or(&[]);
+    // Products of row `r` at x in x0 − 1..=x1 + 1 into `raw`, then their sums across at x in
+    // x0..=x1 into ring slot r % 3.
+    let fill = |ring: &mut [f32], raw: &mut [f32], r: usize| {
+        let (up, mid, down) = (line(r - 1), line(r), line(r + 1));
+        let n = x1 - x0 + 3;
+        let (rxx, rest) = raw.split_at_mut(w.min(raw.len()));
+        let (rxy, ryy) = rest.split_at_mut(w.min(rest.len()));
+        let dx = mid.windows(3).skip(x0 - 2);
+        let dy = up.iter().zip(down).skip(x0 - 1);
+        let products = rxx.iter_mut().zip(rxy.iter_mut()).zip(ryy.iter_mut()).skip(x0 - 1);
+        for (((xx, xy), yy), (win, (u, dn))) in products.zip(dx.zip(dy)).take(n) {
+            if let [l, _, r] = win {
+                let (gx, gy) = (0.5 * (r - l), 0.5 * (dn - u));
+                (*xx, *xy, *yy) = (gx * gx, gx * gy, gy * gy);
+            }
+        }
         let Some(slot) = ring.get_mut((r % 3) * 3 * w..(r % 3 + 1) * 3 * w) else { return };
-        let grad = |x: usize| {
-            let gx = 0.5 * (level.at(x + 1, r) - level.at(x - 1, r));
-            let gy = 0.5 * (level.at(x, r + 1) - level.at(x, r - 1));
-            [gx * gx, gx * gy, gy * gy]
-        };
-        let (mut p0, mut p1) = (grad(x0 - 1), grad(x0));
-        for x in x0..=x1 {
-            let p2 = grad(x + 1);
-            if let Some(out) = slot.get_mut(3 * x..3 * x + 3) {
-                for (o, ((a, b), c)) in out.iter_mut().zip(p0.iter().zip(&p1).zip(&p2)) {
+        for (dst, src) in slot.chunks_exact_mut(w).zip(raw.chunks_exact(w)) {
+            for (o, win) in dst.iter_mut().skip(x0).zip(src.windows(3).skip(x0 - 1)).take(n - 2) {
+                if let [a, b, c] = win {
                     *o = a + b + c;
                 }
             }
-            (p0, p1) = (p1, p2);
         }
     };
-    fill(ring, y0 - 1);
-    fill(ring, y0);
+    fill(ring, raw, y0 - 1);
+    fill(ring, raw, y0);
     for y in y0..=y1 {
-        fill(ring, y + 1);
-        let cell_row = (y / d) * gx;
-        for x in x0..=x1 {
-            let mut t = [0.0f32; 3];
-            for r in [y - 1, y, y + 1] {
-                let at = (r % 3) * 3 * w + 3 * x;
-                if let Some(p) = ring.get(at..at + 3) {
-                    t.iter_mut().zip(p).for_each(|(t, p)| *t += p);
-                }
+        fill(ring, raw, y + 1);
+        // The three slots' sums into `raw`, then each pixel's smaller eigenvalue.
+        for (k, sum) in raw.chunks_exact_mut(w).enumerate() {
+            let slot = |s: usize| ring.get((s * 3 + k) * w..(s * 3 + k + 1) * w).unwrap_or(&[]);
+            let (s0, s1, s2) = (slot(0), slot(1), slot(2));
+            let parts = s0.iter().zip(s1).zip(s2).skip(x0).take(x1 - x0 + 1);
+            for (o, ((a, b), c)) in sum.iter_mut().skip(x0).zip(parts) {
+                *o = a + b + c;
             }
-            let [a, b, c] = t;
+        }
+        let (txx, rest) = raw.split_at(w.min(raw.len()));
+        let (txy, tyy) = rest.split_at(w.min(rest.len()));
+        let tensors = txx.iter().zip(txy).zip(tyy).enumerate().skip(x0).take(x1 - x0 + 1);
+        let cell_row = (y / d) * gx;
+        for (x, ((&a, &b), &c)) in tensors {
             let half_diff = 0.5 * (a - c);
             let eig = 0.5 * (a + c) - crate::math::sqrtf(half_diff * half_diff + b * b);
             let cell = cell_row + x / d;

@@ -357,8 +357,8 @@ pub fn track(
     let Some((cells, rest)) = rest.split_at_mut_checked(layout.cells) else { return Ok(0) };
     let Some(scratch) = rest.get_mut(..layout.scratch) else { return Ok(0) };
     let (Some(pyr_a), Some(pyr_b)) = (
-        pyramid::Pyramid::build(a, config.levels, pyr_a),
-        pyramid::Pyramid::build(b, config.levels, pyr_b),
+        pyramid::Pyramid::build(a, config.levels, pyr_a, rows),
+        pyramid::Pyramid::build(b, config.levels, pyr_b, rows),
     ) else {
         return Ok(0);
     };
