@@ -40,3 +40,11 @@ pub use config::{SyncConfig, SyncError};
 pub use estimator::{AddedPair, SyncEstimate, SyncEstimator};
 pub use observation::PointMatch;
 pub use orientations::MAX_WINDOW_SAMPLES;
+
+/// Frame pairs the standard estimator holds: about two seconds at 30 fps.
+pub const STANDARD_PAIRS: usize = 64;
+/// Matches the standard estimator keeps per pair.
+pub const STANDARD_POINTS: usize = 256;
+/// The estimator the host tool and the C ABI share (about 330 KiB: box it), so that both give
+/// the same estimate from the same matches.
+pub type StandardSyncEstimator = SyncEstimator<STANDARD_PAIRS, STANDARD_POINTS>;
