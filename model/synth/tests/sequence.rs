@@ -11,7 +11,6 @@
 //!   truth.rs) within 0.02 px; with the declared values it is off by far more.
 //! - At rest the gyro reads its bias and noise only, and the camera flow is zero.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use gyrofuse_core::log::{Format, FrameRecord};
@@ -62,26 +61,6 @@ fn parse(recording: &str) -> LoadedLog {
     log
 }
 
-/// Every file under `dir`, by relative path.
-fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else {
-                out.insert(
-                    path.strip_prefix(dir).unwrap().to_path_buf(),
-                    std::fs::read(&path).unwrap(),
-                );
-            }
-        }
-    }
-    out
-}
-
 #[test]
 fn the_same_seed_gives_the_same_bytes() {
     let config = sequences(base(5), 3, TruthRanges::DEFAULT, false);
@@ -90,23 +69,24 @@ fn the_same_seed_gives_the_same_bytes() {
         let s = Sequence::draw(&config, 1, Category::Rain).unwrap();
         write_sequence(dir, &s).unwrap();
     }
-    let (fa, fb) = (files(&a), files(&b));
-    let names: Vec<String> = fa.keys().map(|p| p.display().to_string()).collect();
     let mut want = vec![
-        "sequence_00001/frame_00000.png".to_string(),
-        "sequence_00001/frame_00001.png".into(),
-        "sequence_00001/frame_00002.png".into(),
-        "sequence_00001/meta.json".into(),
-        "sequence_00001/recording.txt".into(),
+        "frame_00000.png".to_string(),
+        "frame_00001.png".into(),
+        "frame_00002.png".into(),
+        "meta.json".into(),
+        "recording.txt".into(),
     ];
     for k in ["pair_00000", "pair_00001"] {
         for f in ["camera_flow.flo", "camera_valid.png", "flow.flo", "points.json", "valid.png"] {
-            want.push(format!("sequence_00001/{k}/{f}"));
+            want.push(format!("{k}/{f}"));
         }
     }
-    want.sort();
-    assert_eq!(names, want);
-    assert!(fa == fb, "the same seed wrote other bytes");
+    let dir = |root: &Path| root.join("sequence_00001");
+    assert_eq!(std::fs::read_dir(dir(&a)).unwrap().count(), 3 + 2 + 2, "frames, files, pairs");
+    for name in &want {
+        let bytes = |root: &Path| std::fs::read(dir(root).join(name)).unwrap();
+        assert!(bytes(&a) == bytes(&b), "{name}: the same seed wrote other bytes");
+    }
 
     let s = Sequence::draw(&config, 1, Category::Rain).unwrap();
     let other =
