@@ -30,8 +30,9 @@
 //! left to right within a row: deterministic for the same input.
 //!
 //! Cost and memory: the caller gives [`workspace_len`] f32 of scratch (both pyramids, about
-//! `2 · 4/3 · W · H`, plus small per-row and per-cell tables); [`track`] takes
-//! O(W·H·levels + max_corners · levels · iterations · (2r + 1)²) time and no heap.
+//! `2 · 4/3 · W · H`, plus 12 f32 per column, 4 per grid cell and one window's scratch);
+//! [`track`] takes O(W·H·levels + max_corners · levels · iterations · (2r + 1)²) time, plus
+//! O(C log C) to rank the C = ⌈W/d⌉·⌈H/d⌉ grid cells, and no heap.
 //!
 //! Panics: none. Bad planes, sizes, configs and workspaces are a [`TrackError`]; once those
 //! checks pass, [`track`] returns `Ok` for any pixel values.
@@ -229,6 +230,16 @@ pub enum TrackError {
 
 impl TrackerConfig {
     /// Checks every field's range (see each field's doc).
+    ///
+    /// ```
+    /// use gyrofuse_core::TrackerConfig;
+    /// use gyrofuse_core::track::ConfigField;
+    /// use gyrofuse_core::TrackError;
+    ///
+    /// assert_eq!(TrackerConfig::default().validate(), Ok(()));
+    /// let deep = TrackerConfig { levels: 12, ..TrackerConfig::default() };
+    /// assert_eq!(deep.validate(), Err(TrackError::BadConfig(ConfigField::Levels)));
+    /// ```
     pub fn validate(&self) -> Result<(), TrackError> {
         let bad = |field| Err(TrackError::BadConfig(field));
         if !(1..=MAX_LEVELS).contains(&self.levels) {
@@ -317,6 +328,17 @@ impl core::error::Error for TrackError {}
 
 /// f32 elements of scratch that [`track`] needs for `width` × `height` planes with `config`:
 /// both pyramids, the corner scorer's rows, the grid's cells and one point's window scratch.
+/// Errors as [`track`] would for the config or the size (naming plane a).
+///
+/// ```
+/// use gyrofuse_core::{TrackerConfig, workspace_len};
+///
+/// let n = workspace_len(800, 600, &TrackerConfig::default())?;
+/// // Dominated by the two pyramids of 3 levels: 800×600 + 400×300 + 200×150 f32 each.
+/// let pyramids = 2 * (480_000 + 120_000 + 30_000);
+/// assert!(n > pyramids && n < pyramids + 20_000);
+/// # Ok::<(), gyrofuse_core::TrackError>(())
+/// ```
 pub fn workspace_len(
     width: usize,
     height: usize,
