@@ -47,6 +47,9 @@ enum Command {
     Align(commands::align::AlignArgs),
     /// How long tract takes for one network run, per operator kind and node.
     BenchNetwork(commands::bench_network::BenchNetworkArgs),
+    /// The gyro time offset and rolling-shutter readout estimated from the frames (JSON; with
+    /// --apply, a recording that declares them).
+    Sync(commands::sync::SyncArgs),
 }
 
 fn run(command: Command) -> Result<(), CliError> {
@@ -61,6 +64,7 @@ fn run(command: Command) -> Result<(), CliError> {
         Command::Flow(args) => commands::flow::run(&args),
         Command::Align(args) => commands::align::run(&args),
         Command::BenchNetwork(args) => commands::bench_network::run(&args),
+        Command::Sync(args) => commands::sync::run(&args),
     }
 }
 

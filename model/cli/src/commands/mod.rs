@@ -9,4 +9,5 @@ pub mod field;
 pub mod flow;
 pub mod gyro_fields;
 pub mod homographies;
+pub mod sync;
 pub mod synth;
