@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use gyrofuse_io::FileError;
 use gyrofuse_io::image::ImageError;
 use gyrofuse_io::input::InputError;
+use gyrofuse_io::profile::ProfileError;
 use gyrofuse_io::replay::ReplayError;
+use gyrofuse_io::sync::SyncRunError;
 
 /// Why a benchmark sample, a prediction or a report could not be scored or read.
 #[derive(Debug)]
@@ -37,6 +39,11 @@ pub enum EvalError {
     Field(gyrofuse_core::FieldError),
     /// Frames, flows or masks of a pair disagree in size, or are empty.
     Size(String),
+    /// The camera with another gyro time offset and readout (`-synced`, `-true`) was refused.
+    Timing(ProfileError),
+    /// A sequence's sync could not be run (a frame missing or unreadable; the estimator's own
+    /// refusals are no error: the declared recording is used).
+    Sync(SyncRunError),
 }
 
 impl fmt::Display for EvalError {
@@ -52,6 +59,8 @@ impl fmt::Display for EvalError {
             Self::History(e) => write!(f, "{e}"),
             Self::Field(e) => write!(f, "{e}"),
             Self::Size(e) => f.write_str(e),
+            Self::Timing(e) => write!(f, "the camera with another offset and readout: {e}"),
+            Self::Sync(e) => write!(f, "sync: {e}"),
         }
     }
 }

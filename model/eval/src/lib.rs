@@ -4,7 +4,8 @@
 //! (no ground truth) by a photometric score of frame a warped onto frame b.
 //!
 //! [`dataset`] reads the folder format, [`methods`] produces each method's prediction (identity,
-//! the core's gyro fields, external predictions), [`metrics`] scores one sample, [`real`] the
+//! the core's gyro fields, external predictions), [`sequence`] reads sequence benchmarks and
+//! syncs their recordings, [`metrics`] scores one sample, [`real`] the
 //! photometric mode, [`report`] writes JSON and Markdown and compares reports; [`align`] and
 //! [`photometric`] make the alignment pictures and their PSNR. The `gyrofuse eval` command
 //! (gyrofuse-cli) drives them. The definitions are in `docs/eval.md`.
@@ -19,5 +20,6 @@ pub mod metrics;
 pub mod photometric;
 pub mod real;
 pub mod report;
+pub mod sequence;
 
 pub use error::EvalError;

@@ -1,9 +1,11 @@
 //! The methods `gyrofuse eval` scores and how each one's prediction for a sample is obtained:
 //! identity (zero flow), the gyro field of `gyrofuse-core` (banded, SLERP, per-row; from the
-//! sample's `recording.txt`, or for banded from `gyro_homo.npy` when present), and external
-//! predictions read from a folder (`flow.flo` or `homography.json` per sample). Nothing here
-//! computes a gyro field itself: the core does, with `FieldSettings::default()` and the mode
-//! changed, forward field, level 0, of the recording's first frame into the next.
+//! sample's `recording.txt`, or for banded from `gyro_homo.npy` when present), the same field
+//! with the gyro time offset and readout replaced (`-synced`: estimated from a sequence's frames,
+//! [`crate::sequence`]; `-true`: the truth of `meta.json`), and external predictions read from a
+//! folder (`flow.flo` or `homography.json` per sample). Nothing here computes a gyro field
+//! itself: the core does, with `FieldSettings::default()` and the mode changed, forward field,
+//! level 0, of the recording's first frame into the next (a sequence's pair: its own frames).
 
 use std::path::{Path, PathBuf};
 
@@ -13,7 +15,7 @@ use crate::dataset::{malformed, read_flo_sized, read_gyro_homo};
 use crate::error::EvalError;
 use crate::metrics::{banded_field, homography_field};
 use gyrofuse_io::input::Loaded;
-use gyrofuse_io::profile::CameraProfile;
+use gyrofuse_io::profile::{CameraProfile, CameraSpec};
 use gyrofuse_io::replay::Replay;
 
 /// A method to score.
@@ -24,6 +26,9 @@ pub enum Method {
     /// The gyro field in this mode, with this landing row (`-solved` names: the rolling-shutter
     /// landing row solved per pixel, `LandingRow::Solved`).
     Gyro(FieldMode, LandingRow),
+    /// The same gyro field from the recording with another gyro time offset and readout
+    /// (`-synced`, `-true` names).
+    GyroTimed(FieldMode, LandingRow, Timing),
     /// An external method's predictions folder.
     Predictions {
         /// Its name in the report.
@@ -35,6 +40,28 @@ pub enum Method {
         /// `details` from `method.json`.
         details: Option<String>,
     },
+}
+
+/// Where a [`Method::GyroTimed`] takes the gyro time offset and readout from, in place of
+/// what the recording declares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Timing {
+    /// `-synced`: what `gyrofuse_io::sync::sync_recording` estimates from a sequence's own
+    /// frames (sequence benchmarks only; a refused sync falls back to the declared recording).
+    Synced,
+    /// `-true`: the truth of `meta.json` (a sequence's `time_offset_ns` and `readout_ns`; a pair
+    /// sample's `gyro.time_offset_ns`, its readout being the declared one).
+    True,
+}
+
+impl Timing {
+    /// The suffix of the method's name.
+    pub fn suffix(self) -> &'static str {
+        match self {
+            Self::Synced => "-synced",
+            Self::True => "-true",
+        }
+    }
 }
 
 /// A method's answer for one sample.
@@ -87,8 +114,21 @@ pub const BUILT_IN: [&str; 7] = [
 ];
 
 impl Method {
-    /// Parses a `--method` name.
+    /// Parses a `--method` name: one of [`BUILT_IN`], or one of its gyro methods with
+    /// `-synced` or `-true` after it.
     pub fn built_in(name: &str) -> Result<Self, EvalError> {
+        for timing in [Timing::Synced, Timing::True] {
+            if let Some(base) = name.strip_suffix(timing.suffix()) {
+                return match Self::built_in(base) {
+                    Ok(Self::Gyro(mode, landing)) => Ok(Self::GyroTimed(mode, landing, timing)),
+                    _ => Err(EvalError::Method(format!(
+                        "unknown method {name:?}: {} goes after a gyro method ({})",
+                        timing.suffix(),
+                        BUILT_IN[1..].join(", ")
+                    ))),
+                };
+            }
+        }
         match name {
             "identity" => Ok(Self::Identity),
             "gyro-banded" => Ok(Self::Gyro(FieldMode::Banded, LandingRow::SameRow)),
@@ -98,7 +138,8 @@ impl Method {
             "gyro-slerp-solved" => Ok(Self::Gyro(FieldMode::Slerp, LandingRow::Solved)),
             "gyro-per-row-solved" => Ok(Self::Gyro(FieldMode::PerRow, LandingRow::Solved)),
             other => Err(EvalError::Method(format!(
-                "unknown method {other:?}: built in are {}; external ones come with --predictions NAME=DIR",
+                "unknown method {other:?}: built in are {}, each gyro one also with -synced or -true; external ones \
+                 come with --predictions NAME=DIR",
                 BUILT_IN.join(", ")
             ))),
         }
@@ -152,7 +193,20 @@ impl Method {
                 let solved = if *landing == LandingRow::Solved { "-solved" } else { "" };
                 format!("gyro-{mode}{solved}")
             }
+            Self::GyroTimed(mode, landing, timing) => {
+                format!("{}{}", Self::Gyro(*mode, *landing).name(), timing.suffix())
+            }
             Self::Predictions { name, .. } => name.clone(),
+        }
+    }
+
+    /// The gyro field's settings of a gyro method (`None` for the others).
+    pub fn field_settings(&self) -> Option<FieldSettings> {
+        match self {
+            Self::Gyro(mode, landing) | Self::GyroTimed(mode, landing, _) => {
+                Some(FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() })
+            }
+            _ => None,
         }
     }
 
@@ -160,7 +214,7 @@ impl Method {
     pub fn kind(&self) -> String {
         match self {
             Self::Identity => "identity".into(),
-            Self::Gyro(..) => "gyro".into(),
+            Self::Gyro(..) | Self::GyroTimed(..) => "gyro".into(),
             Self::Predictions { kind, .. } => kind.clone(),
         }
     }
@@ -172,6 +226,22 @@ impl Method {
             Self::Gyro(..) => Some(
                 "gyrofuse-core forward field, level 0, FieldSettings::default() with this mode and \
                  landing row (gyro-banded: gyro_homo.npy's bands when present)"
+                    .into(),
+            ),
+            Self::GyroTimed(_, _, Timing::Synced) => Some(
+                "gyrofuse-core forward field, level 0, FieldSettings::default() with this mode and \
+                 landing row, from the recording with the gyro time offset and readout that \
+                 gyrofuse_io::sync::sync_recording (TrackerConfig and SyncConfig defaults) \
+                 estimates from all pairs of the sample's sequence, once per sequence; where the \
+                 sync refuses, the declared recording: such samples are counted in `fallbacks`, \
+                 their reason in the sample's `fallback`, the sequence's in `sequences`"
+                    .into(),
+            ),
+            Self::GyroTimed(_, _, Timing::True) => Some(
+                "gyrofuse-core forward field, level 0, FieldSettings::default() with this mode and \
+                 landing row, from the recording with meta.json's true gyro time offset and \
+                 readout (a sequence's time_offset_ns and readout_ns; a pair sample's \
+                 gyro.time_offset_ns and the declared readout)"
                     .into(),
             ),
             Self::Predictions { dir, details, .. } => {
@@ -214,6 +284,28 @@ impl Method {
                 let field = gyro_field(&recording, settings, width, height)?;
                 Ok(Outcome::checked(Prediction::Flow(field), || {
                     format!("the gyro field of {}", recording.display())
+                }))
+            }
+            Self::GyroTimed(_, _, Timing::Synced) => Err(EvalError::Method(format!(
+                "{}: one pair cannot tell the gyro time offset; -synced methods score sequences \
+                 (gyrofuse synth --sequence N)",
+                self.name()
+            ))),
+            Self::GyroTimed(mode, landing, Timing::True) => {
+                let recording = dir.join("recording.txt");
+                if !recording.exists() {
+                    return Ok(Outcome::Missing(format!("{}: no recording.txt", dir.display())));
+                }
+                let offset = pair_true_offset(&dir.join("meta.json"))?;
+                let declared = SampleRecording::load(&recording)?;
+                let readout = declared.declared_readout_ns(declared.first())?;
+                let timed = declared.with_timing(offset, readout)?;
+                let settings =
+                    FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
+                let field =
+                    timed.fields(settings, &[FieldDirection::Forward], width, height)?.remove(0);
+                Ok(Outcome::checked(Prediction::Flow(field), || {
+                    format!("the gyro field of {} with the true offset", recording.display())
                 }))
             }
             Self::Predictions { dir: pred, kind, .. } => {
@@ -352,6 +444,20 @@ pub fn gyro_field(
     Ok(fields.remove(0))
 }
 
+/// A pair sample's true gyro time offset, `gyro.time_offset_ns` of its `meta.json` (pairs
+/// draw an offset that their recording does not declare).
+pub fn pair_true_offset(meta: &Path) -> Result<i64, EvalError> {
+    if !meta.exists() {
+        return Err(malformed(meta, "missing: -true methods need the sample's true offset"));
+    }
+    let bytes = gyrofuse_io::read_file(meta)?;
+    let json: serde_json::Value =
+        serde_json::from_slice(&bytes).map_err(|e| malformed(meta, format!("not JSON: {e}")))?;
+    json.pointer("/gyro/time_offset_ns").and_then(serde_json::Value::as_i64).ok_or_else(|| {
+        malformed(meta, "no integer gyro.time_offset_ns: -true methods need the true offset")
+    })
+}
+
 /// A sample's `recording.txt`, loaded for the gyro fields of its first frame pair.
 pub struct SampleRecording {
     loaded: Loaded,
@@ -370,6 +476,51 @@ impl SampleRecording {
             .and_then(|f| f.number)
             .ok_or_else(|| EvalError::NoFrames(recording.to_path_buf()))?;
         Ok(Self { loaded, profile, first })
+    }
+
+    /// The recording with `offset_ns` declared as the camera's gyro time offset and
+    /// `readout_ns` as the profile's readout and every frame's rolling-shutter skew (what
+    /// `gyrofuse_io::sync::apply` does with an estimate).
+    pub fn with_timing(mut self, offset_ns: i64, readout_ns: i64) -> Result<Self, EvalError> {
+        let spec = CameraSpec { gyro_time_offset_ns: offset_ns, readout_ns, ..self.profile.spec };
+        self.profile =
+            CameraProfile::from_spec(self.profile.name.clone(), spec).map_err(EvalError::Timing)?;
+        for f in &mut self.loaded.frames {
+            f.rolling_shutter_skew_ns = Some(readout_ns);
+        }
+        Ok(self)
+    }
+
+    /// The recording as read.
+    pub fn loaded(&self) -> &Loaded {
+        &self.loaded
+    }
+
+    /// The camera it carries.
+    pub fn profile(&self) -> &CameraProfile {
+        &self.profile
+    }
+
+    /// The camera's declared gyro time offset, ns.
+    pub fn declared_offset_ns(&self) -> i64 {
+        self.profile.camera.gyro_time_offset_ns()
+    }
+
+    /// Frame `number`'s declared readout (its rolling-shutter skew, else the profile's), ns.
+    pub fn declared_readout_ns(&self, number: u64) -> Result<i64, EvalError> {
+        Ok(self.replay()?.frame(number)?.rolling_shutter_skew_ns)
+    }
+
+    /// The core's forward gyro field (level 0, `settings`) of frame `a` into `a + 1`, `width ×
+    /// height` (the camera's size).
+    pub fn forward_field(
+        &self,
+        a: u64,
+        settings: FieldSettings,
+        width: usize,
+        height: usize,
+    ) -> Result<Vec<f32>, EvalError> {
+        Ok(self.replay()?.forward_field(a, &settings, (width, height))?)
     }
 
     /// The camera's stream size (level 0).
@@ -408,7 +559,27 @@ impl SampleRecording {
 
 #[cfg(test)]
 mod tests {
-    use super::non_finite_as_null;
+    use super::{FieldMode, LandingRow, Method, Timing, non_finite_as_null};
+
+    #[test]
+    fn synced_and_true_names_follow_a_gyro_method_and_read_back() {
+        let cases = [
+            ("gyro-slerp-synced", FieldMode::Slerp, LandingRow::SameRow, Timing::Synced),
+            ("gyro-per-row-solved-true", FieldMode::PerRow, LandingRow::Solved, Timing::True),
+            ("gyro-banded-solved-synced", FieldMode::Banded, LandingRow::Solved, Timing::Synced),
+        ];
+        for (name, mode, landing, timing) in cases {
+            let m = Method::built_in(name).unwrap();
+            assert_eq!(m, Method::GyroTimed(mode, landing, timing));
+            assert_eq!(m.name(), name);
+            assert_eq!(m.kind(), "gyro");
+        }
+        for bad in ["identity-true", "gyro-synced", "gyro-slerp-true-synced", "gyro-slerp-solved-"]
+        {
+            let e = Method::built_in(bad).unwrap_err().to_string();
+            assert!(e.contains(bad), "{e:?} does not name {bad:?}");
+        }
+    }
 
     #[test]
     fn non_finite_tokens_become_null_outside_strings_only() {

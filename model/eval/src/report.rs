@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::malformed;
 use crate::error::EvalError;
+use crate::sequence::SequenceSync;
 
 /// The value of `format` in every report.
 pub const FORMAT: &str = "gyrofuse-eval";
@@ -85,7 +86,7 @@ pub struct Report {
     pub format: String,
     /// Always [`VERSION`].
     pub version: u32,
-    /// `dataset` or `real`.
+    /// `dataset`, `sequence` or `real`.
     pub mode: String,
     /// The dataset folder or the log scored.
     pub data: String,
@@ -97,6 +98,10 @@ pub struct Report {
     pub metrics: Vec<String>,
     /// One entry per method, in the order given.
     pub methods: Vec<MethodReport>,
+    /// Sequence mode with a `-synced` method: each sequence's sync against its truth, in index
+    /// order (absent otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sequences: Vec<SequenceSync>,
 }
 
 /// One method's scores.
@@ -112,6 +117,10 @@ pub struct MethodReport {
     pub samples: usize,
     /// Samples without a prediction (scored as identity).
     pub failures: usize,
+    /// A `-synced` method on sequences: samples whose sequence's sync refused, so scored with
+    /// the declared recording's field (absent for every other method).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fallbacks: Option<usize>,
     /// Metric → how many per-sample values were not finite (a PSNR of identical pixels), so
     /// left out of the means and written `null`; only metrics with some.
     #[serde(default)]
@@ -126,12 +135,15 @@ pub struct MethodReport {
 /// One sample's scores under one method.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SampleScores {
-    /// `sample_<N>` or `pair_<N>`.
+    /// `sample_<N>`, `sequence_<S>/pair_<k>` or (real mode) `pair_<N>`.
     pub sample: String,
     /// Its category.
     pub category: String,
     /// Why the method had no prediction (then scored as identity).
     pub failure: Option<String>,
+    /// Why a `-synced` method used the declared recording instead (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fallback: Option<String>,
     /// Metric → value; `None` where the sample lacks what the metric needs.
     pub values: BTreeMap<String, Option<f64>>,
 }
@@ -183,6 +195,7 @@ impl MethodReport {
             details,
             samples: per_sample.len(),
             failures,
+            fallbacks: None,
             non_finite,
             scores,
             per_sample,
@@ -265,16 +278,25 @@ pub fn compare_markdown(reports: &[Report]) -> String {
     let mut out = String::new();
     let sources: Vec<&str> = reports.iter().map(|r| r.data.as_str()).collect();
     let _ = writeln!(out, "# gyrofuse eval\n\nData: {}\n", sources.join("; "));
+    // Sequence reports add a column, so that pair reports' tables stay as they were.
+    let sequences = reports.iter().any(|r| r.mode == "sequence");
     let _ = writeln!(
         out,
-        "| method | kind | samples | failures (scored as identity) | non-finite values left out |\n|---|---|---|---|---|"
+        "| method | kind | samples | failures (scored as identity) | non-finite values left out |{}\n|---|---|---|---|---|{}",
+        if sequences { " sync refused (declared field used) |" } else { "" },
+        if sequences { "---|" } else { "" }
     );
     for m in &rows {
         let left_out: Vec<String> = m.non_finite.iter().map(|(k, n)| format!("{k}: {n}")).collect();
         let left_out = if left_out.is_empty() { "0".to_string() } else { left_out.join(", ") };
+        let fallbacks = match (sequences, m.fallbacks) {
+            (false, _) => String::new(),
+            (true, Some(n)) => format!(" {n} |"),
+            (true, None) => " – |".to_string(),
+        };
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {left_out} |",
+            "| {} | {} | {} | {} | {left_out} |{fallbacks}",
             m.name, m.kind, m.samples, m.failures
         );
     }
@@ -296,6 +318,44 @@ pub fn compare_markdown(reports: &[Report]) -> String {
             let _ = writeln!(out, "| {} | {} | {} |", m.name, cells.join(" | "), cell("Avg"));
         }
     }
+    for r in reports.iter().filter(|r| !r.sequences.is_empty()) {
+        out.push_str(&sync_markdown(&r.sequences));
+    }
+    out
+}
+
+/// The table of each sequence's sync against its truth.
+pub fn sync_markdown(sequences: &[SequenceSync]) -> String {
+    let mut out = String::new();
+    let refused = sequences.iter().filter(|s| s.refused.is_some()).count();
+    let seconds: f64 = sequences.iter().map(|s| s.seconds).sum();
+    let _ = writeln!(
+        out,
+        "\n## Sync per sequence: {refused} of {} refused, {seconds:.1} s of syncing\n",
+        sequences.len()
+    );
+    let _ = writeln!(
+        out,
+        "| sequence | category | offset error (ms) | readout error (%) | declared: offset error (ms), readout error (%) | pairs used / fed | points | time (s) | refused |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    let ms = |ns: i64| format!("{:+.3}", ns as f64 * 1e-6);
+    for s in sequences {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {}, {:+.2} | {} / {} | {} | {:.2} | {} |",
+            s.sequence,
+            s.category,
+            s.offset_error_ns.map_or("–".to_string(), ms),
+            s.readout_error_pct.map_or("–".to_string(), |p| format!("{p:+.2}")),
+            ms(s.declared_offset_error_ns),
+            s.declared_readout_error_pct,
+            s.pairs_used,
+            s.pairs,
+            s.points_used,
+            s.seconds,
+            s.refused.as_deref().unwrap_or("no"),
+        );
+    }
     out
 }
 
@@ -305,7 +365,13 @@ mod tests {
 
     fn sample(name: &str, category: &str, aepe: f64) -> SampleScores {
         let values = BTreeMap::from([("aepe".to_string(), Some(aepe))]);
-        SampleScores { sample: name.into(), category: category.into(), failure: None, values }
+        SampleScores {
+            sample: name.into(),
+            category: category.into(),
+            failure: None,
+            fallback: None,
+            values,
+        }
     }
 
     #[test]
@@ -333,6 +399,7 @@ mod tests {
             categories,
             metrics: vec!["aepe".into()],
             methods: vec![method],
+            sequences: Vec::new(),
         };
         let summary = report.summary();
         assert!(summary.methods[0].per_sample.is_empty());

@@ -1,5 +1,5 @@
-//! `gyrofuse eval`: arguments, the worker threads over samples (or pairs of the
-//! real recording), the report files, and `--compare`.
+//! `gyrofuse eval`: arguments, the worker threads over samples (sequences of a sequence
+//! benchmark, or pairs of the real recording), the report files, and `--compare`.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -11,12 +11,15 @@ use gyrofuse_core::{FieldSettings, HistoryConfig};
 
 use gyrofuse_eval::EvalError;
 use gyrofuse_eval::dataset::{Entry, Truth, category_order, read_index, sample_dir};
-use gyrofuse_eval::methods::{BUILT_IN, Method, Outcome, Prediction, read_prediction};
+use gyrofuse_eval::methods::{BUILT_IN, Method, Outcome, Prediction, Timing, read_prediction};
 use gyrofuse_eval::metrics::{apply_homography, flow_scores, mean_epe, point_scores, sample_flow};
 use gyrofuse_eval::real;
 use gyrofuse_eval::report::{
     DATASET_METRICS, FORMAT, MethodReport, Metric, REAL_METRICS, Report, SampleScores, VERSION,
     compare_markdown,
+};
+use gyrofuse_eval::sequence::{
+    SequenceEntry, SequenceGyro, SequenceSync, is_sequence_index, read_sequence_index,
 };
 use gyrofuse_io::image::{frame_files, read_rgb8};
 use gyrofuse_io::replay::Replay;
@@ -29,7 +32,8 @@ use crate::error::CliError;
 /// `gyrofuse eval`.
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
-    /// Dataset folder (index.json + sample_*/), as `gyrofuse synth` writes it.
+    /// Dataset folder (index.json + sample_*/), as `gyrofuse synth` writes it, or a sequence
+    /// benchmark's (`gyrofuse synth --sequence N`: every sequence_*/pair_*/ is a sample).
     #[arg(long, conflicts_with_all = ["compare", "real"])]
     pub data: Option<PathBuf>,
     /// Split to score (`all`: every split).
@@ -39,8 +43,10 @@ pub struct EvalArgs {
     #[arg(long, value_delimiter = ',')]
     pub categories: Vec<String>,
     /// A built-in method: identity, gyro-banded, gyro-slerp, gyro-per-row, or one of those three
-    /// with -solved (the landing row solved per pixel) (repeatable; default:
-    /// all seven unless --predictions is given).
+    /// with -solved (the landing row solved per pixel); any gyro one with -synced (sequences:
+    /// the offset and readout synced from the sequence's frames) or -true (meta.json's offset
+    /// and readout) (repeatable; default: all seven unless --predictions is given, on sequences
+    /// each gyro one also -synced and -true).
     #[arg(long = "method")]
     pub methods: Vec<String>,
     /// An external method's predictions: NAME=DIR with DIR/sample_*/flow.flo or
@@ -94,7 +100,11 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
         }
         return Ok(());
     }
-    let methods = methods(args)?;
+    let sequences = match &args.data {
+        Some(data) if !args.real => is_sequence_index(data)?,
+        _ => false,
+    };
+    let methods = methods(args, sequences)?;
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -108,7 +118,11 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
                 "name a dataset with --data DIR, reports with --compare, or --real".into(),
             )
         })?;
-        dataset_report(args, data, &methods, threads)?
+        if sequences {
+            sequence_report(args, data, &methods, threads)?
+        } else {
+            dataset_report(args, data, &methods, threads)?
+        }
     };
     eprintln!(
         "\nscored {} samples × {} methods in {:.1} s ({threads} threads)",
@@ -123,6 +137,17 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
                 m.name, m.failures
             );
         }
+        if let Some(n) = m.fallbacks.filter(|n| *n > 0) {
+            eprintln!("{}: {n} samples of refused syncs, scored with the declared field", m.name);
+        }
+    }
+    if !report.sequences.is_empty() {
+        let refused = report.sequences.iter().filter(|s| s.refused.is_some()).count();
+        let seconds: f64 = report.sequences.iter().map(|s| s.seconds).sum();
+        eprintln!(
+            "synced {} sequences (one sync each) in {seconds:.1} s of worker time; {refused} refused",
+            report.sequences.len()
+        );
     }
     if let Some(path) = &args.out {
         if args.summary {
@@ -141,15 +166,27 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The methods asked for, in order: `--method`s, then `--predictions`.
-fn methods(args: &EvalArgs) -> Result<Vec<Method>, CliError> {
+/// The methods asked for, in order: `--method`s, then `--predictions`; by default the built-in
+/// ones, on a sequence benchmark (`sequences`) each gyro one followed by its `-synced` and
+/// `-true`.
+fn methods(args: &EvalArgs, sequences: bool) -> Result<Vec<Method>, CliError> {
     let mut methods =
         args.methods.iter().map(|m| Method::built_in(m)).collect::<Result<Vec<_>, _>>()?;
     for p in &args.predictions {
         methods.push(Method::predictions(p)?);
     }
     if methods.is_empty() {
-        methods = BUILT_IN.iter().map(|m| Method::built_in(m)).collect::<Result<_, _>>()?;
+        for name in BUILT_IN {
+            let method = Method::built_in(name)?;
+            if let (true, Method::Gyro(mode, landing)) = (sequences, &method) {
+                let (mode, landing) = (*mode, *landing);
+                methods.push(method);
+                methods.push(Method::GyroTimed(mode, landing, Timing::Synced));
+                methods.push(Method::GyroTimed(mode, landing, Timing::True));
+            } else {
+                methods.push(method);
+            }
+        }
     }
     let mut names: Vec<String> = methods.iter().map(Method::name).collect();
     names.sort();
@@ -158,6 +195,9 @@ fn methods(args: &EvalArgs) -> Result<Vec<Method>, CliError> {
     }
     Ok(methods)
 }
+
+/// Stack of each worker thread, bytes.
+const WORKER_STACK_BYTES: usize = 64 << 20;
 
 /// Runs `job(i)` for `i in 0..count` on `threads` workers, with a progress bar; results in index
 /// order, the first error (by index) returned.
@@ -174,20 +214,28 @@ fn parallel<T: Send>(
     let start = Instant::now();
     std::thread::scope(|s| {
         for _ in 0..threads.min(count.max(1)) {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    if i >= count || failed.load(Ordering::Relaxed) {
-                        break;
+            // A sequence's sync holds the core's estimator, whose construction needs more than
+            // a spawned thread's 2 MiB of stack (the dev build overflows it at once); the
+            // stack is reserved, not touched, so a generous one costs nothing.
+            let spawned =
+                std::thread::Builder::new().stack_size(WORKER_STACK_BYTES).spawn_scoped(s, || {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= count || failed.load(Ordering::Relaxed) {
+                            break;
+                        }
+                        let result = job(i);
+                        failed.fetch_or(result.is_err(), Ordering::Relaxed);
+                        if let Ok(mut slots) = slots.lock() {
+                            slots[i] = Some(result);
+                        }
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1, count, start);
                     }
-                    let result = job(i);
-                    failed.fetch_or(result.is_err(), Ordering::Relaxed);
-                    if let Ok(mut slots) = slots.lock() {
-                        slots[i] = Some(result);
-                    }
-                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, count, start);
-                }
-            });
+                });
+            if spawned.is_err() {
+                // The samples it would have taken stay unscored: "stopped early" below.
+                failed.store(true, Ordering::Relaxed);
+            }
         }
     });
     let slots = slots.into_inner().map_err(|_| CliError::Worker("a worker thread panicked"))?;
@@ -267,6 +315,14 @@ fn dataset_report(
     methods: &[Method],
     threads: usize,
 ) -> Result<Report, CliError> {
+    if let Some(m) = methods.iter().find(|m| matches!(m, Method::GyroTimed(_, _, Timing::Synced))) {
+        return Err(CliError::Usage(format!(
+            "{}: {} is a pair benchmark, and one pair cannot tell the gyro time offset; -synced \
+             methods score sequence benchmarks (gyrofuse synth --sequence N)",
+            m.name(),
+            data.display()
+        )));
+    }
     let mut entries: Vec<Entry> = read_index(data, &args.split)?;
     if !args.categories.is_empty() {
         for c in &args.categories {
@@ -301,6 +357,7 @@ fn dataset_report(
                     sample: entry.sample.clone(),
                     category: entry.category.clone(),
                     failure,
+                    fallback: None,
                     values,
                 })
             })
@@ -351,7 +408,88 @@ fn assemble(
         categories,
         metrics: metrics.iter().map(|m| m.key.to_string()).collect(),
         methods,
+        sequences: Vec::new(),
     }
+}
+
+/// Sequence mode: one job per sequence (its sync when a `-synced` method is asked for, then its
+/// pairs in order), the pairs reported as samples in index order.
+fn sequence_report(
+    args: &EvalArgs,
+    data: &std::path::Path,
+    methods: &[Method],
+    threads: usize,
+) -> Result<Report, CliError> {
+    let mut entries: Vec<SequenceEntry> = read_sequence_index(data, &args.split)?;
+    if !args.categories.is_empty() {
+        for c in &args.categories {
+            if !entries.iter().any(|e| e.category.eq_ignore_ascii_case(c)) {
+                eprintln!("note: no {c} sequences in split {}", args.split);
+            }
+        }
+        entries.retain(|e| args.categories.iter().any(|c| c.eq_ignore_ascii_case(&e.category)));
+    }
+    if entries.is_empty() {
+        return Err(CliError::Usage(format!(
+            "{}: no sequences of split {:?}{}",
+            data.join("index.json").display(),
+            args.split,
+            if args.categories.is_empty() {
+                String::new()
+            } else {
+                format!(" in {}", args.categories.join(","))
+            }
+        )));
+    }
+    let sync = methods.iter().any(|m| matches!(m, Method::GyroTimed(_, _, Timing::Synced)));
+    let per_sequence = parallel(entries.len(), threads, |i| {
+        let entry = &entries[i];
+        let (gyro, record) = SequenceGyro::load(data, entry, sync)?;
+        let mut rows = Vec::new();
+        for (k, pair) in entry.pairs().into_iter().enumerate() {
+            let truth = Truth::load(&sample_dir(data, &pair))?;
+            let row = methods
+                .iter()
+                .map(|m| {
+                    let (outcome, fallback) =
+                        gyro.predict(m, &pair.sample, k, truth.width, truth.height)?;
+                    let (failure, values) = dataset_scores(&truth, outcome);
+                    Ok(SampleScores {
+                        sample: pair.sample.clone(),
+                        category: pair.category.clone(),
+                        failure,
+                        fallback,
+                        values,
+                    })
+                })
+                .collect::<Result<Vec<_>, CliError>>()?;
+            rows.push(row);
+        }
+        Ok((rows, record))
+    })?;
+    let mut per_sample = Vec::new();
+    let mut syncs: Vec<SequenceSync> = Vec::new();
+    for (rows, record) in per_sequence {
+        per_sample.extend(rows);
+        syncs.extend(record);
+    }
+    let categories = category_order(entries.iter().map(|e| e.category.as_str()));
+    let mut report = assemble(
+        "sequence",
+        data.display().to_string(),
+        Some(args.split.clone()),
+        categories,
+        &DATASET_METRICS,
+        methods,
+        per_sample,
+    );
+    for (m, r) in methods.iter().zip(&mut report.methods) {
+        if matches!(m, Method::GyroTimed(_, _, Timing::Synced)) {
+            r.fallbacks = Some(r.per_sample.iter().filter(|s| s.fallback.is_some()).count());
+        }
+    }
+    report.sequences = syncs;
+    Ok(report)
 }
 
 /// Real mode: pairs are split into contiguous runs, one per worker, each with its own replay
@@ -360,6 +498,13 @@ fn real_report(args: &EvalArgs, methods: &[Method], threads: usize) -> Result<Re
     let (Some(log), Some(frames_dir), Some(pairs)) = (&args.log, &args.frames, &args.pairs) else {
         return Err(CliError::Usage("--real needs --log, --frames and --pairs".into()));
     };
+    if let Some(m) = methods.iter().find(|m| matches!(m, Method::GyroTimed(..))) {
+        return Err(CliError::Usage(format!(
+            "{}: -synced and -true methods score synthetic sequences (and -true pair samples), \
+             which know the truth; sync a real recording with gyrofuse sync",
+            m.name()
+        )));
+    }
     let (first, last) = parse_pairs(pairs)?;
     let input = InputArgs { log: log.clone(), format: None, camera: args.camera.clone() };
     let (loaded, profile) = input.load()?;
@@ -426,7 +571,7 @@ fn real_pair(
     for m in methods {
         outcomes.push(match m {
             Method::Identity => Outcome::Predicted(Prediction::Flow(vec![0.0; 2 * w * h])),
-            Method::Gyro(mode, landing) => {
+            Method::Gyro(mode, landing) | Method::GyroTimed(mode, landing, _) => {
                 let settings =
                     FieldSettings { mode: *mode, landing: *landing, ..FieldSettings::default() };
                 let field = replay.forward_field(a, &settings, (w, h))?;
@@ -458,7 +603,13 @@ fn real_pair(
             values.insert("psnr".to_string(), s.psnr);
             values.insert("scored".to_string(), Some(s.scored));
             values.insert("coverage".to_string(), Some(s.coverage));
-            SampleScores { sample: name.clone(), category: "real".into(), failure, values }
+            SampleScores {
+                sample: name.clone(),
+                category: "real".into(),
+                failure,
+                fallback: None,
+                values,
+            }
         })
         .collect())
 }
