@@ -113,6 +113,10 @@
 // Samples the engine's ring holds: 4 s of a 1 kHz gyroscope between two compute-side calls.
 #define GYROFUSE_QUEUE_CAPACITY 4096
 
+// The most point matches one `gyrofuse_engine_sync_add_matches` call takes (and the most a
+// configuration's tracker may find per pair).
+#define GYROFUSE_SYNC_MAX_MATCHES 4096
+
 // Outcome of a gyrofuse call. `GYROFUSE_OK` (0) is success; every other value is an error
 // whose message `gyrofuse_result_message` gives.
 typedef enum {
@@ -189,6 +193,36 @@ typedef enum {
   GYROFUSE_MODEL_THREADS = 406,
   // The library was built without the `model` feature: no network calls.
   GYROFUSE_MODEL_NOT_BUILT = 407,
+  // The engine was made without sync (`gyrofuse_engine_new`, not `gyrofuse_engine_new_with_sync`).
+  GYROFUSE_SYNC_NOT_ENABLED = 500,
+  // The luma plane is larger than the sync configuration's `max_plane_width` × `max_plane_height`.
+  GYROFUSE_SYNC_PLANE_TOO_LARGE = 501,
+  // The tracker cannot use the luma planes (empty, or too small for its pyramid and window).
+  GYROFUSE_SYNC_BAD_PLANE = 502,
+  // The plane-to-stream scale is not finite and positive.
+  GYROFUSE_SYNC_BAD_SCALE = 503,
+  // Frame b of the sync pair does not start after frame a.
+  GYROFUSE_SYNC_FRAMES_OUT_OF_ORDER = 504,
+  // No match of the pair is finite and inside the frame (the tracker found none): the pair is not held.
+  GYROFUSE_SYNC_NO_USABLE_MATCHES = 505,
+  // The frames declare no rolling-shutter skew and the sync configuration gives no readout to start from.
+  GYROFUSE_SYNC_NO_READOUT = 506,
+  // Sync refused: fewer usable frame pairs (covered by the gyro history) than `min_pairs`.
+  GYROFUSE_SYNC_TOO_FEW_PAIRS = 507,
+  // Sync refused: fewer usable point matches than `min_points`.
+  GYROFUSE_SYNC_TOO_FEW_POINTS = 508,
+  // Sync refused: the camera's motion does not tell the offset (still, or turning at a steady rate).
+  GYROFUSE_SYNC_MOTION_TOO_WEAK = 509,
+  // Sync refused: the best offset is at the edge of the search range (widen `search_range_ns`).
+  GYROFUSE_SYNC_AT_SEARCH_EDGE = 510,
+  // Sync refused: the readout went to a bound of its allowed interval.
+  GYROFUSE_SYNC_READOUT_AT_BOUND = 511,
+  // Sync refused: the pairs disagree, the offset's deviation is above `max_offset_std_ns`.
+  GYROFUSE_SYNC_UNCERTAIN = 512,
+  // Sync refused: a pair's search window holds more gyro samples than the estimator tables (a rate above 5 kHz or a range too wide).
+  GYROFUSE_SYNC_GYRO_TOO_DENSE = 513,
+  // The estimate given to `gyrofuse_engine_sync_apply` is impossible (offset beyond `GYROFUSE_MAX_TIME_OFFSET_NS`, readout outside 0..=1 s), or a held frame would be impossible with it.
+  GYROFUSE_SYNC_BAD_ESTIMATE = 514,
   // A bug in gyrofuse was caught (a panic); the engine is still usable.
   GYROFUSE_PANIC = 900,
   // An error gyrofuse does not know how to classify (a bug).
@@ -363,6 +397,84 @@ typedef struct {
   // The fitted 3×3 homography (9 doubles), or NULL.
   double *homography;
 } gyrofuse_flow_outputs;
+
+// Sync settings for `gyrofuse_engine_new_with_sync`. Start from
+// `gyrofuse_sync_config_default()`. Times in ns, image errors in stream px; flags are 0
+// (false) or non-zero (true).
+typedef struct {
+  // The offset is searched in ± this around the current offset, ns (default 50 ms, at most 1 s).
+  int64_t search_range_ns;
+  // Spacing of the coarse grid over that range, ns (default 1 ms; at most 1001 grid points).
+  int64_t search_step_ns;
+  // The readout to start from, ns; negative (default): the mean skew of the pairs' frames.
+  int64_t readout_start_ns;
+  // Scale of the Cauchy loss on each match's transfer error, px (default 1).
+  double robust_scale_px;
+  // The readout stays within `[readout_min_factor, readout_max_factor]` × the start readout
+  // (default 0.5 and 1.5; the interval must hold 1, within 0..=10).
+  double readout_min_factor;
+  // See `readout_min_factor`.
+  double readout_max_factor;
+  // Refuse (`GYROFUSE_SYNC_MOTION_TOO_WEAK`) when 1 ms of offset moves the predicted points
+  // by less than this RMS, px (default 0.005).
+  double min_sensitivity_px_per_ms;
+  // Refuse (`GYROFUSE_SYNC_UNCERTAIN`) when the offset's jackknife deviation is above
+  // this, ns (default 1 ms).
+  double max_offset_std_ns;
+  // Largest luma plane `gyrofuse_engine_sync_add_luma` takes, px (default 400 × 300, a
+  // half-size 800 × 600 stream): the tracker's workspace is allocated for it at creation.
+  uint32_t max_plane_width;
+  // See `max_plane_width`.
+  uint32_t max_plane_height;
+  // Non-zero (default): estimate the readout; zero: keep the frames' skew.
+  uint32_t estimate_readout;
+  // Fewest usable frame pairs, at least 2 (default 3).
+  uint32_t min_pairs;
+  // Fewest usable point matches over all pairs (default 30).
+  uint32_t min_points;
+  // Solver iterations at most, 1..=100 (default 30).
+  uint32_t iterations;
+  // Most matches the tracker finds per pair, 1..=`GYROFUSE_SYNC_MAX_MATCHES` (default
+  // 300, the host tool's). The tracker's other settings are its defaults.
+  uint32_t tracker_max_corners;
+  // Zero (reserved for later settings; must be 0).
+  uint32_t reserved;
+} gyrofuse_sync_config;
+
+// One scene point seen at `a` in frame a and at `b` in frame b, stream px (x right, y down,
+// the centre of pixel (0, 0) at (0, 0)), e.g. from an ISP's motion vectors.
+typedef struct {
+  // `{x, y}` in frame a, px.
+  float a[2];
+  // `{x, y}` in frame b, px.
+  float b[2];
+} gyrofuse_point_match;
+
+// An estimate of the gyro time offset and the rolling-shutter readout, as
+// `gyrofuse_engine_sync_estimate` gives it and `gyrofuse_engine_sync_apply` takes it.
+typedef struct {
+  // Gyro clock minus camera clock, ns (what `gyro_time_offset_ns` of the configuration
+  // declares).
+  int64_t gyro_time_offset_ns;
+  // Rolling-shutter readout, first row to one past the last, ns.
+  int64_t readout_ns;
+  // The offset's standard deviation, ns (a jackknife over up to 8 groups of pairs).
+  double offset_std_ns;
+  // The readout's standard deviation, ns (0 when the readout is not estimated).
+  double readout_std_ns;
+  // Share of the matches within 3 robust scales of their prediction.
+  double inlier_fraction;
+  // RMS transfer error of those inliers, px.
+  double inlier_rms_px;
+  // RMS movement of the predictions per ms of offset, px: how much the motion told.
+  double sensitivity_px_per_ms;
+  // Frame pairs used.
+  uint64_t pairs_used;
+  // Pairs held whose search window the gyro history no longer (or not yet) covers.
+  uint64_t pairs_uncovered;
+  // Point matches used.
+  uint64_t points_used;
+} gyrofuse_sync_estimate;
 
 #ifdef __cplusplus
 extern "C" {
@@ -618,6 +730,112 @@ gyrofuse_result gyrofuse_engine_fused_flow(const gyrofuse_engine *engine,
                                            const gyrofuse_rgb8_frame *image_a,
                                            const gyrofuse_rgb8_frame *image_b,
                                            const gyrofuse_flow_outputs *outputs);
+
+// The default sync settings (see `gyrofuse_sync_config`): the host tool's, planes up to
+// 400 × 300 (a half-size 800 × 600 stream).
+gyrofuse_sync_config gyrofuse_sync_config_default(void);
+
+// As `gyrofuse_engine_new`, with on-line sync set up by `*sync`: the estimator (64 frame
+// pairs × 256 matches, about 330 KiB), the tracker's workspace for a plane of
+// `max_plane_width × max_plane_height` (about 1.3 MB at 400 × 300) and a buffer of
+// `GYROFUSE_SYNC_MAX_MATCHES` matches (64 KiB) are allocated here, once; no sync call
+// allocates. A `*sync` out of range is `GYROFUSE_BAD_CONFIG`. On error `*out` is untouched.
+//
+// # Safety
+// `config`, `sync` and `out` are NULL or valid for reading / writing.
+gyrofuse_result gyrofuse_engine_new_with_sync(const gyrofuse_config *config,
+                                              const gyrofuse_sync_config *sync,
+                                              gyrofuse_engine **out);
+
+// Compute side: tracks the luma plane `a` of frame `frame_a` into the plane `b` of frame
+// `frame_b` (the gyrofuse tracker: Shi–Tomasi corners, pyramidal Lucas–Kanade, forward-backward
+// check; O(W·H) plus a few hundred tracks) and adds the pair to the estimator. Both frames
+// must be among the last 64 pushed with `gyrofuse_engine_push_frame`, `frame_b` after
+// `frame_a`. Each plane is `width × height` bytes of 8-bit luma, rows `stride` bytes apart,
+// in a buffer of `a_len` / `b_len` bytes (at least `stride * (height - 1) + width`);
+// `scale` is stream px per plane px (2 for a half-size plane, 1 for the stream's size; the
+// plane must cover the whole stream). Feed consecutive pairs (the host tool feeds every
+// pair): the estimator keeps the last 64 pairs.
+//
+// Errors: `GYROFUSE_SYNC_NOT_ENABLED`, `GYROFUSE_UNKNOWN_FRAME`,
+// `GYROFUSE_STRIDE_TOO_SMALL`, `GYROFUSE_BAD_LENGTH` (a buffer too short),
+// `GYROFUSE_SYNC_PLANE_TOO_LARGE` (above the configured maximum), `GYROFUSE_SYNC_BAD_PLANE`,
+// `GYROFUSE_SYNC_BAD_SCALE`, `GYROFUSE_BAD_FRAME`, `GYROFUSE_SYNC_FRAMES_OUT_OF_ORDER`,
+// `GYROFUSE_SYNC_NO_USABLE_MATCHES` (the tracker found nothing: the pair is not held, which
+// is harmless). Nothing is held on error.
+//
+// # Safety
+// `engine` is NULL or live; `a` holds `a_len` readable bytes, `b` `b_len`.
+gyrofuse_result gyrofuse_engine_sync_add_luma(const gyrofuse_engine *engine,
+                                              int64_t frame_a,
+                                              int64_t frame_b,
+                                              const uint8_t *a,
+                                              size_t a_len,
+                                              const uint8_t *b,
+                                              size_t b_len,
+                                              uint32_t width,
+                                              uint32_t height,
+                                              size_t stride,
+                                              float scale);
+
+// Compute side: adds frames `frame_a` → `frame_b` with `count` point matches `m` (stream px,
+// e.g. an ISP's motion vectors brought to the stream's pixels), at most
+// `GYROFUSE_SYNC_MAX_MATCHES` (more is `GYROFUSE_BAD_LENGTH`). Matches that are not finite
+// or fall outside the frame are dropped; above 256 an even subset is kept. Errors as
+// `gyrofuse_engine_sync_add_luma`'s for the frames; `m` may be NULL only when `count` is 0
+// (then the pair is refused with `GYROFUSE_SYNC_NO_USABLE_MATCHES`).
+//
+// # Safety
+// `engine` is NULL or live; `m` holds `count` readable matches.
+gyrofuse_result gyrofuse_engine_sync_add_matches(const gyrofuse_engine *engine,
+                                                 int64_t frame_a,
+                                                 int64_t frame_b,
+                                                 const gyrofuse_point_match *m,
+                                                 size_t count);
+
+// Compute side: the gyro time offset and readout that best explain the held pairs under the
+// engine's own gyro history and camera (searched around the offset in use), into `*out`; on
+// a refusal `*out` is untouched and the code names the reason:
+// `GYROFUSE_SYNC_TOO_FEW_PAIRS` (fewer pairs than `min_pairs` still covered by the gyro
+// history: a pair needs its frames' gyro ± the search range), `GYROFUSE_SYNC_TOO_FEW_POINTS`,
+// `GYROFUSE_SYNC_MOTION_TOO_WEAK` (a still or steadily turning camera cannot tell the offset),
+// `GYROFUSE_SYNC_AT_SEARCH_EDGE`, `GYROFUSE_SYNC_READOUT_AT_BOUND`, `GYROFUSE_SYNC_UNCERTAIN`
+// (the pairs disagree), `GYROFUSE_SYNC_GYRO_TOO_DENSE`, `GYROFUSE_SYNC_NO_READOUT`;
+// `GYROFUSE_SYNC_NOT_ENABLED` without sync.
+//
+// Cost: O(pairs · points · (grid points + iterations · (pairs + 1))), bounded by the
+// capacities (64 pairs × 256 points) and the configuration (at most 1001 grid points and 100
+// iterations); with the defaults (101 grid points, 30 iterations) tens of ms to a few hundred
+// ms on a phone core, under the engine's lock. Meant to be called every N frames (say once a
+// second, or once enough pairs are held), from a thread where that wait is acceptable, not
+// per frame. Allocates nothing.
+//
+// # Safety
+// `engine` is NULL or live; `out` is NULL or writable.
+gyrofuse_result gyrofuse_engine_sync_estimate(const gyrofuse_engine *engine,
+                                              gyrofuse_sync_estimate *out);
+
+// Compute side: applies `*estimate`: from now on the camera's time base has its
+// `gyro_time_offset_ns`, and every frame the engine uses (held or pushed later) has its
+// `readout_ns` as skew, for fields, homographies, warps and later sync pairs; later estimates
+// search around the new offset. Only the offset and readout are read. Needs no sync (an
+// estimate kept from an earlier session may be applied to any engine). An offset beyond
+// `GYROFUSE_MAX_TIME_OFFSET_NS`, a readout outside 0..=1 s, or a held frame the new time base
+// makes impossible is `GYROFUSE_SYNC_BAD_ESTIMATE`, and nothing changes.
+//
+// # Safety
+// `engine` is NULL or live; `estimate` is NULL or readable.
+gyrofuse_result gyrofuse_engine_sync_apply(const gyrofuse_engine *engine,
+                                           const gyrofuse_sync_estimate *estimate);
+
+// Compute side: starts sync over: forgets the held pairs and any applied estimate (back to
+// the configured `gyro_time_offset_ns` and each frame's own skew). `gyrofuse_engine_reset`
+// forgets the pairs too (their frames are gone) but keeps an applied estimate. Works on an
+// engine without sync (then only the applied estimate is forgotten).
+//
+// # Safety
+// `engine` is NULL or live.
+gyrofuse_result gyrofuse_engine_sync_reset(const gyrofuse_engine *engine);
 
 #ifdef __cplusplus
 }  // extern "C"

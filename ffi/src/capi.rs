@@ -591,6 +591,12 @@ pub unsafe extern "C" fn gyrofuse_engine_stats(
 
 mod model;
 pub use model::{gyrofuse_flow_model, gyrofuse_flow_outputs, gyrofuse_rgb8_frame};
+mod sync;
+pub use sync::{
+    gyrofuse_engine_new_with_sync, gyrofuse_engine_sync_add_luma, gyrofuse_engine_sync_add_matches,
+    gyrofuse_engine_sync_apply, gyrofuse_engine_sync_estimate, gyrofuse_engine_sync_reset,
+    gyrofuse_sync_config_default,
+};
 
 #[cfg(test)]
 mod tests {

@@ -8,7 +8,15 @@
 //! ([`Engine::footprint_bytes`]) is the core history of the configured capacity (2048, 8192 or
 //! 16384 samples × 32 bytes: 64, 256 or 512 KiB), the queue of [`QUEUE_CAPACITY`] (4096) × 24
 //! bytes = 96 KiB, 64 frames × 40 bytes, and a few hundred bytes of camera model and counters:
-//! about 163, 355 or 611 KiB.
+//! about 163, 355 or 611 KiB. An engine made with sync ([`Engine::new_with_sync`]) also holds
+//! the estimator, the tracker's workspace and a match buffer ([`SyncState::footprint_bytes`],
+//! about 1.6 MiB for planes up to 400 × 300), allocated at creation too.
+//!
+//! Sync (`sync_*`) is compute side, under the lock. An applied estimate is kept as an offset and
+//! a readout beside the core engine, whose camera keeps the configured offset: every frame is
+//! handed to the core with its timestamp moved by the change of offset and the estimated
+//! readout as its skew, which is exact, since the core only ever adds the offset to a frame's
+//! timestamp.
 //!
 //! Checks that need no history (negative time, non-finite or absurd rate, a time outside the
 //! plausibility window) happen at push time and are reported to the pusher; ordering and
@@ -38,6 +46,7 @@ use crate::alloc::{try_box, try_zeroed};
 use crate::config::gyrofuse_config;
 use crate::queue::{GyroQueue, Pop, Producer, QUEUE_CAPACITY, RawSample};
 use crate::result::gyrofuse_result::{self, *};
+use crate::sync::{SyncState, gyrofuse_point_match, gyrofuse_sync_config, gyrofuse_sync_estimate};
 
 /// Frames remembered for pairs: the last 64 pushed (2 s at 30 fps).
 pub const FRAME_HISTORY: usize = 64;
@@ -185,6 +194,18 @@ struct Compute {
     next_frame: usize,
     readout_ns: i64,
     patches: usize,
+    /// The estimator and its buffers (`gyrofuse_engine_new_with_sync`), or `None`.
+    sync: Option<Box<SyncState>>,
+    /// The offset and readout `gyrofuse_engine_sync_apply` set, or `None` (the configured
+    /// offset and each frame's own skew).
+    applied: Option<Applied>,
+}
+
+/// An applied sync estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Applied {
+    offset_ns: i64,
+    readout_ns: i64,
 }
 
 impl Engine {
@@ -213,19 +234,33 @@ impl Engine {
     /// thread can be started the creation fails with `GYROFUSE_INTERNAL` rather than risk the
     /// caller's stack (an overflow there could not be caught).
     pub fn new(config: &gyrofuse_config) -> Result<Box<Self>, gyrofuse_result> {
-        let config = *config;
+        Self::new_with_sync(config, None)
+    }
+
+    /// As [`Engine::new`], with on-line sync when `sync` is given: the estimator, the
+    /// tracker's workspace for the largest plane and the match buffer are allocated here,
+    /// once ([`SyncState::footprint_bytes`]).
+    pub fn new_with_sync(
+        config: &gyrofuse_config,
+        sync: Option<&gyrofuse_sync_config>,
+    ) -> Result<Box<Self>, gyrofuse_result> {
+        let (config, sync) = (*config, sync.copied());
         let built = std::thread::Builder::new()
             .name("gyrofuse-new".into())
             .stack_size(Self::BUILD_STACK_BYTES)
-            .spawn(move || Self::build(&config));
+            .spawn(move || Self::build(&config, sync.as_ref()));
         match built {
             Ok(handle) => handle.join().unwrap_or(Err(GYROFUSE_PANIC)),
             Err(_) => Err(GYROFUSE_INTERNAL),
         }
     }
 
-    fn build(config: &gyrofuse_config) -> Result<Box<Self>, gyrofuse_result> {
+    fn build(
+        config: &gyrofuse_config,
+        sync: Option<&gyrofuse_sync_config>,
+    ) -> Result<Box<Self>, gyrofuse_result> {
         let c = config.check()?;
+        let sync = sync.map(SyncState::new).transpose()?;
         let core = CoreEngine::new(&c)?;
         let queue = GyroQueue::try_new().ok_or(GYROFUSE_OUT_OF_MEMORY)?;
         try_box(Self {
@@ -252,6 +287,8 @@ impl Engine {
                 next_frame: 0,
                 readout_ns: c.readout_ns,
                 patches: c.settings.layout.count(),
+                sync,
+                applied: None,
             }),
         })
         .ok_or(GYROFUSE_OUT_OF_MEMORY)
@@ -369,8 +406,8 @@ impl Engine {
         let skew = if skew_ns < 0 { c.readout_ns } else { skew_ns };
         let Ok(number) = u64::try_from(number) else { return GYROFUSE_BAD_FRAME };
         let frame = Frame { number, timestamp_ns, exposure_ns, rolling_shutter_skew_ns: skew };
-        let offset = with_core!(&c.core, e => e.camera().gyro_time_offset_ns());
-        if frame.validate_with_offset(offset).is_err() {
+        let offset = c.offset_ns();
+        if frame.validate_with_offset(offset).is_err() || c.effective(frame).is_err() {
             return GYROFUSE_BAD_FRAME;
         }
         let at = c.next_frame % FRAME_HISTORY;
@@ -396,6 +433,9 @@ impl Engine {
         with_core!(&mut c.core, e => e.clear_history());
         c.frames = [None; FRAME_HISTORY];
         c.next_frame = 0;
+        if let Some(sync) = c.sync.as_mut() {
+            sync.estimator.clear();
+        }
         self.resets.fetch_add(1, Ordering::Relaxed);
     }
 
@@ -526,6 +566,120 @@ impl Engine {
         network.run(frame_a, frame_b, &gyro, out)
     }
 
+    /// Compute side: tracks luma plane `a` (frame `frame_a`) into `b` (frame `frame_b`),
+    /// `width × height` px, rows `stride` bytes apart, and adds the pair to the estimator with
+    /// the matches scaled by `scale` (stream px per plane px). Both frames must be among the
+    /// last 64 pushed. Returns the matches the estimator kept.
+    #[allow(clippy::too_many_arguments)] // The C call's arguments, one each.
+    pub fn sync_add_luma(
+        &self,
+        frame_a: i64,
+        frame_b: i64,
+        a: &[u8],
+        b: &[u8],
+        width: u32,
+        height: u32,
+        stride: usize,
+        scale: f32,
+    ) -> Result<usize, gyrofuse_result> {
+        let mut c = self.lock();
+        self.drain(&mut c);
+        if c.sync.is_none() {
+            return Err(GYROFUSE_SYNC_NOT_ENABLED);
+        }
+        let (fa, fb, camera) = c.sync_pair(frame_a, frame_b)?;
+        let sync = c.sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let n = sync.track(a, b, width as usize, height as usize, stride, scale)?;
+        let SyncState { estimator, matches, .. } = &mut **sync;
+        let added = estimator.add_pair(&camera, &fa, &fb, matches.get(..n).unwrap_or(&[]))?;
+        Ok(added.kept)
+    }
+
+    /// Compute side: adds frames `frame_a` → `frame_b` with matches `m` (stream px, at most
+    /// [`crate::sync::GYROFUSE_SYNC_MAX_MATCHES`]). Returns the matches the estimator kept.
+    pub fn sync_add_matches(
+        &self,
+        frame_a: i64,
+        frame_b: i64,
+        m: &[gyrofuse_point_match],
+    ) -> Result<usize, gyrofuse_result> {
+        let mut c = self.lock();
+        self.drain(&mut c);
+        if c.sync.is_none() {
+            return Err(GYROFUSE_SYNC_NOT_ENABLED);
+        }
+        let (fa, fb, camera) = c.sync_pair(frame_a, frame_b)?;
+        let sync = c.sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let n = sync.take_matches(m)?;
+        let SyncState { estimator, matches, .. } = &mut **sync;
+        let added = estimator.add_pair(&camera, &fa, &fb, matches.get(..n).unwrap_or(&[]))?;
+        Ok(added.kept)
+    }
+
+    /// Compute side: the estimate from the held pairs on the engine's gyro history, searched
+    /// around the engine's current offset. Bounded cost (see `gyrofuse_engine_sync_estimate`).
+    pub fn sync_estimate(&self) -> Result<gyrofuse_sync_estimate, gyrofuse_result> {
+        let mut c = self.lock();
+        self.drain(&mut c);
+        let camera = c.camera();
+        let Compute { core, sync, .. } = &mut *c;
+        let sync = sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let estimate = with_core!(core, e => sync.estimator.estimate(e.history(), &camera))?;
+        Ok(estimate.into())
+    }
+
+    /// Compute side: from now on the camera's time base has `estimate`'s offset, and every
+    /// frame used (held or pushed later) has its readout as skew. Needs no sync state: an
+    /// estimate stored from an earlier session may be applied to any engine.
+    pub fn sync_apply(&self, estimate: &gyrofuse_sync_estimate) -> Result<(), gyrofuse_result> {
+        let max = GYROFUSE_MAX_TIME_OFFSET_NS;
+        let (offset_ns, readout_ns) = (estimate.gyro_time_offset_ns, estimate.readout_ns);
+        if !(-max..=max).contains(&offset_ns)
+            || !(0..=gyrofuse_core::frame::MAX_SKEW_NS).contains(&readout_ns)
+        {
+            return Err(GYROFUSE_SYNC_BAD_ESTIMATE);
+        }
+        let mut c = self.lock();
+        self.drain(&mut c);
+        let before = c.applied;
+        c.applied = Some(Applied { offset_ns, readout_ns });
+        // A held frame that the new time base makes impossible refuses the whole estimate.
+        let all_fine = c
+            .frames
+            .iter()
+            .flatten()
+            .all(|f| f.validate_with_offset(offset_ns).is_ok() && c.effective(*f).is_ok());
+        if !all_fine {
+            c.applied = before;
+            return Err(GYROFUSE_SYNC_BAD_ESTIMATE);
+        }
+        let newest = c
+            .frames
+            .iter()
+            .flatten()
+            .map(|f| f.timestamp_ns.saturating_add(offset_ns))
+            .max()
+            .unwrap_or(NO_TIME);
+        self.newest_frame_ns.fetch_max(newest, Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Compute side: starts sync over: forgets the held pairs and any applied estimate (back
+    /// to the configured offset and each frame's own skew).
+    pub fn sync_reset(&self) {
+        let mut c = self.lock();
+        self.drain(&mut c);
+        c.applied = None;
+        if let Some(sync) = c.sync.as_mut() {
+            sync.estimator.clear();
+        }
+    }
+
+    /// Compute side: pairs the estimator holds (0 without sync).
+    pub fn sync_pairs(&self) -> usize {
+        self.lock().sync.as_ref().map_or(0, |s| s.estimator.len())
+    }
+
     /// Compute side: the counters, after draining the queue.
     pub fn stats(&self) -> gyrofuse_stats {
         let mut c = self.lock();
@@ -607,7 +761,57 @@ impl Engine {
 }
 
 impl Compute {
+    /// The configured gyro time offset, ns (the core camera's).
+    fn configured_offset_ns(&self) -> i64 {
+        with_core!(&self.core, e => e.camera().gyro_time_offset_ns())
+    }
+
+    /// The offset in use: the applied estimate's, else the configured one, ns.
+    fn offset_ns(&self) -> i64 {
+        self.applied.map_or_else(|| self.configured_offset_ns(), |a| a.offset_ns)
+    }
+
+    /// The camera with the offset in use (what sync estimates around).
+    fn camera(&self) -> gyrofuse_core::CameraModel {
+        with_core!(&self.core, e => e.camera().with_gyro_time_offset(self.offset_ns()))
+    }
+
+    /// `frame` as the core engine (which keeps the configured offset) must see it for the
+    /// applied estimate: the timestamp moved by the change of offset (the core only ever adds
+    /// the offset to the timestamp, so this is exact) and the estimated readout as skew.
+    fn effective(&self, frame: Frame) -> Result<Frame, gyrofuse_result> {
+        let Some(a) = self.applied else { return Ok(frame) };
+        let shift = a.offset_ns.checked_sub(self.configured_offset_ns());
+        let timestamp_ns = shift.and_then(|s| frame.timestamp_ns.checked_add(s));
+        match timestamp_ns {
+            Some(t) if t >= 0 => {
+                Ok(Frame { timestamp_ns: t, rolling_shutter_skew_ns: a.readout_ns, ..frame })
+            }
+            _ => Err(GYROFUSE_BAD_FRAME),
+        }
+    }
+
+    /// Frames `a`, `b` as pushed (camera clock) with the applied readout, and the camera with
+    /// the offset in use: what the estimator takes.
+    fn sync_pair(
+        &self,
+        a: i64,
+        b: i64,
+    ) -> Result<(Frame, Frame, gyrofuse_core::CameraModel), gyrofuse_result> {
+        let skew = |f: Frame| match self.applied {
+            Some(a) => Frame { rolling_shutter_skew_ns: a.readout_ns, ..f },
+            None => f,
+        };
+        Ok((skew(self.held(a)?), skew(self.held(b)?), self.camera()))
+    }
+
+    /// Frame `number` as the core engine uses it (see [`Compute::effective`]).
     fn frame(&self, number: i64) -> Result<Frame, gyrofuse_result> {
+        self.effective(self.held(number)?)
+    }
+
+    /// Frame `number` as pushed.
+    fn held(&self, number: i64) -> Result<Frame, gyrofuse_result> {
         let number = u64::try_from(number).map_err(|_| GYROFUSE_UNKNOWN_FRAME)?;
         // Newest first, so a number pushed twice means its latest capture result.
         (1..=FRAME_HISTORY)
@@ -885,6 +1089,102 @@ pub(crate) mod tests {
         );
         assert_eq!(Engine::footprint_bytes(1000), 0);
         assert!(Engine::footprint_bytes(2048) < Engine::footprint_bytes(8192));
+    }
+
+    /// Applying an estimate is exactly an engine configured with its offset whose frames
+    /// declare its readout; a reset of sync goes back to the configured time base.
+    #[test]
+    #[cfg_attr(miri, ignore = "three engines and their homographies: minutes under Miri")]
+    fn an_applied_estimate_is_the_engine_configured_with_it() {
+        let t: Vec<i64> = (0..=300).map(|i| i * 1_000_000).collect();
+        let r: Vec<f32> = t.iter().flat_map(|t| [0.3, -0.2 + *t as f32 * 2e-9, 0.1]).collect();
+        let fed = |config: &gyrofuse_config, skew: i64| {
+            let e = Engine::new(config).unwrap();
+            assert_eq!(e.push_gyro(&t, &r), GYROFUSE_OK);
+            assert_eq!(e.push_frame(1, 100_000_000, 5_000_000, skew), GYROFUSE_OK);
+            assert_eq!(e.push_frame(2, 133_333_333, 5_000_000, skew), GYROFUSE_OK);
+            e
+        };
+        let homographies = |e: &Engine| {
+            let mut h = [0.0; 14 * 9];
+            assert_eq!(e.homographies(1, 2, &mut h), Ok(14 * 9));
+            h
+        };
+        let estimate = gyrofuse_sync_estimate {
+            gyro_time_offset_ns: -4_321_000,
+            readout_ns: 21_000_000,
+            ..Default::default()
+        };
+        let want =
+            fed(&gyrofuse_config { gyro_time_offset_ns: -4_321_000, ..config() }, 21_000_000);
+        let e = fed(&config(), -1);
+        let before = homographies(&e);
+        assert!(before != homographies(&want), "the offset matters");
+        assert_eq!(e.sync_apply(&estimate), Ok(()));
+        assert_eq!(homographies(&e), homographies(&want), "the same bits");
+        // A frame pushed after applying uses it too.
+        assert_eq!(e.push_frame(3, 166_666_666, 5_000_000, -1), GYROFUSE_OK);
+        assert_eq!(want.push_frame(3, 166_666_666, 5_000_000, 21_000_000), GYROFUSE_OK);
+        let mut f = vec![0.0f32; 200 * 150 * 2];
+        let mut g = f.clone();
+        assert_eq!(e.field(2, 3, 2, 0, &mut f, 200, 150, 400), Ok(()));
+        assert_eq!(want.field(2, 3, 2, 0, &mut g, 200, 150, 400), Ok(()));
+        assert_eq!(f, g);
+        // Impossible estimates change nothing.
+        for bad in [
+            gyrofuse_sync_estimate { readout_ns: -1, ..estimate },
+            gyrofuse_sync_estimate { gyro_time_offset_ns: i64::MIN, ..estimate },
+            gyrofuse_sync_estimate { gyro_time_offset_ns: -200_000_000, ..estimate },
+        ] {
+            assert_eq!(e.sync_apply(&bad), Err(GYROFUSE_SYNC_BAD_ESTIMATE), "{bad:?}");
+        }
+        assert_eq!(homographies(&e), homographies(&want));
+        e.sync_reset();
+        assert_eq!(homographies(&e), before, "back to the configured time base");
+        // Without sync, the sync calls say so.
+        assert_eq!(e.sync_estimate(), Err(GYROFUSE_SYNC_NOT_ENABLED));
+        assert_eq!(e.sync_add_matches(1, 2, &[]), Err(GYROFUSE_SYNC_NOT_ENABLED));
+        assert_eq!(e.sync_pairs(), 0);
+    }
+
+    #[test]
+    #[cfg_attr(miri, ignore = "a 1.3 MB tracker workspace: slow under Miri")]
+    fn sync_checks_its_inputs_then_holds_pairs() {
+        let sync = gyrofuse_sync_config::DEFAULT;
+        let e = Engine::new_with_sync(&config(), Some(&sync)).unwrap();
+        let bad = gyrofuse_sync_config { min_pairs: 0, ..sync };
+        assert_eq!(Engine::new_with_sync(&config(), Some(&bad)).unwrap_err(), GYROFUSE_BAD_CONFIG);
+        let t: Vec<i64> = (0..=300).map(|i| i * 1_000_000).collect();
+        assert_eq!(e.push_gyro(&t, &vec![0.1; 3 * t.len()]), GYROFUSE_OK);
+        assert_eq!(e.push_frame(1, 100_000_000, 5_000_000, -1), GYROFUSE_OK);
+        assert_eq!(e.push_frame(2, 133_333_333, 5_000_000, -1), GYROFUSE_OK);
+        let m = [gyrofuse_point_match { a: [100.0, 100.0], b: [101.0, 100.5] }; 40];
+        assert_eq!(e.sync_add_matches(1, 9, &m), Err(GYROFUSE_UNKNOWN_FRAME));
+        assert_eq!(e.sync_add_matches(2, 1, &m), Err(GYROFUSE_SYNC_FRAMES_OUT_OF_ORDER));
+        let outside = [gyrofuse_point_match { a: [-9.0, 0.0], b: [f32::NAN, 0.0] }; 3];
+        assert_eq!(e.sync_add_matches(1, 2, &outside), Err(GYROFUSE_SYNC_NO_USABLE_MATCHES));
+        let too_many = vec![m[0]; 4097];
+        assert_eq!(e.sync_add_matches(1, 2, &too_many), Err(GYROFUSE_BAD_LENGTH));
+        let plane = vec![0u8; 402 * 300];
+        assert_eq!(
+            e.sync_add_luma(1, 2, &plane, &plane, 401, 300, 401, 2.0),
+            Err(GYROFUSE_SYNC_PLANE_TOO_LARGE)
+        );
+        assert_eq!(
+            e.sync_add_luma(1, 2, &plane, &plane, 400, 300, 400, f32::NAN),
+            Err(GYROFUSE_SYNC_BAD_SCALE)
+        );
+        assert_eq!(
+            e.sync_add_luma(1, 2, &plane, &plane, 2, 2, 2, 2.0),
+            Err(GYROFUSE_SYNC_BAD_PLANE),
+            "too small for the pyramid"
+        );
+        assert_eq!(e.sync_pairs(), 0, "nothing held on error");
+        assert_eq!(e.sync_add_matches(1, 2, &m), Ok(40));
+        assert_eq!(e.sync_pairs(), 1);
+        assert_eq!(e.sync_estimate(), Err(GYROFUSE_SYNC_TOO_FEW_PAIRS));
+        e.reset();
+        assert_eq!(e.sync_pairs(), 0, "an engine reset forgets the pairs");
     }
 
     #[test]

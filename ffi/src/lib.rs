@@ -15,6 +15,9 @@
 //!   `GYROFUSE_MODEL_NOT_BUILT`.
 //!
 //! Image warping (`gyrofuse_engine_warp_u8` / `_f32`) goes through [`engine::Engine::warp`].
+//!
+//! - [`sync`]: on-line gyro–camera sync (`gyrofuse_engine_new_with_sync`,
+//!   `gyrofuse_engine_sync_*`): the estimator and tracker buffers an engine holds, its C types.
 
 // The C ABI's promise that no bug takes the host down rests on catching panics at every entry
 // point; with `panic = "abort"` each caught panic would abort the camera HAL process instead.
@@ -34,7 +37,9 @@ pub mod jni;
 pub mod network;
 pub mod queue;
 pub mod result;
+pub mod sync;
 
 pub use config::gyrofuse_config;
 pub use engine::{Engine, gyrofuse_stats};
 pub use result::gyrofuse_result;
+pub use sync::{gyrofuse_point_match, gyrofuse_sync_config, gyrofuse_sync_estimate};

@@ -1,6 +1,6 @@
 //! Result codes of the C API and their messages. Numbers are stable and grouped by area:
 //! 0 success, 1xx arguments, 2xx gyro samples, 3xx frames and frame pairs, 4xx the network
-//! (feature `network`), 9xx internal.
+//! (feature `network`), 5xx gyro–camera sync, 9xx internal.
 //! A retired number is never reused. 1000–1099 are reserved for the `GYROFUSE_HAL_*` codes of
 //! the HAL glue (`android-shim/hal/`), which shares this numbering. This module maps core errors to
 //! codes; it does not
@@ -89,6 +89,36 @@ pub enum gyrofuse_result {
     GYROFUSE_MODEL_THREADS = 406,
     /// The library was built without the `model` feature: no network calls.
     GYROFUSE_MODEL_NOT_BUILT = 407,
+    /// The engine was made without sync (`gyrofuse_engine_new`, not `gyrofuse_engine_new_with_sync`).
+    GYROFUSE_SYNC_NOT_ENABLED = 500,
+    /// The luma plane is larger than the sync configuration's `max_plane_width` × `max_plane_height`.
+    GYROFUSE_SYNC_PLANE_TOO_LARGE = 501,
+    /// The tracker cannot use the luma planes (empty, or too small for its pyramid and window).
+    GYROFUSE_SYNC_BAD_PLANE = 502,
+    /// The plane-to-stream scale is not finite and positive.
+    GYROFUSE_SYNC_BAD_SCALE = 503,
+    /// Frame b of the sync pair does not start after frame a.
+    GYROFUSE_SYNC_FRAMES_OUT_OF_ORDER = 504,
+    /// No match of the pair is finite and inside the frame (the tracker found none): the pair is not held.
+    GYROFUSE_SYNC_NO_USABLE_MATCHES = 505,
+    /// The frames declare no rolling-shutter skew and the sync configuration gives no readout to start from.
+    GYROFUSE_SYNC_NO_READOUT = 506,
+    /// Sync refused: fewer usable frame pairs (covered by the gyro history) than `min_pairs`.
+    GYROFUSE_SYNC_TOO_FEW_PAIRS = 507,
+    /// Sync refused: fewer usable point matches than `min_points`.
+    GYROFUSE_SYNC_TOO_FEW_POINTS = 508,
+    /// Sync refused: the camera's motion does not tell the offset (still, or turning at a steady rate).
+    GYROFUSE_SYNC_MOTION_TOO_WEAK = 509,
+    /// Sync refused: the best offset is at the edge of the search range (widen `search_range_ns`).
+    GYROFUSE_SYNC_AT_SEARCH_EDGE = 510,
+    /// Sync refused: the readout went to a bound of its allowed interval.
+    GYROFUSE_SYNC_READOUT_AT_BOUND = 511,
+    /// Sync refused: the pairs disagree, the offset's deviation is above `max_offset_std_ns`.
+    GYROFUSE_SYNC_UNCERTAIN = 512,
+    /// Sync refused: a pair's search window holds more gyro samples than the estimator tables (a rate above 5 kHz or a range too wide).
+    GYROFUSE_SYNC_GYRO_TOO_DENSE = 513,
+    /// The estimate given to `gyrofuse_engine_sync_apply` is impossible (offset beyond `GYROFUSE_MAX_TIME_OFFSET_NS`, readout outside 0..=1 s), or a held frame would be impossible with it.
+    GYROFUSE_SYNC_BAD_ESTIMATE = 514,
     /// A bug in gyrofuse was caught (a panic); the engine is still usable.
     GYROFUSE_PANIC = 900,
     /// An error gyrofuse does not know how to classify (a bug).
@@ -101,7 +131,7 @@ use gyrofuse_result::*;
 
 impl gyrofuse_result {
     /// Every code, in numeric order.
-    pub(crate) const ALL: [Self; 37] = [
+    pub(crate) const ALL: [Self; 52] = [
         GYROFUSE_OK,
         GYROFUSE_NULL_POINTER,
         GYROFUSE_BAD_LENGTH,
@@ -136,6 +166,21 @@ impl gyrofuse_result {
         GYROFUSE_MODEL_FIELD_MODE,
         GYROFUSE_MODEL_THREADS,
         GYROFUSE_MODEL_NOT_BUILT,
+        GYROFUSE_SYNC_NOT_ENABLED,
+        GYROFUSE_SYNC_PLANE_TOO_LARGE,
+        GYROFUSE_SYNC_BAD_PLANE,
+        GYROFUSE_SYNC_BAD_SCALE,
+        GYROFUSE_SYNC_FRAMES_OUT_OF_ORDER,
+        GYROFUSE_SYNC_NO_USABLE_MATCHES,
+        GYROFUSE_SYNC_NO_READOUT,
+        GYROFUSE_SYNC_TOO_FEW_PAIRS,
+        GYROFUSE_SYNC_TOO_FEW_POINTS,
+        GYROFUSE_SYNC_MOTION_TOO_WEAK,
+        GYROFUSE_SYNC_AT_SEARCH_EDGE,
+        GYROFUSE_SYNC_READOUT_AT_BOUND,
+        GYROFUSE_SYNC_UNCERTAIN,
+        GYROFUSE_SYNC_GYRO_TOO_DENSE,
+        GYROFUSE_SYNC_BAD_ESTIMATE,
         GYROFUSE_PANIC,
         GYROFUSE_INTERNAL,
         GYROFUSE_OUT_OF_MEMORY,
@@ -195,6 +240,51 @@ impl gyrofuse_result {
             }
             GYROFUSE_MODEL_THREADS => c"the model's thread pool could not be started",
             GYROFUSE_MODEL_NOT_BUILT => c"the library was built without the model feature",
+            GYROFUSE_SYNC_NOT_ENABLED => {
+                c"sync is not enabled: make the engine with gyrofuse_engine_new_with_sync"
+            }
+            GYROFUSE_SYNC_PLANE_TOO_LARGE => {
+                c"the luma plane is larger than the sync configuration's maximum plane size"
+            }
+            GYROFUSE_SYNC_BAD_PLANE => {
+                c"the tracker cannot use the luma planes (empty or too small for its pyramid)"
+            }
+            GYROFUSE_SYNC_BAD_SCALE => {
+                c"the plane-to-stream scale must be finite and positive"
+            }
+            GYROFUSE_SYNC_FRAMES_OUT_OF_ORDER => {
+                c"sync pair: frame b does not start after frame a"
+            }
+            GYROFUSE_SYNC_NO_USABLE_MATCHES => {
+                c"no point match of the pair is finite and inside the frame: pair not held"
+            }
+            GYROFUSE_SYNC_NO_READOUT => {
+                c"the frames declare no rolling-shutter skew and no initial readout is configured"
+            }
+            GYROFUSE_SYNC_TOO_FEW_PAIRS => {
+                c"sync refused: too few frame pairs covered by the gyro history"
+            }
+            GYROFUSE_SYNC_TOO_FEW_POINTS => {
+                c"sync refused: too few point matches"
+            }
+            GYROFUSE_SYNC_MOTION_TOO_WEAK => {
+                c"sync refused: motion too weak to tell the offset (still or steadily turning camera)"
+            }
+            GYROFUSE_SYNC_AT_SEARCH_EDGE => {
+                c"sync refused: the best offset is at the edge of the search range"
+            }
+            GYROFUSE_SYNC_READOUT_AT_BOUND => {
+                c"sync refused: the readout went to a bound of its allowed interval"
+            }
+            GYROFUSE_SYNC_UNCERTAIN => {
+                c"sync refused: the pairs disagree (offset deviation above the maximum)"
+            }
+            GYROFUSE_SYNC_GYRO_TOO_DENSE => {
+                c"sync refused: too many gyro samples in a pair's search window"
+            }
+            GYROFUSE_SYNC_BAD_ESTIMATE => {
+                c"the sync estimate is impossible (offset or readout out of range)"
+            }
             GYROFUSE_PANIC => c"internal error: a panic was caught",
             GYROFUSE_INTERNAL => c"internal error: unclassified failure",
             GYROFUSE_OUT_OF_MEMORY => c"an allocation failed",
@@ -262,6 +352,8 @@ mod tests {
         assert_eq!(GYROFUSE_GYRO_CONCURRENT_PRODUCER as i32, 207);
         assert_eq!(GYROFUSE_GYRO_IMPLAUSIBLE_TIME as i32, 208);
         assert_eq!(GYROFUSE_OUT_OF_MEMORY as i32, 902);
+        assert_eq!(GYROFUSE_SYNC_NOT_ENABLED as i32, 500);
+        assert_eq!(GYROFUSE_SYNC_BAD_ESTIMATE as i32, 514);
         for c in gyrofuse_result::ALL {
             assert_eq!(gyrofuse_result::from_number(c as i64), Some(c));
             assert!(!c.message().to_bytes().is_empty());

@@ -2,7 +2,9 @@
 //! thread's allocations around pushes (a refused far-future one included), frames, homographies,
 //! fields, warps, statistics and a reset made through the C API. And creation keeps what the
 //! docs say: the bytes it leaves allocated, counted over every thread (the engine is built on a
-//! helper thread), are the documented footprint.
+//! helper thread), are the documented footprint. The same for an engine with sync: creation
+//! keeps the engine's and the sync state's documented footprints, and tracking luma planes,
+//! adding matches, estimating, applying and resetting allocate nothing.
 #![allow(unsafe_code)] // Reason: a global allocator is an `unsafe impl` by definition.
 
 mod common;
@@ -75,10 +77,18 @@ fn allocations<R>(f: impl FnOnce() -> R) -> (R, u64) {
     (r, COUNT.with(Cell::get))
 }
 
+/// One test, so that no other test thread of the harness allocates while creations are
+/// counted over every thread.
 #[test]
 fn nothing_allocates_after_creation() {
+    without_sync();
+    with_sync();
+}
+
+fn without_sync() {
     let config = common::mi_cc9_config();
     let mut engine = std::ptr::null_mut();
+    NET_BYTES.store(0, Ordering::SeqCst);
     EVERY_THREAD.store(true, Ordering::SeqCst);
     // SAFETY: valid pointers.
     assert_eq!(unsafe { gyrofuse_engine_new(&config, &mut engine) }, GYROFUSE_OK);
@@ -201,5 +211,110 @@ fn nothing_allocates_after_creation() {
     assert!(dst.iter().any(|v| *v != 0) && dst_f.iter().any(|v| *v != 0.0), "the warps wrote");
     assert_eq!((written, stats.accepted), (14 * 9, 301));
     // SAFETY: from gyrofuse_engine_new.
+    unsafe { gyrofuse_engine_free(engine) };
+}
+
+/// A blobby texture of `w × h` moved by `(dx, dy)` px.
+fn texture(w: usize, h: usize, dx: f32, dy: f32) -> Vec<u8> {
+    let tex = |x: f32, y: f32| {
+        128.0 + 60.0 * (0.31 * x).sin() * (0.23 * y).cos() + 40.0 * (0.17 * x + 0.29 * y).sin()
+    };
+    (0..w * h).map(|i| tex((i % w) as f32 - dx, (i / w) as f32 - dy) as u8).collect()
+}
+
+fn with_sync() {
+    use gyrofuse::gyrofuse_result::*;
+    use gyrofuse::{gyrofuse_point_match, gyrofuse_sync_estimate};
+    let config = common::mi_cc9_config();
+    let sync = gyrofuse_sync_config_default();
+    let mut engine = std::ptr::null_mut();
+    NET_BYTES.store(0, Ordering::SeqCst);
+    EVERY_THREAD.store(true, Ordering::SeqCst);
+    // SAFETY: valid pointers.
+    assert_eq!(unsafe { gyrofuse_engine_new_with_sync(&config, &sync, &mut engine) }, GYROFUSE_OK);
+    EVERY_THREAD.store(false, Ordering::SeqCst);
+    let kept = NET_BYTES.load(Ordering::SeqCst);
+    let footprint = (gyrofuse::engine::Engine::footprint_bytes(config.history_capacity)
+        + gyrofuse::sync::SyncState::footprint_bytes(&sync)) as i64;
+    assert!(
+        kept >= footprint && kept <= footprint + 1024,
+        "creation with sync keeps {kept} bytes, documented {footprint}"
+    );
+    let sync_bytes = gyrofuse::sync::SyncState::footprint_bytes(&sync) >> 10;
+    assert!((1500..=1800).contains(&sync_bytes), "the docs say about 1.6 MiB: {sync_bytes} KiB");
+
+    let t: Vec<i64> = (0..=400).map(|i| i * 1_000_000).collect();
+    let r: Vec<f32> = t.iter().flat_map(|i| [0.01, 0.2 + *i as f32 * 1e-9, -0.05]).collect();
+    let (w, h) = (400usize, 300usize);
+    let planes: Vec<Vec<u8>> = (0..4).map(|i| texture(w, h, 2.0 * i as f32, i as f32)).collect();
+    let matches: Vec<gyrofuse_point_match> = (0..50)
+        .map(|i| gyrofuse_point_match {
+            a: [10.0 + 15.0 * i as f32, 300.0],
+            b: [12.0 + 15.0 * i as f32, 301.0],
+        })
+        .collect();
+    let mut estimate = gyrofuse_sync_estimate::default();
+    let applied = gyrofuse_sync_estimate {
+        gyro_time_offset_ns: 2_000_000,
+        readout_ns: 30_000_000,
+        ..gyrofuse_sync_estimate::default()
+    };
+    let mut h9 = vec![0.0f64; 14 * 9];
+    let mut written = 0usize;
+    let mut codes = Vec::with_capacity(16);
+
+    let (codes, n) = allocations(|| {
+        // SAFETY: every pointer is valid for the length passed.
+        unsafe {
+            codes.push(gyrofuse_engine_push_gyro(engine, t.as_ptr(), r.as_ptr(), t.len()));
+            for i in 0..4 {
+                let ts = 100_000_000 + i * 33_333_333;
+                codes.push(gyrofuse_engine_push_frame(engine, i + 1, ts, 5_000_000, -1));
+            }
+            for i in 0..3 {
+                let (a, b) = (&planes[i], &planes[i + 1]);
+                codes.push(gyrofuse_engine_sync_add_luma(
+                    engine,
+                    i as i64 + 1,
+                    i as i64 + 2,
+                    a.as_ptr(),
+                    a.len(),
+                    b.as_ptr(),
+                    b.len(),
+                    w as u32,
+                    h as u32,
+                    w,
+                    2.0,
+                ));
+            }
+            codes.push(gyrofuse_engine_sync_add_matches(
+                engine,
+                1,
+                3,
+                matches.as_ptr(),
+                matches.len(),
+            ));
+            codes.push(gyrofuse_engine_sync_estimate(engine, &mut estimate));
+            codes.push(gyrofuse_engine_sync_apply(engine, &applied));
+            codes.push(gyrofuse_engine_homographies(
+                engine,
+                1,
+                2,
+                h9.as_mut_ptr(),
+                h9.len(),
+                &mut written,
+            ));
+            codes.push(gyrofuse_engine_sync_reset(engine));
+            codes.push(gyrofuse_engine_reset(engine));
+            codes
+        }
+    });
+    assert_eq!(n, 0, "allocations after creation: {n}");
+    assert_eq!(&codes[..8], &[GYROFUSE_OK; 8], "the pushes and pairs are taken");
+    assert_eq!(codes[8], GYROFUSE_OK, "the matches are taken");
+    assert!(codes[9] != GYROFUSE_PANIC, "an estimate or a typed refusal: {:?}", codes[9]);
+    assert_eq!(&codes[10..], &[GYROFUSE_OK; 4]);
+    assert_eq!(written, 14 * 9);
+    // SAFETY: from gyrofuse_engine_new_with_sync.
     unsafe { gyrofuse_engine_free(engine) };
 }

@@ -2,7 +2,8 @@ package dev.gyrofuse;
 
 /**
  * Every result code of the native library, with its stable number: 0 success, 1xx arguments,
- * 2xx gyro samples, 3xx frames and frame pairs, 9xx internal. An error code reaches Java as a
+ * 2xx gyro samples, 3xx frames and frame pairs, 4xx the network, 5xx gyro–camera sync, 9xx
+ * internal. An error code reaches Java as a
  * {@link GyroFuseException} subclass chosen by its area.
  *
  * <p>Keep in sync with {@code ffi/src/result.rs} (the {@code gyrofuse_result} enum); the JVM
@@ -89,6 +90,36 @@ public enum Result {
     MODEL_THREADS(406),
     /** The native library was built without the {@code model} feature: no network. */
     MODEL_NOT_BUILT(407),
+    /** The engine was made without sync (no {@code SyncConfig} given). */
+    SYNC_NOT_ENABLED(500),
+    /** The luma plane is larger than {@code SyncConfig}'s maximum plane size. */
+    SYNC_PLANE_TOO_LARGE(501),
+    /** The tracker cannot use the luma planes (empty, or too small for its pyramid and window). */
+    SYNC_BAD_PLANE(502),
+    /** The plane-to-stream scale is not finite and positive. */
+    SYNC_BAD_SCALE(503),
+    /** Frame b of the sync pair does not start after frame a. */
+    SYNC_FRAMES_OUT_OF_ORDER(504),
+    /** No match of the pair is finite and inside the frame: the pair is not held (harmless). */
+    SYNC_NO_USABLE_MATCHES(505),
+    /** The frames declare no rolling-shutter skew and no readout to start from is configured. */
+    SYNC_NO_READOUT(506),
+    /** Sync refused: fewer usable frame pairs (covered by the gyro history) than needed. */
+    SYNC_TOO_FEW_PAIRS(507),
+    /** Sync refused: fewer usable point matches than needed. */
+    SYNC_TOO_FEW_POINTS(508),
+    /** Sync refused: the motion does not tell the offset (a still or steadily turning camera). */
+    SYNC_MOTION_TOO_WEAK(509),
+    /** Sync refused: the best offset is at the edge of the search range. */
+    SYNC_AT_SEARCH_EDGE(510),
+    /** Sync refused: the readout went to a bound of its allowed interval. */
+    SYNC_READOUT_AT_BOUND(511),
+    /** Sync refused: the pairs disagree, the offset's deviation is above the maximum. */
+    SYNC_UNCERTAIN(512),
+    /** Sync refused: too many gyro samples in a pair's search window. */
+    SYNC_GYRO_TOO_DENSE(513),
+    /** The estimate given to {@code GyroFuse.syncApply} is impossible, or a held frame would be. */
+    SYNC_BAD_ESTIMATE(514),
     /** A bug in gyrofuse was caught (a Rust panic); the engine is still usable. */
     PANIC(900),
     /** An error gyrofuse does not know how to classify (a bug), or a failed JNI call. */
