@@ -624,6 +624,11 @@ impl Engine {
         let camera = c.camera();
         let Compute { core, sync, .. } = &mut *c;
         let sync = sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        // The core asks the held frames for the readout first, so that an empty estimator says
+        // NoReadout; with nothing held, too few pairs is the reason a HAL can act on.
+        if sync.estimator.is_empty() {
+            return Err(GYROFUSE_SYNC_TOO_FEW_PAIRS);
+        }
         let estimate = with_core!(core, e => sync.estimator.estimate(e.history(), &camera))?;
         Ok(estimate.into())
     }
