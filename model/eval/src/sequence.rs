@@ -65,6 +65,8 @@ pub struct SequenceSync {
     pub pairs: usize,
     /// Pairs the estimate used (0 when refused).
     pub pairs_used: usize,
+    /// Pairs held whose search window the gyro history did not cover (0 when refused).
+    pub pairs_uncovered: usize,
     /// Point matches the estimate used (0 when refused).
     pub points_used: usize,
     /// The tracker's matches per pair, in order.
@@ -248,6 +250,7 @@ impl SequenceGyro {
             refused: None,
             pairs: 0,
             pairs_used: 0,
+            pairs_uncovered: 0,
             points_used: 0,
             matches: Vec::new(),
             kept: Vec::new(),
@@ -282,6 +285,7 @@ impl SequenceGyro {
         let synced = match estimate {
             Ok(e) => {
                 record.pairs_used = e.pairs_used;
+                record.pairs_uncovered = e.pairs_uncovered;
                 record.points_used = e.points_used;
                 record.offset_ns = Some(e.gyro_time_offset_ns);
                 record.readout_ns = Some(e.readout_ns);
