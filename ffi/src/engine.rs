@@ -616,6 +616,27 @@ impl Engine {
         Ok(added.kept)
     }
 
+    /// As [`Engine::sync_add_matches`] for matches as `{ax, ay, bx, by}` floats (the JNI's
+    /// direct `FloatBuffer`).
+    pub fn sync_add_matches_xy(
+        &self,
+        frame_a: i64,
+        frame_b: i64,
+        xy: &[f32],
+    ) -> Result<usize, gyrofuse_result> {
+        let mut c = self.lock();
+        self.drain(&mut c);
+        if c.sync.is_none() {
+            return Err(GYROFUSE_SYNC_NOT_ENABLED);
+        }
+        let (fa, fb, camera) = c.sync_pair(frame_a, frame_b)?;
+        let sync = c.sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let n = sync.take_xy(xy)?;
+        let SyncState { estimator, matches, .. } = &mut **sync;
+        let added = estimator.add_pair(&camera, &fa, &fb, matches.get(..n).unwrap_or(&[]))?;
+        Ok(added.kept)
+    }
+
     /// Compute side: the estimate from the held pairs on the engine's gyro history, searched
     /// around the engine's current offset. Bounded cost (see `gyrofuse_engine_sync_estimate`).
     pub fn sync_estimate(&self) -> Result<gyrofuse_sync_estimate, gyrofuse_result> {

@@ -276,6 +276,19 @@ impl SyncState {
         Ok(n)
     }
 
+    /// Copies matches given as `{ax, ay, bx, by}` floats (Java's layout) into
+    /// [`SyncState::matches`]; returns how many.
+    pub fn take_xy(&mut self, xy: &[f32]) -> Result<usize, gyrofuse_result> {
+        if !xy.len().is_multiple_of(4) {
+            return Err(GYROFUSE_BAD_LENGTH);
+        }
+        let out = self.matches.get_mut(..xy.len() / 4).ok_or(GYROFUSE_BAD_LENGTH)?;
+        for (dst, v) in out.iter_mut().zip(xy.chunks_exact(4)) {
+            *dst = PointMatch { a: [v[0], v[1]], b: [v[2], v[3]] };
+        }
+        Ok(xy.len() / 4)
+    }
+
     /// Copies C's matches into [`SyncState::matches`]; returns how many.
     pub fn take_matches(&mut self, m: &[gyrofuse_point_match]) -> Result<usize, gyrofuse_result> {
         let out = self.matches.get_mut(..m.len()).ok_or(GYROFUSE_BAD_LENGTH)?;

@@ -219,3 +219,29 @@ fn same_bits(what: &str, want: &[u32], got: &[u32]) {
         &differ[..differ.len().min(5)]
     );
 }
+
+/// `SyncTest.java`: the sync API of `GyroFuse` (an engine with a `SyncConfig`, matches from a
+/// direct `FloatBuffer` that find a known offset, luma planes in direct buffers, refusals as
+/// `SyncRefusedException` with their reason, apply and reset) under `-Xcheck:jni`.
+#[test]
+#[ignore = "links libgyrofuse built first: scripts/test.sh --only c-abi"]
+fn java_sync_api_estimates_applies_and_refuses() {
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("jvm-sync");
+    std::fs::create_dir_all(&tmp).unwrap();
+    let lib = cbuild::jni_cdylib();
+    let lib_dir = lib.parent().unwrap().to_path_buf();
+    let classes = tmp.join("classes");
+    jdk::compile_dev_gyrofuse(&classes);
+    let ran = run(Command::new(jdk_tool("java"))
+        .arg("-Xcheck:jni")
+        .arg(format!("-Djava.library.path={}", lib_dir.display()))
+        .arg("-cp")
+        .arg(&classes)
+        .arg("dev.gyrofuse.SyncTest"));
+    let printed =
+        [String::from_utf8_lossy(&ran.stdout), String::from_utf8_lossy(&ran.stderr)].concat();
+    let warnings: Vec<&str> = printed.lines().filter(|l| l.contains("WARNING")).collect();
+    assert!(warnings.is_empty(), "-Xcheck:jni warned:\n{}", warnings.join("\n"));
+    assert!(printed.contains("SyncTest: every check passed"), "{printed}");
+    eprint!("{printed}");
+}

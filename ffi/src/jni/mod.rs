@@ -16,6 +16,8 @@
 //! - The gyro pushes copy Java arrays in chunks into stack buffers: no allocation and no lock,
 //!   like the C push.
 //! - `JNI_OnLoad` caches the exception classes, on the thread that loads the library.
+//! - Sync ([`sync`]): an engine made with a `SyncConfig`, luma planes from direct buffers,
+//!   matches from a direct `FloatBuffer`, the estimate copied into two small arrays.
 //!
 //! Not here: the Android-facing adapters (`dev.gyrofuse.android`) and any Java-to-native
 //! callback: native code never calls into Java except to throw.
@@ -25,6 +27,7 @@ pub mod buffers;
 pub mod config;
 pub mod model;
 pub mod policy;
+pub mod sync;
 
 use core::ffi::c_void;
 

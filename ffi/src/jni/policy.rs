@@ -1,7 +1,8 @@
 //! The project's one JNI error policy: every error of a native method and every panic becomes
 //! a typed Java exception, `dev.gyrofuse.GyroFuseException`'s subclass for the code's area
 //! (1xx `InvalidArgumentException`, 2xx `GyroRejectedException`, 3xx
-//! `FrameUnavailableException`, 4xx `ModelException`, 9xx `GyroFuseInternalException`), carrying
+//! `FrameUnavailableException`, 4xx `ModelException`, 5xx `SyncRefusedException`, 9xx
+//! `GyroFuseInternalException`), carrying
 //! the code and the C
 //! message. A Java exception already pending (the JVM ran out of memory, say) is left to
 //! propagate unchanged; any other failed JNI call is `GYROFUSE_INTERNAL`; a panic is
@@ -96,6 +97,8 @@ pub enum Area {
     FrameUnavailable,
     /// 4xx: `ModelException`.
     Model,
+    /// 5xx: `SyncRefusedException`.
+    Sync,
     /// 9xx and anything else (`GYROFUSE_OK` as an error would be a bug):
     /// `GyroFuseInternalException`.
     Internal,
@@ -109,13 +112,14 @@ impl Area {
             2 => Self::GyroRejected,
             3 => Self::FrameUnavailable,
             4 => Self::Model,
+            5 => Self::Sync,
             _ => Self::Internal,
         }
     }
 }
 
-/// The five exception classes, as global references made once.
-struct Classes([Global<JClass<'static>>; 5]);
+/// The six exception classes, as global references made once.
+struct Classes([Global<JClass<'static>>; 6]);
 
 static CLASSES: OnceLock<Classes> = OnceLock::new();
 
@@ -136,6 +140,7 @@ pub fn cache_classes(env: &mut Env<'_>) -> jni::errors::Result<()> {
         global(jni_str!("dev/gyrofuse/FrameUnavailableException"))?,
         global(jni_str!("dev/gyrofuse/GyroFuseInternalException"))?,
         global(jni_str!("dev/gyrofuse/ModelException"))?,
+        global(jni_str!("dev/gyrofuse/SyncRefusedException"))?,
     ]);
     // Another thread may have won the race; its classes are the same.
     let _ = CLASSES.set(classes);
@@ -154,6 +159,7 @@ fn throw(env: &mut Env<'_>, code: gyrofuse_result, message: &str) -> jni::errors
         Area::FrameUnavailable => &classes[2],
         Area::Internal => &classes[3],
         Area::Model => &classes[4],
+        Area::Sync => &classes[5],
     };
     let message = env.new_string(message)?;
     // The package-private (int code, String message) constructor of each subclass.
@@ -248,6 +254,7 @@ mod tests {
                 200..=299 => Area::GyroRejected,
                 300..=399 => Area::FrameUnavailable,
                 400..=499 => Area::Model,
+                500..=599 => Area::Sync,
                 _ => Area::Internal,
             };
             assert_eq!(Area::of(code), want, "{code:?}");

@@ -15,7 +15,9 @@ import java.nio.FloatBuffer;
  * allocation) and are meant for one producer thread at a time, typically the sensor thread: a
  * push from a second thread while one is in progress queues nothing and throws
  * {@link GyroRejectedException} with {@link Result#GYRO_CONCURRENT_PRODUCER} (it never corrupts
- * or hangs the engine). Every other call may come from any thread. {@link #close()} may be called from any
+ * or hangs the engine). Every other call may come from any thread, the sync calls
+ * ({@link #syncAddLuma}, {@link #syncEstimate()}, ...) included: they take the engine's lock, never the
+ * pushes' path. {@link #close()} may be called from any
  * thread, also while other threads are inside calls on the same engine: it refuses new calls,
  * waits for the calls in flight to return, then frees the native engine, so a push racing a
  * close never touches freed memory. Each call passes a lock-free guard (an atomic increment
@@ -29,7 +31,7 @@ import java.nio.FloatBuffer;
  * buffer of the call is {@link Result#BAD_BUFFER}; a capacity too small is
  * {@link Result#BUFFER_TOO_SMALL}),
  * {@link GyroRejectedException} for 2xx, {@link FrameUnavailableException} for 3xx,
- * {@link GyroFuseInternalException} for 9xx (a caught Rust panic is {@link Result#PANIC}, a
+ * {@link SyncRefusedException} for 5xx (sync), {@link GyroFuseInternalException} for 9xx (a caught Rust panic is {@link Result#PANIC}, a
  * failed JNI call {@link Result#INTERNAL}). If the JVM itself raised an exception inside a call
  * (for example an {@code OutOfMemoryError}), that exception propagates unchanged. A call after
  * {@link #close()} throws {@link IllegalStateException}. Nothing already pushed is lost on an
@@ -114,6 +116,31 @@ public final class GyroFuse implements AutoCloseable {
         long[] scalars = config.packScalars();
         double[] reals = config.packReals();
         this.engine = new NativeHandle(nativeNew(scalars, reals), "GyroFuse engine") {
+            @Override
+            void free(long handle) {
+                nativeFree(handle);
+            }
+        };
+        this.patches = config.patches;
+    }
+
+    /**
+     * A new engine for {@code config} with on-line gyro–camera sync set up by {@code sync} (the
+     * values are copied): allocates the engine (about 355 KiB) and the estimator, the tracker's
+     * workspace for the largest plane and a match buffer (about 1.6 MiB at 400 × 300) once; no
+     * sync call allocates after.
+     *
+     * @throws InvalidArgumentException {@link Result#NULL_POINTER} for a null config,
+     *     {@link Result#BAD_CONFIG} for an invalid one
+     */
+    public GyroFuse(Config config, SyncConfig sync) {
+        if (config == null || sync == null) {
+            throw invalid(Result.NULL_POINTER, config == null ? "config is null" : "sync is null");
+        }
+        long[] scalars = config.packScalars();
+        double[] reals = config.packReals();
+        this.engine = new NativeHandle(nativeNewWithSync(scalars, reals, sync.packScalars(), sync.packReals()),
+                "GyroFuse engine") {
             @Override
             void free(long handle) {
                 nativeFree(handle);
@@ -380,6 +407,116 @@ public final class GyroFuse implements AutoCloseable {
     }
 
     /**
+     * Compute side: tracks the 8-bit luma plane {@code a} of frame {@code frameA} into the plane
+     * {@code b} of frame {@code frameB} (Shi–Tomasi corners, pyramidal Lucas–Kanade, a
+     * forward-backward check) and adds the pair to the sync estimator. Both frames must be among
+     * the last 64 pushed; each plane is {@code width × height} bytes, rows {@code strideBytes}
+     * apart, from the start of a direct buffer (its position is ignored, as the warps'), covering
+     * the whole stream; {@code scale} is stream px per plane px (2 for a half-size plane). The
+     * estimator keeps the last 64 pairs: feed consecutive pairs.
+     *
+     * @throws InvalidArgumentException {@link Result#NULL_POINTER}, {@link Result#BAD_BUFFER}
+     *     (not direct), {@link Result#BAD_LENGTH} (a buffer too short),
+     *     {@link Result#STRIDE_TOO_SMALL}
+     * @throws FrameUnavailableException {@link Result#UNKNOWN_FRAME}, {@link Result#BAD_FRAME}
+     * @throws SyncRefusedException {@link Result#SYNC_NOT_ENABLED}, {@link Result#SYNC_PLANE_TOO_LARGE},
+     *     {@link Result#SYNC_BAD_PLANE}, {@link Result#SYNC_BAD_SCALE},
+     *     {@link Result#SYNC_FRAMES_OUT_OF_ORDER}, {@link Result#SYNC_NO_USABLE_MATCHES} (the
+     *     tracker found nothing: harmless, the pair is not held)
+     */
+    public void syncAddLuma(long frameA, long frameB, ByteBuffer a, ByteBuffer b, int width, int height,
+            int strideBytes, float scale) {
+        long h = enter();
+        try {
+            nativeSyncAddLuma(h, frameA, frameB, a, b, width, height, strideBytes, scale);
+        } finally {
+            exit();
+        }
+    }
+
+    /**
+     * Compute side: adds frames {@code frameA} → {@code frameB} with {@code count} point matches
+     * (stream px, for example an ISP's motion vectors), {@code {ax, ay, bx, by}} per match from
+     * the start of a direct {@code FloatBuffer} in native byte order; at most 4096.
+     *
+     * @throws InvalidArgumentException {@link Result#NULL_POINTER}, {@link Result#BAD_BUFFER},
+     *     {@link Result#BAD_LENGTH} (the buffer holds fewer, or more than 4096 matches)
+     * @throws FrameUnavailableException as {@link #syncAddLuma}
+     * @throws SyncRefusedException as {@link #syncAddLuma}
+     */
+    public void syncAddMatches(long frameA, long frameB, FloatBuffer matches, int count) {
+        long h = enter();
+        try {
+            checkNativeOrder(matches, "matches");
+            nativeSyncAddMatches(h, frameA, frameB, matches, count);
+        } finally {
+            exit();
+        }
+    }
+
+    /**
+     * Compute side: the gyro time offset and readout that best explain the held pairs under the
+     * engine's gyro history and camera, searched around the offset in use. Costs
+     * O(pairs · points · (grid points + iterations · (pairs + 1))) under the engine's lock:
+     * tens to a few hundred ms; call it every N frames (say once a second), not per frame.
+     * Allocates nothing native.
+     *
+     * @throws SyncRefusedException naming the reason ({@link SyncRefusedException#reason()}):
+     *     {@link Result#SYNC_TOO_FEW_PAIRS}, {@link Result#SYNC_TOO_FEW_POINTS},
+     *     {@link Result#SYNC_MOTION_TOO_WEAK}, {@link Result#SYNC_AT_SEARCH_EDGE},
+     *     {@link Result#SYNC_READOUT_AT_BOUND}, {@link Result#SYNC_UNCERTAIN},
+     *     {@link Result#SYNC_GYRO_TOO_DENSE}, {@link Result#SYNC_NO_READOUT}, or
+     *     {@link Result#SYNC_NOT_ENABLED}
+     */
+    public SyncEstimate syncEstimate() {
+        long h = enter();
+        try {
+            long[] ints = new long[5];
+            double[] reals = new double[5];
+            nativeSyncEstimate(h, ints, reals);
+            return SyncEstimate.of(ints, reals);
+        } finally {
+            exit();
+        }
+    }
+
+    /**
+     * Compute side: from now on the camera's time base has {@code e}'s offset and every frame
+     * the engine uses (held or pushed later) has its readout as skew, for fields,
+     * homographies, warps and later sync pairs. Reads only the offset and the readout; needs no
+     * sync (a stored calibration may be applied to any engine).
+     *
+     * @throws InvalidArgumentException {@link Result#NULL_POINTER} for a null estimate
+     * @throws SyncRefusedException {@link Result#SYNC_BAD_ESTIMATE}: an impossible offset or
+     *     readout, or a held frame it makes impossible; nothing changes
+     */
+    public void syncApply(SyncEstimate e) {
+        long h = enter();
+        try {
+            if (e == null) {
+                throw invalid(Result.NULL_POINTER, "the estimate is null");
+            }
+            nativeSyncApply(h, e.gyroTimeOffsetNs, e.readoutNs);
+        } finally {
+            exit();
+        }
+    }
+
+    /**
+     * Compute side: starts sync over: forgets the held pairs and any applied estimate (back to
+     * the configured offset and each frame's own skew). {@link #reset()} forgets the pairs too
+     * but keeps an applied estimate.
+     */
+    public void syncReset() {
+        long h = enter();
+        try {
+            nativeSyncReset(h);
+        } finally {
+            exit();
+        }
+    }
+
+    /**
      * Frees the native engine. May be called from any thread, also while other threads are
      * inside calls on this engine: from now on every call throws {@link IllegalStateException};
      * the calls already in flight are waited for (they are short: no call blocks on anything
@@ -460,6 +597,27 @@ public final class GyroFuse implements AutoCloseable {
     private static native void nativeFusedFlow(long engine, long model, long frameA, long frameB, ByteBuffer imageA,
             ByteBuffer imageB, int width, int height, int strideBytes, FloatBuffer flowOut, FloatBuffer fusionMapOut,
             FloatBuffer homographyFieldOut, double[] homographyOut);
+
+    private static native long nativeNewWithSync(long[] scalars, double[] reals, long[] syncScalars,
+            double[] syncReals);
+
+    private static native void nativeSyncAddLuma(long handle, long frameA, long frameB, ByteBuffer a, ByteBuffer b,
+            int width, int height, int strideBytes, float scale);
+
+    private static native void nativeSyncAddMatches(long handle, long frameA, long frameB, FloatBuffer matches,
+            int count);
+
+    private static native void nativeSyncEstimate(long handle, long[] ints, double[] reals);
+
+    private static native void nativeSyncApply(long handle, long offsetNs, long readoutNs);
+
+    private static native void nativeSyncReset(long handle);
+
+    /** For the tests: {@code gyrofuse_sync_config_default()} packed as {@link SyncConfig#packScalars()}. */
+    static native long[] nativeDefaultSyncScalars();
+
+    /** For the tests: {@code gyrofuse_sync_config_default()} packed as {@link SyncConfig#packReals()}. */
+    static native double[] nativeDefaultSyncReals();
 
     /** For the tests: the native message of result code {@code code}. */
     static native String nativeResultMessage(int code);

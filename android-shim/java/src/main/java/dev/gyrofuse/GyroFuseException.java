@@ -2,9 +2,9 @@ package dev.gyrofuse;
 
 /**
  * An error of the native library: a {@link Result} code other than {@link Result#OK} and its
- * message. Unchecked. Thrown only as one of its five subclasses, chosen by the code's area:
+ * message. Unchecked. Thrown only as one of its six subclasses, chosen by the code's area:
  * {@link InvalidArgumentException} (1xx), {@link GyroRejectedException} (2xx),
- * {@link FrameUnavailableException} (3xx), {@link ModelException} (4xx),
+ * {@link FrameUnavailableException} (3xx), {@link ModelException} (4xx), {@link SyncRefusedException} (5xx),
  * {@link GyroFuseInternalException} (9xx).
  *
  * <p>A call that throws changes nothing it did not report: samples pushed before the refused

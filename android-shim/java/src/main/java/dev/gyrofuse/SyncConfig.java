@@ -1,0 +1,82 @@
+package dev.gyrofuse;
+
+/**
+ * Sync settings, the C {@code gyrofuse_sync_config}: plain mutable fields. Start from
+ * {@link #defaults()} (the host tool's {@code gyrofuse sync} settings, planes up to 400 × 300).
+ * {@link GyroFuse#GyroFuse(Config, SyncConfig)} checks every field (a bad one is an
+ * {@link InvalidArgumentException} with {@link Result#BAD_CONFIG}), copies the values and
+ * allocates the estimator and the tracker's buffers once (about 1.6 MiB at 400 × 300).
+ */
+public final class SyncConfig {
+    /** The offset is searched in ± this around the current offset, ns (at most 1 s). */
+    public long searchRangeNs;
+    /** Spacing of the coarse grid over that range, ns (at most 1001 grid points). */
+    public long searchStepNs;
+    /** The readout to start from, ns; negative: the mean skew of the pairs' frames. */
+    public long readoutStartNs;
+    /** Largest luma plane {@link GyroFuse#syncAddLuma} takes, px. */
+    public int maxPlaneWidth;
+    /** See {@link #maxPlaneWidth}. */
+    public int maxPlaneHeight;
+    /** True: estimate the readout; false: keep the frames' skew. */
+    public boolean estimateReadout;
+    /** Fewest usable frame pairs, at least 2. */
+    public int minPairs;
+    /** Fewest usable point matches over all pairs. */
+    public int minPoints;
+    /** Solver iterations at most, 1..=100. */
+    public int iterations;
+    /** Most matches the tracker finds per pair, 1..=4096. */
+    public int trackerMaxCorners;
+    /** Scale of the Cauchy loss on each match's transfer error, px. */
+    public double robustScalePx;
+    /** The readout stays within [min, max] × the start readout; the interval holds 1. */
+    public double readoutMinFactor;
+    /** See {@link #readoutMinFactor}. */
+    public double readoutMaxFactor;
+    /** Refuse ({@link Result#SYNC_MOTION_TOO_WEAK}) below this sensitivity, px per ms of offset. */
+    public double minSensitivityPxPerMs;
+    /** Refuse ({@link Result#SYNC_UNCERTAIN}) when the offset's deviation is above this, ns. */
+    public double maxOffsetStdNs;
+
+    /** The defaults of {@code gyrofuse_sync_config_default()}. */
+    public static SyncConfig defaults() {
+        SyncConfig c = new SyncConfig();
+        c.searchRangeNs = 50_000_000L;
+        c.searchStepNs = 1_000_000L;
+        c.readoutStartNs = -1;
+        c.maxPlaneWidth = 400;
+        c.maxPlaneHeight = 300;
+        c.estimateReadout = true;
+        c.minPairs = 3;
+        c.minPoints = 30;
+        c.iterations = 30;
+        c.trackerMaxCorners = 300;
+        c.robustScalePx = 1.0;
+        c.readoutMinFactor = 0.5;
+        c.readoutMaxFactor = 1.5;
+        c.minSensitivityPxPerMs = 0.005;
+        c.maxOffsetStdNs = 1_000_000.0;
+        return c;
+    }
+
+    /**
+     * The integer fields in the order ffi/src/jni/sync.rs reads them (keep in sync):
+     * searchRangeNs, searchStepNs, readoutStartNs, maxPlaneWidth, maxPlaneHeight,
+     * estimateReadout (0 or 1), minPairs, minPoints, iterations, trackerMaxCorners.
+     */
+    long[] packScalars() {
+        return new long[] {
+            searchRangeNs, searchStepNs, readoutStartNs, maxPlaneWidth, maxPlaneHeight, estimateReadout ? 1 : 0,
+            minPairs, minPoints, iterations, trackerMaxCorners,
+        };
+    }
+
+    /**
+     * The real fields in the order ffi/src/jni/sync.rs reads them (keep in sync):
+     * robustScalePx, readoutMinFactor, readoutMaxFactor, minSensitivityPxPerMs, maxOffsetStdNs.
+     */
+    double[] packReals() {
+        return new double[] {robustScalePx, readoutMinFactor, readoutMaxFactor, minSensitivityPxPerMs, maxOffsetStdNs};
+    }
+}
