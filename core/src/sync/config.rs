@@ -47,7 +47,9 @@ impl Default for SyncConfig {
     /// ±50 ms on a 1 ms grid (Android's camera test flags offsets above 1 ms; phones seen in
     /// the wild are within tens of ms), a 1 px Cauchy scale (a tracker's inliers are well
     /// under it), readout estimated within 0.5–1.5× the declared one, no bias, at least 3 pairs
-    /// and 30 points, refusal below 0.005 px/ms of sensitivity or above 1 ms of deviation.
+    /// and 30 points, refusal below 0.02 px/ms of sensitivity (on `gyrofuse synth` sequences
+    /// a camera at rest gives at most 0.005, a hand-held one at least 0.04) or above 1 ms of
+    /// deviation.
     fn default() -> Self {
         Self {
             search_range_ns: 50_000_000,
@@ -59,7 +61,7 @@ impl Default for SyncConfig {
             readout_start_ns: None,
             min_pairs: 3,
             min_points: 30,
-            min_sensitivity_px_per_ms: 0.005,
+            min_sensitivity_px_per_ms: 0.02,
             max_offset_std_ns: 1_000_000.0,
             iterations: 30,
         }

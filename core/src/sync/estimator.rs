@@ -177,6 +177,9 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         let config = self.config;
         let geometry =
             Geometry::new(camera).ok_or(SyncError::BadConfig("intrinsics not invertible"))?;
+        if self.pairs.is_empty() {
+            return Err(SyncError::TooFewPairs { have: 0, need: config.min_pairs });
+        }
         let readout0 = self.start_readout()?;
         let range_ms = config.search_range_ns as f64 * 1e-6;
         let step_ms = config.search_step_ns as f64 * 1e-6;
@@ -185,9 +188,18 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         } else {
             (readout0, readout0)
         };
-        // Every time the unknowns can ask for lies inside the window (plus a step for the
-        // derivatives).
-        let reach_ns = (range_ms + step_ms + readout_bounds.1 + 0.01) * 1e6;
+        // The centre fraction over every held match (the decorrelating parametrisation).
+        let (mut fractions, mut held_points) = (0.0, 0usize);
+        for m in self.pairs.iter().flat_map(|p| p.matches.iter()) {
+            fractions += 0.5 * (geometry.fraction(m.a[1]) + geometry.fraction(m.b[1]));
+            held_points += 1;
+        }
+        let u_c = if held_points > 0 { fractions / held_points as f64 } else { 0.5 };
+        // Every time the unknowns can ask for lies inside the window (plus 10 µs for the
+        // derivatives): frame a's rows at least (range + step) + r_max · u_c before its base,
+        // frame b's at most (range + step) + r_max · (1 − u_c) after.
+        let before_ns = ((range_ms + step_ms + readout_bounds.1 * u_c + 0.01) * 1e6) as i64;
+        let after_ns = ((range_ms + step_ms + readout_bounds.1 * (1.0 - u_c) + 0.01) * 1e6) as i64;
         let mut views = Vec::<PairView<'_>, PAIRS>::new();
         for pair in self.pairs.iter() {
             let (Some(base_a_ns), Some(base_b_ns)) =
@@ -195,10 +207,7 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
             else {
                 continue;
             };
-            let window = (
-                base_a_ns.saturating_sub(reach_ns as i64),
-                base_b_ns.saturating_add(reach_ns as i64),
-            );
+            let window = (base_a_ns.saturating_sub(before_ns), base_b_ns.saturating_add(after_ns));
             let _ = views.push(PairView { base_a_ns, base_b_ns, window, matches: &pair.matches });
         }
         // The pairs whose window the history covers now.
@@ -236,12 +245,6 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         if points < config.min_points {
             return Err(SyncError::TooFewPoints { have: points, need: config.min_points });
         }
-        let fractions: f64 = covered
-            .iter()
-            .flat_map(|p| p.matches.iter())
-            .map(|m| 0.5 * (geometry.fraction(m.a[1]) + geometry.fraction(m.b[1])))
-            .sum();
-        let u_c = fractions / points as f64;
         let mut problem = Problem {
             history,
             geometry,

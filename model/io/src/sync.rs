@@ -12,8 +12,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use gyrofuse_core::{
-    Frame, Plane, PointMatch, SyncConfig, SyncError, SyncEstimate, TrackError,
-    TrackerConfig,
+    Frame, Plane, PointMatch, SyncConfig, SyncError, SyncEstimate, TrackError, TrackerConfig,
 };
 
 use crate::image::{ImageError, read_rgb8};

@@ -42,6 +42,9 @@ pub struct SyncArgs {
     /// Estimate a constant gyro bias too.
     #[arg(long)]
     pub bias: bool,
+    /// Scale of the robust (Cauchy) loss on each match's transfer error, px.
+    #[arg(long, default_value_t = SyncConfig::default().robust_scale_px)]
+    pub robust_px: f64,
 }
 
 /// `gyrofuse sync`.
@@ -65,6 +68,7 @@ pub fn run(args: &SyncArgs) -> Result<(), CliError> {
         search_range_ns: range_ns.round() as i64,
         estimate_readout: !args.keep_readout,
         estimate_bias: args.bias,
+        robust_scale_px: args.robust_px,
         ..SyncConfig::default()
     };
     let started = Instant::now();
