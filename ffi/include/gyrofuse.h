@@ -399,40 +399,40 @@ typedef struct {
 } gyrofuse_flow_outputs;
 
 // Sync settings for `gyrofuse_engine_new_with_sync`. Start from
-// `gyrofuse_sync_config_default()`. Times in ns, image errors in stream px; flags are 0
-// (false) or non-zero (true).
+// `gyrofuse_sync_config_default()`, whose values are the estimator's own defaults. Times in
+// ns, image errors in stream px; flags are 0 (false) or non-zero (true).
 typedef struct {
-  // The offset is searched in ± this around the current offset, ns (default 50 ms, at most 1 s).
+  // The offset is searched in ± this around the current offset, ns (at most 1 s).
   int64_t search_range_ns;
-  // Spacing of the coarse grid over that range, ns (default 1 ms; at most 1001 grid points).
+  // Spacing of the coarse grid over that range, ns (at most 1001 grid points).
   int64_t search_step_ns;
-  // The readout to start from, ns; negative (default): the mean skew of the pairs' frames.
+  // The readout to start from, ns; negative: the mean skew of the pairs' frames.
   int64_t readout_start_ns;
-  // Scale of the Cauchy loss on each match's transfer error, px (default 1).
+  // Scale of the Cauchy loss on each match's transfer error, px.
   double robust_scale_px;
   // The readout stays within `[readout_min_factor, readout_max_factor]` × the start readout
-  // (default 0.5 and 1.5; the interval must hold 1, within 0..=10).
+  // (the interval must hold 1, within 0..=10).
   double readout_min_factor;
   // See `readout_min_factor`.
   double readout_max_factor;
   // Refuse (`GYROFUSE_SYNC_MOTION_TOO_WEAK`) when 1 ms of offset moves the predicted points
-  // by less than this RMS, px (default 0.005).
+  // by less than this RMS, px.
   double min_sensitivity_px_per_ms;
   // Refuse (`GYROFUSE_SYNC_UNCERTAIN`) when the offset's jackknife deviation is above
-  // this, ns (default 1 ms).
+  // this, ns.
   double max_offset_std_ns;
   // Largest luma plane `gyrofuse_engine_sync_add_luma` takes, px (default 400 × 300, a
   // half-size 800 × 600 stream): the tracker's workspace is allocated for it at creation.
   uint32_t max_plane_width;
   // See `max_plane_width`.
   uint32_t max_plane_height;
-  // Non-zero (default): estimate the readout; zero: keep the frames' skew.
+  // Non-zero: estimate the readout; zero: keep the frames' skew.
   uint32_t estimate_readout;
-  // Fewest usable frame pairs, at least 2 (default 3).
+  // Fewest usable frame pairs, at least 2.
   uint32_t min_pairs;
-  // Fewest usable point matches over all pairs (default 30).
+  // Fewest usable point matches over all pairs.
   uint32_t min_points;
-  // Solver iterations at most, 1..=100 (default 30).
+  // Solver iterations at most, 1..=100.
   uint32_t iterations;
   // Most matches the tracker finds per pair, 1..=`GYROFUSE_SYNC_MAX_MATCHES` (default
   // 300, the host tool's). The tracker's other settings are its defaults.
@@ -731,15 +731,16 @@ gyrofuse_result gyrofuse_engine_fused_flow(const gyrofuse_engine *engine,
                                            const gyrofuse_rgb8_frame *image_b,
                                            const gyrofuse_flow_outputs *outputs);
 
-// The default sync settings (see `gyrofuse_sync_config`): the host tool's, planes up to
-// 400 × 300 (a half-size 800 × 600 stream).
+// The default sync settings (see `gyrofuse_sync_config`): the host tool's (the core's
+// `SyncConfig` and `TrackerConfig` defaults), planes up to 400 × 300 (a half-size 800 × 600
+// stream). Read the values from it rather than assuming them: they follow the estimator's.
 gyrofuse_sync_config gyrofuse_sync_config_default(void);
 
 // As `gyrofuse_engine_new`, with on-line sync set up by `*sync`: the estimator (64 frame
 // pairs × 256 matches, about 330 KiB), the tracker's workspace for a plane of
-// `max_plane_width × max_plane_height` (about 1.3 MB at 400 × 300) and a buffer of
-// `GYROFUSE_SYNC_MAX_MATCHES` matches (64 KiB) are allocated here, once; no sync call
-// allocates. A `*sync` out of range is `GYROFUSE_BAD_CONFIG`. On error `*out` is untouched.
+// `max_plane_width × max_plane_height` (about 1.3 MB at 400 × 300), a buffer of
+// `GYROFUSE_SYNC_MAX_MATCHES` matches (64 KiB) and a copy of the gyro history (32 bytes a
+// sample of `history_capacity`) are allocated here, once; no sync call allocates. A `*sync` out of range is `GYROFUSE_BAD_CONFIG`. On error `*out` is untouched.
 //
 // # Safety
 // `config`, `sync` and `out` are NULL or valid for reading / writing.
@@ -805,10 +806,12 @@ gyrofuse_result gyrofuse_engine_sync_add_matches(const gyrofuse_engine *engine,
 //
 // Cost: O(pairs · points · (grid points + iterations · (pairs + 1))), bounded by the
 // capacities (64 pairs × 256 points) and the configuration (at most 1001 grid points and 100
-// iterations); with the defaults (101 grid points, 30 iterations) tens of ms to a few hundred
-// ms on a phone core, under the engine's lock. Meant to be called every N frames (say once a
-// second, or once enough pairs are held), from a thread where that wait is acceptable, not
-// per frame. Allocates nothing.
+// iterations): with the defaults (101 grid points, 30 iterations) 0.79 s for 51 pairs and
+// 6203 matches on one x86 core (release). It runs on a copy of the gyro history (taken under
+// the engine's lock in a fraction of a ms), under the sync state's own lock, so fields,
+// homographies and warps on other threads go on meanwhile. Meant to be called every N frames
+// (say once a second, or once enough pairs are held) on a worker thread, not per frame.
+// Allocates nothing.
 //
 // # Safety
 // `engine` is NULL or live; `out` is NULL or writable.

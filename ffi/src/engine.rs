@@ -10,9 +10,12 @@
 //! bytes = 96 KiB, 64 frames × 40 bytes, and a few hundred bytes of camera model and counters:
 //! about 163, 355 or 611 KiB. An engine made with sync ([`Engine::new_with_sync`]) also holds
 //! the estimator, the tracker's workspace and a match buffer ([`SyncState::footprint_bytes`],
-//! about 1.6 MiB for planes up to 400 × 300), allocated at creation too.
+//! about 1.9 MiB for planes up to 400 × 300 and the default history), allocated at creation too.
 //!
-//! Sync (`sync_*`) is compute side, under the lock. An applied estimate is kept as an offset and
+//! Sync (`sync_*`) is compute side. The sync state has its own lock, taken before the compute
+//! lock (never the other way round): pairs and estimates run under it, taking the compute lock
+//! only to read frames and to copy the gyro history, so that a long estimate never holds up
+//! the per-frame calls. An applied estimate is kept as an offset and
 //! a readout beside the core engine, whose camera keeps the configured offset: every frame is
 //! handed to the core with its timestamp moved by the change of offset and the estimated
 //! readout as its skew, which is exact, since the core only ever adds the offset to a frame's
@@ -138,6 +141,9 @@ pub struct Engine {
     /// The producer's own state; only the holder of the queue's producer flag touches it.
     window: Window,
     compute: Mutex<Compute>,
+    /// The estimator and its buffers (`gyrofuse_engine_new_with_sync`), or `None`. Locked
+    /// before `compute` when both are needed.
+    sync: Option<Mutex<Box<SyncState>>>,
 }
 
 /// The plausibility window's producer-side state (atomics only so that `Engine` is `Sync`;
@@ -194,8 +200,6 @@ struct Compute {
     next_frame: usize,
     readout_ns: i64,
     patches: usize,
-    /// The estimator and its buffers (`gyrofuse_engine_new_with_sync`), or `None`.
-    sync: Option<Box<SyncState>>,
     /// The offset and readout `gyrofuse_engine_sync_apply` set, or `None` (the configured
     /// offset and each frame's own skew).
     applied: Option<Applied>,
@@ -260,7 +264,10 @@ impl Engine {
         sync: Option<&gyrofuse_sync_config>,
     ) -> Result<Box<Self>, gyrofuse_result> {
         let c = config.check()?;
-        let sync = sync.map(SyncState::new).transpose()?;
+        let sync = sync
+            .map(|s| SyncState::new(s, c.history_capacity, c.history))
+            .transpose()?
+            .map(Mutex::new);
         let core = CoreEngine::new(&c)?;
         let queue = GyroQueue::try_new().ok_or(GYROFUSE_OUT_OF_MEMORY)?;
         try_box(Self {
@@ -287,9 +294,9 @@ impl Engine {
                 next_frame: 0,
                 readout_ns: c.readout_ns,
                 patches: c.settings.layout.count(),
-                sync,
                 applied: None,
             }),
+            sync,
         })
         .ok_or(GYROFUSE_OUT_OF_MEMORY)
     }
@@ -426,6 +433,7 @@ impl Engine {
     /// queued samples too (they are drained into the history before it is cleared). A push
     /// racing the reset may land on either side of it.
     pub fn reset(&self) {
+        let mut sync = self.sync_lock();
         let mut c = self.lock();
         self.reset_epoch.fetch_add(1, Ordering::Release);
         self.newest_frame_ns.store(NO_TIME, Ordering::Relaxed);
@@ -433,7 +441,7 @@ impl Engine {
         with_core!(&mut c.core, e => e.clear_history());
         c.frames = [None; FRAME_HISTORY];
         c.next_frame = 0;
-        if let Some(sync) = c.sync.as_mut() {
+        if let Some(sync) = sync.as_mut() {
             sync.estimator.clear();
         }
         self.resets.fetch_add(1, Ordering::Relaxed);
@@ -582,15 +590,11 @@ impl Engine {
         stride: usize,
         scale: f32,
     ) -> Result<usize, gyrofuse_result> {
-        let mut c = self.lock();
-        self.drain(&mut c);
-        if c.sync.is_none() {
-            return Err(GYROFUSE_SYNC_NOT_ENABLED);
-        }
-        let (fa, fb, camera) = c.sync_pair(frame_a, frame_b)?;
-        let sync = c.sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let mut sync = self.sync_lock();
+        let sync = sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let (fa, fb, camera) = self.sync_pair(frame_a, frame_b)?;
         let n = sync.track(a, b, width as usize, height as usize, stride, scale)?;
-        let SyncState { estimator, matches, .. } = &mut **sync;
+        let SyncState { estimator, matches, .. } = &mut ***sync;
         let added = estimator.add_pair(&camera, &fa, &fb, matches.get(..n).unwrap_or(&[]))?;
         Ok(added.kept)
     }
@@ -603,15 +607,11 @@ impl Engine {
         frame_b: i64,
         m: &[gyrofuse_point_match],
     ) -> Result<usize, gyrofuse_result> {
-        let mut c = self.lock();
-        self.drain(&mut c);
-        if c.sync.is_none() {
-            return Err(GYROFUSE_SYNC_NOT_ENABLED);
-        }
-        let (fa, fb, camera) = c.sync_pair(frame_a, frame_b)?;
-        let sync = c.sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let mut sync = self.sync_lock();
+        let sync = sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let (fa, fb, camera) = self.sync_pair(frame_a, frame_b)?;
         let n = sync.take_matches(m)?;
-        let SyncState { estimator, matches, .. } = &mut **sync;
+        let SyncState { estimator, matches, .. } = &mut ***sync;
         let added = estimator.add_pair(&camera, &fa, &fb, matches.get(..n).unwrap_or(&[]))?;
         Ok(added.kept)
     }
@@ -624,15 +624,11 @@ impl Engine {
         frame_b: i64,
         xy: &[f32],
     ) -> Result<usize, gyrofuse_result> {
-        let mut c = self.lock();
-        self.drain(&mut c);
-        if c.sync.is_none() {
-            return Err(GYROFUSE_SYNC_NOT_ENABLED);
-        }
-        let (fa, fb, camera) = c.sync_pair(frame_a, frame_b)?;
-        let sync = c.sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let mut sync = self.sync_lock();
+        let sync = sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
+        let (fa, fb, camera) = self.sync_pair(frame_a, frame_b)?;
         let n = sync.take_xy(xy)?;
-        let SyncState { estimator, matches, .. } = &mut **sync;
+        let SyncState { estimator, matches, .. } = &mut ***sync;
         let added = estimator.add_pair(&camera, &fa, &fb, matches.get(..n).unwrap_or(&[]))?;
         Ok(added.kept)
     }
@@ -640,18 +636,23 @@ impl Engine {
     /// Compute side: the estimate from the held pairs on the engine's gyro history, searched
     /// around the engine's current offset. Bounded cost (see `gyrofuse_engine_sync_estimate`).
     pub fn sync_estimate(&self) -> Result<gyrofuse_sync_estimate, gyrofuse_result> {
-        let mut c = self.lock();
-        self.drain(&mut c);
-        let camera = c.camera();
-        let Compute { core, sync, .. } = &mut *c;
+        let mut sync = self.sync_lock();
         let sync = sync.as_mut().ok_or(GYROFUSE_SYNC_NOT_ENABLED)?;
-        // The core asks the held frames for the readout first, so that an empty estimator says
-        // NoReadout; with nothing held, too few pairs is the reason a HAL can act on.
+        // With nothing held, too few pairs is the reason a HAL can act on (the core said
+        // NoReadout before 2a9502a; the check costs nothing and keeps the answer whatever it
+        // asks first).
         if sync.estimator.is_empty() {
             return Err(GYROFUSE_SYNC_TOO_FEW_PAIRS);
         }
-        let estimate = with_core!(core, e => sync.estimator.estimate(e.history(), &camera))?;
-        Ok(estimate.into())
+        let camera = {
+            let mut c = self.lock();
+            self.drain(&mut c);
+            with_core!(&c.core, e => sync.history.copy_from(e.history()));
+            c.camera()
+        };
+        // The compute lock is free again: the per-frame calls go on during the estimate.
+        let SyncState { estimator, history, .. } = &mut ***sync;
+        Ok(history.estimate(estimator, &camera)?.into())
     }
 
     /// Compute side: from now on the camera's time base has `estimate`'s offset, and every
@@ -693,17 +694,35 @@ impl Engine {
     /// Compute side: starts sync over: forgets the held pairs and any applied estimate (back
     /// to the configured offset and each frame's own skew).
     pub fn sync_reset(&self) {
+        let mut sync = self.sync_lock();
+        if let Some(sync) = sync.as_mut() {
+            sync.estimator.clear();
+        }
         let mut c = self.lock();
         self.drain(&mut c);
         c.applied = None;
-        if let Some(sync) = c.sync.as_mut() {
-            sync.estimator.clear();
-        }
     }
 
     /// Compute side: pairs the estimator holds (0 without sync).
     pub fn sync_pairs(&self) -> usize {
-        self.lock().sync.as_ref().map_or(0, |s| s.estimator.len())
+        self.sync_lock().as_ref().map_or(0, |s| s.estimator.len())
+    }
+
+    /// The sync state, locked (`None` without sync): taken before the compute lock.
+    fn sync_lock(&self) -> Option<MutexGuard<'_, Box<SyncState>>> {
+        self.sync.as_ref().map(|m| m.lock().unwrap_or_else(PoisonError::into_inner))
+    }
+
+    /// Frames `a`, `b` and the camera for a sync pair (see [`Compute::sync_pair`]), under the
+    /// compute lock for as long as it takes to read them.
+    fn sync_pair(
+        &self,
+        a: i64,
+        b: i64,
+    ) -> Result<(Frame, Frame, gyrofuse_core::CameraModel), gyrofuse_result> {
+        let mut c = self.lock();
+        self.drain(&mut c);
+        c.sync_pair(a, b)
     }
 
     /// Compute side: the counters, after draining the queue.
@@ -1176,7 +1195,7 @@ pub(crate) mod tests {
     #[test]
     #[cfg_attr(miri, ignore = "a 1.3 MB tracker workspace: slow under Miri")]
     fn sync_checks_its_inputs_then_holds_pairs() {
-        let sync = gyrofuse_sync_config::DEFAULT;
+        let sync = gyrofuse_sync_config::defaults();
         let e = Engine::new_with_sync(&config(), Some(&sync)).unwrap();
         let bad = gyrofuse_sync_config { min_pairs: 0, ..sync };
         assert_eq!(Engine::new_with_sync(&config(), Some(&bad)).unwrap_err(), GYROFUSE_BAD_CONFIG);

@@ -11,12 +11,20 @@
 //! luma plane it has), estimate a gyro bias, or apply an estimate on its own.
 //!
 //! Memory: everything at creation, about 330 KiB of estimator, `workspace_len` f32 of tracker
-//! workspace for the largest plane (about 1.3 MB at 400×300) and [`GYROFUSE_SYNC_MAX_MATCHES`]
-//! matches (64 KiB); nothing after.
+//! workspace for the largest plane (about 1.3 MB at 400×300), [`GYROFUSE_SYNC_MAX_MATCHES`]
+//! matches (64 KiB) and a copy of the engine's gyro history (32 bytes a sample: 256 KiB at the
+//! default 8192); nothing after.
+//!
+//! Why the copy: an estimate takes long (0.79 s for the real recording's 51 pairs on one core of
+//! the x86 test host, release), and the gyro history lives behind the engine's compute lock,
+//! which the camera thread's fields and homographies take every frame. The estimate copies the
+//! history into its own (a fraction of a ms under the lock) and runs on the copy under the sync
+//! state's own lock, so that it never holds up the per-frame calls.
 
 use gyrofuse_core::sync::StandardSyncEstimator;
 use gyrofuse_core::{
-    CoverageError, PointMatch, SyncConfig, SyncError, SyncEstimate, TrackError, TrackerConfig,
+    CameraModel, CoverageError, GyroHistory, HistoryConfig, PointMatch, SyncConfig, SyncError,
+    SyncEstimate, TrackError, TrackerConfig,
 };
 
 use crate::alloc::{try_box, try_zeroed};
@@ -27,43 +35,43 @@ use crate::result::gyrofuse_result::{self, *};
 pub const GYROFUSE_SYNC_MAX_MATCHES: u32 = 4096;
 
 /// Sync settings for `gyrofuse_engine_new_with_sync`. Start from
-/// `gyrofuse_sync_config_default()`. Times in ns, image errors in stream px; flags are 0
-/// (false) or non-zero (true).
+/// `gyrofuse_sync_config_default()`, whose values are the estimator's own defaults. Times in
+/// ns, image errors in stream px; flags are 0 (false) or non-zero (true).
 #[allow(non_camel_case_types)] // The C name.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct gyrofuse_sync_config {
-    /// The offset is searched in ± this around the current offset, ns (default 50 ms, at most 1 s).
+    /// The offset is searched in ± this around the current offset, ns (at most 1 s).
     pub search_range_ns: i64,
-    /// Spacing of the coarse grid over that range, ns (default 1 ms; at most 1001 grid points).
+    /// Spacing of the coarse grid over that range, ns (at most 1001 grid points).
     pub search_step_ns: i64,
-    /// The readout to start from, ns; negative (default): the mean skew of the pairs' frames.
+    /// The readout to start from, ns; negative: the mean skew of the pairs' frames.
     pub readout_start_ns: i64,
-    /// Scale of the Cauchy loss on each match's transfer error, px (default 1).
+    /// Scale of the Cauchy loss on each match's transfer error, px.
     pub robust_scale_px: f64,
     /// The readout stays within `[readout_min_factor, readout_max_factor]` × the start readout
-    /// (default 0.5 and 1.5; the interval must hold 1, within 0..=10).
+    /// (the interval must hold 1, within 0..=10).
     pub readout_min_factor: f64,
     /// See `readout_min_factor`.
     pub readout_max_factor: f64,
     /// Refuse (`GYROFUSE_SYNC_MOTION_TOO_WEAK`) when 1 ms of offset moves the predicted points
-    /// by less than this RMS, px (default 0.005).
+    /// by less than this RMS, px.
     pub min_sensitivity_px_per_ms: f64,
     /// Refuse (`GYROFUSE_SYNC_UNCERTAIN`) when the offset's jackknife deviation is above
-    /// this, ns (default 1 ms).
+    /// this, ns.
     pub max_offset_std_ns: f64,
     /// Largest luma plane `gyrofuse_engine_sync_add_luma` takes, px (default 400 × 300, a
     /// half-size 800 × 600 stream): the tracker's workspace is allocated for it at creation.
     pub max_plane_width: u32,
     /// See `max_plane_width`.
     pub max_plane_height: u32,
-    /// Non-zero (default): estimate the readout; zero: keep the frames' skew.
+    /// Non-zero: estimate the readout; zero: keep the frames' skew.
     pub estimate_readout: u32,
-    /// Fewest usable frame pairs, at least 2 (default 3).
+    /// Fewest usable frame pairs, at least 2.
     pub min_pairs: u32,
-    /// Fewest usable point matches over all pairs (default 30).
+    /// Fewest usable point matches over all pairs.
     pub min_points: u32,
-    /// Solver iterations at most, 1..=100 (default 30).
+    /// Solver iterations at most, 1..=100.
     pub iterations: u32,
     /// Most matches the tracker finds per pair, 1..=`GYROFUSE_SYNC_MAX_MATCHES` (default
     /// 300, the host tool's). The tracker's other settings are its defaults.
@@ -73,29 +81,54 @@ pub struct gyrofuse_sync_config {
 }
 
 impl gyrofuse_sync_config {
-    /// The defaults: the core's [`SyncConfig`] and [`TrackerConfig`] defaults (what the host
-    /// tool's `gyrofuse sync` uses), planes up to 400 × 300. (C gets them from
-    /// `gyrofuse_sync_config_default()`.)
+    /// Every field zero: refused by [`gyrofuse_sync_config::check`].
     ///
     /// cbindgen:ignore
-    pub const DEFAULT: Self = Self {
-        search_range_ns: 50_000_000,
-        search_step_ns: 1_000_000,
-        readout_start_ns: -1,
-        robust_scale_px: 1.0,
-        readout_min_factor: 0.5,
-        readout_max_factor: 1.5,
-        min_sensitivity_px_per_ms: 0.005,
-        max_offset_std_ns: 1_000_000.0,
-        max_plane_width: 400,
-        max_plane_height: 300,
-        estimate_readout: 1,
-        min_pairs: 3,
-        min_points: 30,
-        iterations: 30,
-        tracker_max_corners: 300,
+    pub(crate) const ZEROED: Self = Self {
+        search_range_ns: 0,
+        search_step_ns: 0,
+        readout_start_ns: 0,
+        robust_scale_px: 0.0,
+        readout_min_factor: 0.0,
+        readout_max_factor: 0.0,
+        min_sensitivity_px_per_ms: 0.0,
+        max_offset_std_ns: 0.0,
+        max_plane_width: 0,
+        max_plane_height: 0,
+        estimate_readout: 0,
+        min_pairs: 0,
+        min_points: 0,
+        iterations: 0,
+        tracker_max_corners: 0,
         reserved: 0,
     };
+
+    /// The defaults: the core's [`SyncConfig`] and [`TrackerConfig`] defaults, read from them
+    /// (so that they are the host tool's `gyrofuse sync` settings whatever the core changes),
+    /// planes up to 400 × 300. C gets them from `gyrofuse_sync_config_default()`.
+    pub fn defaults() -> Self {
+        let s = SyncConfig::default();
+        let t = TrackerConfig::default();
+        let count = |v: usize| u32::try_from(v).unwrap_or(u32::MAX);
+        Self {
+            search_range_ns: s.search_range_ns,
+            search_step_ns: s.search_step_ns,
+            readout_start_ns: s.readout_start_ns.unwrap_or(-1),
+            robust_scale_px: s.robust_scale_px,
+            readout_min_factor: s.readout_bounds.0,
+            readout_max_factor: s.readout_bounds.1,
+            min_sensitivity_px_per_ms: s.min_sensitivity_px_per_ms,
+            max_offset_std_ns: s.max_offset_std_ns,
+            max_plane_width: 400,
+            max_plane_height: 300,
+            estimate_readout: u32::from(s.estimate_readout),
+            min_pairs: count(s.min_pairs),
+            min_points: count(s.min_points),
+            iterations: count(s.iterations),
+            tracker_max_corners: count(t.max_corners),
+            reserved: 0,
+        }
+    }
 
     /// The core configurations, or `GYROFUSE_BAD_CONFIG` for any field out of range.
     pub fn check(&self) -> Result<(SyncConfig, TrackerConfig), gyrofuse_result> {
@@ -133,7 +166,7 @@ impl gyrofuse_sync_config {
 
 impl Default for gyrofuse_sync_config {
     fn default() -> Self {
-        Self::DEFAULT
+        Self::defaults()
     }
 }
 
@@ -207,6 +240,77 @@ pub struct SyncState {
     pub matches: Vec<PointMatch>,
     /// Largest plane (width, height), px.
     pub max_plane: (usize, usize),
+    /// The gyro history the estimate runs on: a copy of the engine's, made at each estimate.
+    pub history: ScratchHistory,
+}
+
+/// A gyro history of the engine's capacity (a const generic in the core), for the estimate.
+#[derive(Debug)]
+pub enum ScratchHistory {
+    /// 2048 samples.
+    Small(Box<GyroHistory<2048>>),
+    /// 8192 samples.
+    Default(Box<GyroHistory<8192>>),
+    /// 16384 samples.
+    Large(Box<GyroHistory<16384>>),
+}
+
+impl ScratchHistory {
+    /// An empty history of `capacity` samples (2048, 8192 or 16384) and `config`'s limits.
+    pub fn new(capacity: u32, config: HistoryConfig) -> Result<Self, gyrofuse_result> {
+        fn boxed<const N: usize>(
+            config: HistoryConfig,
+        ) -> Result<Box<GyroHistory<N>>, gyrofuse_result> {
+            let h = GyroHistory::new(config).map_err(|_| GYROFUSE_BAD_CONFIG)?;
+            try_box(h).ok_or(GYROFUSE_OUT_OF_MEMORY)
+        }
+        Ok(match capacity {
+            2048 => Self::Small(boxed(config)?),
+            8192 => Self::Default(boxed(config)?),
+            16384 => Self::Large(boxed(config)?),
+            _ => return Err(GYROFUSE_BAD_CONFIG),
+        })
+    }
+
+    /// Heap bytes of a history of `capacity` samples (0 for an unsupported capacity).
+    pub const fn footprint_bytes(capacity: u32) -> usize {
+        match capacity {
+            2048 => size_of::<GyroHistory<2048>>(),
+            8192 => size_of::<GyroHistory<8192>>(),
+            16384 => size_of::<GyroHistory<16384>>(),
+            _ => 0,
+        }
+    }
+
+    /// Holds exactly `source`'s samples: cleared, then each pushed in order (the same samples
+    /// into a history of the same capacity and limits: the same windows). No allocation.
+    pub fn copy_from<const N: usize>(&mut self, source: &GyroHistory<N>) {
+        fn refill<const M: usize, const N: usize>(h: &mut GyroHistory<M>, s: &GyroHistory<N>) {
+            h.clear();
+            for sample in s.iter() {
+                // Each was accepted by a history of the same limits, in this order.
+                let _ = h.push(*sample);
+            }
+        }
+        match self {
+            Self::Small(h) => refill(h, source),
+            Self::Default(h) => refill(h, source),
+            Self::Large(h) => refill(h, source),
+        }
+    }
+
+    /// The estimate of `estimator` on this history under `camera`.
+    pub fn estimate(
+        &self,
+        estimator: &mut StandardSyncEstimator,
+        camera: &CameraModel,
+    ) -> Result<SyncEstimate, SyncError> {
+        match self {
+            Self::Small(h) => estimator.estimate(&**h, camera),
+            Self::Default(h) => estimator.estimate(&**h, camera),
+            Self::Large(h) => estimator.estimate(&**h, camera),
+        }
+    }
 }
 
 impl core::fmt::Debug for SyncState {
@@ -220,9 +324,14 @@ impl core::fmt::Debug for SyncState {
 }
 
 impl SyncState {
-    /// Allocates everything sync needs, once. Builds the estimator by value (330 KiB of
-    /// stack): call it on the engine's build thread.
-    pub fn new(config: &gyrofuse_sync_config) -> Result<Box<Self>, gyrofuse_result> {
+    /// Allocates everything sync needs, once, for an engine whose history holds `capacity`
+    /// samples under `history`'s limits. Builds the estimator and the history by value (330
+    /// and up to 512 KiB of stack): call it on the engine's build thread.
+    pub fn new(
+        config: &gyrofuse_sync_config,
+        capacity: u32,
+        history: HistoryConfig,
+    ) -> Result<Box<Self>, gyrofuse_result> {
         let (sync, tracker) = config.check()?;
         let max_plane = (config.max_plane_width as usize, config.max_plane_height as usize);
         let len = gyrofuse_core::workspace_len(max_plane.0, max_plane.1, &tracker)
@@ -232,12 +341,14 @@ impl SyncState {
         let workspace = try_zeroed::<f32>(len).ok_or(GYROFUSE_OUT_OF_MEMORY)?;
         let matches = try_zeroed::<PointMatch>(GYROFUSE_SYNC_MAX_MATCHES as usize)
             .ok_or(GYROFUSE_OUT_OF_MEMORY)?;
-        try_box(Self { estimator, tracker, workspace, matches, max_plane })
+        let history = ScratchHistory::new(capacity, history)?;
+        try_box(Self { estimator, tracker, workspace, matches, max_plane, history })
             .ok_or(GYROFUSE_OUT_OF_MEMORY)
     }
 
-    /// Heap bytes of the sync state for `config` (0 if it is invalid).
-    pub fn footprint_bytes(config: &gyrofuse_sync_config) -> usize {
+    /// Heap bytes of the sync state for `config` beside an engine of history `capacity` (0 if
+    /// it is invalid).
+    pub fn footprint_bytes(config: &gyrofuse_sync_config, capacity: u32) -> usize {
         let Ok((_, tracker)) = config.check() else { return 0 };
         let (w, h) = (config.max_plane_width as usize, config.max_plane_height as usize);
         let workspace = gyrofuse_core::workspace_len(w, h, &tracker).unwrap_or(0);
@@ -245,6 +356,7 @@ impl SyncState {
             + size_of::<StandardSyncEstimator>()
             + workspace * size_of::<f32>()
             + GYROFUSE_SYNC_MAX_MATCHES as usize * size_of::<PointMatch>()
+            + ScratchHistory::footprint_bytes(capacity)
     }
 
     /// Tracks luma plane `a` into `b` (`width × height`, rows `stride` bytes apart) into
@@ -337,15 +449,16 @@ mod tests {
 
     #[test]
     fn the_default_is_the_core_default() {
-        let (sync, tracker) = gyrofuse_sync_config::DEFAULT.check().unwrap();
+        let d = gyrofuse_sync_config::defaults();
+        let (sync, tracker) = d.check().unwrap();
         assert_eq!(sync, SyncConfig::default());
         assert_eq!(tracker, TrackerConfig::default());
         for bad in [
-            gyrofuse_sync_config { min_pairs: 1, ..gyrofuse_sync_config::DEFAULT },
-            gyrofuse_sync_config { max_plane_width: 0, ..gyrofuse_sync_config::DEFAULT },
-            gyrofuse_sync_config { tracker_max_corners: 5000, ..gyrofuse_sync_config::DEFAULT },
-            gyrofuse_sync_config { reserved: 1, ..gyrofuse_sync_config::DEFAULT },
-            gyrofuse_sync_config { search_step_ns: 0, ..gyrofuse_sync_config::DEFAULT },
+            gyrofuse_sync_config { min_pairs: 1, ..d },
+            gyrofuse_sync_config { max_plane_width: 0, ..d },
+            gyrofuse_sync_config { tracker_max_corners: 5000, ..d },
+            gyrofuse_sync_config { reserved: 1, ..d },
+            gyrofuse_sync_config { search_step_ns: 0, ..d },
         ] {
             assert_eq!(bad.check().unwrap_err(), GYROFUSE_BAD_CONFIG, "{bad:?}");
         }

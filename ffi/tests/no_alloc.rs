@@ -235,13 +235,15 @@ fn with_sync() {
     EVERY_THREAD.store(false, Ordering::SeqCst);
     let kept = NET_BYTES.load(Ordering::SeqCst);
     let footprint = (gyrofuse::engine::Engine::footprint_bytes(config.history_capacity)
-        + gyrofuse::sync::SyncState::footprint_bytes(&sync)) as i64;
+        + gyrofuse::sync::SyncState::footprint_bytes(&sync, config.history_capacity))
+        as i64;
     assert!(
         kept >= footprint && kept <= footprint + 1024,
         "creation with sync keeps {kept} bytes, documented {footprint}"
     );
-    let sync_bytes = gyrofuse::sync::SyncState::footprint_bytes(&sync) >> 10;
-    assert!((1500..=1800).contains(&sync_bytes), "the docs say about 1.6 MiB: {sync_bytes} KiB");
+    let sync_bytes =
+        gyrofuse::sync::SyncState::footprint_bytes(&sync, config.history_capacity) >> 10;
+    assert!((1800..=2000).contains(&sync_bytes), "the docs say about 1.9 MiB: {sync_bytes} KiB");
 
     let t: Vec<i64> = (0..=400).map(|i| i * 1_000_000).collect();
     let r: Vec<f32> = t.iter().flat_map(|i| [0.01, 0.2 + *i as f32 * 1e-9, -0.05]).collect();

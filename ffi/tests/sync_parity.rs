@@ -207,7 +207,10 @@ fn real_recording() {
     let host_refused = host.pairs.iter().filter(|p| p.kept == 0).count();
     assert_eq!(refused_pairs, host_refused, "pairs without usable matches");
 
+    let started = std::time::Instant::now();
     let c = estimate(e);
+    // Printed, not asserted: the cost of one estimate of 51 pairs (docs/c-api.md quotes it).
+    eprintln!("gyrofuse_engine_sync_estimate took {:?}", started.elapsed());
     eprintln!(
         "real recording, pairs {FIRST_PAIR}..={LAST_PAIR}: C {c:?}\nhost {:?} (declared offset {} ns, readout {} ns)",
         host.estimate, host.declared_offset_ns, host.declared_readout_ns

@@ -3,8 +3,10 @@
 //! estimate, applying it, starting over. The logic is [`crate::engine::Engine`]'s `sync_*` and
 //! [`crate::sync`]; this module only turns pointers into references and slices.
 //!
-//! Threads: every call here is compute side (the engine's lock, never the sensor thread's
-//! push calls); allocation: none after `gyrofuse_engine_new_with_sync`.
+//! Threads: every call here is compute side, from any thread. The sync state has its own lock,
+//! taken before the engine's: an estimate runs on a copy of the gyro history and holds up only
+//! the other sync calls and `gyrofuse_engine_reset`, never the per-frame calls or the sensor
+//! thread's pushes. Allocation: none after `gyrofuse_engine_new_with_sync`.
 
 use super::{boundary, engine, fits_a_slice, gyrofuse_engine, over_engine};
 use crate::config::gyrofuse_config;
@@ -13,18 +15,21 @@ use crate::result::gyrofuse_result;
 use crate::result::gyrofuse_result::*;
 use crate::sync::{gyrofuse_point_match, gyrofuse_sync_config, gyrofuse_sync_estimate};
 
-/// The default sync settings (see `gyrofuse_sync_config`): the host tool's, planes up to
-/// 400 × 300 (a half-size 800 × 600 stream).
+/// The default sync settings (see `gyrofuse_sync_config`): the host tool's (the core's
+/// `SyncConfig` and `TrackerConfig` defaults), planes up to 400 × 300 (a half-size 800 × 600
+/// stream). Read the values from it rather than assuming them: they follow the estimator's.
 #[unsafe(no_mangle)]
 pub extern "C" fn gyrofuse_sync_config_default() -> gyrofuse_sync_config {
-    boundary(gyrofuse_sync_config::DEFAULT, || gyrofuse_sync_config::DEFAULT)
+    // Should reading the defaults ever panic, the zeroed configuration, which every check
+    // refuses (no pairs needed, no search step), is given instead.
+    boundary(gyrofuse_sync_config::ZEROED, gyrofuse_sync_config::defaults)
 }
 
 /// As `gyrofuse_engine_new`, with on-line sync set up by `*sync`: the estimator (64 frame
 /// pairs × 256 matches, about 330 KiB), the tracker's workspace for a plane of
-/// `max_plane_width × max_plane_height` (about 1.3 MB at 400 × 300) and a buffer of
-/// `GYROFUSE_SYNC_MAX_MATCHES` matches (64 KiB) are allocated here, once; no sync call
-/// allocates. A `*sync` out of range is `GYROFUSE_BAD_CONFIG`. On error `*out` is untouched.
+/// `max_plane_width × max_plane_height` (about 1.3 MB at 400 × 300), a buffer of
+/// `GYROFUSE_SYNC_MAX_MATCHES` matches (64 KiB) and a copy of the gyro history (32 bytes a
+/// sample of `history_capacity`) are allocated here, once; no sync call allocates. A `*sync` out of range is `GYROFUSE_BAD_CONFIG`. On error `*out` is untouched.
 ///
 /// # Safety
 /// `config`, `sync` and `out` are NULL or valid for reading / writing.
@@ -180,10 +185,12 @@ pub unsafe extern "C" fn gyrofuse_engine_sync_add_matches(
 ///
 /// Cost: O(pairs · points · (grid points + iterations · (pairs + 1))), bounded by the
 /// capacities (64 pairs × 256 points) and the configuration (at most 1001 grid points and 100
-/// iterations); with the defaults (101 grid points, 30 iterations) tens of ms to a few hundred
-/// ms on a phone core, under the engine's lock. Meant to be called every N frames (say once a
-/// second, or once enough pairs are held), from a thread where that wait is acceptable, not
-/// per frame. Allocates nothing.
+/// iterations): with the defaults (101 grid points, 30 iterations) 0.79 s for 51 pairs and
+/// 6203 matches on one x86 core (release). It runs on a copy of the gyro history (taken under
+/// the engine's lock in a fraction of a ms), under the sync state's own lock, so fields,
+/// homographies and warps on other threads go on meanwhile. Meant to be called every N frames
+/// (say once a second, or once enough pairs are held) on a worker thread, not per frame.
+/// Allocates nothing.
 ///
 /// # Safety
 /// `engine` is NULL or live; `out` is NULL or writable.

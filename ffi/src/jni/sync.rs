@@ -268,7 +268,7 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeDefaultSyncScalars<'l>(
     _: JClass<'l>,
 ) -> JLongArray<'l> {
     env.with_env(|env| -> Result<_, Error> {
-        let (s, _) = pack(&gyrofuse_sync_config::DEFAULT);
+        let (s, _) = pack(&gyrofuse_sync_config::defaults());
         let out = JLongArray::new(env, s.len())?;
         out.set_region(env, 0, &s)?;
         Ok(out)
@@ -282,7 +282,7 @@ extern "system" fn Java_dev_gyrofuse_GyroFuse_nativeDefaultSyncReals<'l>(
     _: JClass<'l>,
 ) -> JDoubleArray<'l> {
     env.with_env(|env| -> Result<_, Error> {
-        let (_, r) = pack(&gyrofuse_sync_config::DEFAULT);
+        let (_, r) = pack(&gyrofuse_sync_config::defaults());
         let out = JDoubleArray::new(env, r.len())?;
         out.set_region(env, 0, &r)?;
         Ok(out)
@@ -299,7 +299,7 @@ mod tests {
         let c = gyrofuse_sync_config {
             max_plane_width: 640,
             readout_start_ns: 12_345,
-            ..gyrofuse_sync_config::DEFAULT
+            ..gyrofuse_sync_config::defaults()
         };
         let (s, r) = pack(&c);
         assert_eq!(unpack(&s, &r), Ok(c));

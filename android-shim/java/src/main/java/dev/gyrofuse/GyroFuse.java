@@ -127,7 +127,8 @@ public final class GyroFuse implements AutoCloseable {
     /**
      * A new engine for {@code config} with on-line gyro–camera sync set up by {@code sync} (the
      * values are copied): allocates the engine (about 355 KiB) and the estimator, the tracker's
-     * workspace for the largest plane and a match buffer (about 1.6 MiB at 400 × 300) once; no
+     * workspace for the largest plane, a match buffer and a copy of the gyro history (about 1.9 MiB
+     * at 400 × 300 and the default history) once; no
      * sync call allocates after.
      *
      * @throws InvalidArgumentException {@link Result#NULL_POINTER} for a null config,
@@ -457,9 +458,10 @@ public final class GyroFuse implements AutoCloseable {
     /**
      * Compute side: the gyro time offset and readout that best explain the held pairs under the
      * engine's gyro history and camera, searched around the offset in use. Costs
-     * O(pairs · points · (grid points + iterations · (pairs + 1))) under the engine's lock:
-     * tens to a few hundred ms; call it every N frames (say once a second), not per frame.
-     * Allocates nothing native.
+     * O(pairs · points · (grid points + iterations · (pairs + 1))): 0.79 s for 51 pairs on one
+     * x86 core, more on a phone; call it every N frames (say once a second) on a worker thread,
+     * not per frame. It runs on a copy of the gyro history, so the per-frame calls on other
+     * threads are not held up. Allocates nothing native.
      *
      * @throws SyncRefusedException naming the reason ({@link SyncRefusedException#reason()}):
      *     {@link Result#SYNC_TOO_FEW_PAIRS}, {@link Result#SYNC_TOO_FEW_POINTS},
@@ -613,10 +615,10 @@ public final class GyroFuse implements AutoCloseable {
 
     private static native void nativeSyncReset(long handle);
 
-    /** For the tests: {@code gyrofuse_sync_config_default()} packed as {@link SyncConfig#packScalars()}. */
+    /** For {@link SyncConfig#defaults()}: {@code gyrofuse_sync_config_default()} packed as {@link SyncConfig#packScalars()}. */
     static native long[] nativeDefaultSyncScalars();
 
-    /** For the tests: {@code gyrofuse_sync_config_default()} packed as {@link SyncConfig#packReals()}. */
+    /** For {@link SyncConfig#defaults()}: {@code gyrofuse_sync_config_default()} packed as {@link SyncConfig#packReals()}. */
     static native double[] nativeDefaultSyncReals();
 
     /** For the tests: the native message of result code {@code code}. */

@@ -5,7 +5,8 @@ package dev.gyrofuse;
  * {@link #defaults()} (the host tool's {@code gyrofuse sync} settings, planes up to 400 × 300).
  * {@link GyroFuse#GyroFuse(Config, SyncConfig)} checks every field (a bad one is an
  * {@link InvalidArgumentException} with {@link Result#BAD_CONFIG}), copies the values and
- * allocates the estimator and the tracker's buffers once (about 1.6 MiB at 400 × 300).
+ * allocates the estimator, the tracker's buffers and a copy of the gyro history once (about
+ * 1.9 MiB at 400 × 300 and the default history).
  */
 public final class SyncConfig {
     /** The offset is searched in ± this around the current offset, ns (at most 1 s). */
@@ -39,24 +40,29 @@ public final class SyncConfig {
     /** Refuse ({@link Result#SYNC_UNCERTAIN}) when the offset's deviation is above this, ns. */
     public double maxOffsetStdNs;
 
-    /** The defaults of {@code gyrofuse_sync_config_default()}. */
+    /**
+     * The defaults of {@code gyrofuse_sync_config_default()}, read from the native library (they
+     * are the estimator's own, and follow it): planes up to 400 × 300.
+     */
     public static SyncConfig defaults() {
+        long[] s = GyroFuse.nativeDefaultSyncScalars();
+        double[] r = GyroFuse.nativeDefaultSyncReals();
         SyncConfig c = new SyncConfig();
-        c.searchRangeNs = 50_000_000L;
-        c.searchStepNs = 1_000_000L;
-        c.readoutStartNs = -1;
-        c.maxPlaneWidth = 400;
-        c.maxPlaneHeight = 300;
-        c.estimateReadout = true;
-        c.minPairs = 3;
-        c.minPoints = 30;
-        c.iterations = 30;
-        c.trackerMaxCorners = 300;
-        c.robustScalePx = 1.0;
-        c.readoutMinFactor = 0.5;
-        c.readoutMaxFactor = 1.5;
-        c.minSensitivityPxPerMs = 0.005;
-        c.maxOffsetStdNs = 1_000_000.0;
+        c.searchRangeNs = s[0];
+        c.searchStepNs = s[1];
+        c.readoutStartNs = s[2];
+        c.maxPlaneWidth = (int) s[3];
+        c.maxPlaneHeight = (int) s[4];
+        c.estimateReadout = s[5] != 0;
+        c.minPairs = (int) s[6];
+        c.minPoints = (int) s[7];
+        c.iterations = (int) s[8];
+        c.trackerMaxCorners = (int) s[9];
+        c.robustScalePx = r[0];
+        c.readoutMinFactor = r[1];
+        c.readoutMaxFactor = r[2];
+        c.minSensitivityPxPerMs = r[3];
+        c.maxOffsetStdNs = r[4];
         return c;
     }
 

@@ -10,7 +10,8 @@ import java.util.Arrays;
  * {@code -Xcheck:jni}.
  *
  * <ol>
- *   <li>{@link SyncConfig#defaults()} packs as the native {@code gyrofuse_sync_config_default()}.
+ *   <li>{@link SyncConfig#defaults()} packs back into the native {@code gyrofuse_sync_config_default()}
+ *       (its fields are read in the order they are packed).
  *   <li>An engine without sync refuses the sync calls with {@link SyncRefusedException}
  *       ({@link Result#SYNC_NOT_ENABLED}); a null or bad {@link SyncConfig} is refused.
  *   <li>Synthetic matches made by a "truth" engine with a 7 ms offset and a 20 ms readout (its
