@@ -48,8 +48,9 @@ impl Default for SyncConfig {
     /// the wild are within tens of ms), a 1 px Cauchy scale (a tracker's inliers are well
     /// under it), readout estimated within 0.5–1.5× the declared one, no bias, at least 3 pairs
     /// and 30 points, refusal below 0.02 px/ms of sensitivity (on `gyrofuse synth` sequences
-    /// a camera at rest gives at most 0.005, a hand-held one at least 0.04) or above 1 ms of
-    /// deviation.
+    /// a camera at rest gives at most 0.005, a hand-held one at least 0.04) or above 0.5 ms of
+    /// deviation (on the validation sequences, every estimate with less was within 0.15 ms; one
+    /// with 0.79 ms was 1.3 ms off).
     fn default() -> Self {
         Self {
             search_range_ns: 50_000_000,
@@ -62,7 +63,7 @@ impl Default for SyncConfig {
             min_pairs: 3,
             min_points: 30,
             min_sensitivity_px_per_ms: 0.02,
-            max_offset_std_ns: 1_000_000.0,
+            max_offset_std_ns: 500_000.0,
             iterations: 30,
         }
     }

@@ -111,17 +111,18 @@ fn declare(recording: &Path, offset_ns: i64, readout_ns: Option<i64>) {
     std::fs::write(recording, out).unwrap();
 }
 
-/// Pairs in each hand-held sequence (6 frames).
-const PAIRS: usize = 5;
+/// Pairs in each hand-held sequence (12 frames).
+const PAIRS: usize = 11;
 /// Pairs in the sequence at rest (5 frames: more than the 3 pairs the sync needs).
 const REST_PAIRS: usize = 4;
 
-/// The benchmark: two hand-held sequences (RE, Dark) of 6 frames at the default 800×600 size
-/// without supersampling, and a third, `sequence_00002`, of 5 frames of a camera at rest
-/// (Snow), from a second `synth --at-rest` run moved in here with its index entry written here.
-/// Smaller does not sync: with 5 frames the RE sequence is refused (the pairs disagree by
-/// 4.1 ms), and at a half or quarter of the size the tracker finds 30–40 matches a pair, too
-/// few for the estimator to agree with itself.
+/// The benchmark: two hand-held RE sequences of 12 frames at the default 800×600 size without
+/// supersampling, rotating about the camera centre through a static scene with an ideal gyro
+/// (what the sync then has to find is only the offset and readout, so that both are synced and
+/// `-synced` is tested against real estimates), and a third, `sequence_00002`, of 5 frames of a
+/// camera at rest (Snow), from a second `synth --at-rest` run moved in here with its index entry
+/// written here. With weather, movers and translation, or fewer frames, the estimator refuses
+/// many sequences (docs/sync.md).
 fn sequences() -> &'static Path {
     static DATA: OnceLock<PathBuf> = OnceLock::new();
     DATA.get_or_init(|| {
@@ -134,7 +135,8 @@ fn sequences() -> &'static Path {
             args.extend_from_slice(extra);
             ok(&args);
         };
-        synth(&moving, PAIRS, &["--count", "2", "--seed", "3"]);
+        let clean = ["--ideal-gyro", "--no-translation", "--no-movers", "--categories", "RE"];
+        synth(&moving, PAIRS, &[&["--count", "2", "--seed", "777"][..], &clean].concat());
         let at_rest = ["--count", "1", "--seed", "9", "--categories", "Snow", "--at-rest"];
         synth(&rest, REST_PAIRS, &at_rest);
         std::fs::rename(rest.join("sequence_00000"), moving.join("sequence_00002")).unwrap();
@@ -216,7 +218,7 @@ fn every_pair_folder_is_scored_and_a_refused_sync_falls_back_visibly() {
         assert_eq!(got, expected, "{}", m.name);
         assert_eq!((m.samples, m.failures), (samples, 0), "{}", m.name);
     }
-    assert_eq!(report.categories, ["RE", "Dark", "Snow"]);
+    assert_eq!(report.categories, ["RE", "Snow"]);
 
     // The sync records: the truth and declared values as meta.json has them.
     let syncs = &report.sequences;

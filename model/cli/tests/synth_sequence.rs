@@ -106,7 +106,7 @@ fn sequences_follow_the_documented_format_and_repeat_byte_for_byte() {
         assert_eq!(loaded.frames.len(), 3);
         assert_eq!((profile.readout_ns, profile.spec.gyro_time_offset_ns), (33_312_000, 0));
         for k in 0..3 {
-            let file = std::fs::File::open(dir.join(format!("frame_{k:05}.png"))).unwrap();
+            let file = std::fs::File::open(dir.join(format!("frame_{:05}.png", k + 1))).unwrap();
             let info = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
             let info = info.info();
             assert_eq!((info.width, info.height), (800, 600));

@@ -3,7 +3,7 @@
 //! methods' recordings of a sequence: as declared, synced from the sequence's own frames, and
 //! with the truth of its `meta.json`.
 //!
-//! Pair `k` is frames `frame_<k>.png` → `frame_<k+1>.png`, the recording's frames `k + 1` →
+//! Pair `k` is frames `frame_<k+1>.png` → `frame_<k+2>.png`, the recording's frames `k + 1` →
 //! `k + 2`; its truth is read as a pair sample's ([`crate::dataset::Truth::load`]). A sequence
 //! is synced once, from all its pairs, by `gyrofuse_io::sync::sync_recording` with the default
 //! tracker and estimator; the estimate against the truth is kept as a [`SequenceSync`]. Where the
@@ -178,10 +178,10 @@ impl SequenceEntry {
             .collect()
     }
 
-    /// The frames by recording number: `k + 1` → `frame_<k>.png`.
+    /// The frames by recording number: `n` → `frame_<n>.png`.
     pub fn frame_files(&self, data: &Path) -> BTreeMap<u64, PathBuf> {
         let dir = self.dir(data);
-        (0..self.frames).map(|k| (k as u64 + 1, dir.join(format!("frame_{k:05}.png")))).collect()
+        (1..=self.frames).map(|n| (n as u64, dir.join(format!("frame_{n:05}.png")))).collect()
     }
 }
 

@@ -22,7 +22,7 @@
 //! ```text
 //! <out>/index.json                          {"format": "gyrofuse-synth-sequence", "version": 1,
 //!                                            "sequences": [...]}
-//! <out>/sequence_<S>/frame_<k>.png          frame k (0-based, 5 digits), RGB8 sRGB
+//! <out>/sequence_<S>/frame_<n>.png          frame n = 1..=N as the recording numbers it, RGB8 sRGB
 //! <out>/sequence_<S>/recording.txt          gyrofuse recording: camera, frames 1..=N, the gyro
 //! <out>/sequence_<S>/meta.json              the truth and every drawn parameter
 //! <out>/sequence_<S>/pair_<k>/flow.flo      frames k → k+1 (recording frames k+1 → k+2), as a
@@ -172,7 +172,7 @@ pub struct Sequence {
 /// One file or folder of a sequence's folder, to be rendered and written on its own.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Part {
-    /// `frame_<k>.png`.
+    /// `frame_<k + 1>.png`.
     Frame(usize),
     /// `pair_<k>/`, frames k → k+1.
     Pair(usize),
@@ -338,9 +338,11 @@ pub fn sequence_name(index: usize) -> String {
     format!("sequence_{index:05}")
 }
 
-/// `frame_<k>.png`, zero-padded to 5 digits.
+/// `frame_<n>.png` of 0-based frame `k`, `n = k + 1` its number in the recording (as
+/// `RE_frame-<n>.jpg` of the real recording, so that `gyrofuse sync --frames` pairs the files
+/// with the recording's frames), zero-padded to 5 digits.
 pub fn frame_name(k: usize) -> String {
-    format!("frame_{k:05}.png")
+    format!("frame_{:05}.png", k + 1)
 }
 
 /// `pair_<k>`, zero-padded to 5 digits.

@@ -70,9 +70,9 @@ fn the_same_seed_gives_the_same_bytes() {
         write_sequence(dir, &s).unwrap();
     }
     let mut want = vec![
-        "frame_00000.png".to_string(),
-        "frame_00001.png".into(),
+        "frame_00001.png".to_string(),
         "frame_00002.png".into(),
+        "frame_00003.png".into(),
         "meta.json".into(),
         "recording.txt".into(),
     ];

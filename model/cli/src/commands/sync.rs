@@ -49,14 +49,7 @@ pub struct SyncArgs {
 
 /// `gyrofuse sync`.
 pub fn run(args: &SyncArgs) -> Result<(), CliError> {
-    let (mut loaded, profile) = args.input.load()?;
-    let files = frame_files(&args.frames)?;
-    let pairs = match &args.pairs {
-        Some(s) => parse_pairs(s)?,
-        None => every_pair(&files).ok_or_else(|| {
-            CliError::Usage(format!("{}: no two consecutive frames", args.frames.display()))
-        })?,
-    };
+    let given_pairs = args.pairs.as_deref().map(parse_pairs).transpose()?;
     let range_ns = args.range_ms * 1e6;
     if !(0.0..=1e9).contains(&range_ns) {
         return Err(CliError::Usage(format!(
@@ -70,6 +63,15 @@ pub fn run(args: &SyncArgs) -> Result<(), CliError> {
         estimate_bias: args.bias,
         robust_scale_px: args.robust_px,
         ..SyncConfig::default()
+    };
+    config.validate().map_err(|e| CliError::Usage(e.to_string()))?;
+    let (mut loaded, profile) = args.input.load()?;
+    let files = frame_files(&args.frames)?;
+    let pairs = match given_pairs {
+        Some(p) => p,
+        None => every_pair(&files).ok_or_else(|| {
+            CliError::Usage(format!("{}: no two consecutive frames", args.frames.display()))
+        })?,
     };
     let started = Instant::now();
     let run = sync_recording(&loaded, &profile, &files, pairs, &TrackerConfig::default(), config)
