@@ -324,26 +324,7 @@ fn dataset_report(
         )));
     }
     let mut entries: Vec<Entry> = read_index(data, &args.split)?;
-    if !args.categories.is_empty() {
-        for c in &args.categories {
-            if !entries.iter().any(|e| e.category.eq_ignore_ascii_case(c)) {
-                eprintln!("note: no {c} samples in split {}", args.split);
-            }
-        }
-        entries.retain(|e| args.categories.iter().any(|c| c.eq_ignore_ascii_case(&e.category)));
-    }
-    if entries.is_empty() {
-        return Err(CliError::Usage(format!(
-            "{}: no samples of split {:?}{}",
-            data.join("index.json").display(),
-            args.split,
-            if args.categories.is_empty() {
-                String::new()
-            } else {
-                format!(" in {}", args.categories.join(","))
-            }
-        )));
-    }
+    keep_categories(&mut entries, |e| &e.category, args, data, "samples")?;
     let per_sample = parallel(entries.len(), threads, |i| {
         let entry = &entries[i];
         let dir = sample_dir(data, entry);
@@ -421,26 +402,7 @@ fn sequence_report(
     threads: usize,
 ) -> Result<Report, CliError> {
     let mut entries: Vec<SequenceEntry> = read_sequence_index(data, &args.split)?;
-    if !args.categories.is_empty() {
-        for c in &args.categories {
-            if !entries.iter().any(|e| e.category.eq_ignore_ascii_case(c)) {
-                eprintln!("note: no {c} sequences in split {}", args.split);
-            }
-        }
-        entries.retain(|e| args.categories.iter().any(|c| c.eq_ignore_ascii_case(&e.category)));
-    }
-    if entries.is_empty() {
-        return Err(CliError::Usage(format!(
-            "{}: no sequences of split {:?}{}",
-            data.join("index.json").display(),
-            args.split,
-            if args.categories.is_empty() {
-                String::new()
-            } else {
-                format!(" in {}", args.categories.join(","))
-            }
-        )));
-    }
+    keep_categories(&mut entries, |e| &e.category, args, data, "sequences")?;
     let sync = methods.iter().any(|m| matches!(m, Method::GyroTimed(_, _, Timing::Synced)));
     let per_sequence = parallel(entries.len(), threads, |i| {
         let entry = &entries[i];
@@ -620,4 +582,36 @@ fn pair_error(a: u64, e: EvalError) -> CliError {
         EvalError::Size(m) => CliError::Eval(EvalError::Size(format!("pair {a}→{}: {m}", a + 1))),
         other => CliError::Eval(other),
     }
+}
+
+/// Keeps the `entries` (`what`: samples or sequences) of `--categories`, noting each category
+/// with none; none left is a usage error naming the index.
+fn keep_categories<T>(
+    entries: &mut Vec<T>,
+    category: impl Fn(&T) -> &String,
+    args: &EvalArgs,
+    data: &std::path::Path,
+    what: &str,
+) -> Result<(), CliError> {
+    if !args.categories.is_empty() {
+        for c in &args.categories {
+            if !entries.iter().any(|e| category(e).eq_ignore_ascii_case(c)) {
+                eprintln!("note: no {c} {what} in split {}", args.split);
+            }
+        }
+        entries.retain(|e| args.categories.iter().any(|c| c.eq_ignore_ascii_case(category(e))));
+    }
+    if entries.is_empty() {
+        return Err(CliError::Usage(format!(
+            "{}: no {what} of split {:?}{}",
+            data.join("index.json").display(),
+            args.split,
+            if args.categories.is_empty() {
+                String::new()
+            } else {
+                format!(" in {}", args.categories.join(","))
+            }
+        )));
+    }
+    Ok(())
 }
