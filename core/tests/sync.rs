@@ -211,18 +211,27 @@ fn a_declared_offset_is_the_centre_of_the_search() {
 
 #[test]
 fn a_camera_at_rest_or_turning_steadily_is_refused() {
-    for motion in [Motion::Still, Motion::ConstantRate] {
+    // A noiseless still gyro makes the cost exactly flat (its grid minimum is the range's edge).
+    for (motion, noise) in
+        [(Motion::Still, 0.0), (Motion::Still, 0.003), (Motion::ConstantRate, 0.003)]
+    {
         let cam = camera(0);
-        let history = gyro(motion, &cam, 1000.0, 0.003, 4_000_000);
+        let history = gyro(motion, &cam, 1000.0, noise, 4_000_000);
         let mut sync = estimator(SyncConfig::default());
         let mut rng = Lcg(11);
         for n in 0..11 {
             let (a, b, m) = matches(motion, n, 30_000_000.0, 0.1, 0, &mut rng);
             sync.add_pair(&cam, &a, &b, &m).unwrap();
         }
-        match sync.estimate(&history, &cam) {
-            Err(SyncError::MotionTooWeak { .. } | SyncError::Uncertain { .. }) => {}
-            other => panic!(
+        // A still camera's cost is flat: wherever the grid's minimum falls, the reason given is
+        // the motion.
+        match (motion, sync.estimate(&history, &cam)) {
+            (Motion::Still, Err(SyncError::MotionTooWeak { .. })) => {}
+            (
+                Motion::ConstantRate,
+                Err(SyncError::MotionTooWeak { .. } | SyncError::Uncertain { .. }),
+            ) => {}
+            (_, other) => panic!(
                 "{}: {other:?}",
                 if matches!(motion, Motion::Still) { "still" } else { "steady" }
             ),

@@ -279,7 +279,20 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         let at_edge = |offset_ms: f64| SyncError::AtSearchEdge {
             offset_ns: camera.gyro_time_offset_ns().saturating_add((offset_ms * 1e6) as i64),
         };
+        let sensitivity = |totals: &crate::sync::solve::Totals| {
+            if totals.weight > 0.0 {
+                libm::sqrt(totals.offset_information / totals.weight)
+            } else {
+                0.0
+            }
+        };
         if best == 0 || best == 2 * steps {
+            // A flat cost (a still camera) has its minimum anywhere, at an edge too: say which.
+            let (_, totals) = problem.minimise(start(grid_offset), None, 0);
+            let at = sensitivity(&totals);
+            if at < config.min_sensitivity_px_per_ms {
+                return Err(SyncError::MotionTooWeak { sensitivity_px_per_ms: at });
+            }
             return Err(at_edge(grid_offset));
         }
         // Golden section inside the grid minimum's two neighbours.
@@ -299,11 +312,7 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
             }
         }
         let (x, totals) = problem.minimise(start(0.5 * (lo + hi)), None, config.iterations);
-        let sensitivity = if totals.weight > 0.0 {
-            libm::sqrt(totals.offset_information / totals.weight)
-        } else {
-            0.0
-        };
+        let sensitivity = sensitivity(&totals);
         if sensitivity < config.min_sensitivity_px_per_ms {
             return Err(SyncError::MotionTooWeak { sensitivity_px_per_ms: sensitivity });
         }
