@@ -386,8 +386,8 @@ mod tests {
         ];
         assert_eq!(pairs, expected.map(|(a, b)| (a.to_string(), b.to_string())));
         let frames = all[0].frame_files(&dir);
-        assert_eq!(frames[&1], dir.join("sequence_00000/frame_00000.png"));
-        assert_eq!(frames[&3], dir.join("sequence_00000/frame_00002.png"));
+        assert_eq!(frames[&1], dir.join("sequence_00000/frame_00001.png"));
+        assert_eq!(frames[&3], dir.join("sequence_00000/frame_00003.png"));
         assert_eq!(frames.len(), 3);
     }
 
