@@ -70,7 +70,8 @@ if [ ! -x "$venv/bin/python" ] || ! cmp -s "$req" "$venv/requirements.txt"; then
     step "the Python environment $venv ($req)"
     rm -rf "$venv"
     python3 -m venv "$venv"
-    "$venv/bin/pip" install -q --disable-pip-version-check -r "$req"
+    # No wheel cache: PyTorch's wheels are gigabytes that a CI machine's disk need not hold twice.
+    "$venv/bin/pip" install -q --disable-pip-version-check --no-cache-dir -r "$req"
     cp "$req" "$venv/requirements.txt"
 fi
 step "done"

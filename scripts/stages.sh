@@ -9,6 +9,9 @@ export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /usr/aarch64-linux-gnu"
 VENV_PYTHON="$PWD/target/python-venv/bin/python"
 source scripts/release-args.sh
+# On CI every build starts clean, so incremental compilation's caches (gigabytes under
+# target/debug/incremental) are disk spent for nothing.
+if [ -n "${CI:-}" ]; then export CARGO_INCREMENTAL=0; fi
 
 stage_help_lint="rustfmt, and clippy with warnings as errors (the workspace with gyrofuse-ffi's JNI and network features, and gyrofuse-ffi without them)"
 stage_lint() {
@@ -207,13 +210,21 @@ run_stages() {
         local help="stage_help_${s//-/_}"
         printf '\n==> %s: %s\n' "$s" "${!help}"
         start=$SECONDS
+        # Each stage's temporary files (the tests' scratch folders, the C builds' objects) in a
+        # folder of its own under target/, removed when the stage ends: a clean CI machine may
+        # have little disk, and a full disk kills the linker with SIGBUS.
+        local tmp="$PWD/target/stage-tmp/$s"
+        rm -rf "$tmp" && mkdir -p "$tmp"
         # A subshell of its own with errexit, run outside any condition (where bash would
         # ignore errexit inside the function): its first failing command fails the stage.
         local rc
         set +e
-        ( set -euo pipefail; "stage_${s//-/_}" )
+        ( set -euo pipefail; export TMPDIR="$tmp"; "stage_${s//-/_}" )
         rc=$?
         set -e
+        rm -rf "$tmp"
+        # The disk left, so that a stage that fails for want of it says so.
+        printf '==> %s: %s free on the disk of target/\n' "$s" "$(df -h --output=avail target | tail -1 | tr -d ' ')"
         if [ "$rc" != 0 ]; then
             summary+=("$(printf '%-18s %5d s  FAILED' "$s" $((SECONDS - start)))")
             printf '\n%s\n' "${summary[@]}"

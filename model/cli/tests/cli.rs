@@ -2,8 +2,12 @@
 //! authors' array, `field` outputs, `demo`, and a clear message plus a non-zero exit for every
 //! kind of bad input.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use support::Scratch;
 
 fn data_dir() -> PathBuf {
     std::env::var_os("GYROFUSE_DATA").map(PathBuf::from).unwrap_or_else(|| {
@@ -19,10 +23,8 @@ fn profile() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../cameras/xiaomi-mi-cc9-pro.toml")
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gyrofuse-cli-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("gyrofuse-cli", name)
 }
 
 fn gyrofuse(args: &[&str]) -> Output {
@@ -37,7 +39,8 @@ fn s(p: &Path) -> &str {
 fn homographies_reproduce_the_authors_array() {
     // Outside reference: the authors' gyro_homo_h33_source.npy (float64 seconds); tolerance
     // 1e-6 per element, see tests/tests/real_recording.rs in gyrofuse-tests.
-    let out = scratch("h").join("h.npy");
+    let dir = scratch("h");
+    let out = dir.join("h.npy");
     let run = gyrofuse(&[
         "homographies",
         "--log",
@@ -230,7 +233,8 @@ fn demo_runs_the_pipeline_and_writes_every_picture_and_the_report() {
 
 #[test]
 fn demo_errors_name_their_cause() {
-    let file = scratch("demo-bad").join("a-file");
+    let dir = scratch("demo-bad");
+    let file = dir.join("a-file");
     std::fs::write(&file, b"").unwrap();
     let out = file.join("out");
     let err = fails(&["demo", "--out", s(&out)]);
@@ -262,7 +266,8 @@ fn fails(args: &[&str]) -> String {
 
 #[test]
 fn bad_inputs_are_named_and_exit_non_zero() {
-    let out = scratch("bad").join("x.npy");
+    let dir = scratch("bad");
+    let out = dir.join("x.npy");
     let base = |log: &str, camera: &str, pairs: &str| {
         vec![
             "homographies".to_string(),
@@ -287,7 +292,7 @@ fn bad_inputs_are_named_and_exit_non_zero() {
         &base(s(&dump()), s(&profile()), "5..3").iter().map(String::as_str).collect::<Vec<_>>(),
     );
     assert!(reversed.contains("--pairs"), "{reversed}");
-    let bad_profile = scratch("bad").join("bad.toml");
+    let bad_profile = dir.join("bad.toml");
     std::fs::write(
         &bad_profile,
         std::fs::read_to_string(profile()).unwrap().replace("\"back\"", "\"up\""),
@@ -498,9 +503,9 @@ readout_direction = "top-to-bottom"
 row_instant = "exposure-start"
 "#;
 
-/// A fresh two-sample synthetic set (200×150, supersample 1) in `scratch(name)/d`, and its
-/// sample folders.
-fn tiny_synth(name: &str) -> (PathBuf, Vec<PathBuf>) {
+/// A fresh two-sample synthetic set (200×150, supersample 1) in `scratch(name)/d`: the scratch
+/// folder, the set and its sample folders.
+fn tiny_synth(name: &str) -> (Scratch, PathBuf, Vec<PathBuf>) {
     let dir = scratch(name);
     let profile = dir.join("quarter.toml");
     std::fs::write(&profile, QUARTER_PROFILE).unwrap();
@@ -528,7 +533,7 @@ fn tiny_synth(name: &str) -> (PathBuf, Vec<PathBuf>) {
         .collect();
     samples.sort();
     assert_eq!(samples.len(), 2);
-    (data, samples)
+    (dir, data, samples)
 }
 
 /// What `gyrofuse field` writes for pair 1 → 2 of `recording` with `extra` options.
@@ -544,13 +549,13 @@ fn field_bytes(recording: &Path, out: &Path, extra: &[&str]) -> Vec<u8> {
 fn gyro_fields_are_bit_identical_to_the_field_command_and_kept_without_force() {
     // Outside reference: `gyrofuse field` on the sample's recording.txt (pair 1, the same
     // defaults), byte for byte.
-    let (data, samples) = tiny_synth("gf-synth");
+    let (dir, data, samples) = tiny_synth("gf-synth");
     let ok = |args: &[&str]| {
         let run = gyrofuse(args);
         assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     };
     ok(&["gyro-fields", "--data", s(&data), "--threads", "2"]);
-    let reference = scratch("gf-synth").join("reference.flo");
+    let reference = dir.join("reference.flo");
     for dir in &samples {
         let rec = dir.join("recording.txt");
         let forward = std::fs::read(dir.join("gyro_slerp_forward.flo")).unwrap();
@@ -595,7 +600,7 @@ fn gyro_fields_are_bit_identical_to_the_field_command_and_kept_without_force() {
 
 #[test]
 fn a_sample_without_its_recording_is_named_and_the_others_are_written() {
-    let (data, samples) = tiny_synth("gf-missing");
+    let (_dir, data, samples) = tiny_synth("gf-missing");
     std::fs::remove_file(samples[0].join("recording.txt")).unwrap();
     let err = fails(&["gyro-fields", "--data", s(&data), "--mode", "per-row"]);
     let name = samples[0].file_name().unwrap().to_str().unwrap();

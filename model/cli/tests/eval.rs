@@ -16,8 +16,12 @@
 //!   no margin, both methods' PSNRs equal `photometric::psnr_rgb8` of the frames cropped here
 //!   to the common 795 columns.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use support::Scratch;
 use std::sync::OnceLock;
 
 use gyrofuse_eval::report::Report;
@@ -47,11 +51,8 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gyrofuse-eval-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("gyrofuse-eval", name)
 }
 
 // ---------------------------------------------------------------- metrics by hand
@@ -88,7 +89,7 @@ const COUNT: usize = 10;
 fn dataset() -> &'static Path {
     static DATA: OnceLock<PathBuf> = OnceLock::new();
     DATA.get_or_init(|| {
-        let dir = scratch("data");
+        let dir = scratch("data").keep();
         let profile = dir.join("small.toml");
         std::fs::write(&profile, SMALL_PROFILE).unwrap();
         let data = dir.join("synth");

@@ -14,8 +14,12 @@
 //!   `gyro.time_offset_ns` (or names its absence), and the report has none of the sequence
 //!   fields.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use support::Scratch;
 use std::sync::OnceLock;
 
 use gyrofuse_eval::report::Report;
@@ -45,11 +49,8 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gyrofuse-eval-seq-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("gyrofuse-eval-seq", name)
 }
 
 fn json(path: &Path) -> serde_json::Value {
@@ -126,7 +127,7 @@ const REST_PAIRS: usize = 4;
 fn sequences() -> &'static Path {
     static DATA: OnceLock<PathBuf> = OnceLock::new();
     DATA.get_or_init(|| {
-        let dir = scratch("data");
+        let dir = scratch("data").keep();
         let (moving, rest) = (dir.join("seq"), dir.join("rest"));
         let synth = |out: &Path, frames: usize, extra: &[&str]| {
             let frames = (frames + 1).to_string();

@@ -5,17 +5,19 @@
 //! Outside references: the core's gyro field as `gyrofuse gyro-fields` writes it for training
 //! (the identity network must return it bit for bit) and the core's warp (`align`).
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use support::Scratch;
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/tests/fixtures/runtime").join(name)
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gyrofuse-network-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("gyrofuse-network", name)
 }
 
 fn gyrofuse(args: &[&str]) -> Output {
@@ -48,8 +50,9 @@ readout_direction = "top-to-bottom"
 row_instant = "exposure-start"
 "#;
 
-/// One synthetic sample (200×150, no movers) in `scratch(name)/d`: (dataset, sample folder).
-fn tiny_sample(name: &str) -> (PathBuf, PathBuf) {
+/// One synthetic sample (200×150, no movers) in `scratch(name)/d`: (the scratch folder,
+/// dataset, sample folder).
+fn tiny_sample(name: &str) -> (Scratch, PathBuf, PathBuf) {
     let dir = scratch(name);
     let profile = dir.join("quarter.toml");
     std::fs::write(&profile, QUARTER_PROFILE).unwrap();
@@ -71,7 +74,7 @@ fn tiny_sample(name: &str) -> (PathBuf, PathBuf) {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let sample = data.join("sample_00000");
     assert!(sample.join("img1.png").is_file());
-    (data, sample)
+    (dir, data, sample)
 }
 
 fn read_flo(path: &Path) -> Vec<u8> {
@@ -80,12 +83,12 @@ fn read_flo(path: &Path) -> Vec<u8> {
 
 #[test]
 fn flow_with_a_gyro_keeping_network_writes_the_training_gyro_field() {
-    let (data, sample) = tiny_sample("flow");
+    let (dir, data, sample) = tiny_sample("flow");
     // The field the network is trained with: `gyrofuse gyro-fields` (mode slerp).
     let run = gyrofuse(&["gyro-fields", "--data", s(&data), "--split", "all", "--mode", "slerp"]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let out = scratch("flow").join("flow.flo");
-    let png = scratch("flow").join("flow.png");
+    let out = dir.join("flow.flo");
+    let png = dir.join("flow.png");
     let model = fixture("identity.onnx");
     let recording = sample.join("recording.txt");
     let args = [
@@ -113,8 +116,8 @@ fn flow_with_a_gyro_keeping_network_writes_the_training_gyro_field() {
 
 #[test]
 fn align_by_gyro_beats_no_alignment_and_the_flow_of_the_gyro_field_agrees() {
-    let (_, sample) = tiny_sample("align");
-    let out = scratch("align").join("out");
+    let (dir, _, sample) = tiny_sample("align");
+    let out = dir.join("out");
     let model = fixture("identity.onnx");
     let recording = sample.join("recording.txt");
     let args = [
@@ -214,8 +217,7 @@ fn the_shipped_network_aligns_the_real_recording_better_than_the_gyro_field() {
 
 #[test]
 fn bad_models_and_arguments_are_named_and_exit_non_zero() {
-    let (_, sample) = tiny_sample("bad");
-    let dir = scratch("bad");
+    let (dir, _, sample) = tiny_sample("bad");
     let text = dir.join("model.txt");
     std::fs::write(&text, "not a model").unwrap();
     let recording = sample.join("recording.txt");

@@ -3,18 +3,19 @@
 //! near the truth, `--apply` declares it in a recording that a second sync leaves where it is,
 //! and a camera at rest is refused with the reason, not guessed.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use support::Scratch;
 
 fn gyrofuse(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gyrofuse")).args(args).output().unwrap()
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gyrofuse-cli-sync-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("gyrofuse-cli-sync", name)
 }
 
 fn json(path: &Path) -> serde_json::Value {

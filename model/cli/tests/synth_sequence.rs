@@ -2,18 +2,20 @@
 //! from the same seed whatever the thread count, the options' ranges in meta.json, pair folders
 //! that gyrofuse-eval's sample reader takes, and a clear refusal of bad options.
 
+mod support;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use support::Scratch;
 
 fn gyrofuse(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gyrofuse")).args(args).output().unwrap()
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gyrofuse-cli-seq-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+fn scratch(name: &str) -> Scratch {
+    Scratch::new("gyrofuse-cli-seq", name)
 }
 
 /// Every file under `dir`, by relative path.
@@ -128,7 +130,8 @@ fn sequences_follow_the_documented_format_and_repeat_byte_for_byte() {
 
 #[test]
 fn bad_sequence_options_are_refused_with_a_reason() {
-    let out = scratch("bad");
+    let dir = scratch("bad");
+    let out = dir.join("out");
     let o = out.to_str().unwrap();
     for (args, says) in [
         (vec!["--sequence", "1"], "at least 2 frames"),
