@@ -7,6 +7,12 @@
 //! (`Constant`) or the nearest edge pixel (`Replicate`). u8 results are rounded to nearest and
 //! saturated. Planes are interleaved with 1–4 channels (gray, RGB8, RGBA, …) and a row stride
 //! in elements.
+//!
+//! [`row`] projects a row a block of pixels at a time and samples blocks lying wholly inside the
+//! source without border logic; [`sample`] takes every other pixel. Both form the same f32 sums,
+//! so which path a pixel takes never changes its value. Once the planes pass the checks of
+//! [`warp_plane`] or [`warp_by_homography`], nothing here can panic, whatever the homography
+//! (NaN and infinities included: such a point reads the border).
 
 use crate::camera::CameraModel;
 use crate::field::{
@@ -14,6 +20,11 @@ use crate::field::{
 };
 use crate::frame::Frame;
 use crate::gyro::GyroHistory;
+
+mod row;
+mod sample;
+
+use row::{RowProjection, warp_row};
 
 /// A sample type of an image plane.
 pub trait Pixel: Copy {
@@ -113,154 +124,74 @@ pub fn warp_plane<T: Pixel, const N: usize>(
     check_buffer(dst.data.len(), dst.width, dst.height, channels, dst.stride)?;
     let mut rows =
         RowHomographies::new(history, camera, settings, a, b, level, FieldDirection::Backward)?;
-    let (w, h) = expected;
     rows.for_each(|y, m| {
-        let start = y.saturating_mul(dst.stride);
-        let Some(out) = dst.data.get_mut(start..start.saturating_add(w * channels)) else { return };
-        let yf = y as f64;
-        // Per-row constants of H p, in f64, then the pixel loop in f32.
-        let row = [
-            (m.m11 as f32, (m.m12 * yf + m.m13) as f32),
-            (m.m21 as f32, (m.m22 * yf + m.m23) as f32),
-            (m.m31 as f32, (m.m32 * yf + m.m33) as f32),
-        ];
-        for (x, px) in out.chunks_exact_mut(channels).enumerate() {
-            let xf = x as f32;
-            let z = row[2].0 * xf + row[2].1;
-            let sx = (row[0].0 * xf + row[0].1) / z;
-            let sy = (row[1].0 * xf + row[1].1) / z;
-            sample_bilinear(src, w, h, sx, sy, border, px);
-        }
+        let row = [m.m11, m.m12, m.m13, m.m21, m.m22, m.m23, m.m31, m.m32, m.m33];
+        write_row(src, dst, y, &row_projection(&row, y), border);
     });
     Ok(())
 }
 
-/// Bilinear sample of `src` at (`sx`, `sy`) into the channels of `out`.
-#[inline]
-fn sample_bilinear<T: Pixel>(
+/// Warps `src` onto `dst`'s grid by one backward homography `h` (row-major): output pixel
+/// `(x, y)` samples `src` at `h · (x, y, 1)`, as [`warp_plane`] does with each row's homography.
+/// The planes may differ in size, not in channels; nothing is written on error.
+///
+/// ```
+/// use gyrofuse_core::{Border, Plane, PlaneMut, warp::warp_by_homography};
+/// let data = [0u8, 10, 20, 30, 40, 50];
+/// let src = Plane { data: &data, width: 3, height: 2, stride: 3, channels: 1 };
+/// let mut out = [0u8; 2];
+/// let mut dst = PlaneMut { data: &mut out, width: 2, height: 1, stride: 2, channels: 1 };
+/// // Half a pixel right and down.
+/// let h = [1.0, 0.0, 0.5, 0.0, 1.0, 0.5, 0.0, 0.0, 1.0];
+/// warp_by_homography(&h, &src, &mut dst, Border::Replicate).unwrap();
+/// assert_eq!(out, [20, 30]);
+/// ```
+pub fn warp_by_homography<T: Pixel>(
+    h: &[f64; 9],
     src: &Plane<'_, T>,
-    w: usize,
-    h: usize,
-    sx: f32,
-    sy: f32,
+    dst: &mut PlaneMut<'_, T>,
     border: Border<T>,
-    out: &mut [T],
-) {
-    // All four taps inside (almost every pixel): no clamping, no border, truncation is the floor
-    // (the coordinates are non-negative). The same arithmetic as below, so the same bits.
-    if sx >= 0.0 && sy >= 0.0 && sx < w.saturating_sub(1) as f32 && sy < h.saturating_sub(1) as f32
-    {
-        let (x0, y0) = (sx as usize, sy as usize);
-        let (fx, fy) = (sx - x0 as f32, sy - y0 as f32);
-        let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
-        let ch = src.channels;
-        let i00 = y0 * src.stride + x0 * ch;
-        let taps = [i00, i00 + ch, i00 + src.stride, i00 + src.stride + ch];
-        for (c, o) in out.iter_mut().enumerate() {
-            let mut acc = 0.0f32;
-            for (i, wgt) in taps.iter().zip(weights) {
-                acc += wgt * src.data.get(i + c).map_or(0.0, |v| v.to_f32());
-            }
-            *o = T::from_f32(acc);
-        }
-        return;
+) -> Result<(), FieldError> {
+    let channels = src.channels;
+    if !(1..=4).contains(&channels) || dst.channels != channels {
+        return Err(FieldError::BadChannels);
     }
-    sample_bilinear_general(src, w, h, sx, sy, border, out);
+    check_buffer(src.data.len(), src.width, src.height, channels, src.stride)?;
+    check_buffer(dst.data.len(), dst.width, dst.height, channels, dst.stride)?;
+    for y in 0..dst.height {
+        write_row(src, dst, y, &row_projection(h, y), border);
+    }
+    Ok(())
 }
 
-/// [`sample_bilinear`] for any sample point: taps outside the source read the border.
-#[inline(never)]
-fn sample_bilinear_general<T: Pixel>(
-    src: &Plane<'_, T>,
-    w: usize,
-    h: usize,
-    sx: f32,
-    sy: f32,
-    border: Border<T>,
-    out: &mut [T],
-) {
-    if !(sx.is_finite() && sy.is_finite()) {
-        let fill = match border {
-            Border::Constant(v) => v,
-            Border::Replicate => T::from_f32(0.0),
-        };
-        out.iter_mut().for_each(|o| *o = fill);
-        return;
-    }
-    // Anything beyond one pixel outside reads the border alike; clamping keeps the integer
-    // arithmetic below far from overflow.
-    let (sx, sy) = (sx.clamp(-2.0, w as f32 + 1.0), sy.clamp(-2.0, h as f32 + 1.0));
-    let (x0f, y0f) = (crate::math::floorf(sx), crate::math::floorf(sy));
-    let (fx, fy) = (sx - x0f, sy - y0f);
-    let (x0, y0) = (x0f as i64, y0f as i64);
-    let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
-    let taps = [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)];
-    let (wi, hi) = (w as i64, h as i64);
-    for (c, o) in out.iter_mut().enumerate() {
-        let mut acc = 0.0f32;
-        for ((tx, ty), wgt) in taps.iter().zip(weights) {
-            let inside = (0..wi).contains(tx) && (0..hi).contains(ty);
-            let value = match (inside, border) {
-                (false, Border::Constant(v)) => v.to_f32(),
-                _ => {
-                    let (cx, cy) =
-                        ((*tx).clamp(0, wi - 1) as usize, (*ty).clamp(0, hi - 1) as usize);
-                    let idx = cy * src.stride + cx * src.channels + c;
-                    src.data.get(idx).map_or(0.0, |v| v.to_f32())
-                }
-            };
-            acc += wgt * value;
-        }
-        *o = T::from_f32(acc);
+/// Row `y`'s constants of the row-major homography `h`, formed in f64 so that the f32 pixel
+/// loop adds only its own rounding.
+fn row_projection(h: &[f64; 9], y: usize) -> RowProjection {
+    let y = y as f64;
+    RowProjection {
+        x: (h[0] as f32, (h[1] * y + h[2]) as f32),
+        y: (h[3] as f32, (h[4] * y + h[5]) as f32),
+        z: (h[6] as f32, (h[7] * y + h[8]) as f32),
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_inside_path_gives_the_bits_of_the_general_one() {
-        let data: [f32; 105] = core::array::from_fn(|i| ((i * 37) % 101) as f32 * 0.731 - 20.0);
-        let src = Plane { data: &data, width: 7, height: 5, stride: 21, channels: 3 };
-        let bytes: [u8; 35] = core::array::from_fn(|i| ((i * 53) % 256) as u8);
-        let gray = Plane { data: &bytes, width: 7, height: 5, stride: 7, channels: 1 };
-        let mut state = 12345u32;
-        for _ in 0..2000 {
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            let sx = (state >> 8) as f32 / (1u32 << 24) as f32 * 5.999;
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            let sy = (state >> 8) as f32 / (1u32 << 24) as f32 * 3.999;
-            let (mut fast, mut general) = ([0.0f32; 3], [0.0f32; 3]);
-            sample_bilinear(&src, 7, 5, sx, sy, Border::Replicate, &mut fast);
-            sample_bilinear_general(&src, 7, 5, sx, sy, Border::Replicate, &mut general);
-            assert_eq!(fast.map(f32::to_bits), general.map(f32::to_bits), "({sx}, {sy})");
-            let (mut fast, mut general) = ([0u8], [0u8]);
-            sample_bilinear(&gray, 7, 5, sx, sy, Border::Constant(9), &mut fast);
-            sample_bilinear_general(&gray, 7, 5, sx, sy, Border::Constant(9), &mut general);
-            assert_eq!(fast, general, "({sx}, {sy})");
-        }
-    }
-
-    #[test]
-    fn far_off_and_non_finite_sample_points_read_the_border() {
-        let data = [10u8, 20, 30, 40];
-        let src = Plane { data: &data, width: 2, height: 2, stride: 2, channels: 1 };
-        for (sx, sy) in [
-            (1e30, 0.0),
-            (-1e30, 1e30),
-            (f32::MAX, f32::MIN),
-            (f32::NAN, 0.0),
-            (0.0, f32::INFINITY),
-        ] {
-            let mut out = [0u8];
-            sample_bilinear(&src, 2, 2, sx, sy, Border::Constant(7), &mut out);
-            assert_eq!(out, [7], "({sx}, {sy})");
-        }
-        let mut out = [0u8];
-        sample_bilinear(&src, 2, 2, 1e30, -1e30, Border::Replicate, &mut out);
-        assert_eq!(out, [20], "top-right corner");
-        sample_bilinear(&src, 2, 2, 0.5, 0.5, Border::Replicate, &mut out);
-        assert_eq!(out, [25]);
+/// Output row `y` of `dst` (checked planes; a row past the buffer is skipped, not a panic).
+fn write_row<T: Pixel>(
+    src: &Plane<'_, T>,
+    dst: &mut PlaneMut<'_, T>,
+    y: usize,
+    projection: &RowProjection,
+    border: Border<T>,
+) {
+    let start = y.saturating_mul(dst.stride);
+    let len = dst.width.saturating_mul(dst.channels);
+    let Some(out) = dst.data.get_mut(start..start.saturating_add(len)) else { return };
+    // One kernel per channel count, so the channel loops unroll.
+    match dst.channels {
+        1 => warp_row::<T, 1>(src, projection, border, out),
+        2 => warp_row::<T, 2>(src, projection, border, out),
+        3 => warp_row::<T, 3>(src, projection, border, out),
+        4 => warp_row::<T, 4>(src, projection, border, out),
+        _ => {}
     }
 }
