@@ -77,10 +77,14 @@ fn reference<T: Pixel>(
         .collect()
 }
 
-/// A homography near a similarity with a little perspective, shifted by up to `shift` px, so
-/// that the sampled region may start or end anywhere along a row.
+/// A homography near a similarity with a little perspective, shifted by up to `shift` times the
+/// plane's size, so that the sampled region may start or end anywhere along a row.
 fn homography(rng: &mut Lcg, w: usize, h: usize, shift: f64) -> [f64; 9] {
-    let (angle, scale) = (rng.range(-0.3, 0.3), rng.range(0.7, 1.4));
+    // One in three is a gyro warp's, nearly a shift, whose rows read runs of consecutive taps.
+    let (angle, scale) = match rng.below(3) {
+        0 => (rng.range(-0.005, 0.005), rng.range(0.999, 1.001)),
+        _ => (rng.range(-0.3, 0.3), rng.range(0.7, 1.4)),
+    };
     let (c, s) = (scale * angle.cos(), scale * angle.sin());
     let (tx, ty) = (rng.range(-shift, shift) * w as f64, rng.range(-shift, shift) * h as f64);
     let (px, py) = (rng.range(-0.3, 0.3) / w as f64, rng.range(-0.3, 0.3) / h as f64);

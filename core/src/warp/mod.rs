@@ -40,9 +40,11 @@ impl Pixel for u8 {
         f32::from(self)
     }
     #[inline]
+    #[allow(clippy::manual_clamp)] // `clamp` keeps NaN; `max` turns it into 0, as the cast does.
     fn from_f32(v: f32) -> Self {
-        // `as` saturates and maps NaN to 0.
-        (v + 0.5) as u8
+        // `(v + 0.5) as u8` exactly (NaN: 0, as `max` drops it), but the saturating `as` has no
+        // packed form on SSE2: clamped first and floored in f32 arithmetic, the blend packs.
+        row::floor_small((v + 0.5).max(0.0).min(255.0)) as u8
     }
 }
 
@@ -193,5 +195,26 @@ fn write_row<T: Pixel>(
         3 => warp_row::<T, 3>(src, projection, border, out),
         4 => warp_row::<T, 4>(src, projection, border, out),
         _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn u8_from_f32_rounds_and_saturates_as_the_cast_does() {
+        let cast = |v: f32| (v + 0.5) as u8;
+        let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, f32::MAX, f32::MIN, -0.0, 0.0];
+        let steps = (-4_000..=70_000).map(|k| k as f32 / 256.0);
+        let ties = (-3..=300).map(|k| k as f32 + 0.5).flat_map(|t| [t, t.next_up(), t.next_down()]);
+        let mut state = 7u32;
+        let random = core::iter::repeat_with(move || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            f32::from_bits(state)
+        });
+        for v in specials.into_iter().chain(steps).chain(ties).chain(random.take(200_000)) {
+            assert_eq!(u8::from_f32(v), cast(v), "{v} ({:#x})", v.to_bits());
+        }
     }
 }

@@ -2,10 +2,12 @@
 //! every tap lies inside the source sampled without any border logic, the rest pixel by pixel
 //! through [`sample`](super::sample).
 //!
-//! A block is a few fixed-size arrays, so the projection (two divides a pixel), the tap weights
-//! and the blend run as packed arithmetic; only the tap loads stay scalar (no gather without
-//! `unsafe`). Every sum is formed in the order of [`sample_bilinear`], so an interior pixel gets
-//! the same bits as the per-pixel path: the fast path changes speed, not results.
+//! A block is a few fixed-size arrays, so the projection (two divides a pixel), the floors and
+//! the tap weights run as packed arithmetic. Where the block's taps are consecutive pixels of one
+//! row pair (a gyro warp's small rotation gives that almost everywhere) the taps are two slices
+//! and the blend is packed too; otherwise the taps are loaded and blended pixel by pixel (no
+//! gather without `unsafe`). Every sum is formed in the order of [`sample_bilinear`], so an
+//! interior pixel gets the bits of the per-pixel path: the fast paths change speed, not results.
 //! Cannot panic: a read the block cannot prove in range sends the block to the per-pixel path.
 
 use super::sample::sample_bilinear;
@@ -88,18 +90,26 @@ fn blend_interior<T: Pixel, const C: usize>(
     sy: &[f32; BLOCK],
     out: &mut [T],
 ) -> bool {
-    // Inside the source the coordinates are non-negative, so truncation is the floor.
     // Struct-of-arrays, so that each step here is one packed operation.
-    let (x0, y0) = (sx.map(|v| v as i32), sy.map(|v| v as i32));
-    let (fx, fy) = (sx.map(|v| v - (v as i32) as f32), sy.map(|v| v - (v as i32) as f32));
+    let (mut x0, mut y0) = ([0i32; BLOCK], [0i32; BLOCK]);
     let mut weights = [[0.0f32; BLOCK]; 4];
     let [w00, w10, w01, w11] = &mut weights;
     let lanes = w00.iter_mut().zip(w10.iter_mut()).zip(w01.iter_mut()).zip(w11.iter_mut());
-    for ((((w00, w10), w01), w11), (fx, fy)) in lanes.zip(fx.iter().zip(&fy)) {
+    let points = sx.iter().zip(sy).zip(x0.iter_mut().zip(y0.iter_mut()));
+    for ((((w00, w10), w01), w11), ((sx, sy), (x0, y0))) in lanes.zip(points) {
+        (*x0, *y0) = (floor_small(*sx), floor_small(*sy));
+        let (fx, fy) = (sx - *x0 as f32, sy - *y0 as f32);
         *w00 = (1.0 - fx) * (1.0 - fy);
         *w10 = fx * (1.0 - fy);
         *w01 = (1.0 - fx) * fy;
         *w11 = fx * fy;
+    }
+    let ([x_first, ..], [y_first, ..]) = (x0, y0);
+    let steps_by_one =
+        x0.iter().zip(&y0).zip(x_first..).all(|((x, y), i)| *x == i && *y == y_first);
+    if steps_by_one {
+        let top = y_first as usize * src.stride + x_first as usize * C;
+        return blend_run::<T, C>(src, top, &weights, out);
     }
     // The loads stay scalar and so does the blend: packing loaded taps for a packed blend goes
     // through the stack, where a wide load after narrow stores stalls on store forwarding.
@@ -130,6 +140,69 @@ fn blend_interior<T: Pixel, const C: usize>(
     }
     let Some(blended) = blended.get(..out.len()) else { return false };
     out.copy_from_slice(blended);
+    true
+}
+
+/// `⌊v⌋` for `v` in `0..2²³` (coordinates inside a plane of at most 65535 px, u8 values) in
+/// packable arithmetic: `v + 2²³` rounds `v` to an integer held in the low mantissa bits, and
+/// the comparison steps a rounding up back down. `v as i32` gives the same, but its saturation
+/// has no packed form on SSE2, so the compiler converted lane by lane.
+#[inline(always)]
+pub(super) fn floor_small(v: f32) -> i32 {
+    const MAGIC: f32 = 8_388_608.0;
+    let t = v + MAGIC;
+    let rounded = (t.to_bits() & 0x007f_ffff) as i32;
+    rounded - i32::from(t - MAGIC > v)
+}
+
+/// [`blend_interior`] where the block's taps are consecutive source pixels of one row pair
+/// (the block's left taps start at `top`): what a gyro warp, a small rotation, gives almost
+/// everywhere. The taps are then slices, and the blend runs packed over the block's elements.
+#[inline(always)]
+fn blend_run<T: Pixel, const C: usize>(
+    src: &Plane<'_, T>,
+    top: usize,
+    weights: &[[f32; BLOCK]; 4],
+    out: &mut [T],
+) -> bool {
+    let n = BLOCK * C;
+    let bottom = top + src.stride;
+    let (Some(upper), Some(lower)) =
+        (src.data.get(top..top + n + C), src.data.get(bottom..bottom + n + C))
+    else {
+        return false;
+    };
+    let (Some(upper_right), Some(lower_right)) = (upper.get(C..), lower.get(C..)) else {
+        return false;
+    };
+    // Each pixel's weights repeated over its channels, so the blend is one loop over elements.
+    let spread;
+    let [w00, w10, w01, w11]: [&[f32]; 4] = if C == 1 {
+        let [a, b, c, d] = weights;
+        [a, b, c, d]
+    } else {
+        let mut repeated = [[0.0f32; BLOCK * MAX_CHANNELS]; 4];
+        for (repeated, weights) in repeated.iter_mut().zip(weights) {
+            for (channels, w) in repeated.chunks_exact_mut(C).zip(weights) {
+                channels.fill(*w);
+            }
+        }
+        spread = repeated;
+        let [a, b, c, d] = &spread;
+        [a, b, c, d]
+    };
+    let taps = upper.iter().zip(upper_right).zip(lower).zip(lower_right);
+    let weights = w00.iter().zip(w10).zip(w01).zip(w11);
+    for (o, (((p00, p10), p01), p11), (((w00, w10), w01), w11)) in
+        out.iter_mut().zip(taps).zip(weights).map(|((o, t), w)| (o, t, w))
+    {
+        let mut acc = 0.0f32;
+        acc += w00 * p00.to_f32();
+        acc += w10 * p10.to_f32();
+        acc += w01 * p01.to_f32();
+        acc += w11 * p11.to_f32();
+        *o = T::from_f32(acc);
+    }
     true
 }
 
@@ -167,16 +240,20 @@ mod tests {
             state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
             (state >> 8) as f32 / (1u32 << 24) as f32
         };
-        for _ in 0..200 {
+        for case in 0..300 {
             let (w, h) = (1 + (next() * 90.0) as usize, 1 + (next() * 30.0) as usize);
             let stride = w * C + (next() * 3.0) as usize;
             let data: Vec<T> = (0..h * stride).map(|i| texture(i as u32)).collect();
             let src = Plane { data: &data, width: w, height: h, stride, channels: C };
             let y = next() * h as f32;
-            let scale = 0.8 + 0.4 * next();
+            // Every other row is a gyro warp's, nearly a shift: blocks of consecutive taps.
+            let (scale, slope) = match case % 2 {
+                0 => (1.0 + (next() - 0.5) * 0.002, (next() - 0.5) * 0.002),
+                _ => (0.8 + 0.4 * next(), (next() - 0.5) * 0.2),
+            };
             let projection = RowProjection {
                 x: (scale, (next() - 0.5) * w as f32),
-                y: ((next() - 0.5) * 0.2, y),
+                y: (slope, y),
                 z: ((next() - 0.5) * 0.01, 1.0),
             };
             let border = Border::Constant(texture(7));
