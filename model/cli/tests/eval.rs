@@ -20,9 +20,9 @@ mod support;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::OnceLock;
 
 use support::Scratch;
-use std::sync::OnceLock;
 
 use gyrofuse_eval::report::Report;
 
