@@ -215,7 +215,12 @@ fn the_forward_backward_check_drops_points_on_a_replaced_region() {
         let (x, y) = (f64::from(m.a[0]) + sx, f64::from(m.a[1]) + sy);
         !(-5..=5).any(|dy| (-5..=5).any(|dx| region(x + f64::from(dx), y + f64::from(dy))))
     };
-    let unchecked = TrackerConfig { max_forward_backward_px: 1e6, ..TrackerConfig::default() };
+    // The covariance gate off too: it refuses most of these on its own (their residual is large).
+    let unchecked = TrackerConfig {
+        max_forward_backward_px: 1e6,
+        max_match_std_px: f32::INFINITY,
+        ..TrackerConfig::default()
+    };
     let all = run(&a, &b, W, H, &unchecked);
     let kept = run(&a, &b, W, H, &TrackerConfig::default());
     let all_in = all.iter().filter(|m| inside(m)).count();
@@ -293,6 +298,73 @@ fn flat_frames_give_no_matches() {
     let (textured, _) = shifted_pair(9, 0.0, 0.0);
     assert_eq!(run(&flat, &flat, W, H, &TrackerConfig::default()).len(), 0);
     assert_eq!(run(&textured, &flat, W, H, &TrackerConfig::default()).len(), 0);
+}
+
+/// `pixels` with i.i.d. Gaussian noise of `sigma` levels added (Box–Muller on a fixed LCG),
+/// rounded and saturated to u8.
+fn noisy(pixels: &[u8], sigma: f64, seed: u64) -> Vec<u8> {
+    let mut state = seed.wrapping_mul(2_862_933_555_777_941_757).wrapping_add(3_037_000_493);
+    let mut uniform = move || {
+        state =
+            state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    pixels
+        .iter()
+        .map(|&p| {
+            let n = (-2.0 * uniform().ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos();
+            (f64::from(p) + sigma * n).round().clamp(0.0, 255.0) as u8
+        })
+        .collect()
+}
+
+#[test]
+fn matches_that_noise_makes_uncertain_are_refused_and_clean_ones_kept() {
+    // Outside reference: the true shift. The left half of the frames is the usual texture
+    // with 1 level of noise; the right half the same texture at a fifth of its contrast under
+    // 8 levels, independent in the two frames. The forward–backward check passes many of the
+    // right half's wrong matches (both directions read the same noise); the covariance gate
+    // must refuse them and keep the left half's.
+    let (sx, sy) = (1.3, -0.7);
+    let (a, b) = shifted_pair(6, sx, sy);
+    let degrade = |frame: &[u8], seed: u64| -> Vec<u8> {
+        let (low, high) = (noisy(frame, 1.0, seed), noisy(frame, 8.0, seed + 100));
+        let mut out = low;
+        for (i, o) in out.iter_mut().enumerate() {
+            if i % W >= W / 2 {
+                let faint = 128.0 + (f64::from(frame[i]) - 128.0) * 0.2;
+                *o = (faint + f64::from(high[i]) - f64::from(frame[i])).round().clamp(0.0, 255.0)
+                    as u8;
+            }
+        }
+        out
+    };
+    let (a, b) = (degrade(&a, 1), degrade(&b, 2));
+    let ungated = TrackerConfig { max_match_std_px: f32::INFINITY, ..TrackerConfig::default() };
+    let truth = |x: f64, y: f64| (x + sx, y + sy);
+    let half = |m: &[PointMatch], right: bool| -> Vec<f64> {
+        let side: Vec<PointMatch> =
+            m.iter().copied().filter(|p| (p.a[0] >= (W / 2) as f32) == right).collect();
+        errors(&side, truth)
+    };
+    let (loose, gated) =
+        (run(&a, &b, W, H, &ungated), run(&a, &b, W, H, &TrackerConfig::default()));
+    let (loose_noisy, gated_noisy) = (half(&loose, true), half(&gated, true));
+    let (loose_clean, gated_clean) = (half(&loose, false), half(&gated, false));
+    eprintln!(
+        "noisy half: {} matches ungated (median {:.2} px), {} gated; clean half: {} ungated, {} \
+         gated (90th percentile {:.3} px)",
+        loose_noisy.len(),
+        quantile(&loose_noisy, 0.5),
+        gated_noisy.len(),
+        loose_clean.len(),
+        gated_clean.len(),
+        quantile(&gated_clean, 0.9),
+    );
+    assert!(loose_noisy.len() >= 5 && quantile(&loose_noisy, 0.5) > 0.5, "{loose_noisy:?}");
+    assert!(gated_noisy.len() * 5 <= loose_noisy.len(), "{gated_noisy:?}");
+    assert!(gated_clean.len() * 10 >= loose_clean.len() * 9, "{gated_clean:?} of {loose_clean:?}");
+    assert!(quantile(&gated_clean, 0.9) < 0.25, "{gated_clean:?}");
 }
 
 #[test]
@@ -376,6 +448,9 @@ fn each_bad_input_gives_its_error() {
         (TrackerConfig { stop_step_px: f32::NAN, ..d }, ConfigField::StopStep),
         (TrackerConfig { min_eigenvalue: -1.0, ..d }, ConfigField::MinEigenvalue),
         (TrackerConfig { min_eigenvalue: f32::INFINITY, ..d }, ConfigField::MinEigenvalue),
+        (TrackerConfig { max_match_std_px: 0.0, ..d }, ConfigField::MaxMatchStd),
+        (TrackerConfig { max_match_std_px: -0.1, ..d }, ConfigField::MaxMatchStd),
+        (TrackerConfig { max_match_std_px: f32::NAN, ..d }, ConfigField::MaxMatchStd),
     ];
     for (c, field) in configs {
         assert_eq!(c.validate(), Err(TrackError::BadConfig(field)));
@@ -383,6 +458,7 @@ fn each_bad_input_gives_its_error() {
         assert_eq!(workspace_len(100, 100, &c), Err(TrackError::BadConfig(field)));
     }
     assert_eq!(d.validate(), Ok(()));
+    assert_eq!(TrackerConfig { max_match_std_px: f32::INFINITY, ..d }.validate(), Ok(()));
 }
 
 /// A config within the ranges `validate` accepts, kept small so that cases stay fast.
@@ -409,6 +485,7 @@ fn any_config() -> impl Strategy<Value = TrackerConfig> {
                     max_forward_backward_px: fb,
                     stop_step_px: 0.01,
                     min_eigenvalue: eig,
+                    max_match_std_px: 0.2,
                 }
             },
         )

@@ -46,6 +46,18 @@ pub(super) fn margins(pyr: &Pyramid<'_>, r: usize) -> Margin {
     m
 }
 
+/// A point tracked into the other frame.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Tracked {
+    /// Where it landed, level-0 px.
+    pub at: [f32; 2],
+    /// The standard deviation of `at` along its least certain direction, level-0 px: the
+    /// Lucas–Kanade system's own covariance `σ² G⁻¹`, with `σ²` the mean squared residual of
+    /// the converged window and `G` its gradient matrix. Noise and weak texture raise it; the
+    /// forward–backward check cannot see them, since both directions read the same noise.
+    pub std_px: f32,
+}
+
 /// Tracks `p` (level-0 px of `from`) into `to`; `None` if a window leaves an image, a system
 /// is ill-conditioned or the result is not finite. `scratch` is at least [`scratch_len`].
 pub(super) fn track_point(
@@ -54,7 +66,7 @@ pub(super) fn track_point(
     p: [f32; 2],
     config: &TrackerConfig,
     scratch: &mut [f32],
-) -> Option<[f32; 2]> {
+) -> Option<Tracked> {
     let r = config.window_radius;
     let (n, m) = (2 * r + 1, 2 * r + 3);
     let (patch, rest) = scratch.split_at_mut_checked(m * m)?;
@@ -64,6 +76,7 @@ pub(super) fn track_point(
     let pixels = (n * n) as f32;
     let stop = config.stop_step_px * config.stop_step_px;
     let mut d = [0.0f32; 2];
+    let mut min_eig_0 = 0.0f32;
     for k in (0..from.count()).rev() {
         let (la, lb) = (from.level(k)?, to.level(k)?);
         let scale = 1.0 / (1u32 << k) as f32;
@@ -98,6 +111,7 @@ pub(super) fn track_point(
         if !(det > 0.0 && min_eig.is_finite() && min_eig >= config.min_eigenvalue * pixels) {
             return None;
         }
+        min_eig_0 = min_eig;
         let inv_det = 1.0 / det;
         for _ in 0..config.iterations {
             if !sample_window(lb, [pk[0] + d[0], pk[1] + d[1]], r, win) {
@@ -128,7 +142,24 @@ pub(super) fn track_point(
     let l0 = to.level(0)?;
     let inside =
         |v: f32, side: usize| v.is_finite() && v >= 0.0 && v <= side.saturating_sub(1) as f32;
-    (inside(q[0], l0.w) && inside(q[1], l0.h)).then_some(q)
+    if !(inside(q[0], l0.w) && inside(q[1], l0.h)) {
+        return None;
+    }
+    // The residual of the converged level-0 window (the loop above left level 0's template in
+    // `patch`): its mean square is the noise that the step solved through `G` carries.
+    if !sample_window(l0, q, r, win) {
+        return None;
+    }
+    let templ = patch.chunks_exact(m).skip(1).take(n).flat_map(|row| row.iter().skip(1).take(n));
+    let sse: f32 = templ.zip(win.iter()).map(|(t, b)| (t - b) * (t - b)).sum();
+    let variance = sse / (pixels - 2.0).max(1.0);
+    // Noise has gradients too: with i.i.d. noise of variance σ² in each frame (the residual's
+    // variance is 2σ²), a central difference carries σ²/2 of it, which inflates `G` by
+    // `pixels · σ²/2` in every direction. What is left is the texture's own.
+    // No texture left above the noise: unbounded (refused unless the gate is off).
+    let texture_eig = min_eig_0 - pixels * variance * 0.25;
+    let std_px = if texture_eig > 0.0 { sqrtf(variance / texture_eig) } else { f32::INFINITY };
+    (!std_px.is_nan()).then_some(Tracked { at: q, std_px })
 }
 
 /// Samples `level` bilinearly on the `(2·half + 1)²` grid of integer offsets around `c` into

@@ -100,6 +100,11 @@ pub struct TrackerConfig {
     /// Smallest accepted eigenvalue of the Lucas–Kanade system per window pixel,
     /// (levels/px)², finite ≥ 0: flatter windows are refused as ill-conditioned.
     pub min_eigenvalue: f32,
+    /// Largest accepted standard deviation of a match along its least certain direction, px,
+    /// positive (infinite keeps every match): the Lucas–Kanade system's own covariance, from
+    /// the converged window's residual and gradients. Refuses matches that noise or weak
+    /// texture make uncertain, which the forward–backward check passes.
+    pub max_match_std_px: f32,
 }
 
 impl Default for TrackerConfig {
@@ -120,7 +125,11 @@ impl Default for TrackerConfig {
     ///   pixel, an occluded or mismatched one usually by several pixels;
     /// - `min_eigenvalue: 0.1`: a window whose weakest direction has an rms gradient below
     ///   about 0.3 level/px is flat to u8 luma and gives no reliable step; weak but real
-    ///   texture above that is kept (the forward–backward check weeds out what goes wrong).
+    ///   texture above that is kept (the forward–backward check weeds out what goes wrong);
+    /// - `max_match_std_px: 0.2`: a match whose own covariance allows more than a fifth of a
+    ///   pixel is noise or weak texture; on the noisy and low-contrast `gyrofuse synth`
+    ///   validation sequences it halves the matches more than 1 px wrong, and on clean frames it
+    ///   keeps nine in ten (choices in docs/sync.md).
     fn default() -> Self {
         Self {
             levels: 3,
@@ -132,6 +141,7 @@ impl Default for TrackerConfig {
             max_forward_backward_px: 0.5,
             stop_step_px: 0.01,
             min_eigenvalue: 0.1,
+            max_match_std_px: 0.2,
         }
     }
 }
@@ -158,6 +168,8 @@ pub enum ConfigField {
     StopStep,
     /// [`TrackerConfig::min_eigenvalue`].
     MinEigenvalue,
+    /// [`TrackerConfig::max_match_std_px`].
+    MaxMatchStd,
 }
 
 /// Which of the two planes an error is about.
@@ -269,6 +281,9 @@ impl TrackerConfig {
         if !(self.min_eigenvalue.is_finite() && self.min_eigenvalue >= 0.0) {
             return bad(ConfigField::MinEigenvalue);
         }
+        if self.max_match_std_px.is_nan() || self.max_match_std_px <= 0.0 {
+            return bad(ConfigField::MaxMatchStd);
+        }
         Ok(())
     }
 }
@@ -285,6 +300,7 @@ impl fmt::Display for ConfigField {
             Self::MaxForwardBackward => "max_forward_backward_px must be finite and >= 0",
             Self::StopStep => "stop_step_px must be finite and > 0",
             Self::MinEigenvalue => "min_eigenvalue must be finite and >= 0",
+            Self::MaxMatchStd => "max_match_std_px must be > 0 (or infinite)",
         })
     }
 }
@@ -390,8 +406,13 @@ pub fn track(
     let max_fb2 = config.max_forward_backward_px * config.max_forward_backward_px;
     let mut written = 0;
     for p in corners.iter() {
-        let Some(q) = lk::track_point(&pyr_a, &pyr_b, p, config, scratch) else { continue };
+        let Some(forward) = lk::track_point(&pyr_a, &pyr_b, p, config, scratch) else { continue };
+        if forward.std_px > config.max_match_std_px {
+            continue;
+        }
+        let q = forward.at;
         let Some(back) = lk::track_point(&pyr_b, &pyr_a, q, config, scratch) else { continue };
+        let back = back.at;
         let (dx, dy) = (back[0] - p[0], back[1] - p[1]);
         if dx * dx + dy * dy > max_fb2 {
             continue;
