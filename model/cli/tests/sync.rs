@@ -72,9 +72,12 @@ fn a_hand_held_sequence_is_synced_and_the_applied_recording_stays_synced() {
         (meta["time_offset_ns"].as_f64().unwrap(), meta["readout_ns"].as_f64().unwrap());
     let declared = meta["declared_time_offset_ns"].as_f64().unwrap();
     let (out, applied) = (dir.join("sync.json"), dir.join("synced.txt"));
-    let o = sync(&seq, &seq.join("recording.txt"), &out, &["--apply", applied.to_str().unwrap()]);
+    let matches = dir.join("matches.json");
+    let extra = ["--apply", applied.to_str().unwrap(), "--matches", matches.to_str().unwrap()];
+    let o = sync(&seq, &seq.join("recording.txt"), &out, &extra);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let e = json(&out);
+    check_matches(&json(&matches), &e, &seq);
     assert_eq!(e["pairs"], "1..11", "every pair of the folder by default");
     assert_eq!(e["pairs_used"], 11);
     let offset = e["gyro_time_offset_ns"].as_f64().unwrap();
@@ -98,6 +101,43 @@ fn a_hand_held_sequence_is_synced_and_the_applied_recording_stays_synced() {
     let e2 = json(&again);
     assert!((e2["gyro_time_offset_ns"].as_f64().unwrap() - offset).abs() < 20_000.0, "{e2}");
     assert!((e2["readout_ns"].as_f64().unwrap() / readout - 1.0).abs() < 0.002, "{e2}");
+}
+
+/// `--matches` lists every pair's tracked matches, as many as `sync.json` counts, and they
+/// follow the sequence's ground-truth flow (outside reference: `gyrofuse synth`'s exact flow of
+/// each pair, bilinear at the point).
+fn check_matches(matches: &serde_json::Value, estimate: &serde_json::Value, seq: &Path) {
+    assert_eq!(matches["format"], "gyrofuse-sync-matches");
+    let pairs = matches["pairs"].as_array().unwrap();
+    let per_pair = estimate["per_pair"].as_array().unwrap();
+    assert_eq!(pairs.len(), per_pair.len());
+    let mut errors = Vec::new();
+    for (k, (p, counted)) in pairs.iter().zip(per_pair).enumerate() {
+        assert_eq!(p["a"], counted["a"]);
+        assert_eq!(p["a"].as_u64(), Some(k as u64 + 1));
+        let points = p["matches"].as_array().unwrap();
+        assert_eq!(Some(points.len() as u64), counted["matches"].as_u64());
+        let flo = std::fs::read(seq.join(format!("pair_{k:05}/flow.flo"))).unwrap();
+        let (w, h, flow) = gyrofuse_io::flo::read(&flo).unwrap();
+        for m in points {
+            let v: Vec<f64> = m.as_array().unwrap().iter().map(|c| c.as_f64().unwrap()).collect();
+            let (x, y) = (v[0], v[1]);
+            assert!((0.0..w as f64 - 1.0).contains(&x) && (0.0..h as f64 - 1.0).contains(&y));
+            let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+            let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+            let at = |xi: usize, yi: usize, c: usize| f64::from(flow[(yi * w + xi) * 2 + c]);
+            let bilinear = |c| {
+                at(x0, y0, c) * (1.0 - fx) * (1.0 - fy)
+                    + at(x0 + 1, y0, c) * fx * (1.0 - fy)
+                    + at(x0, y0 + 1, c) * (1.0 - fx) * fy
+                    + at(x0 + 1, y0 + 1, c) * fx * fy
+            };
+            errors.push((x + bilinear(0) - v[2]).hypot(y + bilinear(1) - v[3]));
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    let median = errors[errors.len() / 2];
+    assert!(errors.len() > 300 && median < 0.3, "{} matches, median {median} px", errors.len());
 }
 
 #[test]

@@ -160,6 +160,8 @@ pub struct SyncedPair {
     pub matches: usize,
     /// Matches the estimator kept.
     pub kept: usize,
+    /// The tracker's matches, in stream pixels.
+    pub points: Vec<PointMatch>,
 }
 
 /// What [`sync_recording`] found.
@@ -225,7 +227,7 @@ pub fn sync_recording(
             Err(SyncError::NoUsableMatches) => 0,
             Err(e) => return Err(SyncRunError::Sync(e)),
         };
-        pairs.push(SyncedPair { a: n, matches: matches.len(), kept });
+        pairs.push(SyncedPair { a: n, matches: matches.len(), kept, points: matches });
         previous = Some(b);
     }
     let estimate = sync.estimate(replay.history(), &camera);

@@ -33,6 +33,10 @@ pub struct SyncArgs {
     /// offset, every frame's rolling-shutter skew).
     #[arg(long)]
     pub apply: Option<PathBuf>,
+    /// Also write the tracker's matches of every pair as JSON (docs/sync.md): to check them
+    /// against a ground truth or to feed them back through the C ABI.
+    #[arg(long)]
+    pub matches: Option<PathBuf>,
     /// Half-width of the offset search around the declared offset, ms.
     #[arg(long, default_value_t = 50.0)]
     pub range_ms: f64,
@@ -80,6 +84,10 @@ pub fn run(args: &SyncArgs) -> Result<(), CliError> {
     let json = report(&run, pairs, seconds);
     let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
     write_file(&args.out, |f| std::io::Write::write_all(f, text.as_bytes()))?;
+    if let Some(path) = &args.matches {
+        let text = serde_json::to_string(&matches_json(&run)).unwrap_or_default() + "\n";
+        write_file(path, |f| std::io::Write::write_all(f, text.as_bytes()))?;
+    }
     let tracked: usize = run.pairs.iter().map(|p| p.matches).sum();
     eprintln!(
         "sync: {} pairs ({}..{}), {tracked} matches tracked, {seconds:.1} s; wrote {}",
@@ -140,6 +148,20 @@ pub fn report(run: &SyncRun, pairs: (u64, u64), seconds: f64) -> serde_json::Val
         Err(e) => merge(&mut json, serde_json::json!({"refused": e.to_string()})),
     }
     json
+}
+
+/// Every pair's matches as `gyrofuse sync --matches` writes them (docs/sync.md).
+pub fn matches_json(run: &SyncRun) -> serde_json::Value {
+    let pairs: Vec<serde_json::Value> = run
+        .pairs
+        .iter()
+        .map(|p| {
+            let points: Vec<[f32; 4]> =
+                p.points.iter().map(|m| [m.a[0], m.a[1], m.b[0], m.b[1]]).collect();
+            serde_json::json!({"a": p.a, "matches": points})
+        })
+        .collect();
+    serde_json::json!({"format": "gyrofuse-sync-matches", "version": 1, "pairs": pairs})
 }
 
 /// The fields of an estimate (docs/sync.md).
