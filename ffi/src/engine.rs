@@ -913,26 +913,32 @@ pub(crate) mod tests {
     /// Issue 24: two threads pushing at once could leave `head` behind `tail`, after which the
     /// drain looped about 2^64 times under the lock. Now one of two overlapping pushes is
     /// refused, whole, and everything queued is accounted for.
+    ///
+    /// On a loaded machine one producer can be descheduled inside its push, while the other's
+    /// refused pushes run on through its timestamps: its next accepted sample can then lead the
+    /// newest by more than [`GYROFUSE_MAX_SAMPLE_LEAD_NS`] and is refused as implausible, as the
+    /// plausibility window says. That outcome is counted, not a failure.
     #[test]
     #[cfg_attr(miri, ignore = "thousands of pushes and drains: minutes under Miri")]
     fn a_second_concurrent_producer_is_refused_and_nothing_hangs() {
         let e = Engine::new(&config()).unwrap();
         let per_thread = 20_000i64;
-        let (queued, refused) = std::thread::scope(|scope| {
+        let (queued, refused, implausible) = std::thread::scope(|scope| {
             let producers: Vec<_> = (0..2i64)
                 .map(|k| {
                     let e = &e;
                     scope.spawn(move || {
-                        let (mut queued, mut refused) = (0u64, 0u64);
+                        let (mut queued, mut refused, mut implausible) = (0u64, 0u64, 0u64);
                         for i in 0..per_thread {
                             match e.push_gyro(&[(2 * i + k) * 500_000], &[0.0, 0.1, 0.0]) {
                                 GYROFUSE_OK => queued += 1,
                                 GYROFUSE_GYRO_CONCURRENT_PRODUCER => refused += 1,
+                                GYROFUSE_GYRO_IMPLAUSIBLE_TIME => implausible += 1,
                                 GYROFUSE_GYRO_QUEUE_FULL => {}
                                 other => panic!("{other:?}"),
                             }
                         }
-                        (queued, refused)
+                        (queued, refused, implausible)
                     })
                 })
                 .collect();
@@ -945,12 +951,18 @@ pub(crate) mod tests {
             producers
                 .into_iter()
                 .map(|p| p.join().unwrap())
-                .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+                .fold((0, 0, 0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2))
         });
         let s = e.stats();
         assert_eq!(s.concurrent_pushes, refused);
-        assert_eq!(s.accepted + s.duplicates + s.rejected, queued, "{s:?}");
-        assert_eq!(s.queue_dropped + queued + refused, 2 * per_thread as u64, "{s:?}");
+        assert_eq!(s.implausible, implausible);
+        // `rejected` counts the implausible ones too (refused at push).
+        assert_eq!(s.accepted + s.duplicates + s.rejected, queued + implausible, "{s:?}");
+        assert_eq!(
+            s.queue_dropped + queued + refused + implausible,
+            2 * per_thread as u64,
+            "{s:?}"
+        );
         assert_eq!(s.queue_resets, 0);
         // The engine still works: a fresh, later sample is taken.
         assert_eq!(e.push_gyro(&[per_thread * 1_000_000], &[0.0; 3]), GYROFUSE_OK);
