@@ -271,7 +271,7 @@ impl SequenceGyro {
         let estimate = match run {
             Ok(run) => {
                 record.pairs = run.pairs.len();
-                record.matches = run.pairs.iter().map(|p| p.matches).collect();
+                record.matches = run.pairs.iter().map(|p| p.matches.len()).collect();
                 record.kept = run.pairs.iter().map(|p| p.kept).collect();
                 run.estimate.map_err(|e| e.to_string())
             }

@@ -156,12 +156,10 @@ pub fn match_planes(
 pub struct SyncedPair {
     /// Frame a's number.
     pub a: u64,
-    /// Matches the tracker found.
-    pub matches: usize,
+    /// The tracker's matches, in stream pixels.
+    pub matches: Vec<PointMatch>,
     /// Matches the estimator kept.
     pub kept: usize,
-    /// The tracker's matches, in stream pixels.
-    pub points: Vec<PointMatch>,
 }
 
 /// What [`sync_recording`] found.
@@ -227,7 +225,7 @@ pub fn sync_recording(
             Err(SyncError::NoUsableMatches) => 0,
             Err(e) => return Err(SyncRunError::Sync(e)),
         };
-        pairs.push(SyncedPair { a: n, matches: matches.len(), kept, points: matches });
+        pairs.push(SyncedPair { a: n, matches, kept });
         previous = Some(b);
     }
     let estimate = sync.estimate(replay.history(), &camera);

@@ -88,7 +88,7 @@ pub fn run(args: &SyncArgs) -> Result<(), CliError> {
         let text = serde_json::to_string(&matches_json(&run)).unwrap_or_default() + "\n";
         write_file(path, |f| std::io::Write::write_all(f, text.as_bytes()))?;
     }
-    let tracked: usize = run.pairs.iter().map(|p| p.matches).sum();
+    let tracked: usize = run.pairs.iter().map(|p| p.matches.len()).sum();
     eprintln!(
         "sync: {} pairs ({}..{}), {tracked} matches tracked, {seconds:.1} s; wrote {}",
         run.pairs.len(),
@@ -132,7 +132,7 @@ pub fn report(run: &SyncRun, pairs: (u64, u64), seconds: f64) -> serde_json::Val
     let pairs_json: Vec<serde_json::Value> = run
         .pairs
         .iter()
-        .map(|p| serde_json::json!({"a": p.a, "matches": p.matches, "kept": p.kept}))
+        .map(|p| serde_json::json!({"a": p.a, "matches": p.matches.len(), "kept": p.kept}))
         .collect();
     let mut json = serde_json::json!({
         "format": "gyrofuse-sync",
@@ -157,7 +157,7 @@ pub fn matches_json(run: &SyncRun) -> serde_json::Value {
         .iter()
         .map(|p| {
             let points: Vec<[f32; 4]> =
-                p.points.iter().map(|m| [m.a[0], m.a[1], m.b[0], m.b[1]]).collect();
+                p.matches.iter().map(|m| [m.a[0], m.a[1], m.b[0], m.b[1]]).collect();
             serde_json::json!({"a": p.a, "matches": points})
         })
         .collect();
