@@ -55,17 +55,21 @@ pub(super) struct Tracked {
     /// Lucas–Kanade system's own covariance `σ² G⁻¹`, with `σ²` the mean squared residual of
     /// the converged window and `G` its gradient matrix. Noise and weak texture raise it; the
     /// forward–backward check cannot see them, since both directions read the same noise.
+    /// 0 when not measured.
     pub std_px: f32,
 }
 
 /// Tracks `p` (level-0 px of `from`) into `to`; `None` if a window leaves an image, a system
 /// is ill-conditioned or the result is not finite. `scratch` is at least [`scratch_len`].
+/// `measure_std`: also measure [`Tracked::std_px`] (one more window read and sum), which the
+/// backward track of the forward–backward check does not need.
 pub(super) fn track_point(
     from: &Pyramid<'_>,
     to: &Pyramid<'_>,
     p: [f32; 2],
     config: &TrackerConfig,
     scratch: &mut [f32],
+    measure_std: bool,
 ) -> Option<Tracked> {
     let r = config.window_radius;
     let (n, m) = (2 * r + 1, 2 * r + 3);
@@ -118,9 +122,9 @@ pub(super) fn track_point(
                 return None;
             }
             let (mut bx, mut by) = (0.0f32, 0.0f32);
-            let templ =
-                patch.chunks_exact(m).skip(1).take(n).flat_map(|row| row.iter().skip(1).take(n));
-            for (((t, b), gx), gy) in templ.zip(win.iter()).zip(gxs.iter()).zip(gys.iter()) {
+            for (((t, b), gx), gy) in
+                template(patch, r).zip(win.iter()).zip(gxs.iter()).zip(gys.iter())
+            {
                 let e = t - b;
                 bx += e * gx;
                 by += e * gy;
@@ -145,13 +149,15 @@ pub(super) fn track_point(
     if !(inside(q[0], l0.w) && inside(q[1], l0.h)) {
         return None;
     }
+    if !measure_std {
+        return Some(Tracked { at: q, std_px: 0.0 });
+    }
     // The residual of the converged level-0 window (the loop above left level 0's template in
     // `patch`): its mean square is the noise that the step solved through `G` carries.
     if !sample_window(l0, q, r, win) {
         return None;
     }
-    let templ = patch.chunks_exact(m).skip(1).take(n).flat_map(|row| row.iter().skip(1).take(n));
-    let sse: f32 = templ.zip(win.iter()).map(|(t, b)| (t - b) * (t - b)).sum();
+    let sse: f32 = template(patch, r).zip(win.iter()).map(|(t, b)| (t - b) * (t - b)).sum();
     let variance = sse / (pixels - 2.0).max(1.0);
     // Noise has gradients too: with i.i.d. noise of variance σ² in each frame (the residual's
     // variance is 2σ²), a central difference carries σ²/2 of it, which inflates `G` by
@@ -160,6 +166,13 @@ pub(super) fn track_point(
     let texture_eig = min_eig_0 - pixels * variance * 0.25;
     let std_px = if texture_eig > 0.0 { sqrtf(variance / texture_eig) } else { f32::INFINITY };
     (!std_px.is_nan()).then_some(Tracked { at: q, std_px })
+}
+
+/// The template window of radius `r` inside `patch`, which holds it with a one-pixel rim (for
+/// its gradients), row-major.
+fn template(patch: &[f32], r: usize) -> impl Iterator<Item = &f32> {
+    let (n, m) = (2 * r + 1, 2 * r + 3);
+    patch.chunks_exact(m).skip(1).take(n).flat_map(move |row| row.iter().skip(1).take(n))
 }
 
 /// Samples `level` bilinearly on the `(2·half + 1)²` grid of integer offsets around `c` into

@@ -406,12 +406,16 @@ pub fn track(
     let max_fb2 = config.max_forward_backward_px * config.max_forward_backward_px;
     let mut written = 0;
     for p in corners.iter() {
-        let Some(forward) = lk::track_point(&pyr_a, &pyr_b, p, config, scratch) else { continue };
+        let Some(forward) = lk::track_point(&pyr_a, &pyr_b, p, config, scratch, true) else {
+            continue;
+        };
         if forward.std_px > config.max_match_std_px {
             continue;
         }
         let q = forward.at;
-        let Some(back) = lk::track_point(&pyr_b, &pyr_a, q, config, scratch) else { continue };
+        let Some(back) = lk::track_point(&pyr_b, &pyr_a, q, config, scratch, false) else {
+            continue;
+        };
         let back = back.at;
         let (dx, dy) = (back[0] - p[0], back[1] - p[1]);
         if dx * dx + dy * dy > max_fb2 {
