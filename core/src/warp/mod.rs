@@ -118,12 +118,7 @@ pub fn warp_plane<T: Pixel, const N: usize>(
             return Err(FieldError::SizeMismatch { expected, given });
         }
     }
-    let channels = src.channels;
-    if !(1..=4).contains(&channels) || dst.channels != channels {
-        return Err(FieldError::BadChannels);
-    }
-    check_buffer(src.data.len(), src.width, src.height, channels, src.stride)?;
-    check_buffer(dst.data.len(), dst.width, dst.height, channels, dst.stride)?;
+    check_planes(src, dst)?;
     let mut rows =
         RowHomographies::new(history, camera, settings, a, b, level, FieldDirection::Backward)?;
     rows.for_each(|y, m| {
@@ -154,16 +149,22 @@ pub fn warp_by_homography<T: Pixel>(
     dst: &mut PlaneMut<'_, T>,
     border: Border<T>,
 ) -> Result<(), FieldError> {
+    check_planes(src, dst)?;
+    for y in 0..dst.height {
+        write_row(src, dst, y, &row_projection(h, y), border);
+    }
+    Ok(())
+}
+
+/// The checks both warps make of their planes: 1–4 channels, the same in both, and buffers
+/// that hold every row at its stride.
+fn check_planes<T>(src: &Plane<'_, T>, dst: &PlaneMut<'_, T>) -> Result<(), FieldError> {
     let channels = src.channels;
     if !(1..=4).contains(&channels) || dst.channels != channels {
         return Err(FieldError::BadChannels);
     }
     check_buffer(src.data.len(), src.width, src.height, channels, src.stride)?;
-    check_buffer(dst.data.len(), dst.width, dst.height, channels, dst.stride)?;
-    for y in 0..dst.height {
-        write_row(src, dst, y, &row_projection(h, y), border);
-    }
-    Ok(())
+    check_buffer(dst.data.len(), dst.width, dst.height, channels, dst.stride)
 }
 
 /// Row `y`'s constants of the row-major homography `h`, formed in f64 so that the f32 pixel
