@@ -9,6 +9,9 @@
 //!   the mean of the category means; the JSON round-trips and `--compare` shows every method;
 //! - a prediction with one NaN (in a .flo, a homography.json, or H's field) is a failure
 //!   scored exactly as identity, and the category mean is worked out here from that;
+//! - `--model`: the runtime's fixtures run in-process score their outputs exactly as the
+//!   fields they are known to return (the gyro field that `gyrofuse gyro-fields` writes for
+//!   training; that field plus a constant), worked out here;
 //! - every kind of bad input exits non-zero with its cause named;
 //! - on 3 pairs of the real recording, the SLERP gyro field raises the PSNR of frame a warped
 //!   onto b above identity's (the known figures on pairs 99..=149: 18.96 → 22.02 dB,
@@ -152,6 +155,106 @@ fn bilinear(flow: &[f32], w: usize, x: f64, y: f64) -> (f64, f64) {
             + fy * ((1.0 - fx) * at(x0, y0 + 1.0, c) + fx * at(x0 + 1.0, y0 + 1.0, c))
     };
     (c(0), c(1))
+}
+
+fn runtime_fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/tests/fixtures/runtime").join(name)
+}
+
+/// Mean end-point error of `flow` against `truth` over the `valid` pixels, written here.
+fn aepe_of(flow: &[f32], truth: &[f32], valid: &[bool]) -> f64 {
+    let (sum, n) = flow
+        .chunks_exact(2)
+        .zip(truth.chunks_exact(2))
+        .zip(valid)
+        .filter(|(_, v)| **v)
+        .fold((0.0f64, 0usize), |(s, n), ((f, t), _)| {
+            (s + f64::from(f[0] - t[0]).hypot(f64::from(f[1] - t[1])), n + 1)
+        });
+    sum / n as f64
+}
+
+#[test]
+fn a_model_runs_in_process_and_each_output_is_scored_as_a_method() {
+    let data = dataset();
+    let work = scratch("model");
+    // The training's gyro fields, written beside each sample: what the identity fixture
+    // returns and the network-flow fixture's network_flow adds 1 px (at 64×48) to.
+    ok(&["gyro-fields", "--data", s(data), "--split", "all", "--mode", "slerp"]);
+    let json = work.join("report.json");
+    let (identity, network) =
+        (runtime_fixture("identity.onnx"), runtime_fixture("network-flow.onnx"));
+    let run = gyrofuse(&[
+        "eval",
+        "--data",
+        s(data),
+        "--method",
+        "gyro-slerp",
+        "--model",
+        s(&identity),
+        "--model",
+        s(&network),
+        "--threads",
+        "2",
+        "--out",
+        s(&json),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(stderr.contains("identity.onnx: no network_flow output"), "{stderr}");
+    let report = Report::load(&json).unwrap();
+    let names: Vec<&str> = report.methods.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "gyro-slerp",
+            "identity flow",
+            "identity homography field",
+            "network-flow flow",
+            "network-flow network flow",
+            "network-flow homography field"
+        ]
+    );
+    let step = [200.0f32 / 64.0, 150.0 / 48.0];
+    for (name, _) in samples(data) {
+        let dir = data.join(&name);
+        let (_, _, gyro) = read_flo(&dir.join("gyro_slerp_forward.flo"));
+        let (_, _, truth) = read_flo(&dir.join("flow.flo"));
+        let valid = read_mask(&dir.join("valid.png"));
+        let expected = aepe_of(&gyro, &truth, &valid);
+        for method in
+            ["gyro-slerp", "identity flow", "identity homography field", "network-flow flow"]
+        {
+            let got = value(&report, method, &name, "aepe").unwrap();
+            assert!(
+                (got - expected).abs() <= 1e-9 * expected,
+                "{name} {method}: {got} vs {expected}"
+            );
+        }
+        for key in ["pme", "camera_epe"] {
+            assert_eq!(
+                value(&report, "identity flow", &name, key),
+                value(&report, "gyro-slerp", &name, key)
+            );
+        }
+        let shifted: Vec<f32> = gyro.iter().enumerate().map(|(i, g)| g + step[i % 2]).collect();
+        let expected = aepe_of(&shifted, &truth, &valid);
+        let got = value(&report, "network-flow network flow", &name, "aepe").unwrap();
+        assert!(
+            (got - expected).abs() <= 1e-5 * expected,
+            "{name}: network flow {got} vs {expected}"
+        );
+    }
+
+    // Bad input names its cause.
+    fails_with(
+        &["eval", "--data", s(data), "--model", "/nonexistent/m.onnx"],
+        "/nonexistent/m.onnx",
+    );
+    fails_with(
+        &["eval", "--data", s(data), "--model", s(&identity), "--model", s(&identity)],
+        "\"identity flow\" is named twice",
+    );
 }
 
 #[test]

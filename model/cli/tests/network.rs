@@ -115,6 +115,53 @@ fn flow_with_a_gyro_keeping_network_writes_the_training_gyro_field() {
 }
 
 #[test]
+fn flow_writes_the_network_flow_and_refuses_it_for_a_graph_without_it() {
+    let (dir, _, sample) = tiny_sample("network-flow");
+    let recording = sample.join("recording.txt");
+    let (out, network) = (dir.join("flow.flo"), dir.join("network.flo"));
+    let run_with = |model: &Path| {
+        gyrofuse(&[
+            "flow",
+            "--model",
+            s(model),
+            "--log",
+            s(&recording),
+            "--frames",
+            s(&sample),
+            "--pair",
+            "1",
+            "--out",
+            s(&out),
+            "--network-flow",
+            s(&network),
+        ])
+    };
+    // The fixture's network_flow is its gyro field plus 1 px at 64×48: at 200×150 the flow
+    // plus 200/64 and 150/48 px.
+    let run = run_with(&fixture("network-flow.onnx"));
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let values = |path: &Path| -> Vec<f32> {
+        read_flo(path)[12..]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    };
+    let (flow, net) = (values(&out), values(&network));
+    assert_eq!(flow.len(), 2 * 200 * 150);
+    assert_eq!(net.len(), flow.len());
+    let step = [200.0 / 64.0, 150.0 / 48.0];
+    for (i, (n, f)) in net.iter().zip(&flow).enumerate() {
+        assert!((n - f - step[i % 2]).abs() < 1e-4, "value {i}: {n} − {f}");
+    }
+    std::fs::remove_file(&network).unwrap();
+    let run = run_with(&fixture("identity.onnx"));
+    assert!(!run.status.success());
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("has no network_flow output"), "{stderr}");
+    assert!(!network.exists());
+}
+
+#[test]
 fn align_by_gyro_beats_no_alignment_and_the_flow_of_the_gyro_field_agrees() {
     let (dir, _, sample) = tiny_sample("align");
     let out = dir.join("out");

@@ -269,10 +269,13 @@ class InTheNetwork(unittest.TestCase):
         truth[:, 0, rows, cols], truth[:, 1, rows, cols] = MOTION
         a = warp(b.double(), truth).float()
         with torch.no_grad():
-            flow_on = on(a, b, torch.zeros(1, 2, *SIZE)).flow
+            out_on = on(a, b, torch.zeros(1, 2, *SIZE))
             flow_off = off(a, b, torch.zeros(1, 2, *SIZE)).flow
         inside = square_mask(shrink=12)
-        self.assertLess(mean_error(flow_on, truth, inside), 0.5 * mean_error(flow_off, truth, inside))
+        self.assertLess(mean_error(out_on.flow, truth, inside), 0.5 * mean_error(flow_off, truth, inside))
+        # The network's own flow is the one before the search: the same network's without it.
+        self.assertTrue(torch.equal(out_on.network_flow, flow_off))
+        self.assertFalse(torch.equal(out_on.network_flow, out_on.flow))
 
 
 if __name__ == "__main__":

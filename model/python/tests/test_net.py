@@ -62,7 +62,8 @@ def outputs_of(flow: torch.Tensor) -> Outputs:
     """Network outputs whose flow, pyramid levels and homography field are all ``flow``."""
     n = flow.shape[0]
     levels = [resize_flow(flow, (flow.shape[-2] // 2**k, flow.shape[-1] // 2**k)) for k in (5, 4, 3, 2)]
-    return Outputs(flow=flow, fusion_map=torch.ones(n, 1, *flow.shape[-2:]), homography_field=flow, levels=levels, coefficients=torch.zeros(n, 8))
+    return Outputs(flow=flow, network_flow=flow, fusion_map=torch.ones(n, 1, *flow.shape[-2:]), homography_field=flow,
+                   levels=levels, coefficients=torch.zeros(n, 8))
 
 
 class NetworkShapes(unittest.TestCase):
@@ -672,6 +673,9 @@ class Export(unittest.TestCase):
         np.testing.assert_allclose(got[0], ref.flow.numpy(), atol=1e-4)
         np.testing.assert_allclose(got[1], ref.fusion_map.numpy(), atol=1e-5)
         np.testing.assert_allclose(got[2], ref.homography_field.numpy(), atol=1e-4)
+        np.testing.assert_allclose(got[3], ref.network_flow.numpy(), atol=1e-4)
+        # No weightless stage after the decoder here: the network's flow is the flow.
+        self.assertTrue(torch.equal(ref.network_flow, ref.flow))
 
 
 if __name__ == "__main__":

@@ -9,7 +9,8 @@ The network is the ``mobile`` preset (288×384) with every parameter perturbed b
 ``gyrofuse gyro-fields``, so both sides get the same frames and field and each does its own
 pre- and post-processing.
 
-Tolerances: the frame-size flow and homography field within 1e-3 px of onnxruntime and of
+Tolerances: the frame-size flow, network flow (``--network-flow``, before the motion search) and
+homography field within 1e-3 px of onnxruntime and of
 PyTorch (max abs over 960,000 values; the f32 kernels sum in different orders), the fitted
 homography mapping the four corners and the centre within 2e-4 px of the reference's. The flow's
 tolerance was 2e-4 px until the network's input became its local contrast
@@ -24,8 +25,8 @@ and the motion search (``motion_search``) are left out of that perturbed graph: 
 float32 Gauss–Newton solve divides the rounding of sums over the frame by the frame's contrast,
 and with random weights its start is pixels off; the search is a decision that flips at a few
 pixels for the runtimes' last-bit differences (below). The second test runs the shipped f32 model
-(model/weights/, both on) on a synthetic pair with moving objects: the homography field and the
-fitted homography's corners within 5e-2 px of onnxruntime and of PyTorch (measured 2.4e-3 and
+(model/weights/, both on) on a synthetic pair with moving objects: the homography field, the
+network flow before the search and the fitted homography's corners within 5e-2 px of onnxruntime and of PyTorch (measured 2.4e-3 and
 6.3e-3 px; over the pairs of seeds 5–9 before the search, 5.4e-4 to 1.6e-2 px; PyTorch in
 float64 against float32 differs by 0.5–2·10⁻³ px at the input size: the solve's four
 iteratively reweighted steps stop short of their fixed point on purpose, docs/network.md, so a
@@ -70,11 +71,12 @@ class OrtNet:
         self.session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
 
     def __call__(self, a, b, g):
-        flow, fmap, hfield = self.session.run(
-            ["flow", "fusion_map", "homography_field"],
+        flow, fmap, hfield, network = self.session.run(
+            ["flow", "fusion_map", "homography_field", "network_flow"],
             {"frame_a": a.numpy(), "frame_b": b.numpy(), "gyro_field": g.numpy()},
         )
-        return SimpleNamespace(flow=torch.from_numpy(flow), fusion_map=torch.from_numpy(fmap), homography_field=torch.from_numpy(hfield))
+        return SimpleNamespace(flow=torch.from_numpy(flow), fusion_map=torch.from_numpy(fmap), homography_field=torch.from_numpy(hfield),
+                               network_flow=torch.from_numpy(network))
 
 
 def apply(h: np.ndarray, x: float, y: float) -> np.ndarray:
@@ -148,16 +150,17 @@ class RuntimeParity(unittest.TestCase):
         _, gyro, _ = next(gyro_fields([sample], "slerp", keep=True))
         a, b = read_rgb(sample.folder / "img1.png"), read_rgb(sample.folder / "img2.png")
 
-        out, hfield = tmp / "flow.flo", tmp / "hfield.flo"
+        out, hfield, network = tmp / "flow.flo", tmp / "hfield.flo", tmp / "network.flo"
         run = subprocess.run(
             [gyrofuse_binary(), "flow", "--model", str(model), "--log", str(sample.folder / "recording.txt"),
-             "--frames", str(sample.folder), "--pair", "1", "--out", str(out), "--homography-field", str(hfield)],
+             "--frames", str(sample.folder), "--pair", "1", "--out", str(out), "--homography-field", str(hfield),
+             "--network-flow", str(network)],
             capture_output=True, text=True,
         )
         self.assertEqual(run.returncode, 0, run.stderr)
         rows = [line for line in run.stdout.splitlines() if line.startswith("[")]
         h_tract = np.array([[float(v) for v in r.strip("[]").split(",")] for r in rows])
-        flow_tract, hfield_tract = read_flo(out), read_flo(hfield)
+        flow_tract, hfield_tract, network_tract = read_flo(out), read_flo(hfield), read_flo(network)
 
         refs = {"onnxruntime": run_pair(OrtNet(model, net.cfg), a, b, gyro), "pytorch": run_pair(net, a, b, gyro)}
         h, w = gyro.shape[:2]
@@ -165,11 +168,13 @@ class RuntimeParity(unittest.TestCase):
             with self.subTest(reference=name):
                 d_flow = float(np.abs(flow_tract - ref["flow"]).max())
                 d_hfield = float(np.abs(hfield_tract - ref["homography_field"]).max())
+                d_network = float(np.abs(network_tract - ref["network_flow"]).max())
                 corners = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1), (w / 2, h / 2)]
                 d_h = max(float(np.linalg.norm(apply(h_tract, x, y) - apply(ref["homography"], x, y))) for x, y in corners)
                 gap = searched_gap(flow_tract, ref["flow"]) if net.cfg.motion_search else None
                 flow_text = f"{d_flow:.2e} px" if gap is None else str(gap)
-                print(f"tract vs {name}: flow {flow_text}, homography field {d_hfield:.2e} px, H corners {d_h:.2e} px")
+                print(f"tract vs {name}: flow {flow_text}, network flow {d_network:.2e} px, homography field {d_hfield:.2e} px, "
+                      f"H corners {d_h:.2e} px")
                 # The network changes the flow (it is not the gyro field), so agreement is not trivial.
                 self.assertGreater(float(np.abs(ref["flow"] - gyro).max()), 0.1)
                 if gap is None:
@@ -177,6 +182,8 @@ class RuntimeParity(unittest.TestCase):
                 else:
                     self.assertEqual(disagreements(gap), [])
                 self.assertLess(d_hfield, flow_tol)
+                # Before any search, the network's own flow is held to the flow's tolerance.
+                self.assertLess(d_network, flow_tol)
                 self.assertLess(d_h, point_tol)
 
 

@@ -42,7 +42,7 @@ class ShippedModels(unittest.TestCase):
             self.assertEqual(meta["gyrofuse.precision"], precision)
             self.assertEqual((meta["gyrofuse.input_width"], meta["gyrofuse.input_height"]), ("384", "288"))
             self.assertEqual([i.name for i in model.graph.input], ["frame_a", "frame_b", "gyro_field"])
-            self.assertEqual([o.name for o in model.graph.output], ["flow", "fusion_map", "homography_field"])
+            self.assertEqual([o.name for o in model.graph.output], ["flow", "fusion_map", "homography_field", "network_flow"])
             if precision == "int8":
                 convs = [n.name for n in model.graph.node if n.op_type == "Conv"]
                 self.assertGreater(sum(1 for n in model.graph.node if n.op_type == "QLinearConv"), 80)
@@ -51,7 +51,7 @@ class ShippedModels(unittest.TestCase):
     def test_checkpoint_and_f32_onnx_agree_on_a_real_pair(self):
         """PyTorch (the shipped checkpoint) against onnxruntime on the shipped f32 ONNX, on the
         real recording's pair 120 → 121 at 800×600: tolerance 5e-2 px (largest difference) for
-        the homography field, whose registration step (net/registration.py) carries float32
+        the homography field and the network flow before the search, whose registration step (net/registration.py) carries float32
         rounding from its first Gauss–Newton step to its fourth larger (measured 7.5e-3 and
         1.3e-2 px, two exports of the same weights; before the step, 1e-3 px held; see
         test_runtime_parity), 1e-4 for the fusion map. The flow goes on through the motion
@@ -67,10 +67,15 @@ class ShippedModels(unittest.TestCase):
         theirs = run_pair(OnnxNetwork(WEIGHTS / "gyroflow-mobile-f32.onnx"), a, b, gyro)
         gap = searched_gap(ours["flow"], theirs["flow"])
         hfield = np.abs(ours["homography_field"] - theirs["homography_field"]).max()
+        network = np.abs(ours["network_flow"] - theirs["network_flow"]).max()
         fmap = np.abs(ours["fusion_map"] - theirs["fusion_map"]).max()
-        print(f"PyTorch vs onnxruntime: flow {gap}; homography field {hfield:.2e} px; fusion map {fmap:.2e}")
+        print(f"PyTorch vs onnxruntime: flow {gap}; homography field {hfield:.2e} px; network flow {network:.2e} px; "
+              f"fusion map {fmap:.2e}")
         self.assertEqual(disagreements(gap), [])
         self.assertLess(hfield, 5e-2)
+        # Before the search, the network's flow carries the registration step's rounding as the
+        # homography field does (its finer levels start from that field).
+        self.assertLess(network, 5e-2)
         self.assertLess(fmap, 1e-4)
         # The search did something on this pair: agreement is not that of two unsearched flows.
         self.assertGreater(float(np.linalg.norm(ours["flow"] - ours["homography_field"], axis=-1).mean()), 0.5)

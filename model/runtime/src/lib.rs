@@ -5,7 +5,7 @@
 //! [`FlowModel`] loads an ONNX file of the contract `gyrofuse_py.training.export` writes (opset 17;
 //! inputs `frame_a`, `frame_b` f32 `[1, 3, H, W]` RGB in [0, 1] and `gyro_field` `[1, 2, H, W]`
 //! px; outputs `flow` `[1, 2, H, W]`, `fusion_map` `[1, 1, H, W]`, `homography_field`
-//! `[1, 2, H, W]`; `gyrofuse.*` metadata), checks names, shapes and metadata into a typed
+//! `[1, 2, H, W]` and, optional, `network_flow` `[1, 2, H, W]`; `gyrofuse.*` metadata), checks names, shapes and metadata into a typed
 //! [`RuntimeError`], fixes the input shapes and optimises once. [`FlowModel::run`] does the
 //! whole pair: frames (any size) and the frame-size gyro field resized to the network's size
 //! ([`resize`]: PyTorch's bilinear with half-pixel centres), the network, then the outputs at
@@ -40,6 +40,6 @@ pub mod resize;
 
 pub use error::RuntimeError;
 pub use model::{
-    FIT_STEP, FlowModel, FlowOutput, INPUTS, ModelInfo, OUTPUTS, Options, Precision, RgbView,
-    Timings,
+    FIT_STEP, FlowModel, FlowOutput, INPUTS, ModelInfo, NETWORK_FLOW, OUTPUTS, Options, Precision,
+    RgbView, Timings,
 };

@@ -20,6 +20,9 @@ use crate::resize::{flow_to_planar, planar_to_interleaved, resize_planar, rgb8_t
 pub const INPUTS: [&str; 3] = ["frame_a", "frame_b", "gyro_field"];
 /// The graph's outputs, in the order [`FlowModel`] reads them.
 pub const OUTPUTS: [&str; 3] = ["flow", "fusion_map", "homography_field"];
+/// The optional output `[1, 2, H, W]` px: the network's flow before its motion search (graphs
+/// exported since it exists have it; [`FlowOutput::network_flow`]).
+pub const NETWORK_FLOW: &str = "network_flow";
 /// Grid step of the homography fit, px (as `gyrofuse_py.training.predict.run_pair`).
 pub const FIT_STEP: usize = 8;
 
@@ -60,6 +63,8 @@ pub struct ModelInfo {
     pub precision: Precision,
     /// `gyrofuse.network`: the network's configuration as JSON.
     pub network: String,
+    /// Whether the graph has the [`NETWORK_FLOW`] output.
+    pub has_network_flow: bool,
     /// Threads the model runs on.
     pub threads: usize,
 }
@@ -136,6 +141,9 @@ pub struct FlowOutput {
     /// The fused forward flow a → b, interleaved `height × width × 2`, px: the frame-size gyro
     /// field plus the network's residual `flow − gyro_field` resized to the frame size.
     pub flow: Vec<f32>,
+    /// The network's own flow before the graph's motion search, built like `flow` (equal to it
+    /// when the graph has no search); `None` for a graph without the [`NETWORK_FLOW`] output.
+    pub network_flow: Option<Vec<f32>>,
     /// The SGF fusion map (weight of the image-based flow), `height × width`, in [0, 1].
     pub fusion_map: Vec<f32>,
     /// The homography decoder's dense field, built like `flow`.
@@ -179,11 +187,15 @@ impl FlowModel {
             (INPUTS[1], vec![1, 3, h, w]),
             (INPUTS[2], vec![1, 2, h, w]),
         ];
-        let outputs: Vec<(&str, Vec<usize>)> = vec![
+        let mut outputs: Vec<(&str, Vec<usize>)> = vec![
             (OUTPUTS[0], vec![1, 2, h, w]),
             (OUTPUTS[1], vec![1, 1, h, w]),
             (OUTPUTS[2], vec![1, 2, h, w]),
         ];
+        info.has_network_flow = graph.output.iter().any(|v| v.name == NETWORK_FLOW);
+        if info.has_network_flow {
+            outputs.push((NETWORK_FLOW, vec![1, 2, h, w]));
+        }
         for (name, shape) in &inputs {
             let vi = graph
                 .input
@@ -219,7 +231,9 @@ impl FlowModel {
             return Err(RuntimeError::UnsupportedOp(ops));
         }
         let mut model = model.with_input_names(INPUTS).map_err(|e| load_error(&e))?;
-        model.select_outputs_by_name(OUTPUTS).map_err(|e| load_error(&e))?;
+        model
+            .select_outputs_by_name(outputs.iter().map(|(name, _)| *name))
+            .map_err(|e| load_error(&e))?;
         for (i, (_, shape)) in inputs.iter().enumerate() {
             model
                 .set_input_fact(i, InferenceFact::dt_shape(f32::datum_type(), shape.clone()))
@@ -320,6 +334,11 @@ impl FlowModel {
         let (flow, fusion, hfield) = (slice(0)?, slice(1)?, slice(2)?);
         let flow = to_frame_flow(&flow, &g, gyro_field, (w, h), (fw, fh));
         let homography_field = to_frame_flow(&hfield, &g, gyro_field, (w, h), (fw, fh));
+        let network_flow = if self.info.has_network_flow {
+            Some(to_frame_flow(&slice(3)?, &g, gyro_field, (w, h), (fw, fh)))
+        } else {
+            None
+        };
         let fusion_map = resize_planar(&fusion, 1, (w, h), (fw, fh), &[1.0]);
         let homography =
             fit_homography(&homography_field, fw, fh, FIT_STEP).unwrap_or([f64::NAN; 9]);
@@ -328,6 +347,7 @@ impl FlowModel {
             width: fw,
             height: fh,
             flow,
+            network_flow,
             fusion_map,
             homography_field,
             homography,
@@ -462,5 +482,13 @@ fn read_metadata(proto: &pb::ModelProto) -> Result<ModelInfo, RuntimeError> {
         }
     };
     let network = get("gyrofuse.network")?.to_string();
-    Ok(ModelInfo { input_width, input_height, gyro_mode, precision, network, threads: 1 })
+    Ok(ModelInfo {
+        input_width,
+        input_height,
+        gyro_mode,
+        precision,
+        network,
+        has_network_flow: false,
+        threads: 1,
+    })
 }

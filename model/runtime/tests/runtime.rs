@@ -210,6 +210,8 @@ fn a_network_that_keeps_its_gyro_input_returns_the_frame_size_gyro_field_exactly
         assert_eq!((out.width, out.height), (w, h));
         assert_eq!(out.flow, gyro);
         assert_eq!(out.homography_field, gyro);
+        assert!(!m.info().has_network_flow);
+        assert_eq!(out.network_flow, None);
         // fusion_map is the channel mean of the resized frame a: in [0, 1], frame size.
         assert_eq!(out.fusion_map.len(), w * h);
         assert!(out.fusion_map.iter().all(|v| (0.0..=1.0).contains(v)));
@@ -221,6 +223,26 @@ fn a_network_that_keeps_its_gyro_input_returns_the_frame_size_gyro_field_exactly
             let (p, q) = (map(&out.homography, x, y), map(&KNOWN_H, x, y));
             assert!((p.0 - q.0).hypot(p.1 - q.1) < 1e-3, "{p:?} vs {q:?}");
         }
+    }
+}
+
+#[test]
+fn the_optional_network_flow_output_is_read_and_resized_like_the_flow() {
+    // network_flow = gyro_field + 1 px on both axes at 64×48: at 100×70 the residual is the
+    // resize of a constant, so it is exactly 100/64 and 70/48 px on every pixel (to rounding).
+    let (w, h) = (100usize, 70usize);
+    let (a, b) = (frame(w, h, 1), frame(w, h, 2));
+    let gyro = field_of(&KNOWN_H, w, h);
+    let m = load("network-flow.onnx").unwrap();
+    assert!(m.info().has_network_flow);
+    let out =
+        m.run(RgbView::new(&a, w, h).unwrap(), RgbView::new(&b, w, h).unwrap(), &gyro).unwrap();
+    assert_eq!(out.flow, gyro);
+    let network = out.network_flow.expect("the graph has network_flow");
+    assert_eq!(network.len(), gyro.len());
+    let step = [w as f32 / 64.0, h as f32 / 48.0];
+    for (i, (n, g)) in network.iter().zip(&gyro).enumerate() {
+        assert!((n - g - step[i % 2]).abs() < 1e-4, "value {i}: {n} − {g} is not {}", step[i % 2]);
     }
 }
 

@@ -26,6 +26,7 @@ use gyrofuse_io::replay::Replay;
 use gyrofuse_io::write_file;
 
 use crate::args::{InputArgs, parse_pairs};
+use crate::commands::eval_model::ModelMethods;
 use crate::commands::synth::progress;
 use crate::error::CliError;
 
@@ -53,6 +54,12 @@ pub struct EvalArgs {
     /// homography.json (real mode: DIR/pair_N/flow.flo); repeatable.
     #[arg(long = "predictions")]
     pub predictions: Vec<String>,
+    /// A GyroFlow+ ONNX graph to run in-process (gyrofuse-runtime, one tract thread per worker)
+    /// on every sample of a pair benchmark: its final flow, network flow (before the graph's
+    /// motion search) and homography field are scored as three methods named after the file's
+    /// stem (repeatable; like --predictions, it replaces the default methods).
+    #[arg(long = "model", conflicts_with_all = ["compare", "real"])]
+    pub models: Vec<PathBuf>,
     /// JSON report to write.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -104,7 +111,22 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
         Some(data) if !args.real => is_sequence_index(data)?,
         _ => false,
     };
+    if sequences && !args.models.is_empty() {
+        return Err(CliError::Usage(
+            "--model scores pair benchmarks; a sequence benchmark's pairs are in its \
+             sequence_*/pair_*/ folders"
+                .into(),
+        ));
+    }
     let methods = methods(args, sequences)?;
+    let models =
+        args.models.iter().map(|p| ModelMethods::load(p)).collect::<Result<Vec<_>, _>>()?;
+    let mut names: Vec<String> = methods.iter().map(Method::name).collect();
+    names.extend(models.iter().flat_map(ModelMethods::names));
+    names.sort();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        return Err(CliError::Usage(format!("method {:?} is named twice", w[0])));
+    }
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -121,13 +143,13 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
         if sequences {
             sequence_report(args, data, &methods, threads)?
         } else {
-            dataset_report(args, data, &methods, threads)?
+            dataset_report(args, data, &methods, &models, threads)?
         }
     };
     eprintln!(
         "\nscored {} samples × {} methods in {:.1} s ({threads} threads)",
         report.methods.first().map_or(0, |m| m.samples),
-        methods.len(),
+        report.methods.len(),
         start.elapsed().as_secs_f64()
     );
     for m in &report.methods {
@@ -166,16 +188,16 @@ pub fn run(args: &EvalArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The methods asked for, in order: `--method`s, then `--predictions`; by default the built-in
-/// ones, on a sequence benchmark (`sequences`) each gyro one followed by its `-synced` and
-/// `-true`.
+/// The methods asked for, in order: `--method`s, then `--predictions`; by default (no method,
+/// prediction or `--model`) the built-in ones, on a sequence benchmark (`sequences`) each gyro
+/// one followed by its `-synced` and `-true`.
 fn methods(args: &EvalArgs, sequences: bool) -> Result<Vec<Method>, CliError> {
     let mut methods =
         args.methods.iter().map(|m| Method::built_in(m)).collect::<Result<Vec<_>, _>>()?;
     for p in &args.predictions {
         methods.push(Method::predictions(p)?);
     }
-    if methods.is_empty() {
+    if methods.is_empty() && args.models.is_empty() {
         for name in BUILT_IN {
             let method = Method::built_in(name)?;
             if let (true, Method::Gyro(mode, landing)) = (sequences, &method) {
@@ -188,12 +210,28 @@ fn methods(args: &EvalArgs, sequences: bool) -> Result<Vec<Method>, CliError> {
             }
         }
     }
-    let mut names: Vec<String> = methods.iter().map(Method::name).collect();
-    names.sort();
-    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-        return Err(CliError::Usage(format!("method {:?} is named twice", w[0])));
-    }
     Ok(methods)
+}
+
+/// One method's column of the report: its name, kind and details.
+struct Column {
+    name: String,
+    kind: String,
+    details: Option<String>,
+}
+
+/// The columns of `methods`, then of `models`' outputs.
+fn columns(methods: &[Method], models: &[ModelMethods]) -> Vec<Column> {
+    let mut out: Vec<Column> = methods
+        .iter()
+        .map(|m| Column { name: m.name(), kind: m.kind(), details: m.details() })
+        .collect();
+    for model in models {
+        for name in model.names() {
+            out.push(Column { name, kind: "flow".into(), details: Some(model.details()) });
+        }
+    }
+    out
 }
 
 /// Stack of each worker thread, bytes.
@@ -313,6 +351,7 @@ fn dataset_report(
     args: &EvalArgs,
     data: &std::path::Path,
     methods: &[Method],
+    models: &[ModelMethods],
     threads: usize,
 ) -> Result<Report, CliError> {
     if let Some(m) = methods.iter().find(|m| matches!(m, Method::GyroTimed(_, _, Timing::Synced))) {
@@ -329,20 +368,26 @@ fn dataset_report(
         let entry = &entries[i];
         let dir = sample_dir(data, entry);
         let truth = Truth::load(&dir)?;
-        methods
+        let mut outcomes = methods
             .iter()
-            .map(|m| {
-                let outcome = m.predict(&dir, &entry.sample, truth.width, truth.height)?;
+            .map(|m| m.predict(&dir, &entry.sample, truth.width, truth.height))
+            .collect::<Result<Vec<_>, _>>()?;
+        for model in models {
+            outcomes.extend(model.predict(&dir, truth.width, truth.height)?);
+        }
+        Ok(outcomes
+            .into_iter()
+            .map(|outcome| {
                 let (failure, values) = dataset_scores(&truth, outcome);
-                Ok(SampleScores {
+                SampleScores {
                     sample: entry.sample.clone(),
                     category: entry.category.clone(),
                     failure,
                     fallback: None,
                     values,
-                })
+                }
             })
-            .collect::<Result<Vec<_>, CliError>>()
+            .collect())
     })?;
     let categories = category_order(entries.iter().map(|e| e.category.as_str()));
     Ok(assemble(
@@ -351,33 +396,40 @@ fn dataset_report(
         Some(args.split.clone()),
         categories,
         &DATASET_METRICS,
-        methods,
+        &columns(methods, models),
         per_sample,
     ))
 }
 
-/// Turns per-sample rows (one `Vec` of methods per sample) into the report.
+/// Turns per-sample rows (one `Vec` of columns per sample) into the report.
 fn assemble(
     mode: &str,
     data: String,
     split: Option<String>,
     categories: Vec<String>,
     metrics: &[Metric],
-    methods: &[Method],
+    columns: &[Column],
     mut per_sample: Vec<Vec<SampleScores>>,
 ) -> Report {
-    let mut columns: Vec<Vec<SampleScores>> =
-        methods.iter().map(|_| Vec::with_capacity(per_sample.len())).collect();
+    let mut scores: Vec<Vec<SampleScores>> =
+        columns.iter().map(|_| Vec::with_capacity(per_sample.len())).collect();
     for row in &mut per_sample {
-        for (column, s) in columns.iter_mut().zip(row.drain(..)) {
+        for (column, s) in scores.iter_mut().zip(row.drain(..)) {
             column.push(s);
         }
     }
-    let methods = methods
+    let methods = columns
         .iter()
-        .zip(columns)
-        .map(|(m, column)| {
-            MethodReport::aggregate(m.name(), m.kind(), m.details(), metrics, &categories, column)
+        .zip(scores)
+        .map(|(c, column)| {
+            MethodReport::aggregate(
+                c.name.clone(),
+                c.kind.clone(),
+                c.details.clone(),
+                metrics,
+                &categories,
+                column,
+            )
         })
         .collect();
     Report {
@@ -442,7 +494,7 @@ fn sequence_report(
         Some(args.split.clone()),
         categories,
         &DATASET_METRICS,
-        methods,
+        &columns(methods, &[]),
         per_sample,
     );
     for (m, r) in methods.iter().zip(&mut report.methods) {
@@ -507,7 +559,7 @@ fn real_report(args: &EvalArgs, methods: &[Method], threads: usize) -> Result<Re
         None,
         vec!["real".into()],
         &REAL_METRICS,
-        methods,
+        &columns(methods, &[]),
         per_sample,
     ))
 }

@@ -39,11 +39,22 @@ pub struct FlowArgs {
     /// Also write the homography decoder's dense field as a .flo.
     #[arg(long)]
     pub homography_field: Option<PathBuf>,
+    /// Also write the network's own flow, before the graph's motion search, as a .flo (the
+    /// `network_flow` output; equal to the flow when the graph has no search).
+    #[arg(long)]
+    pub network_flow: Option<PathBuf>,
 }
 
 /// `gyrofuse flow`.
 pub fn run(args: &FlowArgs) -> Result<(), CliError> {
     let model = load_model(&args.model, args.threads)?;
+    if args.network_flow.is_some() && !model.info().has_network_flow {
+        return Err(CliError::Usage(format!(
+            "--network-flow: {} has no network_flow output (exported before it existed; \
+             export it again with python -m gyrofuse_py export)",
+            args.model.display()
+        )));
+    }
     let pair = PairInput::load(&args.input, &args.frames, args.pair)?;
     let (out, gyro_time) = run_model(&model, &args.model, &pair, args.pair)?;
     let (w, h) = (out.width, out.height);
@@ -51,6 +62,10 @@ pub fn run(args: &FlowArgs) -> Result<(), CliError> {
     eprintln!("wrote {} ({w}×{h})", args.out.display());
     if let Some(path) = &args.homography_field {
         write_file(path, |f| flo::write(f, w, h, &out.homography_field))?;
+        eprintln!("wrote {}", path.display());
+    }
+    if let (Some(path), Some(network_flow)) = (&args.network_flow, &out.network_flow) {
+        write_file(path, |f| flo::write(f, w, h, network_flow))?;
         eprintln!("wrote {}", path.display());
     }
     if let Some(png) = &args.png {

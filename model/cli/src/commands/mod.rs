@@ -5,6 +5,7 @@ pub mod bench_network;
 pub mod convert;
 pub mod demo;
 pub mod eval;
+pub mod eval_model;
 pub mod field;
 pub mod flow;
 pub mod gyro_fields;

@@ -37,9 +37,12 @@ at the input size is the gyro field input plus the upsampled residual ``V − G`
 level, so that where the network trusts the gyro, none of its precision is lost to the 1/4
 resolution.
 
-Outputs (:class:`Outputs`): ``flow`` (N, 2, H, W), ``fusion_map`` (N, 1, H, W) — the weight of
-the image-based flow at the finest level, 0 = gyro field only — and ``homography_field``
-(N, 2, H, W), all at the input size; ``levels`` (the flows of every decoded level) and
+Outputs (:class:`Outputs`): ``flow`` (N, 2, H, W); ``network_flow`` (N, 2, H, W), the flow before
+the motion search — the learned decoder's own, identical to ``flow`` without the search (with
+``hd_solver`` its finer levels already start from the registered homography field: a flow free
+of every weightless stage is that of a network built with ``hd_solver=false``); ``fusion_map``
+(N, 1, H, W) — the weight of the image-based flow at the finest level, 0 = gyro field only — and
+``homography_field`` (N, 2, H, W), all at the input size; ``levels`` (the flows of every decoded level) and
 ``coefficients`` (N, 8) for the losses and the 3×3 fit.
 """
 
@@ -63,6 +66,7 @@ class Outputs:
     """What :meth:`GyroFlowPlus.forward` returns (see the module docs)."""
 
     flow: torch.Tensor
+    network_flow: torch.Tensor
     fusion_map: torch.Tensor
     homography_field: torch.Tensor
     levels: list
@@ -338,6 +342,7 @@ class GyroFlowPlus(nn.Module):
             levels.append(flow)
         quarter = flow.shape[-2:]
         full_flow = gyro_field + resize_flow(flow - resize_flow(gyro_field, quarter), (height, width))
+        network_flow = full_flow
         if self.motion_search is not None:
             # No weights: its correction is detached, the gradient reaches the network's flow.
             with torch.no_grad():
@@ -346,6 +351,7 @@ class GyroFlowPlus(nn.Module):
         homography_field = gyro_field + self.hd.field(coeffs, height, width, 1.0)
         return Outputs(
             flow=full_flow,
+            network_flow=network_flow,
             fusion_map=resize(fusion_map, (height, width)),
             homography_field=homography_field,
             levels=levels,
@@ -359,6 +365,7 @@ def split_outputs(out: Outputs, n: int) -> tuple[Outputs, Outputs]:
     def part(sl):
         return Outputs(
             flow=out.flow[sl],
+            network_flow=out.network_flow[sl],
             fusion_map=out.fusion_map[sl],
             homography_field=out.homography_field[sl],
             levels=[x[sl] for x in out.levels],
@@ -370,7 +377,7 @@ def split_outputs(out: Outputs, n: int) -> tuple[Outputs, Outputs]:
 
 class ExportWrapper(nn.Module):
     """The inference graph for ONNX: ``(frame_a, frame_b, gyro_field) -> (flow, fusion_map,
-    homography_field)``."""
+    homography_field, network_flow)``."""
 
     def __init__(self, net: GyroFlowPlus):
         super().__init__()
@@ -378,7 +385,7 @@ class ExportWrapper(nn.Module):
 
     def forward(self, frame_a, frame_b, gyro_field):
         out = self.net(frame_a, frame_b, gyro_field)
-        return out.flow, out.fusion_map, out.homography_field
+        return out.flow, out.fusion_map, out.homography_field, out.network_flow
 
 
 def parameter_count(net: nn.Module) -> int:

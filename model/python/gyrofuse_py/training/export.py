@@ -3,7 +3,8 @@
 Inputs ``frame_a``, ``frame_b`` (1, 3, H, W) float32 RGB in [0, 1] and ``gyro_field``
 (1, 2, H, W) float32 px (the forward field a → b at the network's input size); outputs ``flow``
 (1, 2, H, W) px, ``fusion_map`` (1, 1, H, W) in [0, 1] (weight of the image-based flow) and
-``homography_field`` (1, 2, H, W) px. H × W is fixed: the network's input size. The metadata
+``homography_field`` (1, 2, H, W) px and ``network_flow`` (1, 2, H, W) px (the flow before the
+motion search, ``Outputs.network_flow``; the runtime reads it when a graph has it). H × W is fixed: the network's input size. The metadata
 (``metadata_props``) says what the runtime needs to pre-process exactly as in training:
 ``gyrofuse.input_width``, ``gyrofuse.input_height``, ``gyrofuse.color`` (``rgb``),
 ``gyrofuse.scale`` (``1/255``), ``gyrofuse.resize`` (``bilinear-half-pixel``),
@@ -29,7 +30,7 @@ from .checkpoint import load_network
 
 OPSET = 17
 INPUTS = ("frame_a", "frame_b", "gyro_field")
-OUTPUTS = ("flow", "fusion_map", "homography_field")
+OUTPUTS = ("flow", "fusion_map", "homography_field", "network_flow")
 
 
 def export(net: GyroFlowPlus, path: str | Path, gyro_mode: str) -> None:

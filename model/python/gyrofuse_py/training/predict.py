@@ -24,7 +24,8 @@ from .data import gyro_fields, preprocess, read_rgb, select, to_frame_flow
 class OnnxNetwork:
     """An exported ``.onnx`` run by onnxruntime, callable like the PyTorch network on
     ``(frame_a, frame_b, gyro_field)`` tensors (returns an object with ``flow``,
-    ``fusion_map``, ``homography_field``)."""
+    ``fusion_map``, ``homography_field`` and ``network_flow``, which is ``flow`` for a graph
+    exported before that output existed)."""
 
     def __init__(self, path: str | Path, threads: int = 0):
         import onnx
@@ -35,6 +36,8 @@ class OnnxNetwork:
         if threads:
             options.intra_op_num_threads = threads
         self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        names = {o.name for o in self.session.get_outputs()}
+        self.outputs = ["flow", "fusion_map", "homography_field"] + (["network_flow"] if "network_flow" in names else [])
         self.input_size = (int(meta["gyrofuse.input_height"]), int(meta["gyrofuse.input_width"]))
         self.gyro_mode = meta.get("gyrofuse.gyro_mode", "slerp")
         self.training = False
@@ -46,13 +49,14 @@ class OnnxNetwork:
         return self
 
     def __call__(self, a, b, g):
-        flow, fmap, hfield = self.session.run(None, {"frame_a": a.numpy(), "frame_b": b.numpy(), "gyro_field": g.numpy()})
+        values = self.session.run(self.outputs, {"frame_a": a.numpy(), "frame_b": b.numpy(), "gyro_field": g.numpy()})
 
         class Out:
             pass
 
         out = Out()
-        out.flow, out.fusion_map, out.homography_field = (torch.from_numpy(x) for x in (flow, fmap, hfield))
+        out.flow, out.fusion_map, out.homography_field = (torch.from_numpy(x) for x in values[:3])
+        out.network_flow = torch.from_numpy(values[3]) if len(values) > 3 else out.flow
         return out
 
 
@@ -62,17 +66,19 @@ def input_size(net) -> tuple[int, int]:
 
 
 def run_pair(net, frame_a: np.ndarray, frame_b: np.ndarray, gyro: np.ndarray) -> dict:
-    """Flow, fusion map and homography field (frame size, numpy) and the fitted 3×3 H for one
+    """Flow, network flow, fusion map and homography field (frame size, numpy) and the fitted 3×3 H for one
     pair of RGB uint8 frames with the frame-size forward gyro field ``gyro`` (H, W, 2).
     ``net``: the PyTorch network or an :class:`OnnxNetwork`."""
     a, b, g = preprocess(frame_a, frame_b, gyro, input_size(net))
     with torch.no_grad():
         out = net(a, b, g)
     flow = to_frame_flow(out.flow, g, gyro)
+    network_flow = to_frame_flow(out.network_flow, g, gyro)
     hfield = to_frame_flow(out.homography_field, g, gyro)
     h, w = gyro.shape[:2]
     fmap = cv2.resize(out.fusion_map[0, 0].numpy(), (w, h), interpolation=cv2.INTER_LINEAR)
-    return {"flow": flow, "fusion_map": fmap, "homography_field": hfield, "homography": homography.fit_homography(hfield)}
+    return {"flow": flow, "network_flow": network_flow, "fusion_map": fmap, "homography_field": hfield,
+            "homography": homography.fit_homography(hfield)}
 
 
 def aepe(flow: np.ndarray, truth: np.ndarray, valid: np.ndarray) -> float:
@@ -115,12 +121,14 @@ def validation_line(report: dict) -> str:
 
 
 def write_predictions(net, data: str | Path, split: str, mode: str, out: str | Path, name: str, progress=None, real=None) -> None:
-    """Writes three prediction folders for ``gyrofuse eval``: ``<out>/flow`` (the fused flow),
+    """Writes four prediction folders for ``gyrofuse eval``: ``<out>/flow`` (the fused flow),
+    ``<out>/network-flow`` (the flow before the motion search, ``Outputs.network_flow``),
     ``<out>/homography-field`` (the HD's dense homography field, as a flow) and
     ``<out>/homography`` (the 3×3 fitted to it, ``homography.json``)."""
     out = Path(out)
     kinds = {
         "flow": ("flow", f"{name}: fused flow (SGF)"),
+        "network-flow": ("flow", f"{name}: network flow (before the motion search)"),
         "homography-field": ("flow", f"{name}: homography field (HD)"),
         "homography": ("homography", f"{name}: 3x3 homography fitted to the HD field"),
     }
@@ -140,6 +148,7 @@ def write_predictions(net, data: str | Path, split: str, mode: str, out: str | P
         for folder in kinds:
             (out / folder / folder_name).mkdir(exist_ok=True)
         write_flo(out / "flow" / folder_name / "flow.flo", res["flow"])
+        write_flo(out / "network-flow" / folder_name / "flow.flo", res["network_flow"])
         write_flo(out / "homography-field" / folder_name / "flow.flo", res["homography_field"])
         (out / "homography" / folder_name / "homography.json").write_text(json.dumps({"h": [float(v) for v in res["homography"].ravel()]}) + "\n")
 
@@ -190,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog="python -m gyrofuse_py predict", description="Predictions of a trained network for gyrofuse eval")
     p.add_argument("--model", required=True, help="checkpoint.pt (PyTorch) or .onnx (onnxruntime)")
-    p.add_argument("--out", required=True, help="folder: flow/, homography-field/, homography/ are written in it")
+    p.add_argument("--out", required=True, help="folder: flow/, network-flow/, homography-field/, homography/ are written in it")
     p.add_argument("--name", default="GyroFlow+")
     p.add_argument("--data", help="dataset folder (gyrofuse synth)")
     p.add_argument("--split", default="test")
