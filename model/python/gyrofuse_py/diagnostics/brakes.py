@@ -15,7 +15,9 @@ training never sees, before and after:
   noise pairs (gyro field right), and the EPE on each over the gyro field's;
 - a mixture ``a+b`` is trained on batches split between its tasks and scored on each.
 
-Weights trained here are never saved.
+``--save PATH`` keeps the weights of a single run as a checkpoint of the network at its size's
+input size (the weights do not depend on it), for ``oracle --init``: a pretraining on these
+tasks. They are never shipped.
 """
 
 from __future__ import annotations
@@ -108,12 +110,13 @@ def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str) -> torch.Tenso
 
 
 def train_rung(overrides: list[str], task: str, steps: int, crop: tuple[int, int], batch: int = 4, lr: float = 3e-4,
-               seed: int = 0, size: str = "mobile", loss: str = "epe") -> dict:
+               seed: int = 0, size: str = "mobile", loss: str = "epe", save: Path | None = None) -> dict:
     """Trains a fresh network of ``size`` with ``overrides`` on ``task`` for ``steps`` steps with
     the supervised ``loss`` (:data:`LOSSES`) and returns its scores before and after (a fixed
     batch of 8 pairs drawn from another seed). ``task`` may be a mixture ``"a+b"``
     (:func:`.tasks.task`); its parts are then scored each on a batch of its own, the scores'
-    names prefixed ``"a."``."""
+    names prefixed ``"a."``. ``save``: where to write the trained weights as a checkpoint of the
+    network at ``size``'s own input size (``config``, ``model``, ``step``, ``pretrained``)."""
     cfg = preset(size, input_size=crop, overrides=overrides)
     torch.manual_seed(seed)
     net = GyroFlowPlus(cfg, "he")
@@ -137,6 +140,10 @@ def train_rung(overrides: list[str], task: str, steps: int, crop: tuple[int, int
         value.backward()
         torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
         opt.step()
+    if save is not None:
+        full = preset(size, overrides=overrides)
+        torch.save({"config": full.to_dict(), "model": net.state_dict(), "step": steps, "gyro_mode": "slerp",
+                    "pretrained": {"task": task, "steps": steps, "crop": list(crop), "lr": lr, "seed": seed}}, save)
     return {"before": before, "after": scores()}
 
 
@@ -169,14 +176,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--batch", type=int, default=4)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--json", help="append one line per run here")
+    p.add_argument("--save", type=Path, help="write the weights of the run here (one task, rung and seed only)")
     args = p.parse_args(argv)
+    runs = len(args.task or [1, 2, 3]) * len(args.rung or RUNGS) * len(args.seed or [0])
+    if args.save is not None and runs != 1:
+        p.error(f"--save keeps one run's weights; this command trains {runs} (name one --task, --rung and --seed)")
     torch.set_num_threads(args.threads)
     for task in args.task or ["shift", "mover", "fusion"]:
         for name in args.rung or RUNGS:
             for seed in args.seed or [0]:
                 started = time.time()
                 scores = train_rung(RUNGS[name] + args.set, task, args.steps, args.crop, args.batch, args.lr, seed,
-                                    loss=args.loss)
+                                    loss=args.loss, save=args.save)
                 row = {"task": task, "rung": name, "overrides": RUNGS[name] + args.set, "seed": seed, "steps": args.steps,
                        "crop": list(args.crop), "loss": args.loss, "lr": args.lr, "batch": args.batch,
                        "seconds": round(time.time() - started, 1), **scores}

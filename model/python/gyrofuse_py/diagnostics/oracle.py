@@ -34,6 +34,7 @@ from ..flo import read_flo  # noqa: E402
 from ..net.config import add_override_argument, preset  # noqa: E402
 from ..net.layers import resize_flow  # noqa: E402
 from ..net.model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
+from ..training import checkpoint  # noqa: E402
 from ..training.data import flow_to_tensor, gyro_fields, jitter_gyro, preprocess, read_rgb, select  # noqa: E402
 from ..training.predict import read_mask, validate, validation_line  # noqa: E402
 from ..training.train import json_settings, keep_freed_memory, learning_rate, parse_size  # noqa: E402
@@ -56,6 +57,25 @@ def mean_epe(flow: torch.Tensor, truth: torch.Tensor, valid: torch.Tensor) -> to
     """Mean end-point error of ``flow`` against ``truth`` over the pixels where ``valid`` is 1."""
     epe = (flow - truth).norm(dim=1, keepdim=True)
     return (epe * valid).sum() / (valid.sum() + 1e-6)
+
+
+GYRO_OFF_PX = 1.0
+"""Where the gyro field input is farther than this from the truth (px at the input size), the
+``gyro-balanced`` loss counts a pixel as one that teaches matching."""
+
+
+def gyro_balanced_epe(flow: torch.Tensor, truth: torch.Tensor, valid: torch.Tensor, gyro: torch.Tensor) -> torch.Tensor:
+    """The mean of two mean end-point errors: over the valid pixels where the gyro field input
+    ``gyro`` is off the truth by more than :data:`GYRO_OFF_PX`, and over the rest (either alone
+    when the other is empty). The movers are a tenth of the benchmark's pixels and half its gyro
+    field's error; with the plain mean their gradient is a tenth of the whole."""
+    epe = (flow - truth).norm(dim=1, keepdim=True)
+    off = ((gyro - truth).norm(dim=1, keepdim=True) > GYRO_OFF_PX).float() * valid
+    parts = [(epe * m).sum() / m.sum() for m in (off, valid - off) if float(m.sum()) > 0]
+    return torch.stack(parts).mean()
+
+
+LOSSES = ("epe", "gyro-balanced")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -86,6 +106,10 @@ def main(argv: list[str] | None = None) -> int:
                         "at the input size (data.jitter_gyro); validation sees the gyro field as it is")
     p.add_argument("--gyro-jitter-share", type=float, default=1.0, metavar="F",
                    help="the share of training pairs that get the --gyro-jitter error (default: all)")
+    p.add_argument("--loss", choices=LOSSES, default="epe",
+                   help="epe: the mean end-point error; gyro-balanced: gyro_balanced_epe (the pixels where the gyro "
+                        "field input is off weigh as much as the rest)")
+    p.add_argument("--init", help="start from the weights of this checkpoint (a train run's, or brakes --save's pretraining)")
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--log-every", type=int, default=20)
     args = p.parse_args(argv)
@@ -101,6 +125,11 @@ def main(argv: list[str] | None = None) -> int:
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
     net = GyroFlowPlus(cfg, args.weight_init)
+    if args.init:
+        init = checkpoint.of_shape(args.init, cfg, "--init", "cpu")
+        if init is None:
+            return 2
+        net.load_state_dict(init["model"])
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
     a_all, b_all, g_all, t_all, v_all = load_supervised(args.data, args.split, args.gyro_mode, cfg.input_size, args.limit)
     if args.zero_gyro:
@@ -116,9 +145,13 @@ def main(argv: list[str] | None = None) -> int:
         picks = rng.integers(0, a_all.shape[0], size=args.batch)
         y0, x0 = int(rng.integers(0, h - ch + 1)), int(rng.integers(0, w - cw + 1))
         crop = (picks, slice(None), slice(y0, y0 + ch), slice(x0, x0 + cw))
-        out_f = net(a_all[crop], b_all[crop], jitter_gyro(g_all[crop], args.gyro_jitter, rng, args.gyro_jitter_share))
+        seen = jitter_gyro(g_all[crop], args.gyro_jitter, rng, args.gyro_jitter_share)
+        out_f = net(a_all[crop], b_all[crop], seen)
         truth, valid = t_all[crop], v_all[crop]
-        loss = mean_epe(out_f.flow, truth, valid)
+        if args.loss == "gyro-balanced":
+            loss = gyro_balanced_epe(out_f.flow, truth, valid, seen)
+        else:
+            loss = mean_epe(out_f.flow, truth, valid)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
