@@ -77,6 +77,15 @@ fn tiny_sample(name: &str) -> (Scratch, PathBuf, PathBuf) {
     (dir, data, sample)
 }
 
+/// `gyrofuse flow` of `model` on the sample's pair 1 → 2 into `out`, with `extra` arguments.
+fn flow_of_pair_1(model: &Path, sample: &Path, out: &Path, extra: &[&str]) -> Output {
+    let recording = sample.join("recording.txt");
+    let mut args = vec!["flow", "--model", s(model), "--log", s(&recording), "--frames", s(sample)];
+    args.extend(["--pair", "1", "--out", s(out)]);
+    args.extend(extra);
+    gyrofuse(&args)
+}
+
 fn read_flo(path: &Path) -> Vec<u8> {
     std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
@@ -89,24 +98,7 @@ fn flow_with_a_gyro_keeping_network_writes_the_training_gyro_field() {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let out = dir.join("flow.flo");
     let png = dir.join("flow.png");
-    let model = fixture("identity.onnx");
-    let recording = sample.join("recording.txt");
-    let args = [
-        "flow",
-        "--model",
-        s(&model),
-        "--log",
-        s(&recording),
-        "--frames",
-        s(&sample),
-        "--pair",
-        "1",
-        "--out",
-        s(&out),
-        "--png",
-        s(&png),
-    ];
-    let run = gyrofuse(&args);
+    let run = flow_of_pair_1(&fixture("identity.onnx"), &sample, &out, &["--png", s(&png)]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     assert_eq!(read_flo(&out), read_flo(&sample.join("gyro_slerp_forward.flo")));
     assert!(png.is_file());
@@ -117,25 +109,9 @@ fn flow_with_a_gyro_keeping_network_writes_the_training_gyro_field() {
 #[test]
 fn flow_writes_the_network_flow_and_refuses_it_for_a_graph_without_it() {
     let (dir, _, sample) = tiny_sample("network-flow");
-    let recording = sample.join("recording.txt");
     let (out, network) = (dir.join("flow.flo"), dir.join("network.flo"));
-    let run_with = |model: &Path| {
-        gyrofuse(&[
-            "flow",
-            "--model",
-            s(model),
-            "--log",
-            s(&recording),
-            "--frames",
-            s(&sample),
-            "--pair",
-            "1",
-            "--out",
-            s(&out),
-            "--network-flow",
-            s(&network),
-        ])
-    };
+    let run_with =
+        |model: &Path| flow_of_pair_1(model, &sample, &out, &["--network-flow", s(&network)]);
     // The fixture's network_flow is its gyro field plus 1 px at 64×48: at 200×150 the flow
     // plus 200/64 and 150/48 px.
     let run = run_with(&fixture("network-flow.onnx"));

@@ -71,9 +71,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--checkpoint", required=True, help="checkpoint.pt of a training run")
     p.add_argument("--out", required=True, help="the .onnx file to write")
     p.add_argument("--save-weights", help="also write the checkpoint's weights alone (no optimiser state) to this .pt")
+    p.add_argument("--untrained", action="store_true",
+                   help="export a freshly initialised network of the checkpoint's config instead of its weights (seed 0; "
+                        "with head_gain 0, as the shipped weights', it returns the gyro field exactly before any "
+                        "weightless stage: an ablation's baseline)")
     add_override_argument(p)
     args = p.parse_args(argv)
+    if args.untrained and args.save_weights:
+        p.error("--untrained exports no trained weights to save")
     net, ckpt = load_network(args.checkpoint, overrides=args.set)
+    if args.untrained:
+        torch.manual_seed(0)
+        net = GyroFlowPlus(net.cfg).eval()
     export(net, args.out, ckpt.get("gyro_mode", "slerp"))
     print(f"wrote {args.out} ({Path(args.out).stat().st_size / 1e6:.2f} MB)")
     if args.save_weights:

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# The ablation of the shipped GyroFlow+ graph (docs/network.md, "Ablation: what each stage
+# carries"): each row is one graph of the shipped weights, run in-process through tract by
+# `gyrofuse eval --model` (one tract thread per worker) on a benchmark split:
+#
+#   gyro-slerp                     the gyro field the network is given;
+#   stages-only flow               an untrained network of the shipped config (last layers at zero:
+#                                  exactly the gyro field) + the registration step + the motion
+#                                  search: the weightless stages alone;
+#   learned-only flow              the shipped weights, no weightless stage;
+#   gyroflow-mobile-f32 network flow   the shipped weights + the registration step (the shipped
+#                                  graph's flow before its motion search);
+#   gyroflow-mobile-f32 flow       the shipped graph.
+#
+# and each graph's homography field: the HD's, without (learned-only) and with the registration
+# step (gyroflow-mobile-f32).
+#
+#   ./scripts/ablate-network.sh              # the validation split: what choices are made on
+#   SPLIT=test ./scripts/ablate-network.sh   # the test split: once per shipped model, logged
+#                                            # in docs/network.md ("Looks at the test split")
+#
+# About 10 minutes for the 100 validation pairs on 2 cores. Work files go to target/ablation/;
+# the validation split is that of scripts/train-mobile.sh (rendered if missing), the test split
+# that of scripts/synth-baselines.sh. The report goes to docs/network-ablation-<split>.{md,json}.
+# Overrides: THREADS, DATA (another benchmark folder; REPORT then names the report, without
+# extension).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+SPLIT=${SPLIT:-val}
+THREADS=${THREADS:-$(nproc)}
+WORK=target/ablation
+VENV=target/python-venv
+WEIGHTS=model/weights
+case "$SPLIT" in
+    val) DEFAULT_DATA=target/gyroflow/val; RENDER=(--count 100 --seed 20261214 --split val) ;;
+    test) DEFAULT_DATA=target/synth-baselines/data-500-20240705; RENDER=(--count 500 --seed 20240705 --split test) ;;
+    *) echo "SPLIT must be val or test, not $SPLIT" >&2; exit 2 ;;
+esac
+DATA=${DATA:-$DEFAULT_DATA}
+REPORT=${REPORT:-docs/network-ablation-$SPLIT}
+export OMP_WAIT_POLICY=PASSIVE
+PY() { PYTHONPATH=model/python PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m gyrofuse_py "$@"; }
+step() { printf '\n==> %s\n' "$*"; }
+
+step "building gyrofuse (release) and the Python environment"
+cargo build --release -q -p gyrofuse-cli --bin gyrofuse --locked
+GYROFUSE_BIN="$PWD/target/release/gyrofuse"
+./scripts/setup.sh --fast
+
+if [ ! -f "$DATA/index.json" ]; then
+    step "rendering the $SPLIT split into $DATA"
+    "$GYROFUSE_BIN" synth --out "$DATA" "${RENDER[@]}"
+fi
+
+step "the ablation graphs of the shipped weights"
+mkdir -p "$WORK"
+PY export --checkpoint "$WEIGHTS/gyroflow-mobile.pt" --out "$WORK/stages-only.onnx" --untrained
+PY export --checkpoint "$WEIGHTS/gyroflow-mobile.pt" --out "$WORK/learned-only.onnx" \
+    --set hd_solver=false --set motion_search=false
+
+step "scoring on the $SPLIT split of $DATA"
+"$GYROFUSE_BIN" eval --data "$DATA" --split "$SPLIT" --threads "$THREADS" --method gyro-slerp \
+    --model "$WORK/stages-only.onnx" --model "$WORK/learned-only.onnx" \
+    --model "$WEIGHTS/gyroflow-mobile-f32.onnx" \
+    --out "$REPORT.json" --summary --markdown "$REPORT.md"
