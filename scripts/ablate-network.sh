@@ -19,9 +19,10 @@
 #   SPLIT=test ./scripts/ablate-network.sh   # the test split: once per shipped model, logged
 #                                            # in docs/network.md ("Looks at the test split")
 #
-# About 10 minutes for the 100 validation pairs on 2 cores. Work files go to target/ablation/;
-# the validation split is that of scripts/train-mobile.sh (rendered if missing), the test split
-# that of scripts/synth-baselines.sh. The report goes to docs/network-ablation-<split>.{md,json}.
+# About 3 minutes for the 50 validation pairs on 1 core once they are rendered (7 minutes). Work
+# files go to target/ablation/; the validation pairs are the first 50 of scripts/train-mobile.sh's
+# validation split (a sample's seed does not depend on --count), the ones its training validates
+# on; the test split is that of scripts/synth-baselines.sh (rendered if missing). The report goes to docs/network-ablation-<split>.{md,json}.
 # Overrides: THREADS, DATA (another benchmark folder; REPORT then names the report, without
 # extension).
 set -euo pipefail
@@ -33,7 +34,7 @@ WORK=target/ablation
 VENV=target/python-venv
 WEIGHTS=model/weights
 case "$SPLIT" in
-    val) DEFAULT_DATA=target/gyroflow/val; RENDER=(--count 100 --seed 20261214 --split val) ;;
+    val) DEFAULT_DATA=$WORK/val; RENDER=(--count 50 --seed 20261214 --split val) ;;
     test) DEFAULT_DATA=target/synth-baselines/data-500-20240705; RENDER=(--count 500 --seed 20240705 --split test) ;;
     *) echo "SPLIT must be val or test, not $SPLIT" >&2; exit 2 ;;
 esac
