@@ -678,6 +678,31 @@ class Export(unittest.TestCase):
         self.assertTrue(torch.equal(ref.network_flow, ref.flow))
 
 
+    def test_untrained_export_is_the_gyro_field_and_ignores_the_weights(self):
+        """``export --untrained`` (the ablation's stages-only graph): a fresh network of the
+        checkpoint's config with zero-start last layers returns its gyro field input exactly,
+        where the checkpoint's own perturbed weights do not."""
+        import onnxruntime as ort
+
+        from gyrofuse_py.training.export import main as export_main
+
+        cfg = preset("mobile", SMALL, ["hd_solver=false", "motion_search=false", "head_gain=0"])
+        net = perturbed(GyroFlowPlus(cfg))
+        h, w = SMALL
+        torch.manual_seed(5)
+        a, b, g = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w)
+        feed = {"frame_a": a.numpy(), "frame_b": b.numpy(), "gyro_field": g.numpy()}
+        with tempfile.TemporaryDirectory() as tmp:
+            ckpt, trained, fresh = Path(tmp) / "c.pt", Path(tmp) / "trained.onnx", Path(tmp) / "fresh.onnx"
+            torch.save({"config": cfg.to_dict(), "model": net.state_dict(), "step": 1, "gyro_mode": "slerp"}, ckpt)
+            self.assertEqual(export_main(["--checkpoint", str(ckpt), "--out", str(trained)]), 0)
+            self.assertEqual(export_main(["--checkpoint", str(ckpt), "--out", str(fresh), "--untrained"]), 0)
+            flows = {name: ort.InferenceSession(str(path), providers=["CPUExecutionProvider"]).run(["flow"], feed)[0]
+                     for name, path in (("trained", trained), ("fresh", fresh))}
+        self.assertEqual(float(np.abs(flows["fresh"] - feed["gyro_field"]).max()), 0.0)
+        self.assertGreater(float(np.abs(flows["trained"] - feed["gyro_field"]).max()), 1e-3)
+
+
 if __name__ == "__main__":
     unittest.main()
 
