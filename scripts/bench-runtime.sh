@@ -8,7 +8,9 @@
 #      docs/runtime.md: they read past a buffer), on CPUs that have them
 #   3. onnxruntime (Python) on the same two ONNX files at the model's input size, 1 and 2 threads
 #   4. peak memory (maximum resident set size) of `gyrofuse flow` on the real recording's pair
-#      100 → 101 with each model, the whole process: tool, recording, frames, tract
+#      100 → 101 with each model, the whole process: tool, recording, frames, tract; and its
+#      wall time against the pipeline it reports (gyro field, resizes, network, outputs): the
+#      rest is process start, reading the recording and frames, and the model's load
 #
 # The Python side needs the venv of scripts/test-python.sh (made here if missing). Run on an
 # idle machine: anything else running shows up in the figures.
@@ -37,19 +39,24 @@ echo "== 3. onnxruntime"
 (cd model/python && PYTHONPATH=. ../../target/python-venv/bin/python -m gyrofuse_py sizes --runs 20 --onnx \
     ../weights/gyroflow-mobile-f32.onnx ../weights/gyroflow-mobile-int8.onnx)
 
-echo "== 4. peak memory of gyrofuse flow (one pair, 800×600)"
+echo "== 4. peak memory and start-up of gyrofuse flow (one pair, 800×600)"
 cargo build --release --all-targets -q "${RELEASE_ARGS[@]}"
 for precision in f32 int8; do
     for threads in 1 2; do
         python3 - "$precision" "$threads" "$data" <<'PY'
-import resource, subprocess, sys
+import re, resource, subprocess, sys, time
 precision, threads, data = sys.argv[1:]
 cmd = ["target/release/gyrofuse", "flow", "--model", f"model/weights/gyroflow-mobile-{precision}.onnx",
        "--log", f"{data}/gyro_dump.txt", "--camera", "model/cameras/xiaomi-mi-cc9-pro.toml",
        "--frames", f"{data}/frames", "--pair", "100", "--threads", threads, "--out", "/tmp/gyrofuse-bench.flo"]
-subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+started = time.monotonic()
+done = subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+wall = (time.monotonic() - started) * 1e3
 peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-print(f"{precision}, {threads} thread(s): peak resident {peak:.0f} MiB")
+stages = dict(re.findall(r"(model load|gyro field|preprocess|network|postprocess) ([0-9.]+) ms", done.stderr))
+pipeline = sum(float(stages[k]) for k in ("gyro field", "preprocess", "network", "postprocess"))
+print(f"{precision}, {threads} thread(s): peak resident {peak:.0f} MiB; process {wall:.0f} ms = pipeline {pipeline:.0f} ms "
+      f"+ {wall - pipeline:.0f} ms, of which the model's load {float(stages['model load']):.0f} ms")
 PY
     done
 done

@@ -286,6 +286,16 @@ fn bench_network_times_every_node_within_the_run() {
     ]);
     let stdout = String::from_utf8_lossy(&run.stdout).to_string();
     assert!(run.status.success(), "{stdout}{}", String::from_utf8_lossy(&run.stderr));
+    // The load time and, on Linux, the peak memory: a positive number of MiB, and less than a
+    // few GiB for a graph of four nodes (the tool and tract included).
+    let peak: f64 = stdout
+        .split("peak resident memory of the process so far: ")
+        .nth(1)
+        .and_then(|tail| tail.split(" MiB").next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no peak memory in {stdout}"));
+    assert!(peak > 1.0 && peak < 4096.0, "peak {peak} MiB");
+    assert!(stdout.contains(" ms (parse, optimise, plan)"), "{stdout}");
     let total: f64 = stdout
         .split(" ms per run")
         .next()

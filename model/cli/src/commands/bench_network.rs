@@ -1,10 +1,12 @@
-//! `gyrofuse bench-network`: how long tract takes for one run of a model at its input size, and
-//! where the time goes, per operator kind and per node (`gyrofuse_runtime::node_times`). The
-//! network alone: no gyro field, no resizes (those are `cargo bench -p gyrofuse-runtime --bench
-//! runtime`). Timing every node adds a little overhead per node; the total is measured around
-//! the whole run.
+//! `gyrofuse bench-network`: how long tract takes to load a model (parse, optimise, plan) and for
+//! one run of it at its input size, where the run's time goes, per operator kind and per node
+//! (`gyrofuse_runtime::node_times`), and the process's peak resident memory. The network alone:
+//! no gyro field, no resizes (those are `cargo bench -p gyrofuse-runtime --bench runtime`).
+//! Timing every node adds a little overhead per node; the total is measured around the whole
+//! run.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use gyrofuse_runtime::node_times::profile;
 
@@ -35,7 +37,9 @@ pub fn run(args: &BenchNetworkArgs) -> Result<(), CliError> {
     }
     for path in &args.model {
         for &threads in &args.threads {
+            let started = Instant::now();
             let model = load_model(path, threads)?;
+            let load = started.elapsed();
             let info = model.info().clone();
             eprintln!(
                 "{}: {} runs on {} thread(s) ...",
@@ -55,6 +59,12 @@ pub fn run(args: &BenchNetworkArgs) -> Result<(), CliError> {
                 ms(p.total),
                 args.runs
             );
+            println!(
+                "load {:.0} ms (parse, optimise, plan); peak resident memory of the process so far: {}",
+                ms(load),
+                peak_resident_mib()
+                    .map_or_else(|| "not known here".into(), |m| format!("{m:.0} MiB"))
+            );
             let summed: f64 = p.kinds.iter().map(|k| ms(k.time)).sum();
             println!("\n| operator | nodes | ms | share |\n|---|---:|---:|---:|");
             for k in &p.kinds {
@@ -68,4 +78,14 @@ pub fn run(args: &BenchNetworkArgs) -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+/// The process's peak resident set size, MiB (`VmHWM` of `/proc/self/status`; `None` where
+/// there is none, off Linux).
+fn peak_resident_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 =
+        line.trim_start_matches("VmHWM:").trim().trim_end_matches("kB").trim().parse().ok()?;
+    Some(kib / 1024.0)
 }

@@ -47,7 +47,9 @@ pub struct FlowArgs {
 
 /// `gyrofuse flow`.
 pub fn run(args: &FlowArgs) -> Result<(), CliError> {
+    let started = std::time::Instant::now();
     let model = load_model(&args.model, args.threads)?;
+    let load_time = started.elapsed();
     if args.network_flow.is_some() && !model.info().has_network_flow {
         return Err(CliError::Usage(format!(
             "--network-flow: {} has no network_flow output (exported before it existed; \
@@ -76,7 +78,8 @@ pub fn run(args: &FlowArgs) -> Result<(), CliError> {
     let t = out.timings;
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     eprintln!(
-        "timings: gyro field {:.1} ms, preprocess {:.1} ms, network {:.1} ms ({} thread{}), postprocess {:.1} ms",
+        "timings: model load {:.0} ms, gyro field {:.1} ms, preprocess {:.1} ms, network {:.1} ms ({} thread{}), postprocess {:.1} ms",
+        ms(load_time),
         ms(gyro_time),
         ms(t.preprocess),
         ms(t.network),
