@@ -590,6 +590,14 @@ class WithTheTool(unittest.TestCase):
         # The untrained network (zero-start last layers) returns the gyro field; four small steps
         # keep it near it.
         self.assertLess(abs(report["Avg"]["net"] - report["Avg"]["gyro"]), 0.5 * report["Avg"]["gyro"])
+        # The weights at the validation are kept, marked, and load as a network of the run's config
+        # (what export and --init read).
+        from gyrofuse_py.training.checkpoint import load_network
+
+        kept, ckpt = load_network(out / "weights.pt")
+        self.assertEqual((ckpt["step"], ckpt["gyro_mode"]), (4, "slerp"))
+        self.assertIn("ground truth", ckpt["oracle"])
+        self.assertEqual(tuple(kept.cfg.input_size), (64, 96))
         # With the gyro input zeroed its reference is the identity: a larger error than the gyro
         # field's on the same crops, and no validation.
         zero = Path(self.tmp.name) / "oracle-zero"

@@ -13,7 +13,10 @@ steps; this separates the two possible reasons:
   loss.
 
 Weights trained here use the ground truth and must never be shipped or reported as GyroFlow+
-results; the run folder gets ``ORACLE`` in its config for that reason.
+results; the run folder gets ``ORACLE`` in its config for that reason. The weights are kept in
+``<out>/weights.pt`` at every validation (``config``, ``model``, ``step``, ``gyro_mode`` and
+``oracle``): what ``export`` and ``--init`` read, for scoring them through the runtime or
+pretraining a run on them.
 """
 
 from __future__ import annotations
@@ -57,6 +60,14 @@ def mean_epe(flow: torch.Tensor, truth: torch.Tensor, valid: torch.Tensor) -> to
     """Mean end-point error of ``flow`` against ``truth`` over the pixels where ``valid`` is 1."""
     epe = (flow - truth).norm(dim=1, keepdim=True)
     return (epe * valid).sum() / (valid.sum() + 1e-6)
+
+
+def save_weights(path: Path, cfg, net: torch.nn.Module, step: int, gyro_mode: str) -> None:
+    """The run's weights at ``step`` to ``path`` (through a temporary file beside it)."""
+    tmp = path.with_suffix(".tmp")
+    torch.save({"config": cfg.to_dict(), "model": net.state_dict(), "step": step, "gyro_mode": gyro_mode,
+                "oracle": "trained on the ground truth: a diagnosis, never shipped"}, tmp)
+    os.replace(tmp, path)
 
 
 GYRO_OFF_PX = 1.0
@@ -164,6 +175,7 @@ def main(argv: list[str] | None = None) -> int:
             report = validate(net, args.val, args.val_split, args.gyro_mode, args.val_limit)
             log.write(json.dumps({"step": step, "validation": report}) + "\n")
             log.flush()
+            save_weights(out / "weights.pt", cfg, net, step, args.gyro_mode)
             print(f"step {step} {validation_line(report)}", flush=True)
     log.close()
     return 0
