@@ -119,13 +119,15 @@ impl ModelMethods {
             .iter()
             .map(|o| {
                 let field = match o {
-                    Output::Flow => out.flow.clone(),
-                    Output::NetworkFlow => out.network_flow.clone().unwrap_or_default(),
-                    Output::HomographyField => out.homography_field.clone(),
+                    Output::Flow => Some(out.flow.clone()),
+                    Output::NetworkFlow => out.network_flow.clone(),
+                    Output::HomographyField => Some(out.homography_field.clone()),
                 };
-                Outcome::checked(Prediction::Flow(field), || {
-                    format!("{} of {}", o.suffix(), self.path.display())
-                })
+                let what = || format!("{} of {}", o.suffix(), self.path.display());
+                match field {
+                    Some(field) => Outcome::checked(Prediction::Flow(field), what),
+                    None => Outcome::Missing(format!("no {}", what())),
+                }
             })
             .collect())
     }
