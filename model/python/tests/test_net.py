@@ -495,6 +495,40 @@ class WithTheTool(unittest.TestCase):
     def tearDownClass(cls):
         cls.tmp.cleanup()
 
+    def test_runs_sharing_a_dataset_compute_its_gyro_fields_apart(self):
+        """Two readers of the same samples at once (two trainings on one dataset) each get every
+        field, equal; without ``keep`` nothing is left in the dataset, with it the files are there
+        and hold the same field."""
+        import threading
+
+        from gyrofuse_py.training.data import field_names, gyro_fields, select
+
+        samples = select(self.data, "all")
+        names = field_names("per-row")
+        self.assertFalse(any((s.folder / n).exists() for s in samples for n in names))
+        got, errors = [None, None], []
+
+        def read(k):
+            try:
+                got[k] = [(s.name, fw, bw) for s, fw, bw in gyro_fields(samples, "per-row")]
+            except Exception as e:  # noqa: BLE001 - the test reports whatever a reader met
+                errors.append(e)
+
+        threads = [threading.Thread(target=read, args=(k,)) for k in (0, 1)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        self.assertEqual(errors, [])
+        self.assertEqual([x[0] for x in got[0]], [s.name for s in samples])
+        for (_, fw0, bw0), (_, fw1, bw1) in zip(*got):
+            self.assertTrue(np.array_equal(fw0, fw1) and np.array_equal(bw0, bw1))
+        self.assertFalse(any((s.folder / n).exists() for s in samples for n in names))
+        kept = [(fw, bw) for _, fw, bw in gyro_fields(samples, "per-row", keep=True)]
+        for s, (fw, bw), (_, fw0, bw0) in zip(samples, kept, got[0]):
+            self.assertTrue(np.array_equal(read_flo(s.folder / names[0]), fw0))
+            self.assertTrue(np.array_equal(fw, fw0) and np.array_equal(bw, bw0))
+
     def test_pairs_carry_the_cores_gyro_field_resized(self):
         pairs = PairSet(self.data, "train", "slerp", SMALL)
         folder = self.data / "sample_00000"

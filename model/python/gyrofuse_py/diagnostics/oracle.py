@@ -37,7 +37,6 @@ from ..flo import read_flo  # noqa: E402
 from ..net.config import add_override_argument, preset  # noqa: E402
 from ..net.layers import resize_flow  # noqa: E402
 from ..net.model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
-from ..training import checkpoint  # noqa: E402
 from ..training.data import flow_to_tensor, gyro_fields, jitter_gyro, preprocess, read_rgb, select  # noqa: E402
 from ..training.predict import read_mask, validate, validation_line  # noqa: E402
 from ..training.train import json_settings, keep_freed_memory, learning_rate, parse_size  # noqa: E402
@@ -137,10 +136,16 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(args.seed)
     net = GyroFlowPlus(cfg, args.weight_init)
     if args.init:
-        init = checkpoint.of_shape(args.init, cfg, "--init", "cpu")
-        if init is None:
+        # Weights, not the config, must fit: a pretraining may differ in fields without weights
+        # (the fusion floors, the registration step).
+        if not Path(args.init).is_file():
+            print(f"--init: no checkpoint at {args.init}", file=sys.stderr)
             return 2
-        net.load_state_dict(init["model"])
+        try:
+            net.load_state_dict(torch.load(args.init, map_location="cpu", weights_only=False)["model"])
+        except (KeyError, RuntimeError) as e:
+            print(f"--init: the weights of {args.init} do not fit this network: {str(e).splitlines()[0]}", file=sys.stderr)
+            return 2
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
     a_all, b_all, g_all, t_all, v_all = load_supervised(args.data, args.split, args.gyro_mode, cfg.input_size, args.limit)
     if args.zero_gyro:

@@ -68,39 +68,49 @@ def field_names(mode: str) -> tuple[str, str]:
     return f"gyro_{mode}_forward.flo", f"gyro_{mode}_backward.flo"
 
 
+SAMPLE_INPUTS = ("recording.txt", "gyro_homo.npy", "flow.flo", "camera_flow.flo", "img1.png")
+"""What ``gyrofuse gyro-fields`` reads of a sample folder: its gyro, and what sizes its frames."""
+
+
 def gyro_fields(samples: list[Sample], mode: str, keep: bool = False, chunk: int = 64):
     """Yields ``(sample, forward, backward)`` (frame-size ``(H, W, 2)`` float32 px) for every
-    sample, computed by ``gyrofuse gyro-fields`` in chunks (through a temporary index of
-    symbolic links, so any subset of a dataset works). Fields already on disk are read; the ones
-    this call wrote are deleted after reading unless ``keep`` (800×600 fields are 3.8 MB each)."""
+    sample. Fields already on disk are read; the others are computed by ``gyrofuse gyro-fields``
+    in chunks, in a private temporary folder of per-sample links to the sample's inputs, so that
+    runs sharing a dataset never see each other's files half-written or deleted; with ``keep``
+    they are then moved into the sample folders (an atomic rename; 800×600 fields are 3.8 MB
+    each)."""
     if mode not in GYRO_MODES:
         raise DatasetError(f"unknown gyro mode {mode!r} (known: {', '.join(GYRO_MODES)})")
-    fw_name, bw_name = field_names(mode)
+    names = field_names(mode)
     for start in range(0, len(samples), chunk):
         part = samples[start : start + chunk]
-        missing = [s for s in part if not ((s.folder / fw_name).is_file() and (s.folder / bw_name).is_file())]
-        if missing:
-            _run_gyro_fields(missing, mode)
-        written = {s.name for s in missing}
-        for s in part:
-            fw, bw = read_flo(s.folder / fw_name), read_flo(s.folder / bw_name)
-            if s.name in written and not keep:
-                (s.folder / fw_name).unlink()
-                (s.folder / bw_name).unlink()
-            yield s, fw, bw
+        missing = [s for s in part if not all((s.folder / n).is_file() for n in names)]
+        with tempfile.TemporaryDirectory(prefix="gyrofuse-fields-") as tmp:
+            if missing:
+                _run_gyro_fields(missing, mode, Path(tmp))
+            written = {s.name for s in missing}
+            for s in part:
+                folder = Path(tmp) / s.name if s.name in written else s.folder
+                fw, bw = (read_flo(folder / n) for n in names)
+                if s.name in written and keep:
+                    for n in names:
+                        os.replace(folder / n, s.folder / n)
+                yield s, fw, bw
 
 
-def _run_gyro_fields(samples: list[Sample], mode: str) -> None:
-    with tempfile.TemporaryDirectory(prefix="gyrofuse-fields-") as tmp:
-        entries = []
-        for s in samples:
-            os.symlink(s.folder.resolve(), Path(tmp) / s.name)
-            entries.append({"sample": s.name, "category": s.category, "split": s.split})
-        write_index(tmp, entries)
-        cmd = [gyrofuse_binary(), "gyro-fields", "--data", tmp, "--split", "all", "--mode", mode]
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        if done.returncode != 0:
-            raise DatasetError(f"{' '.join(cmd)} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+def _run_gyro_fields(samples: list[Sample], mode: str, tmp: Path) -> None:
+    entries = []
+    for s in samples:
+        (tmp / s.name).mkdir()
+        for name in SAMPLE_INPUTS:
+            if (s.folder / name).is_file():
+                os.symlink((s.folder / name).resolve(), tmp / s.name / name)
+        entries.append({"sample": s.name, "category": s.category, "split": s.split})
+    write_index(tmp, entries)
+    cmd = [gyrofuse_binary(), "gyro-fields", "--data", str(tmp), "--split", "all", "--mode", mode]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise DatasetError(f"{' '.join(cmd)} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
 
 
 def select(data: str | Path, split: str, limit: int | None = None) -> list[Sample]:
