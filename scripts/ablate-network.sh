@@ -15,9 +15,11 @@
 # and each graph's homography field: the HD's, without (learned-only) and with the registration
 # step (gyroflow-mobile-f32).
 #
-#   ./scripts/ablate-network.sh              # the validation split: what choices are made on
-#   SPLIT=test ./scripts/ablate-network.sh   # the test split: once per shipped model, logged
-#                                            # in docs/network.md ("Looks at the test split")
+#   ./scripts/ablate-network.sh                        # the validation split: what choices are made on
+#   SPLIT=val-ideal-gyro ./scripts/ablate-network.sh   # the same pairs with a perfect gyroscope
+#                                                      # (`synth --ideal-gyro`): a good fusion keeps it
+#   SPLIT=test ./scripts/ablate-network.sh             # the test split: once per shipped model, logged
+#                                                      # in docs/network.md
 #
 # About 3 minutes for the 50 validation pairs on 1 core once they are rendered (7 minutes). Work
 # files go to target/ablation/; the validation pairs are the first 50 of scripts/train-mobile.sh's
@@ -35,8 +37,9 @@ VENV=target/python-venv
 WEIGHTS=model/weights
 case "$SPLIT" in
     val) DEFAULT_DATA=$WORK/val; RENDER=(--count 50 --seed 20261214 --split val) ;;
+    val-ideal-gyro) DEFAULT_DATA=$WORK/val-ideal-gyro; RENDER=(--count 50 --seed 20261214 --split val --ideal-gyro) ;;
     test) DEFAULT_DATA=target/synth-baselines/data-500-20240705; RENDER=(--count 500 --seed 20240705 --split test) ;;
-    *) echo "SPLIT must be val or test, not $SPLIT" >&2; exit 2 ;;
+    *) echo "SPLIT must be val, val-ideal-gyro or test, not $SPLIT" >&2; exit 2 ;;
 esac
 DATA=${DATA:-$DEFAULT_DATA}
 REPORT=${REPORT:-docs/network-ablation-$SPLIT}
@@ -61,7 +64,7 @@ PY export --checkpoint "$WEIGHTS/gyroflow-mobile.pt" --out "$WORK/learned-only.o
     --set hd_solver=false --set motion_search=false
 
 step "scoring on the $SPLIT split of $DATA"
-"$GYROFUSE_BIN" eval --data "$DATA" --split "$SPLIT" --threads "$THREADS" --method gyro-slerp \
+"$GYROFUSE_BIN" eval --data "$DATA" --split "${SPLIT%-ideal-gyro}" --threads "$THREADS" --method gyro-slerp \
     --model "$WORK/stages-only.onnx" --model "$WORK/learned-only.onnx" \
     --model "$WEIGHTS/gyroflow-mobile-f32.onnx" \
     --out "$REPORT.json" --summary --markdown "$REPORT.md"
