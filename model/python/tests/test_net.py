@@ -4,9 +4,12 @@ training, and ONNX export parity with onnxruntime (the outside reference)."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 import json
 import os
+import shutil
 import subprocess
 import tempfile
 import unittest
@@ -22,7 +25,7 @@ from gyrofuse_py.net.config import NetConfig, parse_override, preset
 from gyrofuse_py.net.layers import cost_volume, in_view, local_contrast, resize_flow, warp, warp_by_gather
 from gyrofuse_py.net.model import READOUT_GAIN_SCALE, CostReadout, GyroFlowPlus, Outputs, untrained_is_gyro
 from gyrofuse_py.training import losses
-from gyrofuse_py.training.data import PairSet
+from gyrofuse_py.training.data import PairSet, read_truth
 
 from .helpers import texture
 
@@ -550,6 +553,57 @@ class WithTheTool(unittest.TestCase):
         self.assertTrue(torch.equal(a[0], pairs.pairs[0].frame_a.flip(-1)))
         self.assertTrue(torch.equal(gf[0, 0], -pairs.pairs[0].gyro_forward[0].flip(-1)))
 
+    def test_pairs_with_truth_crop_and_flip_it_with_the_frames(self):
+        pairs = PairSet(self.data, "train", "slerp", SMALL, truth=True)
+        p = pairs.pairs[0]
+        truth, valid = read_truth(p.sample.folder, SMALL)
+        self.assertTrue(torch.equal(p.truth, truth[0]) and torch.equal(p.valid, valid[0]))
+        # The synthetic truth is the gyro field's within pixels, not its negation or a neighbour's.
+        self.assertLess(float((p.truth - p.gyro_forward).norm(dim=0).median()), 1.0)
+        rng = np.random.default_rng(1)
+        seen = set()
+        for _ in range(16):
+            a, _, _, _, t, v = pairs.batch([0], None, rng)
+            flipped = not torch.equal(a[0], p.frame_a)
+            if flipped:
+                self.assertTrue(torch.equal(a[0], p.frame_a.flip(-1)))
+                self.assertTrue(torch.equal(t[0, 0], -p.truth[0].flip(-1)) and torch.equal(t[0, 1], p.truth[1].flip(-1)))
+                self.assertTrue(torch.equal(v[0], p.valid.flip(-1)))
+            else:
+                self.assertTrue(torch.equal(t[0], p.truth) and torch.equal(v[0], p.valid))
+            seen.add(flipped)
+        self.assertEqual(seen, {False, True}, "both a flipped and a plain draw in 16")
+        # A crop takes the same window of the truth as of the frames.
+        a, _, _, _, t, _ = pairs.batch([0], (32, 64), np.random.default_rng(2), flip=False)
+        y, x = next((y, x) for y in range(SMALL[0] - 31) for x in range(SMALL[1] - 63) if torch.equal(a[0], p.frame_a[:, y : y + 32, x : x + 64]))
+        self.assertTrue(torch.equal(t[0], p.truth[:, y : y + 32, x : x + 64]))
+        self.assertEqual(len(PairSet(self.data, "train", "slerp", SMALL).batch([0], None, rng)), 4)
+
+    def test_training_starts_with_a_supervised_stage_on_the_truth(self):
+        from gyrofuse_py.training import train
+
+        out = Path(self.tmp.name) / "supervised"
+        args = ["--data", str(self.data), "--size", "mobile", "--input-size", "96x64", "--crop", "64x64", "--batch", "1",
+                "--supervised-steps", "2", "--stage1-steps", "1", "--stage2-steps", "0", "--quiet", "--threads", "1",
+                "--log-every", "1", "--set", "head_gain=0", "--set", "motion_search=false", "--set", "hd_solver=false",
+                "--out", str(out)]
+        self.assertEqual(train.main(args), 0)
+        lines = [json.loads(x) for x in (out / "log.jsonl").read_text().splitlines()]
+        self.assertEqual([x["stage"] for x in lines], [0, 0, 1])
+        # The untrained learned layers return the gyro field exactly: their first error is the gyro field's.
+        self.assertAlmostEqual(lines[0]["epe"], lines[0]["epe_gyro"], places=4)
+        self.assertIn("photo", lines[2])
+        # A folder without the truth is refused before training, with the reason.
+        bare = Path(self.tmp.name) / "bare"
+        shutil.copytree(self.data, bare)
+        for f in bare.glob("sample_*/flow.flo"):
+            f.unlink()
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            code = train.main([*args[:1], str(bare), *args[2:-1], str(Path(self.tmp.name) / "bare-run")])
+        self.assertEqual(code, 2)
+        self.assertIn("no ground truth", err.getvalue())
+
     def test_training_resumes_bit_for_bit(self):
         from gyrofuse_py.training import train
 
@@ -604,8 +658,15 @@ class WithTheTool(unittest.TestCase):
         own = GyroFlowPlus(preset("mobile", (64, 96))).state_dict()
         self.assertTrue(any(not torch.equal(own[k], start["model"][k]) for k in own), "the first run moved its weights")
         self.assertEqual(train.main(args + ["--resume"]), 2)
-        other = base + ["--out", str(Path(self.tmp.name) / "other"), "--input-size", "128x64", "--init", str(first / "checkpoint.pt")]
-        self.assertEqual(train.main(other), 2)
+        # The weights must fit, not the config: another input size and fusion floors are a fine-tuning,
+        # one estimator shared by the levels another network.
+        other = base + ["--init", str(first / "checkpoint.pt"), "--input-size", "128x64", "--set", "fused_floor=0,0,0,0"]
+        self.assertEqual(train.main(other + ["--out", str(Path(self.tmp.name) / "resized")]), 0)
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            code = train.main(other + ["--out", str(Path(self.tmp.name) / "other"), "--set", "shared_estimator=true"])
+        self.assertEqual(code, 2)
+        self.assertIn("do not fit", err.getvalue())
 
     def test_the_supervised_oracle_is_marked_and_validated(self):
         from gyrofuse_py.diagnostics import oracle

@@ -33,32 +33,23 @@ os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from ..flo import read_flo  # noqa: E402
 from ..net.config import add_override_argument, preset  # noqa: E402
-from ..net.layers import resize_flow  # noqa: E402
 from ..net.model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
-from ..training.data import flow_to_tensor, gyro_fields, jitter_gyro, preprocess, read_rgb, select  # noqa: E402
-from ..training.predict import read_mask, validate, validation_line  # noqa: E402
+from ..training import checkpoint  # noqa: E402
+from ..training.data import gyro_fields, jitter_gyro, preprocess, read_rgb, read_truth, select  # noqa: E402
+from ..training.losses import mean_epe  # noqa: E402
+from ..training.predict import validate, validation_line  # noqa: E402
 from ..training.train import json_settings, keep_freed_memory, learning_rate, parse_size  # noqa: E402
 
 
 def load_supervised(data: str | Path, split: str, mode: str, size: tuple[int, int], limit: int | None):
-    """``(frame_a, frame_b, gyro, truth, valid)`` tensors ``(N, C, H, W)`` at the input ``size``:
-    the truth resized and rescaled as the gyro field is, the validity mask resized (nearest)."""
+    """``(frame_a, frame_b, gyro, truth, valid)`` tensors ``(N, C, H, W)`` at the input ``size``
+    (:func:`~gyrofuse_py.training.data.read_truth`)."""
     rows = []
     for s, gyro, _ in gyro_fields(select(data, split, limit), mode):
         a, b, g = preprocess(read_rgb(s.folder / "img1.png"), read_rgb(s.folder / "img2.png"), gyro, size)
-        truth = resize_flow(flow_to_tensor(read_flo(s.folder / "flow.flo")), size)
-        valid = torch.from_numpy(read_mask(s.folder / "valid.png").astype(np.float32))[None, None]
-        valid = (torch.nn.functional.interpolate(valid, size=size, mode="nearest") > 0.5).float()
-        rows.append((a, b, g, truth, valid))
+        rows.append((a, b, g, *read_truth(s.folder, size)))
     return [torch.cat(parts) for parts in zip(*rows)]
-
-
-def mean_epe(flow: torch.Tensor, truth: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-    """Mean end-point error of ``flow`` against ``truth`` over the pixels where ``valid`` is 1."""
-    epe = (flow - truth).norm(dim=1, keepdim=True)
-    return (epe * valid).sum() / (valid.sum() + 1e-6)
 
 
 def save_weights(path: Path, cfg, net: torch.nn.Module, step: int, gyro_mode: str) -> None:
@@ -136,15 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(args.seed)
     net = GyroFlowPlus(cfg, args.weight_init)
     if args.init:
-        # Weights, not the config, must fit: a pretraining may differ in fields without weights
-        # (the fusion floors, the registration step).
-        if not Path(args.init).is_file():
-            print(f"--init: no checkpoint at {args.init}", file=sys.stderr)
-            return 2
-        try:
-            net.load_state_dict(torch.load(args.init, map_location="cpu", weights_only=False)["model"])
-        except (KeyError, RuntimeError) as e:
-            print(f"--init: the weights of {args.init} do not fit this network: {str(e).splitlines()[0]}", file=sys.stderr)
+        if checkpoint.load_weights(args.init, net, "--init", "cpu") is None:
             return 2
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
     a_all, b_all, g_all, t_all, v_all = load_supervised(args.data, args.split, args.gyro_mode, cfg.input_size, args.limit)

@@ -43,6 +43,23 @@ def of_shape(path: str | Path, cfg, option: str, device) -> dict | None:
     return ckpt
 
 
+def load_weights(path: str | Path, net: torch.nn.Module, option: str, device) -> dict | None:
+    """Loads the weights of the checkpoint at ``path`` into ``net`` and returns its dict; ``None``,
+    with the reason printed for ``option``, when there is none or its weights do not fit. The
+    weights must fit, not the config: a fine-tuning may change the fields that have no weights
+    (the input size, the fusion floors, the registration step)."""
+    if not Path(path).is_file():
+        print(f"{option}: no checkpoint at {path}", file=sys.stderr)
+        return None
+    ckpt = torch.load(path, map_location=device, weights_only=False)
+    try:
+        net.load_state_dict(ckpt["model"])
+    except (KeyError, RuntimeError) as e:
+        print(f"{option}: the weights of {path} do not fit this network: {str(e).splitlines()[0]}", file=sys.stderr)
+        return None
+    return ckpt
+
+
 def load_network(path: str | Path, device: str = "cpu", overrides: list[str] | None = None) -> tuple[GyroFlowPlus, dict]:
     """A network (in eval mode) and its checkpoint dict from ``checkpoint.pt``; ``overrides``
     (``KEY=VALUE``, :func:`~gyrofuse_py.net.config.parse_override`) change its config first (for

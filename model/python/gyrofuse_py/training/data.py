@@ -11,6 +11,9 @@ sample folder with the same core code the device runs, and reads them back.
 :func:`gyrofuse_py.net.layers.resize` (RGB / 255, bilinear, half-pixel centres) and the gyro
 fields with :func:`~gyrofuse_py.net.layers.resize_flow` — the pre-processing of the runtime.
 :meth:`PairSet.batch` draws random crops and horizontal flips (the flip negates the fields' x).
+With ``truth=True`` a :class:`PairSet` also holds each sample's exact flow (``flow.flo``, resized
+and rescaled as the gyro field is) and validity mask (``valid.png``, nearest), for the supervised
+stage of ``train``.
 """
 
 from __future__ import annotations
@@ -173,12 +176,37 @@ class Pair:
     frame_b: torch.Tensor
     gyro_forward: torch.Tensor
     gyro_backward: torch.Tensor
+    truth: torch.Tensor | None = None
+    """The exact flow a → b (2, h, w), px at the input size; with ``PairSet(truth=True)`` only."""
+    valid: torch.Tensor | None = None
+    """Where ``truth`` is defined (1, h, w), 1 or 0."""
+
+
+def read_mask(path: Path) -> np.ndarray:
+    """An 8-bit mask PNG as a bool array (true where > 127)."""
+    m = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if m is None:
+        raise FileNotFoundError(f"{path}: missing or unreadable mask")
+    return m > 127
+
+
+def read_truth(folder: Path, size: tuple[int, int]) -> tuple[torch.Tensor, torch.Tensor]:
+    """A ``gyrofuse synth`` sample's exact flow ``(1, 2, h, w)`` and validity mask ``(1, 1, h, w)``
+    at the input ``size``: the flow resized and rescaled as the gyro field is, the mask nearest."""
+    flow, mask = folder / "flow.flo", folder / "valid.png"
+    if not flow.is_file() or not mask.is_file():
+        raise DatasetError(f"{folder}: no ground truth (flow.flo, valid.png) for a supervised stage")
+    truth = resize_flow(flow_to_tensor(read_flo(flow)), size)
+    valid = torch.from_numpy(read_mask(mask).astype(np.float32))[None, None]
+    valid = (torch.nn.functional.interpolate(valid, size=size, mode="nearest") > 0.5).float()
+    return truth, valid
 
 
 class PairSet:
     """The samples of one split of a dataset folder, in memory at the network's input size."""
 
-    def __init__(self, data: str | Path, split: str, mode: str, size: tuple[int, int], limit: int | None = None, progress=None):
+    def __init__(self, data: str | Path, split: str, mode: str, size: tuple[int, int], limit: int | None = None, progress=None,
+                 truth: bool = False):
         samples = select(data, split, limit)
         self.size = tuple(size)
         self.mode = mode
@@ -190,18 +218,26 @@ class PairSet:
                 raise DatasetError(f"{s.folder}: frames and gyro fields differ in size")
             a, b, g = preprocess(a_img, b_img, gf, self.size)
             g_b = resize_flow(flow_to_tensor(gb), self.size)
-            self.pairs.append(Pair(s, a[0], b[0], g[0], g_b[0]))
+            pair = Pair(s, a[0], b[0], g[0], g_b[0])
+            if truth:
+                t, v = read_truth(s.folder, self.size)
+                pair.truth, pair.valid = t[0], v[0]
+            self.pairs.append(pair)
 
     def __len__(self) -> int:
         return len(self.pairs)
 
     def batch(self, indices, crop: tuple[int, int] | None, rng: np.random.Generator, flip: bool = True):
         """Stacked ``(a, b, G_ab, G_ba)`` for ``indices``, each randomly cropped to ``crop``
-        (height, width) and flipped left–right with probability 1/2 when ``flip``."""
-        out = [[], [], [], []]
+        (height, width) and flipped left–right with probability 1/2 when ``flip``; with the truth
+        loaded, ``(a, b, G_ab, G_ba, truth, valid)``."""
+        with_truth = self.pairs[indices[0]].truth is not None if len(indices) else False
+        out = [[] for _ in range(6 if with_truth else 4)]
         for i in indices:
             p = self.pairs[i]
             tensors = [p.frame_a, p.frame_b, p.gyro_forward, p.gyro_backward]
+            if with_truth:
+                tensors += [p.truth, p.valid]
             h, w = self.size
             if crop is not None and tuple(crop) != (h, w):
                 ch, cw = crop
@@ -212,6 +248,8 @@ class PairSet:
                 tensors = [t.flip(-1) for t in tensors]
                 tensors[2] = tensors[2] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
                 tensors[3] = tensors[3] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
+                if with_truth:
+                    tensors[4] = tensors[4] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
             for k, t in enumerate(tensors):
                 out[k].append(t)
         return [torch.stack(x) for x in out]

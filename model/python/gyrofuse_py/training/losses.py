@@ -155,6 +155,13 @@ def data_term(a: torch.Tensor, b_warped: torch.Tensor, mask: torch.Tensor, w: Lo
     raise ValueError(f"unknown data term {w.data!r} (known: {', '.join(DATA_TERMS)})")
 
 
+def mean_epe(flow: torch.Tensor, truth: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """Mean end-point error of ``flow`` against ``truth`` over the pixels where ``valid`` is 1:
+    the loss of ``train``'s supervised stage (and of the ``oracle`` diagnosis)."""
+    epe = (flow - truth).norm(dim=1, keepdim=True)
+    return (epe * valid).sum() / (valid.sum() + 1e-6)
+
+
 @dataclass
 class LossTerms:
     """The total and each term (detached floats for logging)."""

@@ -18,7 +18,7 @@ import torch
 from ..flo import read_flo, write_flo
 from ..net import homography
 from .checkpoint import load_network
-from .data import gyro_fields, preprocess, read_rgb, select, to_frame_flow
+from .data import gyro_fields, preprocess, read_mask, read_rgb, select, to_frame_flow
 
 
 class OnnxNetwork:
@@ -85,14 +85,6 @@ def aepe(flow: np.ndarray, truth: np.ndarray, valid: np.ndarray) -> float:
     """Mean end-point error over the pixels where ``valid`` is true."""
     err = np.sqrt(((flow - truth) ** 2).sum(-1))
     return float(err[valid].mean()) if valid.any() else 0.0
-
-
-def read_mask(path: Path) -> np.ndarray:
-    """An 8-bit mask PNG as a bool array (true where > 127)."""
-    m = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
-    if m is None:
-        raise FileNotFoundError(f"{path}: missing or unreadable mask")
-    return m > 127
 
 
 def validate(net, data: str | Path, split: str, mode: str, limit: int | None = None) -> dict:

@@ -1,13 +1,20 @@
-"""``python -m gyrofuse_py train``: unsupervised training of GyroFlow+ (the paper's two stages and a third).
+"""``python -m gyrofuse_py train``: training of GyroFlow+ — the paper's two unsupervised stages and a
+third, after an optional supervised one.
+
+Stage 0 (``--supervised-steps``, default 0): the end-point error of the final flow against the
+training folder's exact flow (``flow.flo``, over ``valid.png``), forward direction only — a
+pretraining on the ground truth of synthetic pairs, as PWC-Net and RAFT pretrain on
+FlyingChairs; the paper's recipe is unsupervised throughout (``--supervised-steps 0``).
 
 Stage 1 (``--stage1-steps``): photometric (L1 + SSIM) on the final flow and two pyramid levels,
 edge-aware smoothness, the homography field's photometric loss; only pixels that leave the image
 are masked. Stage 2 (``--stage2-steps``): the same with UnFlow's forward–backward occlusion mask
 and the census loss. Stage 3 (``--stage3-steps``, default 0): stage 2 with the paper's
 smoothness weight (50) and an L1 prior on the residual over the gyro field
-(:data:`~gyrofuse_py.training.losses.STAGE3`). Every batch runs in both directions (a → b with the forward gyro field,
-b → a with the backward one), so the occlusion test has both flows. Ground truth is read only by
-the periodic validation (AEPE per category of the validation split).
+(:data:`~gyrofuse_py.training.losses.STAGE3`). Every unsupervised batch runs in both directions
+(a → b with the forward gyro field, b → a with the backward one), so the occlusion test has both
+flows. Ground truth is read only by stage 0 and the periodic validation (AEPE per category of the
+validation split).
 
 Checkpoints (``<out>/checkpoint.pt``, every ``--checkpoint-every`` steps and at the end) hold the
 weights, the optimiser, the step and the random state: ``--resume`` continues bit-for-bit the
@@ -36,11 +43,12 @@ os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from ..dataset import DatasetError
 from ..net.config import add_override_argument, preset
 from ..net.model import WEIGHT_INITS, GyroFlowPlus, parameter_count, split_outputs
 from . import checkpoint
 from .data import GYRO_MODES, PairSet, jitter_gyro
-from .losses import CENSUS, NORMALISED, STAGE3, LossWeights, total_loss
+from .losses import CENSUS, NORMALISED, STAGE3, LossTerms, LossWeights, mean_epe, total_loss
 from .predict import validate, validation_line
 
 
@@ -87,6 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--input-size", type=parse_size, help="network input WIDTHxHEIGHT (default: the size's)")
     p.add_argument("--crop", type=parse_size, help="random training crop WIDTHxHEIGHT (default: 5/6 of the input, multiples of 32)")
     p.add_argument("--gyro-mode", default="slerp", choices=GYRO_MODES, help="gyro field the network sees (gyrofuse-core)")
+    p.add_argument("--supervised-steps", type=int, default=0,
+                   help="stage 0, before the unsupervised stages: steps supervised on the training folder's exact flow")
     p.add_argument("--stage1-steps", type=int, default=2000)
     p.add_argument("--stage2-steps", type=int, default=1000)
     p.add_argument("--stage3-steps", type=int, default=0, help="stage 2 plus the paper's smoothness weight and a prior on the residual over the gyro field")
@@ -114,7 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue from <out>/checkpoint.pt")
     p.add_argument("--weight-init", choices=WEIGHT_INITS, default="he",
                    help="initialisation of a network trained from scratch: he (default) or pytorch (the shipped weights')")
-    p.add_argument("--init", help="start from the weights of this checkpoint.pt (a fine-tuning: new optimiser, step 0, this run's schedule)")
+    p.add_argument("--init", help="start from the weights of this checkpoint.pt (a fine-tuning: new optimiser, step 0, this run's schedule; the weights must fit, not the config)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -129,6 +139,12 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
         return lr * (step + 1) / warmup
     t = (step - warmup) / max(total - warmup, 1)
     return lr_final + 0.5 * (lr - lr_final) * (1 + math.cos(math.pi * min(t, 1.0)))
+
+
+def stage_of(step: int, args: argparse.Namespace) -> int:
+    """The stage (0 supervised, 1–3 unsupervised) of the schedule's ``step`` (0-based)."""
+    ends = np.cumsum([args.supervised_steps, args.stage1_steps, args.stage2_steps])
+    return next((k for k, end in enumerate(ends) if step < end), 3)
 
 
 def json_settings(args: argparse.Namespace) -> dict:
@@ -162,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     net = GyroFlowPlus(cfg, args.weight_init).to(device)
     model = torch.nn.parallel.DistributedDataParallel(net) if distributed else net
     optimiser = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
-    total_steps = args.stage1_steps + args.stage2_steps + args.stage3_steps
+    total_steps = args.supervised_steps + args.stage1_steps + args.stage2_steps + args.stage3_steps
     step = 0
     rng = np.random.default_rng(args.seed)
     ckpt_path = out / "checkpoint.pt"
@@ -170,10 +186,8 @@ def main(argv: list[str] | None = None) -> int:
         print("--init and --resume exclude each other (--resume continues this run's own checkpoint)", file=sys.stderr)
         return 2
     if args.init:
-        init = checkpoint.of_shape(args.init, cfg, "--init", device)
-        if init is None:
+        if checkpoint.load_weights(args.init, net, "--init", device) is None:
             return 2
-        net.load_state_dict(init["model"])
     if args.resume:
         ckpt = checkpoint.of_shape(ckpt_path, cfg, "--resume", device)
         if ckpt is None:
@@ -192,7 +206,12 @@ def main(argv: list[str] | None = None) -> int:
         from tqdm import tqdm
 
         progress = lambda items, total: tqdm(items, total=total, desc="loading", unit="pair", leave=False)  # noqa: E731
-    train = PairSet(args.data, args.train_split, args.gyro_mode, cfg.input_size, args.limit, progress)
+    try:
+        train = PairSet(args.data, args.train_split, args.gyro_mode, cfg.input_size, args.limit, progress,
+                        truth=args.supervised_steps > 0 and step < args.supervised_steps)
+    except DatasetError as e:
+        print(f"--data: {e}", file=sys.stderr)
+        return 2
     if lead:
         print(f"{cfg.name}: {parameter_count(net)} parameters, input {cfg.input_size[1]}x{cfg.input_size[0]}, "
               f"crop {crop[1]}x{crop[0]}, {len(train)} training pairs, gyro {args.gyro_mode}, {world} process(es)", file=sys.stderr)
@@ -211,16 +230,21 @@ def main(argv: list[str] | None = None) -> int:
     net.train()
     last_step = total_steps if args.stop_after is None else min(total_steps, args.stop_after)
     while step < last_step:
-        stage = 1 if step < args.stage1_steps else 2 if step < args.stage1_steps + args.stage2_steps else 3
+        stage = stage_of(step, args)
         for group in optimiser.param_groups:
             group["lr"] = learning_rate(step, total_steps, args.lr, args.lr_final)
         picks = rng.integers(0, len(train), size=args.batch * world)
         mine = picks[rank * args.batch : (rank + 1) * args.batch]
-        a, b, gf, gb = (t.to(device) for t in train.batch(mine, crop, rng))
-        seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng, args.gyro_jitter_share)
-        both = model(torch.cat([a, b]), torch.cat([b, a]), seen)
-        forward, backward = split_outputs(both, a.shape[0])
-        loss = total_loss(forward, backward, a, b, gf, gb, STAGE3 if stage == 3 else weights, use_occlusion=stage >= 2, use_census=stage >= 2)
+        a, b, gf, gb, *truth = (t.to(device) for t in train.batch(mine, crop, rng))
+        if stage == 0:
+            seen = jitter_gyro(gf, args.gyro_jitter, rng, args.gyro_jitter_share)
+            epe = mean_epe(model(a, b, seen).flow, *truth)
+            loss = LossTerms(epe, {"epe": float(epe.detach()), "epe_gyro": float(mean_epe(gf, *truth)), "total": float(epe.detach())})
+        else:
+            seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng, args.gyro_jitter_share)
+            both = model(torch.cat([a, b]), torch.cat([b, a]), seen)
+            forward, backward = split_outputs(both, a.shape[0])
+            loss = total_loss(forward, backward, a, b, gf, gb, STAGE3 if stage == 3 else weights, use_occlusion=stage >= 2, use_census=stage >= 2)
         optimiser.zero_grad(set_to_none=True)
         loss.total.backward()
         torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
