@@ -24,7 +24,7 @@ from gyrofuse_py.net import homography
 from gyrofuse_py.net.config import NetConfig, parse_override, preset
 from gyrofuse_py.net.layers import cost_volume, in_view, local_contrast, resize_flow, warp, warp_by_gather
 from gyrofuse_py.net.model import READOUT_GAIN_SCALE, CostReadout, GyroFlowPlus, Outputs, untrained_is_gyro
-from gyrofuse_py.training import losses
+from gyrofuse_py.training import checkpoint, losses
 from gyrofuse_py.training.data import PairSet, read_truth
 
 from .helpers import texture
@@ -587,9 +587,17 @@ class WithTheTool(unittest.TestCase):
                 "--supervised-steps", "2", "--stage1-steps", "1", "--stage2-steps", "0", "--quiet", "--threads", "1",
                 "--log-every", "1", "--set", "head_gain=0", "--set", "motion_search=false", "--set", "hd_solver=false",
                 "--out", str(out)]
-        self.assertEqual(train.main(args), 0)
+        self.assertEqual(train.main(args + ["--val", str(self.data), "--val-split", "all", "--val-every", "2"]), 0)
         lines = [json.loads(x) for x in (out / "log.jsonl").read_text().splitlines()]
+        self.assertEqual([x["step"] for x in lines if "validation" in x], [2, 3])
+        lines = [x for x in lines if "stage" in x]
         self.assertEqual([x["stage"] for x in lines], [0, 0, 1])
+        # The weights at each validation are kept, loadable as a network.
+        for step in (2, 3):
+            _, kept = checkpoint.load_network(out / "validated" / f"step-{step}.pt")
+            self.assertEqual(kept["step"], step)
+        final = torch.load(out / "checkpoint.pt", weights_only=False)["model"]
+        self.assertTrue(all(torch.equal(final[k], kept["model"][k]) for k in final))
         # The untrained learned layers return the gyro field exactly: their first error is the gyro field's.
         self.assertAlmostEqual(lines[0]["epe"], lines[0]["epe_gyro"], places=4)
         self.assertIn("photo", lines[2])

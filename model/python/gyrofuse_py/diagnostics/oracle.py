@@ -52,14 +52,6 @@ def load_supervised(data: str | Path, split: str, mode: str, size: tuple[int, in
     return [torch.cat(parts) for parts in zip(*rows)]
 
 
-def save_weights(path: Path, cfg, net: torch.nn.Module, step: int, gyro_mode: str) -> None:
-    """The run's weights at ``step`` to ``path`` (through a temporary file beside it)."""
-    tmp = path.with_suffix(".tmp")
-    torch.save({"config": cfg.to_dict(), "model": net.state_dict(), "step": step, "gyro_mode": gyro_mode,
-                "oracle": "trained on the ground truth: a diagnosis, never shipped"}, tmp)
-    os.replace(tmp, path)
-
-
 GYRO_OFF_PX = 1.0
 """Where the gyro field input is farther than this from the truth (px at the input size), the
 ``gyro-balanced`` loss counts a pixel as one that teaches matching."""
@@ -163,7 +155,8 @@ def main(argv: list[str] | None = None) -> int:
             report = validate(net, args.val, args.val_split, args.gyro_mode, args.val_limit)
             log.write(json.dumps({"step": step, "validation": report}) + "\n")
             log.flush()
-            save_weights(out / "weights.pt", cfg, net, step, args.gyro_mode)
+            checkpoint.save_weights(out / "weights.pt", cfg, net, step, args.gyro_mode,
+                                    oracle="trained on the ground truth: a diagnosis, never shipped")
             print(f"step {step} {validation_line(report)}", flush=True)
     log.close()
     return 0

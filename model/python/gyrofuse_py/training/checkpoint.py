@@ -4,7 +4,8 @@
 A checkpoint is a ``torch.save`` dict: ``config`` (``NetConfig.to_dict()``), ``model`` (the state
 dict), ``optimiser``, ``step``, ``rng`` (numpy's bit generator state), ``torch_rng`` and
 ``gyro_mode``; the shipped ``model/weights/gyroflow-mobile.pt`` keeps only ``config``, ``model``,
-``step`` and ``gyro_mode`` (``export --save-weights``). Nothing here trains or runs a network.
+``step`` and ``gyro_mode`` (``export --save-weights``), as do the weights ``train`` keeps at each
+validation (:func:`save_weights`). Nothing here trains or runs a network.
 """
 
 from __future__ import annotations
@@ -27,6 +28,15 @@ def save(path: Path, cfg, net: torch.nn.Module, optimiser: torch.optim.Optimizer
     tmp = path.with_suffix(".tmp")
     torch.save({"config": cfg.to_dict(), "model": net.state_dict(), "optimiser": optimiser.state_dict(), "step": step,
                 "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(), "gyro_mode": gyro_mode}, tmp)
+    os.replace(tmp, path)
+
+
+def save_weights(path: Path, cfg, net: torch.nn.Module, step: int, gyro_mode: str, **extra) -> None:
+    """The weights alone at ``step`` (``config``, ``model``, ``step``, ``gyro_mode`` and ``extra``:
+    what ``export`` and ``--init`` read) to ``path``, through a temporary file beside it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    torch.save({"config": cfg.to_dict(), "model": net.state_dict(), "step": step, "gyro_mode": gyro_mode, **extra}, tmp)
     os.replace(tmp, path)
 
 

@@ -19,7 +19,8 @@ validation split).
 Checkpoints (``<out>/checkpoint.pt``, every ``--checkpoint-every`` steps and at the end) hold the
 weights, the optimiser, the step and the random state: ``--resume`` continues bit-for-bit the
 run that was stopped (same data, same seeds). ``<out>/log.jsonl`` gets one line per logged step
-and per validation. CPU by default (``--threads``); ``--device cuda`` on a GPU; several processes
+and per validation, and the weights at each validation are kept in ``<out>/validated/step-<N>.pt``
+(to choose a step on validation and export it). CPU by default (``--threads``); ``--device cuda`` on a GPU; several processes
 through ``torchrun --nproc_per_node N python -m gyrofuse_py train ...`` (PyTorch DDP: gloo on
 CPU, NCCL on GPUs; each process takes its share of every batch, rank 0 writes).
 """
@@ -261,6 +262,7 @@ def main(argv: list[str] | None = None) -> int:
             log.write(json.dumps({"step": step, "validation": report}) + "\n")
             log.flush()
             (bar.write if bar is not None else print)(f"step {step} {validation_line(report)}")
+            checkpoint.save_weights(out / "validated" / f"step-{step}.pt", cfg, net, step, args.gyro_mode)
         if lead and (step % args.checkpoint_every == 0 or step == last_step):
             checkpoint.save(ckpt_path, cfg, net, optimiser, step, rng, args.gyro_mode)
     if bar is not None:
