@@ -20,13 +20,18 @@
 #                                                      # (`synth --ideal-gyro`): a good fusion keeps it
 #   SPLIT=test ./scripts/ablate-network.sh             # the test split: once per shipped model, logged
 #                                                      # in docs/network.md
+#   CHECKPOINT=target/recipe/run/checkpoint.pt ./scripts/ablate-network.sh
+#                                                      # a training run's weights instead of the shipped
+#                                                      # ones: its learned-only graph, + registration
+#                                                      # ("<name>-registration network flow") and
+#                                                      # + registration + search ("<name>-full flow")
 #
 # About 3 minutes for the 50 validation pairs on 1 core once they are rendered (7 minutes). Work
 # files go to target/ablation/; the validation pairs are the first 50 of scripts/train-mobile.sh's
 # validation split (a sample's seed does not depend on --count), the ones its training validates
 # on; the test split is that of scripts/synth-baselines.sh (rendered if missing). The report goes to docs/network-ablation-<split>.{md,json}.
 # Overrides: THREADS, DATA (another benchmark folder; REPORT then names the report, without
-# extension).
+# extension), CHECKPOINT (then REPORT defaults to the run's folder, <run>/ablation-<split>).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -42,7 +47,13 @@ case "$SPLIT" in
     *) echo "SPLIT must be val, val-ideal-gyro or test, not $SPLIT" >&2; exit 2 ;;
 esac
 DATA=${DATA:-$DEFAULT_DATA}
-REPORT=${REPORT:-docs/network-ablation-$SPLIT}
+CHECKPOINT=${CHECKPOINT:-}
+if [ -n "$CHECKPOINT" ]; then
+    REPORT=${REPORT:-$(dirname "$CHECKPOINT")/ablation-$SPLIT}
+    WORK=$(dirname "$CHECKPOINT")/ablation
+else
+    REPORT=${REPORT:-docs/network-ablation-$SPLIT}
+fi
 export OMP_WAIT_POLICY=PASSIVE
 PY() { PYTHONPATH=model/python PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m gyrofuse_py "$@"; }
 step() { printf '\n==> %s\n' "$*"; }
@@ -57,14 +68,26 @@ if [ ! -f "$DATA/index.json" ]; then
     "$GYROFUSE_BIN" synth --out "$DATA" "${RENDER[@]}"
 fi
 
-step "the ablation graphs of the shipped weights"
 mkdir -p "$WORK"
-PY export --checkpoint "$WEIGHTS/gyroflow-mobile.pt" --out "$WORK/stages-only.onnx" --untrained
-PY export --checkpoint "$WEIGHTS/gyroflow-mobile.pt" --out "$WORK/learned-only.onnx" \
-    --set hd_solver=false --set motion_search=false
+if [ -n "$CHECKPOINT" ]; then
+    step "the ablation graphs of $CHECKPOINT"
+    name=$(basename "$(dirname "$CHECKPOINT")")
+    graphs=("$WORK/stages-only.onnx" "$WORK/learned-only.onnx" "$WORK/$name-registration.onnx" "$WORK/$name-full.onnx")
+    PY export --checkpoint "$CHECKPOINT" --out "${graphs[0]}" --untrained --set head_gain=0 \
+        --set hd_solver=true --set motion_search=true
+    PY export --checkpoint "$CHECKPOINT" --out "${graphs[1]}" --set hd_solver=false --set motion_search=false
+    PY export --checkpoint "$CHECKPOINT" --out "${graphs[2]}" --set hd_solver=true --set motion_search=false
+    PY export --checkpoint "$CHECKPOINT" --out "${graphs[3]}" --set hd_solver=true --set motion_search=true
+else
+    step "the ablation graphs of the shipped weights"
+    graphs=("$WORK/stages-only.onnx" "$WORK/learned-only.onnx" "$WEIGHTS/gyroflow-mobile-f32.onnx")
+    PY export --checkpoint "$WEIGHTS/gyroflow-mobile.pt" --out "${graphs[0]}" --untrained
+    PY export --checkpoint "$WEIGHTS/gyroflow-mobile.pt" --out "${graphs[1]}" \
+        --set hd_solver=false --set motion_search=false
+fi
 
 step "scoring on the $SPLIT split of $DATA"
+models=()
+for g in "${graphs[@]}"; do models+=(--model "$g"); done
 "$GYROFUSE_BIN" eval --data "$DATA" --split "${SPLIT%-ideal-gyro}" --threads "$THREADS" --method gyro-slerp \
-    --model "$WORK/stages-only.onnx" --model "$WORK/learned-only.onnx" \
-    --model "$WEIGHTS/gyroflow-mobile-f32.onnx" \
-    --out "$REPORT.json" --summary --markdown "$REPORT.md"
+    "${models[@]}" --out "$REPORT.json" --summary --markdown "$REPORT.md"
