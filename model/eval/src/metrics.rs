@@ -1,6 +1,6 @@
 //! The paper's metrics on one sample (definitions in `docs/eval.md`): optical-flow AEPE and
 //! PCK-1px / PCK-5px over valid pixels, homography PME and PCK-1px over matched points, the
-//! camera-motion field error; and the fields of homographies (one, or the authors' bands).
+//! camera-motion field error, the AEPE split into the static scene and the movers; and the fields of homographies (one, or the authors' bands).
 //! Pure functions over slices: no files, no threads. Sums are in f64.
 
 /// Optical-flow scores of one sample.
@@ -55,6 +55,42 @@ pub fn flow_scores(flow: &[f32], gt: &[f32], valid: &[bool]) -> Option<FlowScore
 /// Mean EPE of `flow` against `gt` over `valid` (the camera-motion field error).
 pub fn mean_epe(flow: &[f32], gt: &[f32], valid: &[bool]) -> Option<f64> {
     flow_scores(flow, gt, valid).map(|s| s.aepe)
+}
+
+/// How far (px) a pixel's true flow must be from the camera-motion field there (the static
+/// scene's flow) to count as independently moving in [`static_and_moving_aepe`]: the movers of
+/// `gyrofuse synth` move by pixels, the camera-motion field is exact to 1e-7 px.
+pub const MOVING_PX: f64 = 1.0;
+
+/// AEPE of `flow` against `gt` over the valid pixels that move with the camera and over those
+/// that move on their own (true flow more than [`MOVING_PX`] from the camera-motion field
+/// `camera`), `(static, moving)`: where a method's error is, on the static scene or the movers.
+/// A pixel either mask leaves out counts in neither; a part without pixels, or lengths that
+/// disagree, give `None`.
+pub fn static_and_moving_aepe(
+    flow: &[f32],
+    gt: &[f32],
+    valid: &[bool],
+    camera: &[f32],
+    camera_valid: &[bool],
+) -> (Option<f64>, Option<f64>) {
+    let n = valid.len();
+    if flow.len() != 2 * n || gt.len() != 2 * n || camera.len() != 2 * n || camera_valid.len() != n
+    {
+        return (None, None);
+    }
+    let mut sums = [(0.0f64, 0usize); 2];
+    for i in 0..n {
+        if !(valid[i] && camera_valid[i]) {
+            continue;
+        }
+        let (f, g, c) = (&flow[2 * i..2 * i + 2], &gt[2 * i..2 * i + 2], &camera[2 * i..2 * i + 2]);
+        let part = &mut sums[usize::from(epe(g, c) > MOVING_PX)];
+        part.0 += epe(f, g);
+        part.1 += 1;
+    }
+    let mean = |(sum, count): (f64, usize)| (count > 0).then(|| sum / count as f64);
+    (mean(sums[0]), mean(sums[1]))
 }
 
 /// PME and PCK-1px of `map` (a's pixel → b's) over `points` `[x_a, y_a, x_b, y_b]`. `None`

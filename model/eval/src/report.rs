@@ -32,8 +32,20 @@ pub struct Metric {
 }
 
 /// The dataset metrics, in table order.
-pub const DATASET_METRICS: [Metric; 6] = [
+pub const DATASET_METRICS: [Metric; 8] = [
     Metric { key: "aepe", title: "Optical flow AEPE (px)", share: false, lower_is_better: true },
+    Metric {
+        key: "aepe_static",
+        title: "Optical flow AEPE, static scene (px)",
+        share: false,
+        lower_is_better: true,
+    },
+    Metric {
+        key: "aepe_moving",
+        title: "Optical flow AEPE, moving objects (px)",
+        share: false,
+        lower_is_better: true,
+    },
     Metric { key: "pck1", title: "Optical flow PCK-1px (%)", share: true, lower_is_better: false },
     Metric { key: "pck5", title: "Optical flow PCK-5px (%)", share: true, lower_is_better: false },
     Metric { key: "pme", title: "Homography PME (px)", share: false, lower_is_better: true },

@@ -2,7 +2,8 @@
 //! (`gyrofuse eval` end to end is tested in model/cli/tests/eval.rs).
 
 use gyrofuse_eval::metrics::{
-    apply_homography, banded_field, flow_scores, homography_field, point_scores, sample_flow,
+    MOVING_PX, apply_homography, banded_field, flow_scores, homography_field, point_scores,
+    sample_flow, static_and_moving_aepe,
 };
 
 #[test]
@@ -35,6 +36,36 @@ fn flow_metrics_of_a_constant_error_field() {
     assert_eq!((s.aepe, s.pck1, s.pck5), (5.0, 0.0, 0.0));
     // No valid pixel: absent, not 0.
     assert!(flow_scores(&[1.0, 1.0], &[0.0, 0.0], &[false]).is_none());
+}
+
+#[test]
+fn the_aepe_splits_at_the_camera_motion_into_static_and_moving_pixels() {
+    // Five pixels; the camera moves everything by (1, 0). Truth: pixels 0-1 move with the camera,
+    // pixel 2 is a mover at (4, 0), pixel 3 is just within MOVING_PX of the camera motion (static),
+    // pixel 4 is a mover the camera mask leaves out.
+    let camera = [1.0f32, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+    let gt = [1.0f32, 0.0, 1.0, 0.0, 4.0, 0.0, 1.0, MOVING_PX as f32, 9.0, 0.0];
+    let valid = [true; 5];
+    let camera_valid = [true, true, true, true, false];
+    // The camera-motion field itself as the prediction: exact on the static scene, off by the
+    // movers' own motion on them.
+    let (still, moving) = static_and_moving_aepe(&camera, &gt, &valid, &camera, &camera_valid);
+    assert_eq!(still, Some(MOVING_PX / 3.0));
+    assert_eq!(moving, Some(3.0));
+    // The truth as the prediction: both parts 0.
+    assert_eq!(
+        static_and_moving_aepe(&gt, &gt, &valid, &camera, &camera_valid),
+        (Some(0.0), Some(0.0))
+    );
+    // A flow mask that leaves the mover out: no moving part, not 0.
+    let valid = [true, true, false, true, true];
+    let (still, moving) = static_and_moving_aepe(&camera, &gt, &valid, &camera, &camera_valid);
+    assert_eq!((still, moving), (Some(MOVING_PX / 3.0), None));
+    // Lengths that disagree: nothing.
+    assert_eq!(
+        static_and_moving_aepe(&camera[..8], &gt, &valid, &camera, &camera_valid),
+        (None, None)
+    );
 }
 
 #[test]

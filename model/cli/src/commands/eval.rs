@@ -12,7 +12,9 @@ use gyrofuse_core::{FieldSettings, HistoryConfig};
 use gyrofuse_eval::EvalError;
 use gyrofuse_eval::dataset::{Entry, Truth, category_order, read_index, sample_dir};
 use gyrofuse_eval::methods::{BUILT_IN, Method, Outcome, Prediction, Timing, read_prediction};
-use gyrofuse_eval::metrics::{apply_homography, flow_scores, mean_epe, point_scores, sample_flow};
+use gyrofuse_eval::metrics::{
+    apply_homography, flow_scores, mean_epe, point_scores, sample_flow, static_and_moving_aepe,
+};
 use gyrofuse_eval::real;
 use gyrofuse_eval::report::{
     DATASET_METRICS, FORMAT, MethodReport, Metric, REAL_METRICS, Report, SampleScores, VERSION,
@@ -331,6 +333,14 @@ fn prediction_scores(truth: &Truth, prediction: &Prediction) -> BTreeMap<String,
     values.insert("aepe".to_string(), fs.map(|s| s.aepe));
     values.insert("pck1".to_string(), fs.map(|s| s.pck1));
     values.insert("pck5".to_string(), fs.map(|s| s.pck5));
+    let (still, moving) = match (&truth.flow, &truth.camera) {
+        (Some(gt), Some(camera)) => {
+            static_and_moving_aepe(flow, &gt.flow, &gt.valid, &camera.flow, &camera.valid)
+        }
+        _ => (None, None),
+    };
+    values.insert("aepe_static".to_string(), still);
+    values.insert("aepe_moving".to_string(), moving);
     let ps = truth.points.as_ref().and_then(|points| match prediction {
         Prediction::Homography(hm, _) => point_scores(points, |x, y| apply_homography(hm, x, y)),
         Prediction::Flow(f) => point_scores(points, |x, y| {
