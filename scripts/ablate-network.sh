@@ -38,7 +38,6 @@ cd "$(dirname "$0")/.."
 SPLIT=${SPLIT:-val}
 THREADS=${THREADS:-$(nproc)}
 WORK=target/ablation
-VENV=target/python-venv
 WEIGHTS=model/weights
 case "$SPLIT" in
     val) DEFAULT_DATA=$WORK/val; RENDER=(--count 50 --seed 20261214 --split val) ;;
@@ -55,13 +54,7 @@ else
     REPORT=${REPORT:-docs/network-ablation-$SPLIT}
 fi
 export OMP_WAIT_POLICY=PASSIVE
-PY() { PYTHONPATH=model/python PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m gyrofuse_py "$@"; }
-step() { printf '\n==> %s\n' "$*"; }
-
-step "building gyrofuse (release) and the Python environment"
-cargo build --release -q -p gyrofuse-cli --bin gyrofuse --locked
-GYROFUSE_BIN="$PWD/target/release/gyrofuse"
-./scripts/setup.sh --fast
+source scripts/network-env.sh
 
 if [ ! -f "$DATA/index.json" ]; then
     step "rendering the $SPLIT split into $DATA"

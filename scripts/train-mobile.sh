@@ -37,15 +37,8 @@ WORK=target/gyroflow
 RUN=${RUN:-$WORK/mobile-$GYRO_MODE}
 TEST=target/synth-baselines/data-500-20240705
 DATA=${GYROFUSE_DATA:-../shared/data/xiaomi-cc9-20200109}
-VENV=target/python-venv
 export OMP_WAIT_POLICY=ACTIVE
-PY() { PYTHONPATH=model/python PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m gyrofuse_py "$@"; }
-step() { printf '\n==> %s\n' "$*"; }
-
-step "building gyrofuse (release) and the Python environment"
-cargo build --release -q -p gyrofuse-cli --bin gyrofuse --locked
-export GYROFUSE_BIN="$PWD/target/release/gyrofuse"
-./scripts/setup.sh --fast
+source scripts/network-env.sh
 
 if [ ! -f "$WORK/train/index.json" ]; then
     step "rendering the training split (1500 pairs)"

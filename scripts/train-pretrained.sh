@@ -36,15 +36,8 @@ THREADS=${THREADS:-1}
 VAL_EVERY=${VAL_EVERY:-150}
 WORK=target/recipe
 RUN=${RUN:-$WORK/run}
-VENV=target/python-venv
 export OMP_WAIT_POLICY=ACTIVE
-PY() { PYTHONPATH=model/python PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m gyrofuse_py "$@"; }
-step() { printf '\n==> %s\n' "$*"; }
-
-step "building gyrofuse (release) and the Python environment"
-cargo build --release -q -p gyrofuse-cli --bin gyrofuse --locked
-export GYROFUSE_BIN="$PWD/target/release/gyrofuse"
-./scripts/setup.sh --fast
+source scripts/network-env.sh
 
 if [ ! -f "$WORK/train/index.json" ]; then
     step "rendering the training split (200 pairs, with their ground truth)"
