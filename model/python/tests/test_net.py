@@ -558,23 +558,27 @@ class WithTheTool(unittest.TestCase):
         p = pairs.pairs[0]
         truth, valid = read_truth(p.sample.folder, SMALL)
         self.assertTrue(torch.equal(p.truth, truth[0]) and torch.equal(p.valid, valid[0]))
-        # The synthetic truth is the gyro field's within pixels, not its negation or a neighbour's.
+        # The synthetic truth is the gyro field's within pixels, not its negation or a neighbour's,
+        # and so is the camera-motion field.
         self.assertLess(float((p.truth - p.gyro_forward).norm(dim=0).median()), 1.0)
+        self.assertLess(float((p.camera - p.gyro_forward).norm(dim=0).median()), 1.0)
         rng = np.random.default_rng(1)
         seen = set()
         for _ in range(16):
-            a, _, _, _, t, v = pairs.batch([0], None, rng)
+            a, _, _, _, t, v, c, cv = pairs.batch([0], None, rng)
             flipped = not torch.equal(a[0], p.frame_a)
             if flipped:
                 self.assertTrue(torch.equal(a[0], p.frame_a.flip(-1)))
-                self.assertTrue(torch.equal(t[0, 0], -p.truth[0].flip(-1)) and torch.equal(t[0, 1], p.truth[1].flip(-1)))
-                self.assertTrue(torch.equal(v[0], p.valid.flip(-1)))
+                for got, field in ((t, p.truth), (c, p.camera)):
+                    self.assertTrue(torch.equal(got[0, 0], -field[0].flip(-1)) and torch.equal(got[0, 1], field[1].flip(-1)))
+                self.assertTrue(torch.equal(v[0], p.valid.flip(-1)) and torch.equal(cv[0], p.camera_valid.flip(-1)))
             else:
                 self.assertTrue(torch.equal(t[0], p.truth) and torch.equal(v[0], p.valid))
+                self.assertTrue(torch.equal(c[0], p.camera) and torch.equal(cv[0], p.camera_valid))
             seen.add(flipped)
         self.assertEqual(seen, {False, True}, "both a flipped and a plain draw in 16")
         # A crop takes the same window of the truth as of the frames.
-        a, _, _, _, t, _ = pairs.batch([0], (32, 64), np.random.default_rng(2), flip=False)
+        a, _, _, _, t, *_ = pairs.batch([0], (32, 64), np.random.default_rng(2), flip=False)
         y, x = next((y, x) for y in range(SMALL[0] - 31) for x in range(SMALL[1] - 63) if torch.equal(a[0], p.frame_a[:, y : y + 32, x : x + 64]))
         self.assertTrue(torch.equal(t[0], p.truth[:, y : y + 32, x : x + 64]))
         self.assertEqual(len(PairSet(self.data, "train", "slerp", SMALL).batch([0], None, rng)), 4)
@@ -600,6 +604,13 @@ class WithTheTool(unittest.TestCase):
         self.assertTrue(all(torch.equal(final[k], kept["model"][k]) for k in final))
         # The untrained learned layers return the gyro field exactly: their first error is the gyro field's.
         self.assertAlmostEqual(lines[0]["epe"], lines[0]["epe_gyro"], places=4)
+        self.assertEqual(lines[0]["total"], lines[0]["epe"])
+        # With the homography field supervised too, the loss is the sum of both errors.
+        hd = Path(self.tmp.name) / "supervised-hd"
+        self.assertEqual(train.main([*args[:-1], str(hd), "--supervised-hd-weight", "1"]), 0)
+        first = json.loads((hd / "log.jsonl").read_text().splitlines()[0])
+        self.assertAlmostEqual(first["total"], first["epe"] + first["hd_epe"], places=5)
+        self.assertGreater(first["hd_epe"], 0.0)
         self.assertIn("photo", lines[2])
         # A folder without the truth is refused before training, with the reason.
         bare = Path(self.tmp.name) / "bare"

@@ -12,8 +12,9 @@ sample folder with the same core code the device runs, and reads them back.
 fields with :func:`~gyrofuse_py.net.layers.resize_flow` — the pre-processing of the runtime.
 :meth:`PairSet.batch` draws random crops and horizontal flips (the flip negates the fields' x).
 With ``truth=True`` a :class:`PairSet` also holds each sample's exact flow (``flow.flo``, resized
-and rescaled as the gyro field is) and validity mask (``valid.png``, nearest), for the supervised
-stage of ``train``.
+and rescaled as the gyro field is) and validity mask (``valid.png``, nearest), and its
+camera-motion field (``camera_flow.flo``, ``camera_valid.png``), for the supervised stage of
+``train``.
 """
 
 from __future__ import annotations
@@ -180,6 +181,10 @@ class Pair:
     """The exact flow a → b (2, h, w), px at the input size; with ``PairSet(truth=True)`` only."""
     valid: torch.Tensor | None = None
     """Where ``truth`` is defined (1, h, w), 1 or 0."""
+    camera: torch.Tensor | None = None
+    """The exact camera-motion field a → b (the static scene's flow, movers removed), like ``truth``."""
+    camera_valid: torch.Tensor | None = None
+    """Where ``camera`` is defined."""
 
 
 def read_mask(path: Path) -> np.ndarray:
@@ -190,12 +195,14 @@ def read_mask(path: Path) -> np.ndarray:
     return m > 127
 
 
-def read_truth(folder: Path, size: tuple[int, int]) -> tuple[torch.Tensor, torch.Tensor]:
+def read_truth(folder: Path, size: tuple[int, int], flow_name: str = "flow.flo",
+               mask_name: str = "valid.png") -> tuple[torch.Tensor, torch.Tensor]:
     """A ``gyrofuse synth`` sample's exact flow ``(1, 2, h, w)`` and validity mask ``(1, 1, h, w)``
-    at the input ``size``: the flow resized and rescaled as the gyro field is, the mask nearest."""
-    flow, mask = folder / "flow.flo", folder / "valid.png"
+    at the input ``size``: the flow resized and rescaled as the gyro field is, the mask nearest
+    (``camera_flow.flo`` and ``camera_valid.png`` for the camera-motion field)."""
+    flow, mask = folder / flow_name, folder / mask_name
     if not flow.is_file() or not mask.is_file():
-        raise DatasetError(f"{folder}: no ground truth (flow.flo, valid.png) for a supervised stage")
+        raise DatasetError(f"{folder}: no ground truth ({flow_name}, {mask_name}) for a supervised stage")
     truth = resize_flow(flow_to_tensor(read_flo(flow)), size)
     valid = torch.from_numpy(read_mask(mask).astype(np.float32))[None, None]
     valid = (torch.nn.functional.interpolate(valid, size=size, mode="nearest") > 0.5).float()
@@ -221,7 +228,8 @@ class PairSet:
             pair = Pair(s, a[0], b[0], g[0], g_b[0])
             if truth:
                 t, v = read_truth(s.folder, self.size)
-                pair.truth, pair.valid = t[0], v[0]
+                c, cv = read_truth(s.folder, self.size, "camera_flow.flo", "camera_valid.png")
+                pair.truth, pair.valid, pair.camera, pair.camera_valid = t[0], v[0], c[0], cv[0]
             self.pairs.append(pair)
 
     def __len__(self) -> int:
@@ -230,14 +238,14 @@ class PairSet:
     def batch(self, indices, crop: tuple[int, int] | None, rng: np.random.Generator, flip: bool = True):
         """Stacked ``(a, b, G_ab, G_ba)`` for ``indices``, each randomly cropped to ``crop``
         (height, width) and flipped left–right with probability 1/2 when ``flip``; with the truth
-        loaded, ``(a, b, G_ab, G_ba, truth, valid)``."""
+        loaded, ``(a, b, G_ab, G_ba, truth, valid, camera, camera_valid)``."""
         with_truth = self.pairs[indices[0]].truth is not None if len(indices) else False
-        out = [[] for _ in range(6 if with_truth else 4)]
+        out = [[] for _ in range(8 if with_truth else 4)]
         for i in indices:
             p = self.pairs[i]
             tensors = [p.frame_a, p.frame_b, p.gyro_forward, p.gyro_backward]
             if with_truth:
-                tensors += [p.truth, p.valid]
+                tensors += [p.truth, p.valid, p.camera, p.camera_valid]
             h, w = self.size
             if crop is not None and tuple(crop) != (h, w):
                 ch, cw = crop
@@ -249,7 +257,8 @@ class PairSet:
                 tensors[2] = tensors[2] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
                 tensors[3] = tensors[3] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
                 if with_truth:
-                    tensors[4] = tensors[4] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
+                    for k in (4, 6):
+                        tensors[k] = tensors[k] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
             for k, t in enumerate(tensors):
                 out[k].append(t)
         return [torch.stack(x) for x in out]

@@ -2,9 +2,11 @@
 third, after an optional supervised one.
 
 Stage 0 (``--supervised-steps``, default 0): the end-point error of the final flow against the
-training folder's exact flow (``flow.flo``, over ``valid.png``), forward direction only — a
-pretraining on the ground truth of synthetic pairs, as PWC-Net and RAFT pretrain on
-FlyingChairs; the paper's recipe is unsupervised throughout (``--supervised-steps 0``).
+training folder's exact flow (``flow.flo``, over ``valid.png``), and with
+``--supervised-hd-weight`` that of the homography field against the camera-motion field
+(``camera_flow.flo``), forward direction only — a pretraining on the ground truth of synthetic
+pairs, as PWC-Net and RAFT pretrain on FlyingChairs; the paper's recipe is unsupervised
+throughout (``--supervised-steps 0``).
 
 Stage 1 (``--stage1-steps``): photometric (L1 + SSIM) on the final flow and two pyramid levels,
 edge-aware smoothness, the homography field's photometric loss; only pixels that leave the image
@@ -98,6 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gyro-mode", default="slerp", choices=GYRO_MODES, help="gyro field the network sees (gyrofuse-core)")
     p.add_argument("--supervised-steps", type=int, default=0,
                    help="stage 0, before the unsupervised stages: steps supervised on the training folder's exact flow")
+    p.add_argument("--supervised-hd-weight", type=float, default=0.0, metavar="W",
+                   help="stage 0 also supervises the homography field with the camera-motion field "
+                        "(camera_flow.flo), at this weight beside the flow's error (default 0: the flow only)")
     p.add_argument("--stage1-steps", type=int, default=2000)
     p.add_argument("--stage2-steps", type=int, default=1000)
     p.add_argument("--stage3-steps", type=int, default=0, help="stage 2 plus the paper's smoothness weight and a prior on the residual over the gyro field")
@@ -140,6 +145,19 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
         return lr * (step + 1) / warmup
     t = (step - warmup) / max(total - warmup, 1)
     return lr_final + 0.5 * (lr - lr_final) * (1 + math.cos(math.pi * min(t, 1.0)))
+
+
+def supervised_loss(out, gyro, truth, valid, camera, camera_valid, hd_weight: float) -> LossTerms:
+    """Stage 0's loss: the mean end-point error of the final flow against the truth, plus
+    ``hd_weight`` times that of the homography field against the camera-motion field (what the
+    HD is for: the camera's motion, which the movers do not share), with the gyro field's own
+    errors logged beside them."""
+    epe = mean_epe(out.flow, truth, valid)
+    hd = mean_epe(out.homography_field, camera, camera_valid)
+    total = epe + hd_weight * hd if hd_weight else epe
+    parts = {"epe": float(epe.detach()), "epe_gyro": float(mean_epe(gyro, truth, valid)),
+             "hd_epe": float(hd.detach()), "hd_epe_gyro": float(mean_epe(gyro, camera, camera_valid)), "total": float(total.detach())}
+    return LossTerms(total, parts)
 
 
 def stage_of(step: int, args: argparse.Namespace) -> int:
@@ -239,8 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         a, b, gf, gb, *truth = (t.to(device) for t in train.batch(mine, crop, rng))
         if stage == 0:
             seen = jitter_gyro(gf, args.gyro_jitter, rng, args.gyro_jitter_share)
-            epe = mean_epe(model(a, b, seen).flow, *truth)
-            loss = LossTerms(epe, {"epe": float(epe.detach()), "epe_gyro": float(mean_epe(gf, *truth)), "total": float(epe.detach())})
+            loss = supervised_loss(model(a, b, seen), gf, *truth, args.supervised_hd_weight)
         else:
             seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng, args.gyro_jitter_share)
             both = model(torch.cat([a, b]), torch.cat([b, a]), seen)
