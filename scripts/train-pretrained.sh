@@ -10,7 +10,8 @@
 #      "preset (motion search off)" --steps 2400 --save`: 128×96 crops that are texture
 #      everywhere, whole-frame offsets and a mover, Adam 3·10⁻⁴, seed 0);
 #   3. `train --init` from it: SUPERVISED steps on the ground truth (stage 0), then UNSUPERVISED
-#      steps of stage 2 (photometric + census, occlusion-masked); the learned layers only (no
+#      steps of stage 2 (photometric + census, occlusion-masked; none by default: on validation
+#      they undo what the supervised steps gained, docs/network.md); the learned layers only (no
 #      registration step, no motion search: they have no weights), the finest fusion floor at 0
 #      (the paper's 0.75 pins the fusion map: docs/network.md), batch 4, crops 320×224, Adam
 #      2·10⁻⁴ → 2·10⁻⁵, validated every VAL_EVERY steps on the 50 validation pairs;
@@ -18,19 +19,23 @@
 #      (scripts/ablate-network.sh with CHECKPOINT): learned only, + registration, + registration
 #      + motion search, and the untrained network with both stages.
 #
-#   ./scripts/train-pretrained.sh     # about 2 h of one core: rendering 20 min, pretraining
-#                                     # 25 min, training 600 + 300 steps 60 min, ablation 10 min
+#   ./scripts/train-pretrained.sh     # about 50 min of one core when nothing else runs: rendering
+#                                     # 15 min, training 900 steps 25 min, ablation 5 min
+#                                     # (the pretraining, 25 min more, is taken from
+#                                     # model/weights/recipe/pretrained.pt; PRETRAIN=1 redoes it)
 #
 # Work files go to target/recipe/ (kept: a second run skips the rendering and the pretraining and,
-# with RESUME=1, continues the training from its checkpoint). Overrides: SUPERVISED (600),
-# UNSUPERVISED (300), SEED (training seed, 20241213), THREADS (1), RUN (target/recipe/run),
-# VAL_EVERY (150). The run's validations are in $RUN/log.jsonl, its ablation in
-# $RUN/ablation-val.{md,json}.
+# with RESUME=1, continues the training from its checkpoint). Overrides: SUPERVISED (900),
+# UNSUPERVISED (0), HD_WEIGHT (train --supervised-hd-weight, 0), SEED (training seed, 20241213),
+# THREADS (1), RUN (target/recipe/run), VAL_EVERY (150). The run's validations are in
+# $RUN/log.jsonl, the weights at each in $RUN/validated/, its ablation in
+# $RUN/ablation-val.{md,json}. model/weights/recipe/README.md records what it gave.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-SUPERVISED=${SUPERVISED:-600}
-UNSUPERVISED=${UNSUPERVISED:-300}
+SUPERVISED=${SUPERVISED:-900}
+UNSUPERVISED=${UNSUPERVISED:-0}
+HD_WEIGHT=${HD_WEIGHT:-0}
 SEED=${SEED:-20241213}
 THREADS=${THREADS:-1}
 VAL_EVERY=${VAL_EVERY:-150}
@@ -48,6 +53,10 @@ if [ ! -f "$WORK/val/index.json" ]; then
     "$GYROFUSE_BIN" synth --out "$WORK/val" --count 50 --seed 20261214 --split val --threads "$THREADS"
 fi
 
+if [ ! -f "$WORK/pretrained.pt" ] && [ "${PRETRAIN:-0}" != 1 ] && [ -f model/weights/recipe/pretrained.pt ]; then
+    step "the pretraining: model/weights/recipe/pretrained.pt"
+    cp model/weights/recipe/pretrained.pt "$WORK/pretrained.pt"
+fi
 if [ ! -f "$WORK/pretrained.pt" ]; then
     step "pretraining on value noise (2400 steps)"
     PY brakes --task offset+mover --rung "preset (motion search off)" --set hd_solver=false --steps 2400 \
@@ -59,7 +68,7 @@ step "training: $SUPERVISED supervised steps, then $UNSUPERVISED unsupervised (s
 start=(--init "$WORK/pretrained.pt")
 [ "${RESUME:-0}" = 1 ] && [ -f "$RUN/checkpoint.pt" ] && start=(--resume)
 PY train --data "$WORK/train" --val "$WORK/val" --val-limit 50 --out "$RUN" --size mobile \
-    --supervised-steps "$SUPERVISED" --stage1-steps 0 --stage2-steps "$UNSUPERVISED" --stage3-steps 0 \
+    --supervised-steps "$SUPERVISED" --supervised-hd-weight "$HD_WEIGHT" --stage1-steps 0 --stage2-steps "$UNSUPERVISED" --stage3-steps 0 \
     --crop 320x224 --seed "$SEED" --threads "$THREADS" --val-every "$VAL_EVERY" --checkpoint-every 50 \
     --set motion_search=false --set hd_solver=false --set fused_floor=0,0,0,0 --quiet "${start[@]}"
 
