@@ -26,9 +26,10 @@
 #
 # Work files go to target/recipe/ (kept: a second run skips the rendering and the pretraining and,
 # with RESUME=1, continues the training from its checkpoint). Overrides: SUPERVISED (900),
-# UNSUPERVISED (0), HD_WEIGHT (train --supervised-hd-weight, 0), SEED (training seed, 20241213),
-# THREADS (1), RUN (target/recipe/run), VAL_EVERY (150). The run's validations are in
-# $RUN/log.jsonl, the weights at each in $RUN/validated/, its ablation in
+# UNSUPERVISED (0), HD_WEIGHT (train --supervised-hd-weight, 0), INIT (the weights training
+# starts from: the pretraining by default, or a segment of model/weights/recipe/ to go on from),
+# SEED (training seed, 20241213), THREADS (1), RUN (target/recipe/run), VAL_EVERY (150). The run's
+# validations are in $RUN/log.jsonl, the weights at each in $RUN/validated/, its ablation in
 # $RUN/ablation-val.{md,json}. model/weights/recipe/README.md records what it gave.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -65,7 +66,7 @@ if [ ! -f "$WORK/pretrained.pt" ]; then
 fi
 
 step "training: $SUPERVISED supervised steps, then $UNSUPERVISED unsupervised (stage 2)"
-start=(--init "$WORK/pretrained.pt")
+start=(--init "${INIT:-$WORK/pretrained.pt}")
 [ "${RESUME:-0}" = 1 ] && [ -f "$RUN/checkpoint.pt" ] && start=(--resume)
 PY train --data "$WORK/train" --val "$WORK/val" --val-limit 50 --out "$RUN" --size mobile \
     --supervised-steps "$SUPERVISED" --supervised-hd-weight "$HD_WEIGHT" --stage1-steps 0 --stage2-steps "$UNSUPERVISED" --stage3-steps 0 \
