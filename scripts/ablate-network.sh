@@ -27,11 +27,12 @@
 #                                                      # + registration + search ("<name>-full flow")
 #
 # About 3 minutes for the 50 validation pairs on 1 core once they are rendered (7 minutes). Work
-# files go to target/ablation/; the validation pairs are the first 50 of scripts/train-mobile.sh's
+# files go to target/ablation/ (a run's to target/ablation/<name>/); the validation pairs are the first 50 of scripts/train-mobile.sh's
 # validation split (a sample's seed does not depend on --count), the ones its training validates
 # on; the test split is that of scripts/synth-baselines.sh (rendered if missing). The report goes to docs/network-ablation-<split>.{md,json}.
 # Overrides: THREADS, DATA (another benchmark folder; REPORT then names the report, without
-# extension), CHECKPOINT (then REPORT defaults to the run's folder, <run>/ablation-<split>).
+# extension), CHECKPOINT (<name> is its file's stem, or its folder's name for a checkpoint.pt; REPORT
+# then defaults to target/ablation/<name>/ablation-<split>).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -48,8 +49,10 @@ esac
 DATA=${DATA:-$DEFAULT_DATA}
 CHECKPOINT=${CHECKPOINT:-}
 if [ -n "$CHECKPOINT" ]; then
-    REPORT=${REPORT:-$(dirname "$CHECKPOINT")/ablation-$SPLIT}
-    WORK=$(dirname "$CHECKPOINT")/ablation
+    name=$(basename "$CHECKPOINT" .pt)
+    [ "$name" = checkpoint ] && name=$(basename "$(dirname "$CHECKPOINT")")
+    WORK=target/ablation/$name
+    REPORT=${REPORT:-$WORK/ablation-$SPLIT}
 else
     REPORT=${REPORT:-docs/network-ablation-$SPLIT}
 fi
@@ -64,7 +67,6 @@ fi
 mkdir -p "$WORK"
 if [ -n "$CHECKPOINT" ]; then
     step "the ablation graphs of $CHECKPOINT"
-    name=$(basename "$(dirname "$CHECKPOINT")")
     graphs=("$WORK/stages-only.onnx" "$WORK/learned-only.onnx" "$WORK/$name-registration.onnx" "$WORK/$name-full.onnx")
     PY export --checkpoint "$CHECKPOINT" --out "${graphs[0]}" --untrained --set head_gain=0 \
         --set hd_solver=true --set motion_search=true

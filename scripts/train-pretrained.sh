@@ -30,7 +30,7 @@
 # starts from: the pretraining by default, or a segment of model/weights/recipe/ to go on from),
 # SEED (training seed, 20241213), THREADS (1), RUN (target/recipe/run), VAL_EVERY (150). The run's
 # validations are in $RUN/log.jsonl, the weights at each in $RUN/validated/, its ablation in
-# $RUN/ablation-val.{md,json}. model/weights/recipe/README.md records what it gave.
+# target/ablation/<run>/ablation-val.{md,json}. model/weights/recipe/README.md records what it gave.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -54,15 +54,18 @@ if [ ! -f "$WORK/val/index.json" ]; then
     "$GYROFUSE_BIN" synth --out "$WORK/val" --count 50 --seed 20261214 --split val --threads "$THREADS"
 fi
 
-if [ ! -f "$WORK/pretrained.pt" ] && [ "${PRETRAIN:-0}" != 1 ] && [ -f model/weights/recipe/pretrained.pt ]; then
-    step "the pretraining: model/weights/recipe/pretrained.pt"
-    cp model/weights/recipe/pretrained.pt "$WORK/pretrained.pt"
-fi
-if [ ! -f "$WORK/pretrained.pt" ]; then
-    step "pretraining on value noise (2400 steps)"
-    PY brakes --task offset+mover --rung "preset (motion search off)" --set hd_solver=false --steps 2400 \
-        --threads "$THREADS" --json "$WORK/pretrained.jsonl" --save "$WORK/pretrained.tmp.pt"
-    mv "$WORK/pretrained.tmp.pt" "$WORK/pretrained.pt"
+if [ -z "${INIT:-}" ]; then
+    [ "${PRETRAIN:-0}" = 1 ] && rm -f "$WORK/pretrained.pt"
+    if [ ! -f "$WORK/pretrained.pt" ] && [ "${PRETRAIN:-0}" != 1 ] && [ -f model/weights/recipe/pretrained.pt ]; then
+        step "the pretraining: model/weights/recipe/pretrained.pt"
+        cp model/weights/recipe/pretrained.pt "$WORK/pretrained.pt"
+    fi
+    if [ ! -f "$WORK/pretrained.pt" ]; then
+        step "pretraining on value noise (2400 steps)"
+        PY brakes --task offset+mover --rung "preset (motion search off)" --set hd_solver=false --steps 2400 \
+            --threads "$THREADS" --json "$WORK/pretrained.jsonl" --save "$WORK/pretrained.tmp.pt"
+        mv "$WORK/pretrained.tmp.pt" "$WORK/pretrained.pt"
+    fi
 fi
 
 step "training: $SUPERVISED supervised steps, then $UNSUPERVISED unsupervised (stage 2)"

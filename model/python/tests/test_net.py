@@ -118,6 +118,19 @@ class NetworkShapes(unittest.TestCase):
         start = untrained_is_gyro(GyroFlowPlus(preset("mobile", SMALL)))
         self.assertTrue(1e-3 < start < 10.0, start)
 
+    def test_the_homography_basis_is_the_loading_networks_own(self):
+        """The HD's orthonormalising transform depends on the input size: a checkpoint written at
+        another size (a pretraining on small crops), or one that still holds the transform,
+        must not bring its own."""
+        small = GyroFlowPlus(preset("mobile", SMALL))
+        self.assertNotIn("hd.transform", small.state_dict())
+        state = dict(small.state_dict(), **{"hd.transform": small.hd.transform.clone()})
+        big = GyroFlowPlus(preset("mobile", (128, 192)))
+        own = big.hd.transform.clone()
+        self.assertFalse(torch.allclose(own, small.hd.transform))
+        big.load_state_dict(state)
+        self.assertTrue(torch.equal(big.hd.transform, own))
+
     def test_the_diagnosis_switches_take_their_part_out(self):
         h, w = SMALL
         a, b, g = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w)
@@ -554,7 +567,7 @@ class WithTheTool(unittest.TestCase):
         self.assertTrue(torch.equal(gf[0, 0], -pairs.pairs[0].gyro_forward[0].flip(-1)))
 
     def test_pairs_with_truth_crop_and_flip_it_with_the_frames(self):
-        pairs = PairSet(self.data, "train", "slerp", SMALL, truth=True)
+        pairs = PairSet(self.data, "train", "slerp", SMALL, truth=True, camera=True)
         p = pairs.pairs[0]
         truth, valid = read_truth(p.sample.folder, SMALL)
         self.assertTrue(torch.equal(p.truth, truth[0]) and torch.equal(p.valid, valid[0]))
@@ -582,6 +595,7 @@ class WithTheTool(unittest.TestCase):
         y, x = next((y, x) for y in range(SMALL[0] - 31) for x in range(SMALL[1] - 63) if torch.equal(a[0], p.frame_a[:, y : y + 32, x : x + 64]))
         self.assertTrue(torch.equal(t[0], p.truth[:, y : y + 32, x : x + 64]))
         self.assertEqual(len(PairSet(self.data, "train", "slerp", SMALL).batch([0], None, rng)), 4)
+        self.assertEqual(len(PairSet(self.data, "train", "slerp", SMALL, truth=True).batch([0], None, rng)), 6)
 
     def test_training_starts_with_a_supervised_stage_on_the_truth(self):
         from gyrofuse_py.training import train
@@ -604,14 +618,15 @@ class WithTheTool(unittest.TestCase):
         self.assertTrue(all(torch.equal(final[k], kept["model"][k]) for k in final))
         # The untrained learned layers return the gyro field exactly: their first error is the gyro field's.
         self.assertAlmostEqual(lines[0]["epe"], lines[0]["epe_gyro"], places=4)
-        self.assertEqual(lines[0]["total"], lines[0]["epe"])
+        self.assertIn("photo", lines[2])
+        # Without the homography field's weight its truth is neither read nor scored.
+        self.assertNotIn("hd_epe", lines[0])
         # With the homography field supervised too, the loss is the sum of both errors.
         hd = Path(self.tmp.name) / "supervised-hd"
         self.assertEqual(train.main([*args[:-1], str(hd), "--supervised-hd-weight", "1"]), 0)
         first = json.loads((hd / "log.jsonl").read_text().splitlines()[0])
         self.assertAlmostEqual(first["total"], first["epe"] + first["hd_epe"], places=5)
         self.assertGreater(first["hd_epe"], 0.0)
-        self.assertIn("photo", lines[2])
         # A folder without the truth is refused before training, with the reason.
         bare = Path(self.tmp.name) / "bare"
         shutil.copytree(self.data, bare)
@@ -622,6 +637,21 @@ class WithTheTool(unittest.TestCase):
             code = train.main([*args[:1], str(bare), *args[2:-1], str(Path(self.tmp.name) / "bare-run")])
         self.assertEqual(code, 2)
         self.assertIn("no ground truth", err.getvalue())
+
+    def test_training_resumes_into_the_supervised_stage_bit_for_bit(self):
+        from gyrofuse_py.training import train
+
+        base = ["--data", str(self.data), "--size", "mobile", "--input-size", "96x64", "--crop", "64x64", "--batch", "1",
+                "--supervised-steps", "2", "--stage1-steps", "1", "--stage2-steps", "0", "--quiet", "--threads", "1",
+                "--checkpoint-every", "1"]
+        whole, part = Path(self.tmp.name) / "sup-whole", Path(self.tmp.name) / "sup-part"
+        self.assertEqual(train.main(base + ["--out", str(whole)]), 0)
+        self.assertEqual(train.main(base + ["--out", str(part), "--stop-after", "1"]), 0)
+        self.assertEqual(train.main(base + ["--out", str(part), "--resume"]), 0)
+        a = torch.load(whole / "checkpoint.pt", weights_only=False)["model"]
+        b = torch.load(part / "checkpoint.pt", weights_only=False)["model"]
+        for k in a:
+            self.assertTrue(torch.equal(a[k], b[k]), k)
 
     def test_training_resumes_bit_for_bit(self):
         from gyrofuse_py.training import train

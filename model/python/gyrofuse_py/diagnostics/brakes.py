@@ -16,8 +16,9 @@ training never sees, before and after:
 - a mixture ``a+b`` is trained on batches split between its tasks and scored on each.
 
 ``--save PATH`` keeps the weights of a single run as a checkpoint of the network at its size's
-input size (the weights do not depend on it), for ``oracle --init``: a pretraining on these
-tasks. They are never shipped.
+input size (the weights do not depend on it; the homography decoder's basis, which does, is
+rebuilt from the input size of the network that loads them), for ``train --init`` and ``oracle
+--init``: a pretraining on these tasks.
 """
 
 from __future__ import annotations

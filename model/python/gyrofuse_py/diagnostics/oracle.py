@@ -33,6 +33,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from ..dataset import DatasetError  # noqa: E402
 from ..net.config import add_override_argument, preset  # noqa: E402
 from ..net.model import WEIGHT_INITS, GyroFlowPlus  # noqa: E402
 from ..training import checkpoint  # noqa: E402
@@ -122,7 +123,11 @@ def main(argv: list[str] | None = None) -> int:
         if checkpoint.load_weights(args.init, net, "--init", "cpu") is None:
             return 2
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
-    a_all, b_all, g_all, t_all, v_all = load_supervised(args.data, args.split, args.gyro_mode, cfg.input_size, args.limit)
+    try:
+        a_all, b_all, g_all, t_all, v_all = load_supervised(args.data, args.split, args.gyro_mode, cfg.input_size, args.limit)
+    except DatasetError as e:
+        print(f"--data: {e}", file=sys.stderr)
+        return 2
     if args.zero_gyro:
         g_all = torch.zeros_like(g_all)
     h, w = cfg.input_size

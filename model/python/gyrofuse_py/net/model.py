@@ -215,7 +215,13 @@ class HomographyDecoder(nn.Module):
         level_div = 2 ** (cfg.levels - cfg.hd_level)
         self.scale = homography.basis_scale(cfg.input_size)
         t = homography.orthonormalising_transform(h // level_div, w // level_div, self.scale / level_div)
-        self.register_buffer("transform", torch.tensor(t, dtype=torch.float32))
+        # Derived from the input size, never learned: not saved, and a checkpoint's copy (written
+        # before it was left out, perhaps at another input size) is not loaded over it.
+        self.register_buffer("transform", torch.tensor(t, dtype=torch.float32), persistent=False)
+
+    def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
+        state_dict.pop(prefix + "transform", None)
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def forward(self, fa, fb, gyro, fusion_map):
         fbw = warp(fb, gyro)

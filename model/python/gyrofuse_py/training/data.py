@@ -12,9 +12,9 @@ sample folder with the same core code the device runs, and reads them back.
 fields with :func:`~gyrofuse_py.net.layers.resize_flow` — the pre-processing of the runtime.
 :meth:`PairSet.batch` draws random crops and horizontal flips (the flip negates the fields' x).
 With ``truth=True`` a :class:`PairSet` also holds each sample's exact flow (``flow.flo``, resized
-and rescaled as the gyro field is) and validity mask (``valid.png``, nearest), and its
-camera-motion field (``camera_flow.flo``, ``camera_valid.png``), for the supervised stage of
-``train``.
+and rescaled as the gyro field is) and validity mask (``valid.png``, nearest), and with
+``camera=True`` its camera-motion field (``camera_flow.flo``, ``camera_valid.png``), for the
+supervised stage of ``train``.
 """
 
 from __future__ import annotations
@@ -203,8 +203,11 @@ def read_truth(folder: Path, size: tuple[int, int], flow_name: str = "flow.flo",
     flow, mask = folder / flow_name, folder / mask_name
     if not flow.is_file() or not mask.is_file():
         raise DatasetError(f"{folder}: no ground truth ({flow_name}, {mask_name}) for a supervised stage")
-    truth = resize_flow(flow_to_tensor(read_flo(flow)), size)
-    valid = torch.from_numpy(read_mask(mask).astype(np.float32))[None, None]
+    try:
+        truth = resize_flow(flow_to_tensor(read_flo(flow)), size)
+        valid = torch.from_numpy(read_mask(mask).astype(np.float32))[None, None]
+    except (ValueError, FileNotFoundError) as e:
+        raise DatasetError(f"{folder}: unreadable ground truth: {e}") from None
     valid = (torch.nn.functional.interpolate(valid, size=size, mode="nearest") > 0.5).float()
     return truth, valid
 
@@ -213,7 +216,7 @@ class PairSet:
     """The samples of one split of a dataset folder, in memory at the network's input size."""
 
     def __init__(self, data: str | Path, split: str, mode: str, size: tuple[int, int], limit: int | None = None, progress=None,
-                 truth: bool = False):
+                 truth: bool = False, camera: bool = False):
         samples = select(data, split, limit)
         self.size = tuple(size)
         self.mode = mode
@@ -228,8 +231,10 @@ class PairSet:
             pair = Pair(s, a[0], b[0], g[0], g_b[0])
             if truth:
                 t, v = read_truth(s.folder, self.size)
+                pair.truth, pair.valid = t[0], v[0]
+            if truth and camera:
                 c, cv = read_truth(s.folder, self.size, "camera_flow.flo", "camera_valid.png")
-                pair.truth, pair.valid, pair.camera, pair.camera_valid = t[0], v[0], c[0], cv[0]
+                pair.camera, pair.camera_valid = c[0], cv[0]
             self.pairs.append(pair)
 
     def __len__(self) -> int:
@@ -238,14 +243,19 @@ class PairSet:
     def batch(self, indices, crop: tuple[int, int] | None, rng: np.random.Generator, flip: bool = True):
         """Stacked ``(a, b, G_ab, G_ba)`` for ``indices``, each randomly cropped to ``crop``
         (height, width) and flipped left–right with probability 1/2 when ``flip``; with the truth
-        loaded, ``(a, b, G_ab, G_ba, truth, valid, camera, camera_valid)``."""
-        with_truth = self.pairs[indices[0]].truth is not None if len(indices) else False
-        out = [[] for _ in range(8 if with_truth else 4)]
+        loaded, ``(a, b, G_ab, G_ba, truth, valid)``, and with the camera-motion field too
+        ``(a, b, G_ab, G_ba, truth, valid, camera, camera_valid)``."""
+        first = self.pairs[indices[0]] if len(indices) else None
+        with_truth = first is not None and first.truth is not None
+        with_camera = with_truth and first.camera is not None
+        out = [[] for _ in range(4 + 2 * with_truth + 2 * with_camera)]
         for i in indices:
             p = self.pairs[i]
             tensors = [p.frame_a, p.frame_b, p.gyro_forward, p.gyro_backward]
             if with_truth:
-                tensors += [p.truth, p.valid, p.camera, p.camera_valid]
+                tensors += [p.truth, p.valid]
+            if with_camera:
+                tensors += [p.camera, p.camera_valid]
             h, w = self.size
             if crop is not None and tuple(crop) != (h, w):
                 ch, cw = crop
@@ -256,9 +266,8 @@ class PairSet:
                 tensors = [t.flip(-1) for t in tensors]
                 tensors[2] = tensors[2] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
                 tensors[3] = tensors[3] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
-                if with_truth:
-                    for k in (4, 6):
-                        tensors[k] = tensors[k] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
+                for k in (4, 6)[: with_truth + with_camera]:
+                    tensors[k] = tensors[k] * torch.tensor([-1.0, 1.0]).view(2, 1, 1)
             for k, t in enumerate(tensors):
                 out[k].append(t)
         return [torch.stack(x) for x in out]

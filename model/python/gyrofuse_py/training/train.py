@@ -147,16 +147,19 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
     return lr_final + 0.5 * (lr - lr_final) * (1 + math.cos(math.pi * min(t, 1.0)))
 
 
-def supervised_loss(out, gyro, truth, valid, camera, camera_valid, hd_weight: float) -> LossTerms:
-    """Stage 0's loss: the mean end-point error of the final flow against the truth, plus
-    ``hd_weight`` times that of the homography field against the camera-motion field (what the
-    HD is for: the camera's motion, which the movers do not share), with the gyro field's own
-    errors logged beside them."""
+def supervised_loss(out, gyro, truth, valid, *camera, hd_weight: float = 0.0) -> LossTerms:
+    """Stage 0's loss: the mean end-point error of the final flow against the truth and, given the
+    camera-motion field and its mask (``camera``), plus ``hd_weight`` times that of the homography
+    field against it (what the HD is for: the camera's motion, which the movers do not share);
+    the gyro field's own errors are logged beside them."""
     epe = mean_epe(out.flow, truth, valid)
-    hd = mean_epe(out.homography_field, camera, camera_valid)
-    total = epe + hd_weight * hd if hd_weight else epe
-    parts = {"epe": float(epe.detach()), "epe_gyro": float(mean_epe(gyro, truth, valid)),
-             "hd_epe": float(hd.detach()), "hd_epe_gyro": float(mean_epe(gyro, camera, camera_valid)), "total": float(total.detach())}
+    parts = {"epe": float(epe.detach()), "epe_gyro": float(mean_epe(gyro, truth, valid))}
+    total = epe
+    if camera:
+        hd = mean_epe(out.homography_field, *camera)
+        total = epe + hd_weight * hd
+        parts.update(hd_epe=float(hd.detach()), hd_epe_gyro=float(mean_epe(gyro, *camera)))
+    parts["total"] = float(total.detach())
     return LossTerms(total, parts)
 
 
@@ -227,7 +230,8 @@ def main(argv: list[str] | None = None) -> int:
         progress = lambda items, total: tqdm(items, total=total, desc="loading", unit="pair", leave=False)  # noqa: E731
     try:
         train = PairSet(args.data, args.train_split, args.gyro_mode, cfg.input_size, args.limit, progress,
-                        truth=args.supervised_steps > 0 and step < args.supervised_steps)
+                        truth=args.supervised_steps > 0 and step < args.supervised_steps,
+                        camera=args.supervised_hd_weight > 0)
     except DatasetError as e:
         print(f"--data: {e}", file=sys.stderr)
         return 2
@@ -257,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
         a, b, gf, gb, *truth = (t.to(device) for t in train.batch(mine, crop, rng))
         if stage == 0:
             seen = jitter_gyro(gf, args.gyro_jitter, rng, args.gyro_jitter_share)
-            loss = supervised_loss(model(a, b, seen), gf, *truth, args.supervised_hd_weight)
+            loss = supervised_loss(model(a, b, seen), gf, *truth, hd_weight=args.supervised_hd_weight)
         else:
             seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng, args.gyro_jitter_share)
             both = model(torch.cat([a, b]), torch.cat([b, a]), seen)
