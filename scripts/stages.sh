@@ -205,15 +205,18 @@ run_stages() {
             chosen+=("$want")
         done
     fi
-    local summary=() start total_start=$SECONDS s
+    local summary=() start total_start=$SECONDS s stage_tmp_root
+    stage_tmp_root=$(mktemp -d "${TMPDIR:-/tmp}/gyrofuse-stages.XXXXXX")
     for s in "${chosen[@]}"; do
         local help="stage_help_${s//-/_}"
         printf '\n==> %s: %s\n' "$s" "${!help}"
         start=$SECONDS
         # Each stage's temporary files (the tests' scratch folders, the C builds' objects) in a
-        # folder of its own under target/, removed when the stage ends: a clean CI machine may
-        # have little disk, and a full disk kills the linker with SIGBUS.
-        local tmp="$PWD/target/stage-tmp/$s"
+        # folder of its own, removed when the stage ends: a clean CI machine may have little disk,
+        # and a full disk kills the linker with SIGBUS. Outside the checkout: a Cargo project made
+        # in it (Miri's sysroot build on a machine without one) would take this workspace for
+        # its own and refuse to build.
+        local tmp="$stage_tmp_root/$s"
         rm -rf "$tmp" && mkdir -p "$tmp"
         # A subshell of its own with errexit, run outside any condition (where bash would
         # ignore errexit inside the function): its first failing command fails the stage.
@@ -229,10 +232,12 @@ run_stages() {
             summary+=("$(printf '%-18s %5d s  FAILED' "$s" $((SECONDS - start)))")
             printf '\n%s\n' "${summary[@]}"
             printf '\nstage %s failed\n' "$s" >&2
+            rmdir "$stage_tmp_root"
             return 1
         fi
         summary+=("$(printf '%-18s %5d s' "$s" $((SECONDS - start)))")
     done
+    rmdir "$stage_tmp_root"
     printf '\n==> stage times\n'
     printf '%s\n' "${summary[@]}"
     printf '%-18s %5d s\n' total $((SECONDS - total_start))
