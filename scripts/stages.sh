@@ -1,6 +1,7 @@
 # The test stages of scripts/test.sh and scripts/test-all.sh, one function each, and the runner
 # both use: `run_stages NAME... -- ARGS` runs the named stages in order (or only those given
-# with --only), prints each one's time and a summary, and stops at the first failure.
+# with --only), prints each one's time and a summary, and stops at the first failure. A name
+# written `+NAME` is an extra stage: listed, and run only when --only names it.
 # Sourced, not run. Everything it needs is installed by scripts/setup.sh.
 
 # The real recording (../shared/data beside the checkout, or $GYROFUSE_DATA).
@@ -174,11 +175,15 @@ stage_space() {
     rm -rf target/loom target/miri
 }
 
-# run_stages "$0" STAGE... -- [--only STAGE[,STAGE...]] [--list]
+# run_stages "$0" STAGE... [+EXTRA...] -- [--only STAGE[,STAGE...]] [--list]
 run_stages() {
     local script="$1"; shift
-    local all=()
-    while [ $# -gt 0 ] && [ "$1" != -- ]; do all+=("$1"); shift; done
+    local all=() defaults=()
+    while [ $# -gt 0 ] && [ "$1" != -- ]; do
+        all+=("${1#+}")
+        [ "${1#+}" = "$1" ] && defaults+=("$1")
+        shift
+    done
     [ "${1:-}" = -- ] && shift
     local only=""
     while [ $# -gt 0 ]; do
@@ -186,12 +191,16 @@ run_stages() {
             --only) only="${2:?--only needs a stage name}"; shift 2 ;;
             --only=*) only="${1#--only=}"; shift ;;
             --list)
-                for s in "${all[@]}"; do local h="stage_help_${s//-/_}"; printf '%-18s %s\n' "$s" "${!h}"; done
+                for s in "${all[@]}"; do
+                    local h="stage_help_${s//-/_}" extra=""
+                    [[ " ${defaults[*]} " == *" $s "* ]] || extra=" (extra: only with --only)"
+                    printf '%-18s %s%s\n' "$s" "${!h}" "$extra"
+                done
                 return 0 ;;
             *) echo "usage: $script [--only STAGE[,STAGE...]] [--list]" >&2; return 2 ;;
         esac
     done
-    local chosen=("${all[@]}")
+    local chosen=("${defaults[@]}")
     if [ -n "$only" ]; then
         chosen=()
         local want
@@ -226,8 +235,10 @@ run_stages() {
         rc=$?
         set -e
         rm -rf "$tmp"
-        # The disk left, so that a stage that fails for want of it says so.
-        printf '==> %s: %s free on the disk of target/\n' "$s" "$(df -h --output=avail target | tail -1 | tr -d ' ')"
+        # Its time and the disk left as it ends: a run cut off before the summary (CI's time limit)
+        # still says where its time went, and a stage that fails for want of disk says so.
+        printf '==> %s: %d s (%d s in all), %s free on the disk of target/\n' "$s" $((SECONDS - start)) \
+            $((SECONDS - total_start)) "$(df -h --output=avail target | tail -1 | tr -d ' ')"
         if [ "$rc" != 0 ]; then
             summary+=("$(printf '%-18s %5d s  FAILED' "$s" $((SECONDS - start)))")
             printf '\n%s\n' "${summary[@]}"

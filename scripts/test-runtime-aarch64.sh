@@ -36,9 +36,10 @@ GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_DUMP="$dir/x86_64.f32" \
 
 echo "== gyrofuse-runtime's tests for aarch64 under qemu-user against the x86-64 outputs"
 # One aarch64 set, the tool and the runtime's tests, so that tract is built once for both, in the
-# profile `qemu` (the root Cargo.toml: release at opt-level 1, for the build's time).
+# profile `qemu` (the root Cargo.toml: release at opt-level 1, for the build's time). Only the two
+# targets run here: every other test binary links tract again, minutes of the stage.
 aarch64=(--profile qemu --target aarch64-unknown-linux-gnu --locked -p gyrofuse-cli -p gyrofuse-runtime)
-cargo build --all-targets "${aarch64[@]}"
+cargo build --bin gyrofuse --test runtime "${aarch64[@]}"
 GYROFUSE_TINY_GYROFLOW="$tiny" GYROFUSE_RUNTIME_REFERENCE="$dir/x86_64.f32" \
     cargo test "${aarch64[@]}" --test runtime -- --nocapture
 
