@@ -131,6 +131,23 @@ class NetworkShapes(unittest.TestCase):
         big.load_state_dict(state)
         self.assertTrue(torch.equal(big.hd.transform, own))
 
+    def test_the_hds_residual_input_starts_at_zero_and_loads_older_weights(self):
+        """``hd_flow_input``: weights without the residual map load with it at zero, so they give
+        what they gave; once the map is not zero, the decoder's residual moves the coefficients."""
+        h, w = SMALL
+        a, b, g = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w)
+        torch.manual_seed(4)
+        plain = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false", "hd_solver=false"])))
+        fed = GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false", "hd_solver=false", "hd_flow_input=true"]))
+        self.assertEqual(float(fed.hd.motion.weight.abs().max()), 0.0)
+        fed.load_state_dict(plain.state_dict())
+        self.assertEqual(float(fed.hd.motion.weight.abs().max()), 0.0)
+        with torch.no_grad():
+            self.assertTrue(torch.equal(fed(a, b, g).coefficients, plain(a, b, g).coefficients))
+            fed.hd.motion.weight.normal_()
+            moved = float((fed(a, b, g).coefficients - plain(a, b, g).coefficients).abs().max())
+        self.assertGreater(moved, 1e-4)
+
     def test_the_diagnosis_switches_take_their_part_out(self):
         h, w = SMALL
         a, b, g = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w)

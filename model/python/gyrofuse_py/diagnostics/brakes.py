@@ -8,7 +8,8 @@ size's :class:`~gyrofuse_py.net.config.NetConfig`. Each rung is scored on a fixe
 training never sees, before and after:
 
 - ``shift``: the output's EPE over the identity's (1 = nothing learned);
-- ``offset``: the output's EPE over the gyro field's;
+- ``offset``: the output's EPE over the gyro field's, and the homography decoder's field's (the
+  offset is a homography: a learning HD finds it);
 - ``mover``: the EPE on the moving square over the gyro field's there, and the EPE on the static
   background (px; the gyro field's is 0 there);
 - ``fusion``: the finest fusion map's mean on the textured pairs (gyro field wrong) and on the
@@ -74,7 +75,9 @@ def evaluate(net: GyroFlowPlus, task: str, pair: Pair) -> dict:
     if task == "shift":
         return {"epe_over_identity": mean(epe, marked) / mean(pair.truth.norm(dim=1, keepdim=True), marked)}
     if task == "offset":
-        return {"epe_over_gyro": mean(epe, marked) / mean(gyro_epe, marked)}
+        hd_epe = (out.homography_field - pair.truth).norm(dim=1, keepdim=True)
+        return {"epe_over_gyro": mean(epe, marked) / mean(gyro_epe, marked),
+                "hd_over_gyro": mean(hd_epe, marked) / mean(gyro_epe, marked)}
     if task == "mover":
         return {"mover_over_gyro": mean(epe, marked) / mean(gyro_epe, marked), "static_epe_px": mean(epe, rest)}
     fusion = out.fusion_map
@@ -86,12 +89,13 @@ def evaluate(net: GyroFlowPlus, task: str, pair: Pair) -> dict:
     }
 
 
-LOSSES = ("epe", "squared", "levels")
+LOSSES = ("epe", "squared", "levels", "hd")
 """The supervised losses :func:`train_rung` may take: ``epe``, the mean end-point error of the
 output flow (px); ``squared``, the mean squared end-point error (px², whose gradient vanishes
 where a pixel is already right, so that the right majority of a frame does not hold back the
 wrong rest); ``levels``, the output's EPE plus every decoded level's against the truth at that
-level (input pixels; PWC-Net's multi-scale supervision, equal weights)."""
+level (input pixels; PWC-Net's multi-scale supervision, equal weights); ``hd``, the output's EPE
+plus the homography decoder's field's (on the ``offset`` task, whose truth is a homography)."""
 
 
 def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str) -> torch.Tensor:
@@ -105,6 +109,8 @@ def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str) -> torch.Tenso
         for flow in out.levels:
             div = height / flow.shape[-2]
             loss = loss + ((flow - resize_flow(truth, flow.shape[-2:])).norm(dim=1).mean() * div)
+    elif kind == "hd":
+        loss = loss + (out.homography_field - truth).norm(dim=1).mean()
     elif kind != "epe":
         raise ValueError(f"unknown loss {kind!r} ({', '.join(LOSSES)})")
     return loss

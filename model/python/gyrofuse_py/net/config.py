@@ -31,6 +31,12 @@ class NetConfig:
     checkpoints were trained with.
     ``hd_level`` is the decoded level (index from coarse, 0-based) where the homography decoder
     runs; its homography field replaces the gyro field at the finer levels, as in the paper.
+    ``hd_flow_input`` gives the HD the decoder's residual over the gyro field at its level, beside
+    the features (off: the released code's inputs; the checkpoints from before it load with it off).
+    ``hd_gain`` multiplies the HD's last layer: its pooled features are a few hundredths, and
+    at 1 its weights would have to grow far past what Adam's steps reach in a training for the
+    HD to move the camera's field by a pixel (docs/network.md, "The HD's input"); older
+    checkpoints load with 1.
     ``hd_solver`` adds to the HD's learned weights the registration step of
     :mod:`gyrofuse_py.net.registration` (robust Gauss–Newton on the frames at the input size,
     no weights), whose correction moves the pixels by at most ``hd_solver_trust_px`` px RMS at
@@ -70,6 +76,8 @@ class NetConfig:
     hd_level: int = 1
     hd_rank: int = 16
     hd_mask_refine: float = 0.05
+    hd_flow_input: bool = False
+    hd_gain: float = 1.0
     cost_readout: bool = False
     cost_normalisation: str = "image"
     input_normalisation: str = "none"
@@ -184,7 +192,7 @@ PRESETS = {c.name: c for c in (FULL, MOBILE)}
 
 OVERRIDABLE = ("cost_readout", "cost_normalisation", "input_normalisation", "search_range", "hd_mask_refine",
                "hd_solver", "hd_solver_trust_px", "motion_search", "shared_estimator", "sgf", "hd", "head_gain",
-               "map_gain", "state", "fused_floor")
+               "map_gain", "state", "fused_floor", "hd_flow_input", "hd_gain")
 """The fields ``--set KEY=VALUE`` may change (scalars, and ``fused_floor`` as a comma-separated
 list of one value per decoded level, whose change keeps the preset's shapes consistent)."""
 

@@ -203,8 +203,18 @@ class HomographyDecoder(nn.Module):
         super().__init__()
         c = cfg.decoder_channels
         self.refine_gain = cfg.hd_mask_refine
+        self.gain = cfg.hd_gain
         self.refine = Stack(2 * c + 1, (32, 16), 1, act, dense=False, last_gain=1.0)
         self.features = conv(2 * c + 2, 32, act, kernel=1)
+        # The decoder's residual over the gyro field at this level, a linear 1×1 map added to the
+        # features (zero at the start: a network loaded without it gives what it gave before).
+        # Without it the decoder must find the camera's motion from the features alone, and a
+        # supervised HD does not learn a constant offset (docs/network.md, "The HD's input").
+        self.motion = nn.Conv2d(2, 32, 1) if cfg.hd_flow_input else None
+        if self.motion is not None:
+            with torch.no_grad():
+                self.motion.weight.zero_()
+                self.motion.bias.zero_()
         self.maps = nn.Conv2d(32, cfg.hd_rank, 1)
         self.head = nn.Sequential(conv(32, 32, act, stride=2), conv(32, 32, act, stride=2))
         self.weights = nn.Linear(32, homography.BASES)
@@ -221,20 +231,31 @@ class HomographyDecoder(nn.Module):
 
     def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
         state_dict.pop(prefix + "transform", None)
+        # Weights from before the residual input start it at zero.
+        if self.motion is not None:
+            for name, value in self.motion.state_dict().items():
+                state_dict.setdefault(prefix + "motion." + name, value.clone())
         super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
-    def forward(self, fa, fb, gyro, fusion_map):
+    def forward(self, fa, fb, gyro, fusion_map, residual=None):
+        """The coefficients (N, 8) and the background mask; ``residual`` (with ``hd_flow_input``)
+        is the decoder's flow over ``gyro`` at this level, in input pixels."""
         fbw = warp(fb, gyro)
         background = 1.0 - fusion_map
         delta = torch.tanh(self.refine(torch.cat([fa * background, fbw * background, background], dim=1)))
         mask = torch.clamp(background + self.refine_gain * delta, 0.0, 1.0)
-        x = self.features(torch.cat([fa, fbw, gyro], dim=1)) * mask
+        x = self.features(torch.cat([fa, fbw, gyro], dim=1))
+        if self.motion is not None:
+            x = x + self.motion(residual)
+        x = x * mask
         n, c, h, w = x.shape
         flat = x.reshape(n, c, h * w)
         maps = self.maps(x).reshape(n, -1, h * w)
         projected = homography.gram_schmidt_projection(flat, maps).reshape(n, c, h, w)
         pooled = self.head(projected).mean(dim=(2, 3))
         weights = self.weights(pooled)
+        if self.gain != 1.0:
+            weights = weights * self.gain
         return torch.matmul(weights, self.transform), mask
 
     def field(self, coeffs: torch.Tensor, height: int, width: int, level_div: float) -> torch.Tensor:
@@ -291,6 +312,10 @@ class GyroFlowPlus(nn.Module):
             for module in self.modules():
                 if isinstance(module, Stack):
                     module.scale_last()
+            if self.hd.motion is not None:
+                with torch.no_grad():
+                    self.hd.motion.weight.zero_()
+                    self.hd.motion.bias.zero_()
 
     def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, gyro_field: torch.Tensor) -> Outputs:
         cfg = self.cfg
@@ -339,7 +364,7 @@ class GyroFlowPlus(nn.Module):
             residual = flow - gyro
             if i == cfg.hd_level:
                 if cfg.hd:
-                    coeffs, _ = self.hd(fa, fb, gyro, fusion_map)
+                    coeffs, _ = self.hd(fa, fb, gyro, fusion_map, residual * div)
                 if self.registration is not None:
                     with torch.no_grad():
                         solved = self.registration(frame_a, frame_b, gyro_field, coeffs.detach())
