@@ -119,7 +119,7 @@ stage_tsan() {
     ./scripts/test-c-tsan.sh
 }
 
-stage_help_learning="the network's learning tests: the diagnostic tasks, then short trainings on a shift, a mover and the fusion task that must learn (PyTorch, CPU, two processes)"
+stage_help_learning="the network's learning tests: the diagnostic tasks, then short trainings on a shift, a mover, the fusion task and the homography decoder alone that must learn (PyTorch, CPU, two processes)"
 stage_learning() {
     # Each learning test trains on one thread for minutes: two processes, one per core.
     (
@@ -128,7 +128,8 @@ stage_learning() {
         "$VENV_PYTHON" -m unittest tests.test_tasks
         "$VENV_PYTHON" -m unittest tests.test_learning.Mover & mover=$!
         status=0
-        "$VENV_PYTHON" -m unittest tests.test_learning.ConstantShift tests.test_learning.Fusion || status=$?
+        "$VENV_PYTHON" -m unittest tests.test_learning.ConstantShift tests.test_learning.Fusion \
+            tests.test_learning.HomographyDecoderAlone || status=$?
         wait "$mover" || status=$?
         exit "$status"
     )

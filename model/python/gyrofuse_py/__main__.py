@@ -17,6 +17,7 @@ COMMANDS = {
     "oracle": "diagnostics.oracle",
     "shift-probe": "diagnostics.shift_probe",
     "brakes": "diagnostics.brakes",
+    "hd-alone": "diagnostics.hd_alone",
 }
 """Command → module (relative to this package). Imported only when named: the baselines and the
 converter need neither PyTorch nor onnx."""

@@ -12,7 +12,11 @@ that each test fails if its brake comes back:
 - :class:`Mover`: trained on movers alone the network learns nothing (1.00 of the gyro field's
   error on the mover); the pairs whose whole frame is off the gyro field teach it matching, and
   from zero-start last layers it learns neither (1.01);
-- :class:`Fusion`: a fusion map pinned at its floor.
+- :class:`Fusion`: a fusion map pinned at its floor;
+- :class:`HomographyDecoderAlone`: the HD trained by itself on a constant offset, given the
+  decoder's residual (``hd_flow_input``), must learn it; without that input it has no evidence
+  and must not (the probe leaks nothing else). Inside the whole network it still learns little
+  (docs/network.md, "The homography decoder does not learn"), which no test holds yet.
 
 The stages' ``learning`` runs these two processes at a time, one thread each.
 """
@@ -24,6 +28,7 @@ import unittest
 import torch
 
 from gyrofuse_py.diagnostics.brakes import train_rung
+from gyrofuse_py.diagnostics.hd_alone import train_hd_alone
 
 LEARNED_LAYERS = ["hd_solver=false", "motion_search=false"]
 """The preset without its weightless stages."""
@@ -95,3 +100,26 @@ class Fusion(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class HomographyDecoderAlone(unittest.TestCase):
+    BOUND = 0.4
+    """The HD field's EPE over the offset after 300 steps with the residual input (0.12–0.16 on
+    three seeds)."""
+
+    def alone(self, overrides: list[str]) -> dict:
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            return train_hd_alone(overrides, 300)
+        finally:
+            torch.set_num_threads(threads)
+
+    def test_it_learns_an_offset_from_the_decoders_residual(self):
+        scores = self.alone(["hd_flow_input=true"])
+        self.assertGreater(scores["before"], 0.95, scores)
+        self.assertLess(scores["after"], self.BOUND, scores)
+
+    def test_without_the_residual_it_has_nothing_to_learn_from(self):
+        scores = self.alone([])
+        self.assertGreater(scores["after"], 0.9, scores)

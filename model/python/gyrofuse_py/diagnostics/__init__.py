@@ -6,5 +6,6 @@ recipe, no weights trained here are saved, and nothing in :mod:`gyrofuse_py.net`
 Modules: :mod:`.ceiling` (``loss-ceiling``: the loss fitted with no network), :mod:`.oracle`
 (the network trained on the ground truth), :mod:`.shift_probe` (can it learn a constant shift),
 :mod:`.tasks` and :mod:`.brakes` (the ladder of parts that keep it from learning),
-:mod:`.sizes` (parameters and run times of the two sizes).
+:mod:`.hd_alone` (can the homography decoder learn by itself), :mod:`.sizes` (parameters
+and run times of the two sizes).
 """

@@ -89,30 +89,31 @@ def evaluate(net: GyroFlowPlus, task: str, pair: Pair) -> dict:
     }
 
 
-LOSSES = ("epe", "squared", "levels", "hd")
+LOSSES = ("epe", "squared", "levels", "hd", "levels+hd")
 """The supervised losses :func:`train_rung` may take: ``epe``, the mean end-point error of the
 output flow (px); ``squared``, the mean squared end-point error (px², whose gradient vanishes
 where a pixel is already right, so that the right majority of a frame does not hold back the
 wrong rest); ``levels``, the output's EPE plus every decoded level's against the truth at that
 level (input pixels; PWC-Net's multi-scale supervision, equal weights); ``hd``, the output's EPE
-plus the homography decoder's field's (on the ``offset`` task, whose truth is a homography)."""
+plus the homography decoder's field's (on the ``offset`` task, whose truth is a homography);
+``levels+hd``, both."""
 
 
 def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str) -> torch.Tensor:
     """The loss ``kind`` (:data:`LOSSES`) of ``out`` against ``truth`` ``(n, 2, h, w)``, px."""
+    if kind not in LOSSES:
+        raise ValueError(f"unknown loss {kind!r} ({', '.join(LOSSES)})")
     error = out.flow - truth
     if kind == "squared":
         return error.square().sum(dim=1).mean()
     loss = error.norm(dim=1).mean()
-    if kind == "levels":
+    if kind in ("levels", "levels+hd"):
         height = truth.shape[-2]
         for flow in out.levels:
             div = height / flow.shape[-2]
             loss = loss + ((flow - resize_flow(truth, flow.shape[-2:])).norm(dim=1).mean() * div)
-    elif kind == "hd":
+    if kind in ("hd", "levels+hd"):
         loss = loss + (out.homography_field - truth).norm(dim=1).mean()
-    elif kind != "epe":
-        raise ValueError(f"unknown loss {kind!r} ({', '.join(LOSSES)})")
     return loss
 
 

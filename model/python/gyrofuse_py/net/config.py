@@ -12,6 +12,9 @@ from .layers import COST_NORMALISATIONS, INPUT_NORMALISATIONS
 STATES = ("residual", "flow")
 """What :class:`NetConfig` ``state`` may be."""
 
+HD_MASKS = ("fusion", "free")
+"""What :class:`NetConfig` ``hd_mask`` may be."""
+
 
 @dataclass(frozen=True)
 class NetConfig:
@@ -35,8 +38,11 @@ class NetConfig:
     the features (off: the released code's inputs; the checkpoints from before it load with it off).
     ``hd_gain`` multiplies the HD's last layer: its pooled features are a few hundredths, and
     at 1 its weights would have to grow far past what Adam's steps reach in a training for the
-    HD to move the camera's field by a pixel (docs/network.md, "The HD's input"); older
-    checkpoints load with 1.
+    HD to move the camera's field by a pixel (docs/network.md, "The homography decoder does not
+    learn"); older checkpoints load with 1. ``hd_mask`` is where the HD looks: ``fusion``, the
+    released code's ``1 −`` the fusion map refined by ``±hd_mask_refine`` (which closes where the
+    fusion map takes the image, as it does wherever the gyro field is wrong), or ``free``, a mask
+    of its own from the features that starts open.
     ``hd_solver`` adds to the HD's learned weights the registration step of
     :mod:`gyrofuse_py.net.registration` (robust Gauss–Newton on the frames at the input size,
     no weights), whose correction moves the pixels by at most ``hd_solver_trust_px`` px RMS at
@@ -78,6 +84,7 @@ class NetConfig:
     hd_mask_refine: float = 0.05
     hd_flow_input: bool = False
     hd_gain: float = 1.0
+    hd_mask: str = "fusion"
     cost_readout: bool = False
     cost_normalisation: str = "image"
     input_normalisation: str = "none"
@@ -127,6 +134,8 @@ class NetConfig:
             raise ValueError(f"{self.name}: hd_solver_trust_px must be > 0, not {self.hd_solver_trust_px}")
         if self.state not in STATES:
             raise ValueError(f"{self.name}: state {self.state!r} not in {STATES}")
+        if self.hd_mask not in HD_MASKS:
+            raise ValueError(f"{self.name}: hd_mask {self.hd_mask!r} not in {HD_MASKS}")
         if any(not 0.0 <= s < 1.0 for s in self.fused_floor):
             raise ValueError(f"{self.name}: fused_floor values must lie in [0, 1)")
 
@@ -192,7 +201,7 @@ PRESETS = {c.name: c for c in (FULL, MOBILE)}
 
 OVERRIDABLE = ("cost_readout", "cost_normalisation", "input_normalisation", "search_range", "hd_mask_refine",
                "hd_solver", "hd_solver_trust_px", "motion_search", "shared_estimator", "sgf", "hd", "head_gain",
-               "map_gain", "state", "fused_floor", "hd_flow_input", "hd_gain")
+               "map_gain", "state", "fused_floor", "hd_flow_input", "hd_gain", "hd_mask")
 """The fields ``--set KEY=VALUE`` may change (scalars, and ``fused_floor`` as a comma-separated
 list of one value per decoded level, whose change keeps the preset's shapes consistent)."""
 

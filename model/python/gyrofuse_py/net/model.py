@@ -204,6 +204,7 @@ class HomographyDecoder(nn.Module):
         c = cfg.decoder_channels
         self.refine_gain = cfg.hd_mask_refine
         self.gain = cfg.hd_gain
+        self.free_mask = cfg.hd_mask == "free"
         self.refine = Stack(2 * c + 1, (32, 16), 1, act, dense=False, last_gain=1.0)
         self.features = conv(2 * c + 2, 32, act, kernel=1)
         # The decoder's residual over the gyro field at this level, a linear 1×1 map added to the
@@ -241,9 +242,13 @@ class HomographyDecoder(nn.Module):
         """The coefficients (N, 8) and the background mask; ``residual`` (with ``hd_flow_input``)
         is the decoder's flow over ``gyro`` at this level, in input pixels."""
         fbw = warp(fb, gyro)
-        background = 1.0 - fusion_map
-        delta = torch.tanh(self.refine(torch.cat([fa * background, fbw * background, background], dim=1)))
-        mask = torch.clamp(background + self.refine_gain * delta, 0.0, 1.0)
+        if self.free_mask:
+            # Its own mask from the features, open at the start (sigmoid(3) = 0.95).
+            mask = torch.sigmoid(3.0 + self.refine(torch.cat([fa, fbw, torch.ones_like(fusion_map)], dim=1)))
+        else:
+            background = 1.0 - fusion_map
+            delta = torch.tanh(self.refine(torch.cat([fa * background, fbw * background, background], dim=1)))
+            mask = torch.clamp(background + self.refine_gain * delta, 0.0, 1.0)
         x = self.features(torch.cat([fa, fbw, gyro], dim=1))
         if self.motion is not None:
             x = x + self.motion(residual)
