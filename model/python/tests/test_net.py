@@ -148,6 +148,20 @@ class NetworkShapes(unittest.TestCase):
             moved = float((fed(a, b, g).coefficients - plain(a, b, g).coefficients).abs().max())
         self.assertGreater(moved, 1e-4)
 
+    def test_the_hds_free_mask_does_not_read_the_fusion_map(self):
+        """``hd_mask=free``: the HD's mask is its own, so a closed fusion map (the image taken
+        everywhere) does not blind it; the released mask (``fusion``) closes with it."""
+        c, h, w = preset("mobile").decoder_channels, 6, 8
+        fa, fb = torch.rand(1, c, h, w), torch.rand(1, c, h, w)
+        gyro = torch.randn(1, 2, h, w)
+        opened, closed = torch.zeros(1, 1, h, w), torch.ones(1, 1, h, w)
+        for mask, differs in (("fusion", True), ("free", False)):
+            torch.manual_seed(5)
+            hd = perturbed(GyroFlowPlus(preset("mobile", (96, 128), ["motion_search=false", "hd_solver=false", f"hd_mask={mask}"]))).hd
+            with torch.no_grad():
+                gap = float((hd(fa, fb, gyro, opened)[0] - hd(fa, fb, gyro, closed)[0]).abs().max())
+            self.assertEqual(gap > 1e-6, differs, (mask, gap))
+
     def test_the_diagnosis_switches_take_their_part_out(self):
         h, w = SMALL
         a, b, g = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w)
