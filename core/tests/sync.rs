@@ -240,6 +240,31 @@ fn a_camera_at_rest_or_turning_steadily_is_refused() {
 }
 
 #[test]
+fn a_narrow_search_spans_the_declared_first_row_offset_either_side() {
+    // A ±5 ms search with a 30 ms readout: the search is on the centre row's time, which the
+    // declared offset puts 15 ms after the first row's, so it must be centred there. A true
+    // correction of +2 ms is found; one of +8 ms, beyond the range, is refused, never reported.
+    let narrow = SyncConfig { search_range_ns: 5_000_000, ..SyncConfig::default() };
+    for (true_offset, found) in [(2_000_000i64, true), (-2_000_000, true), (8_000_000, false)] {
+        let cam = camera(0);
+        let history = gyro(Motion::Shake, &cam, 1000.0, 0.0, true_offset);
+        let mut sync = estimator(narrow);
+        let mut rng = Lcg(17);
+        for n in 0..11 {
+            let (a, b, m) = matches(Motion::Shake, n, 30_000_000.0, 0.1, 0, &mut rng);
+            sync.add_pair(&cam, &a, &b, &m).unwrap();
+        }
+        match (found, sync.estimate(&history, &cam)) {
+            (true, Ok(e)) => {
+                assert!((e.gyro_time_offset_ns - true_offset).abs() < 50_000, "{e:?}")
+            }
+            (false, Err(SyncError::AtSearchEdge { .. } | SyncError::Uncertain { .. })) => {}
+            (_, other) => panic!("true offset {true_offset} ns: {other:?}"),
+        }
+    }
+}
+
+#[test]
 fn an_offset_beyond_the_range_is_refused_at_the_edge_not_guessed() {
     let cam = camera(0);
     let history = gyro(Motion::Shake, &cam, 1000.0, 0.0, 80_000_000);

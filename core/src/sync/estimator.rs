@@ -195,11 +195,17 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
             held_points += 1;
         }
         let u_c = if held_points > 0 { fractions / held_points as f64 } else { 0.5 };
+        // x[0] is the centre row's correction, and the declared offset puts that row at
+        // readout0 · u_c: the search is centred there, so that it spans ± range around the
+        // declared offset of the first row, which is what the estimate reports.
+        let centre_ms = readout0 * u_c;
         // Every time the unknowns can ask for lies inside the window (plus 10 µs for the
-        // derivatives): frame a's rows at least (range + step) + r_max · u_c before its base,
-        // frame b's at most (range + step) + r_max · (1 − u_c) after.
-        let before_ns = ((range_ms + step_ms + readout_bounds.1 * u_c + 0.01) * 1e6) as i64;
-        let after_ns = ((range_ms + step_ms + readout_bounds.1 * (1.0 - u_c) + 0.01) * 1e6) as i64;
+        // derivatives): frame a's rows at least (range + step) + r_max · u_c − centre before its
+        // base, frame b's at most (range + step) + centre + r_max · (1 − u_c) after.
+        let before_ns = ((range_ms + step_ms + readout_bounds.1 * u_c - centre_ms + 0.01).max(0.01)
+            * 1e6) as i64;
+        let after_ns =
+            ((range_ms + step_ms + centre_ms + readout_bounds.1 * (1.0 - u_c) + 0.01) * 1e6) as i64;
         let mut views = Vec::<PairView<'_>, PAIRS>::new();
         for pair in self.pairs.iter() {
             let (Some(base_a_ns), Some(base_b_ns)) =
@@ -258,7 +264,7 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
                 config.estimate_bias,
                 config.estimate_bias,
             ],
-            offset_bounds: (-range_ms - step_ms, range_ms + step_ms),
+            offset_bounds: (centre_ms - range_ms - step_ms, centre_ms + range_ms + step_ms),
             readout_bounds,
             table: &mut self.table,
             table_for: None,
@@ -269,15 +275,17 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         let steps = (config.search_range_ns / config.search_step_ns) as usize;
         let (mut best, mut best_cost) = (0usize, f64::INFINITY);
         for i in 0..(2 * steps + 1).min(MAX_GRID_POINTS) {
-            let offset = (i as f64 - steps as f64) * step_ms;
+            let offset = centre_ms + (i as f64 - steps as f64) * step_ms;
             let cost = problem.cost(&start(offset), None);
             if cost < best_cost {
                 (best, best_cost) = (i, cost);
             }
         }
-        let grid_offset = (best as f64 - steps as f64) * step_ms;
-        let at_edge = |offset_ms: f64| SyncError::AtSearchEdge {
-            offset_ns: camera.gyro_time_offset_ns().saturating_add((offset_ms * 1e6) as i64),
+        let grid_offset = centre_ms + (best as f64 - steps as f64) * step_ms;
+        // The first row's correction of a centre-row correction and a readout, ms.
+        let first_row = |x: &Unknowns| x[0] - x[1] * u_c;
+        let at_edge = |first_row_ms: f64| SyncError::AtSearchEdge {
+            offset_ns: camera.gyro_time_offset_ns().saturating_add((first_row_ms * 1e6) as i64),
         };
         let sensitivity = |totals: &crate::sync::solve::Totals| {
             if totals.weight > 0.0 {
@@ -293,7 +301,7 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
             if at < config.min_sensitivity_px_per_ms {
                 return Err(SyncError::MotionTooWeak { sensitivity_px_per_ms: at });
             }
-            return Err(at_edge(grid_offset));
+            return Err(at_edge(first_row(&start(grid_offset))));
         }
         // Golden section inside the grid minimum's two neighbours.
         let (mut lo, mut hi) = (grid_offset - step_ms, grid_offset + step_ms);
@@ -316,10 +324,9 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         if sensitivity < config.min_sensitivity_px_per_ms {
             return Err(SyncError::MotionTooWeak { sensitivity_px_per_ms: sensitivity });
         }
-        if x[0].abs() >= range_ms {
-            return Err(at_edge(x[0]));
+        if first_row(&x).abs() >= range_ms {
+            return Err(at_edge(first_row(&x)));
         }
-        let first_row = |x: &Unknowns| x[0] - x[1] * u_c;
 
         // Jackknife over groups of pairs: the variance of the g leave-one-group-out refits
         // times (g − 1) / g.
