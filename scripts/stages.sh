@@ -242,7 +242,8 @@ run_stages() {
             $((SECONDS - total_start)) "$(df -h --output=avail target | tail -1 | tr -d ' ')"
         if [ "$rc" != 0 ]; then
             summary+=("$(printf '%-18s %5d s  FAILED' "$s" $((SECONDS - start)))")
-            printf '\n%s\n' "${summary[@]}"
+            printf '\n'
+            printf '%s\n' "${summary[@]}"
             printf '\nstage %s failed\n' "$s" >&2
             rmdir "$stage_tmp_root"
             return 1
