@@ -98,10 +98,6 @@ class Fusion(unittest.TestCase):
         self.assertLess(after["noise_epe_px"], self.NOISE_EPE_BOUND_PX, scores)
 
 
-if __name__ == "__main__":
-    unittest.main()
-
-
 class HomographyDecoderAlone(unittest.TestCase):
     BOUND = 0.4
     """The HD field's EPE over the offset after 300 steps with the residual input (0.12–0.16 on
@@ -123,3 +119,7 @@ class HomographyDecoderAlone(unittest.TestCase):
     def test_without_the_residual_it_has_nothing_to_learn_from(self):
         scores = self.alone([])
         self.assertGreater(scores["after"], 0.9, scores)
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -212,10 +212,7 @@ class HomographyDecoder(nn.Module):
         # Without it the decoder must find the camera's motion from the features alone, and a
         # supervised HD does not learn a constant offset (docs/network.md, "The HD's input").
         self.motion = nn.Conv2d(2, 32, 1) if cfg.hd_flow_input else None
-        if self.motion is not None:
-            with torch.no_grad():
-                self.motion.weight.zero_()
-                self.motion.bias.zero_()
+        self.zero_motion()
         self.maps = nn.Conv2d(32, cfg.hd_rank, 1)
         self.head = nn.Sequential(conv(32, 32, act, stride=2), conv(32, 32, act, stride=2))
         self.weights = nn.Linear(32, homography.BASES)
@@ -229,6 +226,13 @@ class HomographyDecoder(nn.Module):
         # Derived from the input size, never learned: not saved, and a checkpoint's copy (written
         # before it was left out, perhaps at another input size) is not loaded over it.
         self.register_buffer("transform", torch.tensor(t, dtype=torch.float32), persistent=False)
+
+    def zero_motion(self) -> None:
+        """The residual's map at zero (a convolution, which a network's initialisation redraws)."""
+        if self.motion is not None:
+            with torch.no_grad():
+                self.motion.weight.zero_()
+                self.motion.bias.zero_()
 
     def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
         state_dict.pop(prefix + "transform", None)
@@ -317,10 +321,7 @@ class GyroFlowPlus(nn.Module):
             for module in self.modules():
                 if isinstance(module, Stack):
                     module.scale_last()
-            if self.hd.motion is not None:
-                with torch.no_grad():
-                    self.hd.motion.weight.zero_()
-                    self.hd.motion.bias.zero_()
+            self.hd.zero_motion()
 
     def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, gyro_field: torch.Tensor) -> Outputs:
         cfg = self.cfg
