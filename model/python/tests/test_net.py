@@ -148,6 +148,51 @@ class NetworkShapes(unittest.TestCase):
             moved = float((fed(a, b, g).coefficients - plain(a, b, g).coefficients).abs().max())
         self.assertGreater(moved, 1e-4)
 
+    def test_the_rebased_residual_keeps_the_hds_field_out_of_the_carried_flow(self):
+        """``hd_rebase``: the finer levels start from the flow the HD's level reached, so a
+        translation from the HD (an untrained network, no fusion: the flow goes on as it is)
+        leaves the flow where it was; without it, the residual over the gyro field, which already
+        holds the motion, is added to the HD's field, which holds it too, and the flow moves by the
+        translation. The homography field carries the translation either way."""
+        h, w = SMALL
+        a, b, g = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w)
+        for rebase, moves in (("true", False), ("false", True)):
+            net = GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false", "hd_solver=false", "sgf=false",
+                                                         f"hd_rebase={rebase}"]))
+            net.eval()
+            with torch.no_grad():
+                still = net(a, b, g)
+                net.hd.weights.bias[:2] = torch.tensor([0.3, -0.2])
+                shifted = net(a, b, g)
+            translation = (shifted.homography_field - still.homography_field)
+            self.assertGreater(float(translation.abs().min()), 0.05)
+            gap = float((shifted.flow - still.flow).abs().max())
+            self.assertEqual(gap > 1e-4, moves, (rebase, gap))
+            if moves:
+                # The finer levels' estimators then see the moved flow, so it moves by about the
+                # translation, not exactly.
+                off = float((shifted.flow - still.flow - translation).abs().mean())
+                self.assertLess(off, 0.2 * float(translation.abs().mean()))
+
+    def test_the_maps_evidence_loads_older_weights_and_moves_the_map(self):
+        """``map_evidence``: weights from before it load with the evidence's weights at zero in
+        every layer of the dense map block, so they give what they gave (to the rounding of a
+        longer sum); once those weights are not zero, the evidence moves the fusion map."""
+        h, w = SMALL
+        a, b, g = torch.rand(1, 3, h, w), torch.rand(1, 3, h, w), torch.randn(1, 2, h, w)
+        torch.manual_seed(6)
+        plain = perturbed(GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false", "hd_solver=false"])))
+        seeing = GyroFlowPlus(preset("mobile", SMALL, ["motion_search=false", "hd_solver=false", "map_evidence=true"]))
+        seeing.load_state_dict(plain.state_dict())
+        with torch.no_grad():
+            before, loaded = plain(a, b, g), seeing(a, b, g)
+            self.assertLess(float((before.flow - loaded.flow).abs().max()), 1e-4)
+            self.assertLess(float((before.fusion_map - loaded.fusion_map).abs().max()), 1e-5)
+            first = seeing.sgf[-1].map.layers[0][0].weight
+            first[:, -9:].normal_()
+            moved = float((seeing(a, b, g).fusion_map - before.fusion_map).abs().max())
+        self.assertGreater(moved, 1e-3)
+
     def test_the_hds_free_mask_does_not_read_the_fusion_map(self):
         """``hd_mask=free``: the HD's mask is its own, so a closed fusion map (the image taken
         everywhere) does not blind it; the released mask (``fusion``) closes with it."""
@@ -374,6 +419,20 @@ class Losses(unittest.TestCase):
         c_right = losses.census_loss(a, warp(b, truth), mask)
         c_wrong = losses.census_loss(a, warp(b, gyro), mask)
         self.assertLess(float(c_right), float(c_wrong))
+
+    def test_levels_epe_counts_each_levels_error_in_input_pixels(self):
+        """A constant truth of (2, 0) input px, levels at 1/2 and 1/4 each off by one of their
+        own pixels in x, the lower half invalid: the mean of 1·2 and 1·4 input px."""
+        truth = torch.zeros(1, 2, 16, 24)
+        truth[:, 0] = 2.0
+        valid = torch.ones(1, 1, 16, 24)
+        valid[..., 8:, :] = 0.0
+        halves = torch.zeros(1, 2, 8, 12)
+        halves[:, 0] = 1.0 + 1.0
+        quarters = torch.zeros(1, 2, 4, 6)
+        quarters[:, 0] = 0.5 + 1.0
+        quarters[:, 0, 2:] = 99.0  # invalid rows do not count
+        self.assertAlmostEqual(float(losses.levels_epe([halves, quarters], truth, valid)), 3.0, places=5)
 
     def test_ssim_of_an_image_with_itself_is_zero(self):
         x = torch.rand(1, 3, 16, 16)

@@ -10,8 +10,9 @@ training never sees, before and after:
 - ``shift``: the output's EPE over the identity's (1 = nothing learned);
 - ``offset``: the output's EPE over the gyro field's, and the homography decoder's field's (the
   offset is a homography: a learning HD finds it);
-- ``mover``: the EPE on the moving square over the gyro field's there, and the EPE on the static
-  background (px; the gyro field's is 0 there);
+- ``mover``: the EPE on the moving square over the gyro field's there, the EPE on the static
+  background (px; the gyro field's is 0 there), and the finest fusion map's mean on each (a
+  fusion that selects is near 1 on the mover and near 0 on the background);
 - ``fusion``: the finest fusion map's mean on the textured pairs (gyro field wrong) and on the
   noise pairs (gyro field right), and the EPE on each over the gyro field's;
 - a mixture ``a+b`` is trained on batches split between its tasks and scored on each.
@@ -79,7 +80,8 @@ def evaluate(net: GyroFlowPlus, task: str, pair: Pair) -> dict:
         return {"epe_over_gyro": mean(epe, marked) / mean(gyro_epe, marked),
                 "hd_over_gyro": mean(hd_epe, marked) / mean(gyro_epe, marked)}
     if task == "mover":
-        return {"mover_over_gyro": mean(epe, marked) / mean(gyro_epe, marked), "static_epe_px": mean(epe, rest)}
+        return {"mover_over_gyro": mean(epe, marked) / mean(gyro_epe, marked), "static_epe_px": mean(epe, rest),
+                "map_mover": mean(out.fusion_map, marked), "map_static": mean(out.fusion_map, rest)}
     fusion = out.fusion_map
     return {
         "map_textured": mean(fusion, marked),
@@ -89,14 +91,15 @@ def evaluate(net: GyroFlowPlus, task: str, pair: Pair) -> dict:
     }
 
 
-LOSSES = ("epe", "squared", "levels", "hd", "levels+hd")
+LOSSES = ("epe", "squared", "levels", "hd", "levels+hd", "proposal")
 """The supervised losses :func:`train_rung` may take: ``epe``, the mean end-point error of the
 output flow (px); ``squared``, the mean squared end-point error (px², whose gradient vanishes
 where a pixel is already right, so that the right majority of a frame does not hold back the
 wrong rest); ``levels``, the output's EPE plus every decoded level's against the truth at that
 level (input pixels; PWC-Net's multi-scale supervision, equal weights); ``hd``, the output's EPE
 plus the homography decoder's field's (on the ``offset`` task, whose truth is a homography);
-``levels+hd``, both."""
+``levels+hd``, both; ``proposal``, the output's EPE plus the finest fusion's own flow's before its
+map blends in the gyro field (so that a map that closes does not starve the flow)."""
 
 
 def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str) -> torch.Tensor:
@@ -114,6 +117,8 @@ def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str) -> torch.Tenso
             loss = loss + ((flow - resize_flow(truth, flow.shape[-2:])).norm(dim=1).mean() * div)
     if kind in ("hd", "levels+hd"):
         loss = loss + (out.homography_field - truth).norm(dim=1).mean()
+    if kind == "proposal":
+        loss = loss + (out.proposal - truth).norm(dim=1).mean()
     return loss
 
 

@@ -43,6 +43,16 @@ class NetConfig:
     released code's ``1 −`` the fusion map refined by ``±hd_mask_refine`` (which closes where the
     fusion map takes the image, as it does wherever the gyro field is wrong), or ``free``, a mask
     of its own from the features that starts open.
+    ``hd_rebase`` re-expresses the carried residual over the gyro field plus the HD's field once
+    the HD has run, so that the finer levels start from the flow the HD's level reached. Off (the
+    older checkpoints' graph), a residual that already holds the camera's motion is added to an
+    HD field that holds it too: the flow's loss then pushes the HD back to zero whenever it
+    learns (docs/network.md, "The homography decoder does not learn").
+    ``map_evidence`` gives every fusion map, beside the two frames' features, the features'
+    correlation under the gyro field's warp at the nine nearest displacements: where the gyro
+    field is right it peaks at the centre, on a mover it does not. Without it the trained map
+    hardly tells the movers from the background, and the estimator learns to overshoot by the
+    map's reciprocal instead (docs/network.md); older checkpoints load with it off.
     ``hd_solver`` adds to the HD's learned weights the registration step of
     :mod:`gyrofuse_py.net.registration` (robust Gauss–Newton on the frames at the input size,
     no weights), whose correction moves the pixels by at most ``hd_solver_trust_px`` px RMS at
@@ -85,6 +95,8 @@ class NetConfig:
     hd_flow_input: bool = False
     hd_gain: float = 1.0
     hd_mask: str = "fusion"
+    hd_rebase: bool = False
+    map_evidence: bool = False
     cost_readout: bool = False
     cost_normalisation: str = "image"
     input_normalisation: str = "none"
@@ -201,7 +213,8 @@ PRESETS = {c.name: c for c in (FULL, MOBILE)}
 
 OVERRIDABLE = ("cost_readout", "cost_normalisation", "input_normalisation", "search_range", "hd_mask_refine",
                "hd_solver", "hd_solver_trust_px", "motion_search", "shared_estimator", "sgf", "hd", "head_gain",
-               "map_gain", "state", "fused_floor", "hd_flow_input", "hd_gain", "hd_mask")
+               "map_gain", "state", "fused_floor", "hd_flow_input", "hd_gain", "hd_mask", "hd_rebase",
+               "hd_level", "map_evidence")
 """The fields ``--set KEY=VALUE`` may change (scalars, and ``fused_floor`` as a comma-separated
 list of one value per decoded level, whose change keeps the preset's shapes consistent)."""
 

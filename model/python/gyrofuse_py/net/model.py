@@ -71,6 +71,11 @@ class Outputs:
     homography_field: torch.Tensor
     levels: list
     coefficients: torch.Tensor
+    proposal: torch.Tensor | None = None
+    """The finest Self-Guided Fusion's own flow before its map blends it with the gyro field,
+    like ``flow`` at the input size. Supervising it too keeps the fused flow learning where the
+    map closes: with the blend's gradient alone, a map that closes early (a fresh estimator is
+    worse than the gyro field) starves the flow for good."""
 
 
 class Encoder(nn.Module):
@@ -154,6 +159,10 @@ class CostReadout(nn.Module):
         return READOUT_GAIN_SCALE * self.gain[level] * d
 
 
+MAP_EVIDENCE_CHANNELS = 9
+"""Channels of the fusion map's evidence (``map_evidence``): the cost volume of range 1 under the
+gyro field's warp."""
+
 READOUT_GAIN_SCALE = 20.0
 """The gain is this times its parameter, so that an optimiser's steps of about ``lr`` per step
 (Adam's) take it to 1 in tens of steps, not thousands."""
@@ -180,20 +189,44 @@ class SelfGuidedUpsampling(nn.Module):
 
 
 class SelfGuidedFusion(nn.Module):
-    """SGF of one level (see the module docs); returns the fused flow and the fusion map."""
+    """SGF of one level (see the module docs); returns the blended flow, the fusion map and the
+    fused flow before the blend."""
 
     def __init__(self, cfg: NetConfig, floor: float, act: str):
         super().__init__()
         c = cfg.decoder_channels
         self.floor = float(floor)
+        self.cost_normalisation = cfg.cost_normalisation
+        # The map's own evidence of where the gyro field is wrong: the feature correlation under
+        # the gyro field's warp at the nine nearest displacements (off: the released inputs).
+        self.evidence = MAP_EVIDENCE_CHANNELS if cfg.map_evidence else 0
         self.fusion = Stack(4, cfg.fusion_block, 2, act, dense=True, last_gain=cfg.head_gain)
-        self.map = Stack(2 * c, cfg.map_block, 1, act, dense=True, last_gain=cfg.map_gain)
+        self.map = Stack(2 * c + self.evidence, cfg.map_block, 1, act, dense=True, last_gain=cfg.map_gain)
+
+    def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
+        # Weights from before the evidence input read it with zero weights, so they give what they
+        # gave. The map block is dense: every layer sees the block's input first, the evidence
+        # after the two feature maps.
+        if self.evidence:
+            start = self.map.layers[0][0].weight.shape[1] - self.evidence
+            owned = {f"map.layers.{k}.0.weight": layer[0].weight for k, layer in enumerate(self.map.layers)}
+            owned["map.last.weight"] = self.map.last.weight
+            for name, own in owned.items():
+                stored = state_dict.get(prefix + name)
+                if stored is not None and stored.shape[1] + self.evidence == own.shape[1]:
+                    zeros = stored.new_zeros(stored.shape[0], self.evidence, *stored.shape[2:])
+                    state_dict[prefix + name] = torch.cat([stored[:, :start], zeros, stored[:, start:]], dim=1)
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def forward(self, flow, gyro, fa, fb):
         fused = flow + self.fusion(torch.cat([flow, gyro], dim=1))
-        h = self.map(torch.cat([fa, warp(fb, gyro)], dim=1))
+        fbw = warp(fb, gyro)
+        seen = [fa, fbw]
+        if self.evidence:
+            seen.append(cost_volume(fa, fbw, 1, self.cost_normalisation))
+        h = self.map(torch.cat(seen, dim=1))
         m = self.floor + (1.0 - self.floor) * torch.sigmoid(h)
-        return m * fused + (1.0 - m) * gyro, m
+        return m * fused + (1.0 - m) * gyro, m, fused
 
 
 class HomographyDecoder(nn.Module):
@@ -364,9 +397,9 @@ class GyroFlowPlus(nn.Module):
             if i == cfg.decoded_levels - 1:
                 flow = flow + self.context(torch.cat([fa, flow], dim=1))
             if cfg.sgf:
-                flow, fusion_map = self.sgf[i](flow, gyro, fa, fb)
+                flow, fusion_map, proposal = self.sgf[i](flow, gyro, fa, fb)
             else:
-                fusion_map = torch.ones_like(flow[:, :1])
+                fusion_map, proposal = torch.ones_like(flow[:, :1]), flow
             residual = flow - gyro
             if i == cfg.hd_level:
                 if cfg.hd:
@@ -375,10 +408,13 @@ class GyroFlowPlus(nn.Module):
                     with torch.no_grad():
                         solved = self.registration(frame_a, frame_b, gyro_field, coeffs.detach())
                     coeffs = coeffs + (solved - coeffs.detach())
+                if cfg.hd_rebase and cfg.state == "residual":
+                    residual = residual - self.hd.field(coeffs, size[0], size[1], div)
                 use_homography = True
             levels.append(flow)
         quarter = flow.shape[-2:]
         full_flow = gyro_field + resize_flow(flow - resize_flow(gyro_field, quarter), (height, width))
+        full_proposal = gyro_field + resize_flow(proposal - resize_flow(gyro_field, quarter), (height, width))
         network_flow = full_flow
         if self.motion_search is not None:
             # No weights: its correction is detached, the gradient reaches the network's flow.
@@ -393,6 +429,7 @@ class GyroFlowPlus(nn.Module):
             homography_field=homography_field,
             levels=levels,
             coefficients=coeffs,
+            proposal=full_proposal,
         )
 
 
@@ -407,6 +444,7 @@ def split_outputs(out: Outputs, n: int) -> tuple[Outputs, Outputs]:
             homography_field=out.homography_field[sl],
             levels=[x[sl] for x in out.levels],
             coefficients=out.coefficients[sl],
+            proposal=None if out.proposal is None else out.proposal[sl],
         )
 
     return part(slice(0, n)), part(slice(n, None))

@@ -162,6 +162,20 @@ def mean_epe(flow: torch.Tensor, truth: torch.Tensor, valid: torch.Tensor) -> to
     return (epe * valid).sum() / (valid.sum() + 1e-6)
 
 
+def levels_epe(levels: list, truth: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """The mean over the decoded ``levels`` (coarse to fine) of each level's :func:`mean_epe`
+    against the truth resized to it (flow values rescaled, the mask nearest), in input pixels:
+    PWC-Net's multi-scale supervision. Without it the coarse levels are free to wander, and the
+    homography decoder, which reads a coarse level's residual, has no evidence to learn from."""
+    height = truth.shape[-2]
+    terms = []
+    for flow in levels:
+        size = flow.shape[-2:]
+        mask = (torch.nn.functional.interpolate(valid, size=size, mode="nearest") > 0.5).float()
+        terms.append(mean_epe(flow, resize_flow(truth, size), mask) * (height / size[0]))
+    return torch.stack(terms).mean()
+
+
 @dataclass
 class LossTerms:
     """The total and each term (detached floats for logging)."""

@@ -4,7 +4,9 @@ third, after an optional supervised one.
 Stage 0 (``--supervised-steps``, default 0): the end-point error of the final flow against the
 training folder's exact flow (``flow.flo``, over ``valid.png``), and with
 ``--supervised-hd-weight`` that of the homography field against the camera-motion field
-(``camera_flow.flo``), forward direction only — a pretraining on the ground truth of synthetic
+(``camera_flow.flo``), with ``--supervised-levels-weight`` every decoded level's flow against
+the truth at its size and with ``--supervised-proposal-weight`` the finest fusion's flow before
+its map blends in the gyro field, forward direction only — a pretraining on the ground truth of synthetic
 pairs, as PWC-Net and RAFT pretrain on FlyingChairs; the paper's recipe is unsupervised
 throughout (``--supervised-steps 0``).
 
@@ -51,7 +53,7 @@ from ..net.config import add_override_argument, preset
 from ..net.model import WEIGHT_INITS, GyroFlowPlus, parameter_count, split_outputs
 from . import checkpoint
 from .data import GYRO_MODES, PairSet, jitter_gyro
-from .losses import CENSUS, NORMALISED, STAGE3, LossTerms, LossWeights, mean_epe, total_loss
+from .losses import CENSUS, NORMALISED, STAGE3, LossTerms, LossWeights, levels_epe, mean_epe, total_loss
 from .predict import validate, validation_line
 
 
@@ -103,6 +105,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--supervised-hd-weight", type=float, default=0.0, metavar="W",
                    help="stage 0 also supervises the homography field with the camera-motion field "
                         "(camera_flow.flo), at this weight beside the flow's error (default 0: the flow only)")
+    p.add_argument("--supervised-proposal-weight", type=float, default=0.0, metavar="W",
+                   help="stage 0 also supervises the finest fusion's own flow before its map blends in the gyro field "
+                        "(Outputs.proposal), at this weight (default 0)")
+    p.add_argument("--supervised-levels-weight", type=float, default=0.0, metavar="W",
+                   help="stage 0 also supervises every decoded level's flow (losses.levels_epe), at this weight "
+                        "(default 0: the final flow only)")
     p.add_argument("--stage1-steps", type=int, default=2000)
     p.add_argument("--stage2-steps", type=int, default=1000)
     p.add_argument("--stage3-steps", type=int, default=0, help="stage 2 plus the paper's smoothness weight and a prior on the residual over the gyro field")
@@ -147,17 +155,28 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
     return lr_final + 0.5 * (lr - lr_final) * (1 + math.cos(math.pi * min(t, 1.0)))
 
 
-def supervised_loss(out, gyro, truth, valid, *camera, hd_weight: float = 0.0) -> LossTerms:
-    """Stage 0's loss: the mean end-point error of the final flow against the truth and, given the
+def supervised_loss(out, gyro, truth, valid, *camera, hd_weight: float = 0.0, levels_weight: float = 0.0,
+                    proposal_weight: float = 0.0) -> LossTerms:
+    """Stage 0's loss: the mean end-point error of the final flow against the truth, plus
+    ``levels_weight`` times the decoded levels' (:func:`~.losses.levels_epe`), ``proposal_weight``
+    times the finest fusion's proposal's (``Outputs.proposal``) and, given the
     camera-motion field and its mask (``camera``), plus ``hd_weight`` times that of the homography
     field against it (what the HD is for: the camera's motion, which the movers do not share);
     the gyro field's own errors are logged beside them."""
     epe = mean_epe(out.flow, truth, valid)
     parts = {"epe": float(epe.detach()), "epe_gyro": float(mean_epe(gyro, truth, valid))}
     total = epe
+    if levels_weight > 0.0:
+        levels = levels_epe(out.levels, truth, valid)
+        total = total + levels_weight * levels
+        parts["levels_epe"] = float(levels.detach())
+    if proposal_weight > 0.0:
+        proposal = mean_epe(out.proposal, truth, valid)
+        total = total + proposal_weight * proposal
+        parts["proposal_epe"] = float(proposal.detach())
     if camera:
         hd = mean_epe(out.homography_field, *camera)
-        total = epe + hd_weight * hd
+        total = total + hd_weight * hd
         parts.update(hd_epe=float(hd.detach()), hd_epe_gyro=float(mean_epe(gyro, *camera)))
     parts["total"] = float(total.detach())
     return LossTerms(total, parts)
@@ -261,7 +280,9 @@ def main(argv: list[str] | None = None) -> int:
         a, b, gf, gb, *truth = (t.to(device) for t in train.batch(mine, crop, rng))
         if stage == 0:
             seen = jitter_gyro(gf, args.gyro_jitter, rng, args.gyro_jitter_share)
-            loss = supervised_loss(model(a, b, seen), gf, *truth, hd_weight=args.supervised_hd_weight)
+            loss = supervised_loss(model(a, b, seen), gf, *truth, hd_weight=args.supervised_hd_weight,
+                                   levels_weight=args.supervised_levels_weight,
+                                   proposal_weight=args.supervised_proposal_weight)
         else:
             seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng, args.gyro_jitter_share)
             both = model(torch.cat([a, b]), torch.cat([b, a]), seen)
