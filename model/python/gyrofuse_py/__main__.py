@@ -18,6 +18,7 @@ COMMANDS = {
     "shift-probe": "diagnostics.shift_probe",
     "brakes": "diagnostics.brakes",
     "hd-alone": "diagnostics.hd_alone",
+    "evidence": "diagnostics.evidence",
 }
 """Command → module (relative to this package). Imported only when named: the baselines and the
 converter need neither PyTorch nor onnx."""

@@ -31,6 +31,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Callable
 
 os.environ.setdefault("OMP_WAIT_POLICY", "ACTIVE")
 
@@ -122,31 +123,59 @@ def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str) -> torch.Tenso
     return loss
 
 
+def feed_true_residual(net: GyroFlowPlus) -> Callable[[Pair], None]:
+    """Makes ``net``'s homography decoder read the true residual over the gyro field at its level
+    (input px) in place of the decoder's own (an oracle: what the HD learns when its evidence is
+    right; needs ``hd_flow_input``). Returns the setter of the pair whose truth it reads; the
+    caller names each pair before running the network on it."""
+    current = {}
+    plain = net.hd.forward
+
+    def forward(fa, fb, gyro, fusion_map, residual=None):
+        pair = current["pair"]
+        size = fa.shape[-2:]
+        true = (resize_flow(pair.truth, size) - resize_flow(pair.gyro, size)) * (pair.truth.shape[-2] / size[0])
+        return plain(fa, fb, gyro, fusion_map, true)
+
+    net.hd.forward = forward
+    return lambda pair: current.__setitem__("pair", pair)
+
+
 def train_rung(overrides: list[str], task: str, steps: int, crop: tuple[int, int], batch: int = 4, lr: float = 3e-4,
-               seed: int = 0, size: str = "mobile", loss: str = "epe", save: Path | None = None) -> dict:
+               seed: int = 0, size: str = "mobile", loss: str = "epe", save: Path | None = None,
+               true_residual: bool = False) -> dict:
     """Trains a fresh network of ``size`` with ``overrides`` on ``task`` for ``steps`` steps with
     the supervised ``loss`` (:data:`LOSSES`) and returns its scores before and after (a fixed
     batch of 8 pairs drawn from another seed). ``task`` may be a mixture ``"a+b"``
     (:func:`.tasks.task`); its parts are then scored each on a batch of its own, the scores'
     names prefixed ``"a."``. ``save``: where to write the trained weights as a checkpoint of the
-    network at ``size``'s own input size (``config``, ``model``, ``step``, ``pretrained``)."""
+    network at ``size``'s own input size (``config``, ``model``, ``step``, ``pretrained``).
+    ``true_residual``: the HD reads the true residual (:func:`feed_true_residual`)."""
     cfg = preset(size, input_size=crop, overrides=overrides)
     torch.manual_seed(seed)
     net = GyroFlowPlus(cfg, "he")
+    if true_residual and not cfg.hd_flow_input:
+        raise ValueError("true_residual needs hd_flow_input=true: the HD reads no residual otherwise")
+    name_pair = feed_true_residual(net) if true_residual else (lambda pair: None)
     render = task_renderer(task)
     parts = task.split("+")
     held_out = {part: TASKS[part](8, crop, torch.Generator().manual_seed(seed + 1000)) for part in parts}
 
+    def scored(part: str) -> dict:
+        name_pair(held_out[part])
+        return evaluate(net, part, held_out[part])
+
     def scores() -> dict:
         if len(parts) == 1:
-            return evaluate(net, task, held_out[task])
-        return {f"{part}.{k}": v for part in parts for k, v in evaluate(net, part, held_out[part]).items()}
+            return scored(task)
+        return {f"{part}.{k}": v for part in parts for k, v in scored(part).items()}
 
     before = scores()
     gen = torch.Generator().manual_seed(seed + 1)
     opt = torch.optim.Adam(net.parameters(), lr=lr, betas=(0.9, 0.999), eps=1e-7)
     for _ in range(steps):
         pair = render(batch, crop, gen)
+        name_pair(pair)
         out = net(pair.frame_a, pair.frame_b, pair.gyro)
         value = supervised_loss(out, pair.truth, loss)
         opt.zero_grad(set_to_none=True)
@@ -189,6 +218,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--batch", type=int, default=4)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--json", help="append one line per run here")
+    p.add_argument("--true-residual", action="store_true",
+                   help="the homography decoder reads the true residual over the gyro field at its level (an oracle; "
+                        "needs --set hd_flow_input=true)")
     p.add_argument("--save", type=Path, help="write the weights of the run here (one task, rung and seed only)")
     args = p.parse_args(argv)
     runs = len(args.task or [1, 2, 3]) * len(args.rung or RUNGS) * len(args.seed or [0])
@@ -200,8 +232,9 @@ def main(argv: list[str] | None = None) -> int:
             for seed in args.seed or [0]:
                 started = time.time()
                 scores = train_rung(RUNGS[name] + args.set, task, args.steps, args.crop, args.batch, args.lr, seed,
-                                    loss=args.loss, save=args.save)
+                                    loss=args.loss, save=args.save, true_residual=args.true_residual)
                 row = {"task": task, "rung": name, "overrides": RUNGS[name] + args.set, "seed": seed, "steps": args.steps,
+                       "true_residual": args.true_residual,
                        "crop": list(args.crop), "loss": args.loss, "lr": args.lr, "batch": args.batch,
                        "seconds": round(time.time() - started, 1), **scores}
                 after = ", ".join(f"{k} {v:.3f}" for k, v in scores["after"].items())
