@@ -119,14 +119,14 @@ stage_tsan() {
     ./scripts/test-c-tsan.sh
 }
 
-stage_help_learning="the network's learning tests: the diagnostic tasks, then short trainings on a shift, a mover, the fusion task and the homography decoder alone that must learn (PyTorch, CPU, two processes)"
+stage_help_learning="the network's learning tests: the diagnostic tasks, then short trainings on a shift, a mover, the fusion task (pinned and free maps) and the homography decoder alone that must learn (PyTorch, CPU, two processes)"
 stage_learning() {
     # Each learning test trains on one thread for minutes: two processes, one per core.
     (
         cd model/python
         export PYTHONDONTWRITEBYTECODE=1
         "$VENV_PYTHON" -m unittest tests.test_tasks
-        "$VENV_PYTHON" -m unittest tests.test_learning.Mover & mover=$!
+        "$VENV_PYTHON" -m unittest tests.test_learning.Mover tests.test_learning.FreeFusionMap & mover=$!
         status=0
         "$VENV_PYTHON" -m unittest tests.test_learning.ConstantShift tests.test_learning.Fusion \
             tests.test_learning.HomographyDecoderAlone || status=$?

@@ -13,6 +13,8 @@ that each test fails if its brake comes back:
   error on the mover); the pairs whose whole frame is off the gyro field teach it matching, and
   from zero-start last layers it learns neither (1.01);
 - :class:`Fusion`: a fusion map pinned at its floor;
+- :class:`FreeFusionMap`: a map free to close shuts on every pixel and starves the flow, unless
+  the fusion's own flow is supervised too;
 - :class:`HomographyDecoderAlone`: the HD trained by itself on a constant offset, given the
   decoder's residual (``hd_flow_input``), must learn it; without that input it has no evidence
   and must not (the probe leaks nothing else). Inside the whole network it still learns little
@@ -96,6 +98,30 @@ class Fusion(unittest.TestCase):
         self.assertLess(after["map_noise"], self.NOISE_MAP_BOUND, scores)
         self.assertGreater(after["map_textured"], after["map_noise"] + self.OPEN_BY, scores)
         self.assertLess(after["noise_epe_px"], self.NOISE_EPE_BOUND_PX, scores)
+
+
+class FreeFusionMap(unittest.TestCase):
+    """With every fusion floor at 0 the map is free to close, and on offset and mover pairs it
+    does: a fresh estimator is worse than the gyro field, the map shuts, and the blend then
+    passes the flow no gradient (600 steps: 1.000 of the gyro field's error on both tasks, the
+    map 0.000). Supervising the fusion's own flow before the blend (``Outputs.proposal``, loss
+    ``proposal``) keeps the flow learning (0.35 and 0.47)."""
+
+    BOUND = 0.8
+
+    def test_a_map_that_may_close_does_not_starve_the_flow(self):
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            scores = train_rung(LEARNED_LAYERS + ["fused_floor=0,0,0,0"], "offset+mover", 600, CROP, loss="proposal")
+        finally:
+            torch.set_num_threads(threads)
+        before, after = scores["before"], scores["after"]
+        # The map starts at its middle, so the heads' start moves the flow a little (0.89).
+        self.assertGreater(before["offset.epe_over_gyro"], 0.85, scores)
+        self.assertGreater(before["mover.mover_over_gyro"], 0.9, scores)
+        self.assertLess(after["offset.epe_over_gyro"], self.BOUND, scores)
+        self.assertLess(after["mover.mover_over_gyro"], self.BOUND, scores)
 
 
 class HomographyDecoderAlone(unittest.TestCase):
