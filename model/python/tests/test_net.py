@@ -434,6 +434,26 @@ class Losses(unittest.TestCase):
         quarters[:, 0, 2:] = 99.0  # invalid rows do not count
         self.assertAlmostEqual(float(losses.levels_epe([halves, quarters], truth, valid)), 3.0, places=5)
 
+    def test_map_choice_is_lowest_for_a_map_open_where_the_proposal_is_nearer(self):
+        """The proposal is right on the left half and the gyro field on the right: a map open on
+        the left costs ``−ln 0.9`` a pixel, the opposite map ``−ln 0.1``; invalid pixels do not
+        count."""
+        truth = torch.zeros(1, 2, 4, 6)
+        proposal, gyro = truth.clone(), truth.clone()
+        proposal[..., 3:] = 1.0
+        gyro[..., :3] = 1.0
+        valid = torch.ones(1, 1, 4, 6)
+        valid[..., 0, :] = 0.0
+        left = torch.full((1, 1, 4, 6), 0.1)
+        left[..., :3] = 0.9
+        left[..., 0, :] = 0.5  # invalid
+        def cost(fusion_map):
+            out = Outputs(flow=truth, network_flow=truth, fusion_map=fusion_map, homography_field=truth, levels=[],
+                          coefficients=torch.zeros(1, 8), proposal=proposal)
+            return float(losses.map_choice(out, gyro, truth, valid))
+        self.assertAlmostEqual(cost(left), -float(np.log(0.9)), places=5)
+        self.assertAlmostEqual(cost(1.0 - left), -float(np.log(0.1)), places=5)
+
     def test_ssim_of_an_image_with_itself_is_zero(self):
         x = torch.rand(1, 3, 16, 16)
         self.assertLess(float(losses.ssim_dissimilarity(x, x).max()), 1e-5)

@@ -40,6 +40,7 @@ import torch  # noqa: E402
 from ..net.config import add_override_argument, preset  # noqa: E402
 from ..net.layers import resize_flow  # noqa: E402
 from ..net.model import GyroFlowPlus, Outputs  # noqa: E402
+from ..training.losses import map_choice  # noqa: E402
 from .tasks import TASKS, Pair  # noqa: E402
 from .tasks import task as task_renderer  # noqa: E402
 
@@ -92,7 +93,7 @@ def evaluate(net: GyroFlowPlus, task: str, pair: Pair) -> dict:
     }
 
 
-LOSSES = ("epe", "squared", "levels", "hd", "levels+hd", "proposal")
+LOSSES = ("epe", "squared", "levels", "hd", "levels+hd", "proposal", "proposal+map")
 """The supervised losses :func:`train_rung` may take: ``epe``, the mean end-point error of the
 output flow (px); ``squared``, the mean squared end-point error (px², whose gradient vanishes
 where a pixel is already right, so that the right majority of a frame does not hold back the
@@ -100,11 +101,14 @@ wrong rest); ``levels``, the output's EPE plus every decoded level's against the
 level (input pixels; PWC-Net's multi-scale supervision, equal weights); ``hd``, the output's EPE
 plus the homography decoder's field's (on the ``offset`` task, whose truth is a homography);
 ``levels+hd``, both; ``proposal``, the output's EPE plus the finest fusion's own flow's before its
-map blends in the gyro field (so that a map that closes does not starve the flow)."""
+map blends in the gyro field (so that a map that closes does not starve the flow);
+``proposal+map``, that plus the binary cross-entropy of the finest fusion map against where the
+proposal is nearer the truth than the gyro field (the map taught to choose)."""
 
 
-def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str) -> torch.Tensor:
-    """The loss ``kind`` (:data:`LOSSES`) of ``out`` against ``truth`` ``(n, 2, h, w)``, px."""
+def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str, gyro: torch.Tensor | None = None) -> torch.Tensor:
+    """The loss ``kind`` (:data:`LOSSES`) of ``out`` against ``truth`` ``(n, 2, h, w)``, px;
+    ``gyro``, the gyro field the network saw, for ``proposal+map``."""
     if kind not in LOSSES:
         raise ValueError(f"unknown loss {kind!r} ({', '.join(LOSSES)})")
     error = out.flow - truth
@@ -118,8 +122,10 @@ def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str) -> torch.Tenso
             loss = loss + ((flow - resize_flow(truth, flow.shape[-2:])).norm(dim=1).mean() * div)
     if kind in ("hd", "levels+hd"):
         loss = loss + (out.homography_field - truth).norm(dim=1).mean()
-    if kind == "proposal":
+    if kind in ("proposal", "proposal+map"):
         loss = loss + (out.proposal - truth).norm(dim=1).mean()
+    if kind == "proposal+map":
+        loss = loss + map_choice(out, gyro, truth, torch.ones_like(truth[:, :1]))
     return loss
 
 
@@ -177,7 +183,7 @@ def train_rung(overrides: list[str], task: str, steps: int, crop: tuple[int, int
         pair = render(batch, crop, gen)
         name_pair(pair)
         out = net(pair.frame_a, pair.frame_b, pair.gyro)
-        value = supervised_loss(out, pair.truth, loss)
+        value = supervised_loss(out, pair.truth, loss, pair.gyro)
         opt.zero_grad(set_to_none=True)
         value.backward()
         torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)

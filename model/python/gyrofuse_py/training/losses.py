@@ -176,6 +176,17 @@ def levels_epe(levels: list, truth: torch.Tensor, valid: torch.Tensor) -> torch.
     return torch.stack(terms).mean()
 
 
+def map_choice(out, gyro: torch.Tensor, truth: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+    """The binary cross-entropy of the finest fusion map (``out.fusion_map``) against where the
+    fusion's own flow (``out.proposal``) is nearer the truth than ``gyro``, over ``valid``: the
+    map taught to choose. From the blend's gradient alone it hardly tells the movers from the
+    background (docs/network.md, "The fusion map does not select")."""
+    with torch.no_grad():
+        nearer = ((out.proposal - truth).norm(dim=1, keepdim=True) < (gyro - truth).norm(dim=1, keepdim=True)).float()
+    bce = F.binary_cross_entropy(out.fusion_map.clamp(1e-6, 1.0 - 1e-6), nearer, reduction="none")
+    return (bce * valid).sum() / (valid.sum() + 1e-6)
+
+
 @dataclass
 class LossTerms:
     """The total and each term (detached floats for logging)."""

@@ -5,8 +5,9 @@ Stage 0 (``--supervised-steps``, default 0): the end-point error of the final fl
 training folder's exact flow (``flow.flo``, over ``valid.png``), and with
 ``--supervised-hd-weight`` that of the homography field against the camera-motion field
 (``camera_flow.flo``), with ``--supervised-levels-weight`` every decoded level's flow against
-the truth at its size and with ``--supervised-proposal-weight`` the finest fusion's flow before
-its map blends in the gyro field, forward direction only — a pretraining on the ground truth of synthetic
+the truth at its size, with ``--supervised-proposal-weight`` the finest fusion's flow before
+its map blends in the gyro field and with ``--supervised-map-weight`` the fusion map's choice
+between the two, forward direction only — a pretraining on the ground truth of synthetic
 pairs, as PWC-Net and RAFT pretrain on FlyingChairs; the paper's recipe is unsupervised
 throughout (``--supervised-steps 0``).
 
@@ -53,7 +54,7 @@ from ..net.config import add_override_argument, preset
 from ..net.model import WEIGHT_INITS, GyroFlowPlus, parameter_count, split_outputs
 from . import checkpoint
 from .data import GYRO_MODES, PairSet, jitter_gyro
-from .losses import CENSUS, NORMALISED, STAGE3, LossTerms, LossWeights, levels_epe, mean_epe, total_loss
+from .losses import CENSUS, NORMALISED, STAGE3, LossTerms, LossWeights, levels_epe, map_choice, mean_epe, total_loss
 from .predict import validate, validation_line
 
 
@@ -108,6 +109,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--supervised-proposal-weight", type=float, default=0.0, metavar="W",
                    help="stage 0 also supervises the finest fusion's own flow before its map blends in the gyro field "
                         "(Outputs.proposal), at this weight (default 0)")
+    p.add_argument("--supervised-map-weight", type=float, default=0.0, metavar="W",
+                   help="stage 0 also teaches the finest fusion map to choose: its binary cross-entropy against where the "
+                        "fusion's own flow is nearer the truth than the gyro field the network saw (losses.map_choice), "
+                        "at this weight (default 0)")
     p.add_argument("--supervised-levels-weight", type=float, default=0.0, metavar="W",
                    help="stage 0 also supervises every decoded level's flow (losses.levels_epe), at this weight "
                         "(default 0: the final flow only)")
@@ -156,10 +161,12 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
 
 
 def supervised_loss(out, gyro, truth, valid, *camera, hd_weight: float = 0.0, levels_weight: float = 0.0,
-                    proposal_weight: float = 0.0) -> LossTerms:
+                    proposal_weight: float = 0.0, map_weight: float = 0.0, seen: torch.Tensor | None = None) -> LossTerms:
     """Stage 0's loss: the mean end-point error of the final flow against the truth, plus
     ``levels_weight`` times the decoded levels' (:func:`~.losses.levels_epe`), ``proposal_weight``
-    times the finest fusion's proposal's (``Outputs.proposal``) and, given the
+    times the finest fusion's proposal's (``Outputs.proposal``), ``map_weight`` times the fusion
+    map's choice loss (:func:`~.losses.map_choice`, against ``seen``, the gyro field the network
+    saw; ``gyro`` by default) and, given the
     camera-motion field and its mask (``camera``), plus ``hd_weight`` times that of the homography
     field against it (what the HD is for: the camera's motion, which the movers do not share);
     the gyro field's own errors are logged beside them."""
@@ -174,6 +181,10 @@ def supervised_loss(out, gyro, truth, valid, *camera, hd_weight: float = 0.0, le
         proposal = mean_epe(out.proposal, truth, valid)
         total = total + proposal_weight * proposal
         parts["proposal_epe"] = float(proposal.detach())
+    if map_weight > 0.0:
+        choice = map_choice(out, gyro if seen is None else seen, truth, valid)
+        total = total + map_weight * choice
+        parts["map_choice"] = float(choice.detach())
     if camera:
         hd = mean_epe(out.homography_field, *camera)
         total = total + hd_weight * hd
@@ -282,7 +293,8 @@ def main(argv: list[str] | None = None) -> int:
             seen = jitter_gyro(gf, args.gyro_jitter, rng, args.gyro_jitter_share)
             loss = supervised_loss(model(a, b, seen), gf, *truth, hd_weight=args.supervised_hd_weight,
                                    levels_weight=args.supervised_levels_weight,
-                                   proposal_weight=args.supervised_proposal_weight)
+                                   proposal_weight=args.supervised_proposal_weight,
+                                   map_weight=args.supervised_map_weight, seen=seen)
         else:
             seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng, args.gyro_jitter_share)
             both = model(torch.cat([a, b]), torch.cat([b, a]), seen)
