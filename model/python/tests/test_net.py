@@ -436,8 +436,8 @@ class Losses(unittest.TestCase):
 
     def test_map_choice_is_lowest_for_a_map_open_where_the_proposal_is_nearer(self):
         """The proposal is right on the left half and the gyro field on the right: a map open on
-        the left costs ``−ln 0.9`` a pixel, the opposite map ``−ln 0.1``; invalid pixels do not
-        count."""
+        the left costs ``−ln 0.9`` a pixel, the opposite map ``−ln 0.1``; invalid pixels and
+        those where the two are equally far (the last column) do not count."""
         truth = torch.zeros(1, 2, 4, 6)
         proposal, gyro = truth.clone(), truth.clone()
         proposal[..., 3:] = 1.0
@@ -447,6 +447,8 @@ class Losses(unittest.TestCase):
         left = torch.full((1, 1, 4, 6), 0.1)
         left[..., :3] = 0.9
         left[..., 0, :] = 0.5  # invalid
+        proposal[..., 5], gyro[..., 5] = 1.0, -1.0
+        left[..., 5] = 0.01  # equally far
         def cost(fusion_map):
             out = Outputs(flow=truth, network_flow=truth, fusion_map=fusion_map, homography_field=truth, levels=[],
                           coefficients=torch.zeros(1, 8), proposal=proposal)

@@ -178,13 +178,17 @@ def levels_epe(levels: list, truth: torch.Tensor, valid: torch.Tensor) -> torch.
 
 def map_choice(out, gyro: torch.Tensor, truth: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
     """The binary cross-entropy of the finest fusion map (``out.fusion_map``) against where the
-    fusion's own flow (``out.proposal``) is nearer the truth than ``gyro``, over ``valid``: the
-    map taught to choose. From the blend's gradient alone it hardly tells the movers from the
-    background (docs/network.md, "The fusion map does not select")."""
+    fusion's own flow (``out.proposal``) is nearer the truth than ``gyro``, each pixel weighted by
+    how much nearer (the two errors' difference, px), over ``valid``: the map taught to choose
+    where the choice matters. Unweighted, a background where both are a few tenths of a pixel
+    off is a coin toss that drowns the movers. From the blend's gradient alone the map hardly
+    tells the movers from the background (docs/network.md, "The fusion map does not select")."""
     with torch.no_grad():
-        nearer = ((out.proposal - truth).norm(dim=1, keepdim=True) < (gyro - truth).norm(dim=1, keepdim=True)).float()
+        gap = (gyro - truth).norm(dim=1, keepdim=True) - (out.proposal - truth).norm(dim=1, keepdim=True)
+        nearer = (gap > 0).float()
+        weight = gap.abs() * valid
     bce = F.binary_cross_entropy(out.fusion_map.clamp(1e-6, 1.0 - 1e-6), nearer, reduction="none")
-    return (bce * valid).sum() / (valid.sum() + 1e-6)
+    return (bce * weight).sum() / (weight.sum() + 1e-6)
 
 
 @dataclass
