@@ -2,12 +2,15 @@
 //! computing homographies per frame, one resetting sync and the engine now and then, and the
 //! sensor thread pushing. The sync state's lock is taken before the compute lock by every call
 //! that takes both; a call that took them the other way round would deadlock here, which a
-//! watchdog turns into a failure. Every code must be one the calls document.
+//! watchdog turns into a failure. The watchdog reads progress, not time: every thread counts its
+//! calls, and only a whole minute without a call returning anywhere is a deadlock, so a machine
+//! slowed by other work (the estimates take seconds of one core) does not fail it. Every code
+//! must be one the calls document.
 #![allow(unsafe_code)] // Reason: calls the C API, whose functions are `unsafe extern "C"`.
 
 mod common;
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
@@ -18,6 +21,18 @@ use gyrofuse::{gyrofuse_point_match, gyrofuse_sync_estimate};
 /// Estimates the sync thread makes (one per 8 pairs added, a pair a ms): about 200 ms of
 /// calls, against a reset every 5 ms.
 const ESTIMATES: usize = 20;
+
+/// How long no call may return, anywhere, before the watchdog calls it a deadlock.
+const STALL: Duration = Duration::from_secs(60);
+
+/// Tells the watchdog that a thread has ended, and whether by a panic, when dropped.
+struct Finished(mpsc::Sender<bool>);
+
+impl Drop for Finished {
+    fn drop(&mut self) {
+        let _ = self.0.send(std::thread::panicking());
+    }
+}
 
 /// The engine, shared by the threads (the C API is `Sync` behind the handle).
 #[derive(Clone, Copy)]
@@ -38,14 +53,17 @@ fn sync_and_per_frame_calls_from_four_threads_never_deadlock() {
     let h = Handle(e);
     // Set by the sync thread after its estimates; the camera and reset threads go on until then.
     let stop = AtomicBool::new(false);
-    let estimates = std::sync::atomic::AtomicUsize::new(0);
+    let estimates = AtomicUsize::new(0);
+    // Calls returned, over every thread.
+    let progress = AtomicUsize::new(0);
     let frames = 120i64;
     let frame_ns = |n: i64| 200_000_000 + n * 33_333_333;
-    let (done, watchdog) = mpsc::channel::<&'static str>();
+    let (done, watchdog) = mpsc::channel::<bool>();
     std::thread::scope(|scope| {
-        let (stop, estimates) = (&stop, &estimates);
-        let sensor = done.clone();
+        let (stop, estimates, progress) = (&stop, &estimates, &progress);
+        let sensor = Finished(done.clone());
         scope.spawn(move || {
+            let _finished = sensor;
             let h = h;
             for i in 0..(frames * 34 + 400) {
                 let t = i * 1_000_000;
@@ -53,15 +71,25 @@ fn sync_and_per_frame_calls_from_four_threads_never_deadlock() {
                 let r = [0.3 * (6.0 * s).sin(), 0.2 * (4.0 * s).cos(), 0.05];
                 // SAFETY: one sample.
                 let code = unsafe { gyrofuse_engine_push_gyro(h.0, &t, r.as_ptr(), 1) };
-                assert!(matches!(code, GYROFUSE_OK | GYROFUSE_GYRO_QUEUE_FULL), "push: {code:?}");
+                progress.fetch_add(1, Ordering::SeqCst);
+                // A reset between two pushes clears the plausibility window, and a frame pushed
+                // then is its only reference: a sample more than a second after that frame is
+                // refused as documented (the next one is taken).
+                assert!(
+                    matches!(
+                        code,
+                        GYROFUSE_OK | GYROFUSE_GYRO_QUEUE_FULL | GYROFUSE_GYRO_IMPLAUSIBLE_TIME
+                    ),
+                    "push: {code:?}"
+                );
                 if i % 200 == 0 {
                     std::thread::yield_now();
                 }
             }
-            sensor.send("sensor").unwrap();
         });
-        let camera = done.clone();
+        let camera = Finished(done.clone());
         scope.spawn(move || {
+            let _finished = camera;
             let h = h;
             let (mut out, mut written) = ([0f64; 14 * 9], 0usize);
             let mut n = 0i64;
@@ -71,6 +99,7 @@ fn sync_and_per_frame_calls_from_four_threads_never_deadlock() {
                     // SAFETY: a live engine.
                     let code =
                         unsafe { gyrofuse_engine_push_frame(h.0, n, frame_ns(n), 5_000_000, -1) };
+                    progress.fetch_add(1, Ordering::SeqCst);
                     assert_eq!(code, GYROFUSE_OK);
                     n += 1;
                     std::thread::sleep(Duration::from_millis(2));
@@ -88,16 +117,17 @@ fn sync_and_per_frame_calls_from_four_threads_never_deadlock() {
                             &mut written,
                         )
                     };
+                    progress.fetch_add(1, Ordering::SeqCst);
                     assert!(
                         matches!(code, GYROFUSE_OK | GYROFUSE_NOT_COVERED | GYROFUSE_UNKNOWN_FRAME),
                         "homographies: {code:?}"
                     );
                 }
             }
-            camera.send("camera").unwrap();
         });
-        let syncer = done.clone();
+        let syncer = Finished(done.clone());
         scope.spawn(move || {
+            let _finished = syncer;
             let h = h;
             let m: Vec<gyrofuse_point_match> = (0..200)
                 .map(|i| {
@@ -112,11 +142,13 @@ fn sync_and_per_frame_calls_from_four_threads_never_deadlock() {
                 // SAFETY: `m` holds `m.len()` matches.
                 let code =
                     unsafe { gyrofuse_engine_sync_add_matches(h.0, n - 1, n, m.as_ptr(), m.len()) };
+                progress.fetch_add(1, Ordering::SeqCst);
                 assert!(matches!(code, GYROFUSE_OK | GYROFUSE_UNKNOWN_FRAME), "add: {code:?}");
                 if k % 8 == 7 {
                     let mut out = gyrofuse_sync_estimate::default();
                     // SAFETY: valid pointers.
                     let code = unsafe { gyrofuse_engine_sync_estimate(h.0, &mut out) };
+                    progress.fetch_add(1, Ordering::SeqCst);
                     assert!(
                         code == GYROFUSE_OK || (500..600).contains(&(code as i32)),
                         "estimate: {code:?}"
@@ -127,10 +159,10 @@ fn sync_and_per_frame_calls_from_four_threads_never_deadlock() {
                 std::thread::sleep(Duration::from_millis(1));
             }
             stop.store(true, Ordering::SeqCst);
-            syncer.send("sync").unwrap();
         });
-        let resetter = done.clone();
+        let resetter = Finished(done.clone());
         scope.spawn(move || {
+            let _finished = resetter;
             let h = h;
             let mut k = 0;
             while !stop.load(Ordering::SeqCst) {
@@ -143,18 +175,34 @@ fn sync_and_per_frame_calls_from_four_threads_never_deadlock() {
                         gyrofuse_engine_sync_reset(h.0)
                     }
                 };
+                progress.fetch_add(1, Ordering::SeqCst);
                 assert_eq!(code, GYROFUSE_OK);
                 k += 1;
             }
-            resetter.send("reset").unwrap();
         });
-        for _ in 0..4 {
-            match watchdog.recv_timeout(Duration::from_secs(60)) {
-                Ok(_) => {}
-                Err(_) => {
-                    eprintln!("a sync or compute call hung: deadlock");
-                    std::process::abort();
+        let (mut finished, mut seen, mut stalled) =
+            (0, progress.load(Ordering::SeqCst), Duration::ZERO);
+        let tick = Duration::from_secs(1);
+        while finished < 4 {
+            match watchdog.recv_timeout(tick) {
+                Ok(panicked) => {
+                    finished += 1;
+                    // A failed thread stops the loops that wait for the sync thread, so that the
+                    // scope joins and reports the failure instead of hanging.
+                    if panicked {
+                        stop.store(true, Ordering::SeqCst);
+                    }
                 }
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    let now = progress.load(Ordering::SeqCst);
+                    stalled = if now == seen { stalled + tick } else { Duration::ZERO };
+                    seen = now;
+                    if stalled >= STALL {
+                        eprintln!("no call returned for {STALL:?}: deadlock");
+                        std::process::abort();
+                    }
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
             }
         }
     });
