@@ -40,7 +40,7 @@ import torch  # noqa: E402
 from ..net.config import add_override_argument, preset  # noqa: E402
 from ..net.layers import resize_flow  # noqa: E402
 from ..net.model import GyroFlowPlus, Outputs  # noqa: E402
-from ..training.losses import map_choice  # noqa: E402
+from ..training.losses import levels_epe, map_choice  # noqa: E402
 from .tasks import TASKS, Pair  # noqa: E402
 from .tasks import task as task_renderer  # noqa: E402
 
@@ -116,10 +116,8 @@ def supervised_loss(out: Outputs, truth: torch.Tensor, kind: str, gyro: torch.Te
         return error.square().sum(dim=1).mean()
     loss = error.norm(dim=1).mean()
     if kind in ("levels", "levels+hd"):
-        height = truth.shape[-2]
-        for flow in out.levels:
-            div = height / flow.shape[-2]
-            loss = loss + ((flow - resize_flow(truth, flow.shape[-2:])).norm(dim=1).mean() * div)
+        # The sum over the levels, every pixel valid.
+        loss = loss + levels_epe(out.levels, truth, torch.ones_like(truth[:, :1])) * len(out.levels)
     if kind in ("hd", "levels+hd"):
         loss = loss + (out.homography_field - truth).norm(dim=1).mean()
     if kind in ("proposal", "proposal+map"):

@@ -46,15 +46,11 @@ def nearest_mask(mask: torch.Tensor, size) -> torch.Tensor:
 
 
 def basis_matrix(size, input_size) -> torch.Tensor:
-    """``(2·h·w, 8)`` float64: the HD's polynomial bases (unnormalised) on an ``size`` grid, x
-    components first."""
+    """``(2·h·w, 8)`` float64: the HD's polynomial bases (unnormalised,
+    :func:`~gyrofuse_py.net.homography.raw_bases`) on a ``size`` grid, x components first."""
     h, w = size
-    xs, ys = homography.normalised_coordinates(h, w, homography.basis_scale(input_size) * h / input_size[0])
-    x, y = xs.view(1, -1).expand(h, w), ys.view(-1, 1).expand(h, w)
-    one, zero = torch.ones_like(x), torch.zeros_like(x)
-    bx = [one, zero, x, zero, y, zero, x * x, x * y]
-    by = [zero, one, zero, y, zero, x, x * y, y * y]
-    return torch.stack([torch.cat([a.flatten(), b.flatten()]) for a, b in zip(bx, by)], 1).double()
+    raw = homography.raw_bases(h, w, homography.basis_scale(input_size) * h / input_size[0])
+    return torch.from_numpy(raw.reshape(homography.BASES, -1).T.copy())
 
 
 def fitted(residual: torch.Tensor, where: torch.Tensor, bases: torch.Tensor, columns: int) -> torch.Tensor:
