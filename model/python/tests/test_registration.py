@@ -1,7 +1,10 @@
 """Tests of the homography decoder's registration step (``gyrofuse_py.net.registration``): its
 exportable pieces against NumPy (the 8×8 solve, the median by bisection), and the whole step on
 frames made from a known field: it recovers a homography correction around a gyro field that is
-off, keeps to its trust region, ignores a moving object, and leaves a textureless pair alone."""
+off, keeps to its trust region, ignores a moving object, and leaves a textureless pair alone.
+The learned step (``gyrofuse_py.net.learned_registration``) starts as the weightless one, loads
+either way, and learns to align what the weightless one cannot: frames whose red channel
+flickers."""
 
 from __future__ import annotations
 
@@ -13,6 +16,7 @@ import torch
 from gyrofuse_py.net import homography, registration
 from gyrofuse_py.net.config import preset
 from gyrofuse_py.net.layers import warp
+from gyrofuse_py.net.learned_registration import LearnedRegistration
 from gyrofuse_py.net.model import GyroFlowPlus
 
 from .helpers import texture
@@ -145,6 +149,76 @@ class Registration(unittest.TestCase):
         # (up to the bilinear upsampling of that field from the 1/4 level: 0.004 px here).
         self.assertLess(rms_px(with_step.flow - with_step.homography_field), 0.02 * rms_px(correction))
         self.assertLess(rms_px(with_step.homography_field - gyro - correction), 0.1 * rms_px(correction))
+
+
+def flickering_pair(seed: int, size=(96, 128)):
+    """Frames a and b related by a random correction over a zero gyro field (about 0.3 px RMS),
+    except that frame b's red channel is another texture: a light flickering in one colour. The
+    grey that the weightless step aligns then carries a third of an unrelated image."""
+    h, w = size
+    g = np.random.default_rng(seed)
+    b = torch.from_numpy(np.stack([texture(h, w, 7 * seed + k) for k in range(3)]).astype(np.float64) / 255.0)[None]
+    correction = torch.from_numpy(g.normal(size=(1, 8)) * np.array([4e-3, 4e-3, 2e-3, 2e-3, 2e-3, 2e-3, 1e-3, 1e-3]))
+    field = homography.coefficient_field(correction, h, w, homography.basis_scale(size))
+    a = warp(b, field)
+    b = b.clone()
+    b[:, 0] = torch.from_numpy(texture(h, w, 7 * seed + 5).astype(np.float64) / 255.0)
+    return a.float(), b.float(), torch.zeros(1, 2, h, w), field.float()
+
+
+class LearnedStep(unittest.TestCase):
+    def test_untrained_it_is_the_weightless_step_in_and_out_of_the_network(self):
+        a, b, gyro, _ = frames_for(CORRECTION)
+        start = torch.zeros(1, 8)
+        with torch.no_grad():
+            want = registration.Registration(SIZE, 5.0)(a, b, gyro, start)
+            alone = LearnedRegistration(SIZE, 5.0)(a, b, gyro, start)
+            # A whole network's initialisation redraws every convolution, the step's too.
+            net = GyroFlowPlus(preset("mobile", SIZE, ["hd_solver_trust_px=5", "hd_solver_learned=true"]))
+            inside = net.registration(a, b, gyro, start)
+        scale = homography.basis_scale(SIZE)
+        for got in (alone, inside):
+            self.assertLess(rms_px(homography.coefficient_field(got - want, *SIZE, scale)), 1e-4)
+        self.assertGreater(rms_px(homography.coefficient_field(want, *SIZE, scale)), 0.15)
+
+    def test_weights_without_it_load_with_it_and_its_own_are_left_out_without_it(self):
+        plain = GyroFlowPlus(preset("mobile", SIZE))
+        learned = GyroFlowPlus(preset("mobile", SIZE, ["hd_solver_learned=true"]))
+        learned.load_state_dict(plain.state_dict())
+        self.assertTrue(all(float(p.abs().sum()) == 0.0 for p in learned.registration.confidence[2].parameters()))
+        with torch.no_grad():
+            learned.registration.delta[2].weight.fill_(0.01)
+        plain.load_state_dict(learned.state_dict())
+        self.assertFalse(any(k.startswith("registration.") for k in plain.state_dict()))
+        with self.assertRaises(ValueError):
+            preset("mobile", SIZE, ["hd_solver=false", "hd_solver_learned=true"])
+
+    def test_it_learns_to_align_frames_whose_red_channel_flickers(self):
+        size = (96, 128)
+        scale = homography.basis_scale(size)
+
+        def error(step, pairs):
+            fields = [homography.coefficient_field(step(a, b, g, torch.zeros(1, 8)), *size, scale) for a, b, g, _ in pairs]
+            return torch.stack([(f - p[3]).pow(2).sum(dim=1).mean().sqrt() for f, p in zip(fields, pairs)]).mean()
+
+        held_out = [flickering_pair(1000 + k) for k in range(6)]
+        training = [flickering_pair(k) for k in range(16)]
+        truth = float(torch.stack([p[3].pow(2).sum(dim=1).mean().sqrt() for p in held_out]).mean())
+        torch.manual_seed(0)
+        step = LearnedRegistration(size, 5.0)
+        with torch.no_grad():
+            before = float(error(step, held_out))
+        optimiser = torch.optim.Adam(step.parameters(), lr=3e-3)
+        for i in range(60):
+            loss = error(step, [training[i % len(training)]])
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+        with torch.no_grad():
+            after = float(error(step, held_out))
+        # The weightless step recovers little of the correction; the learned one most of it.
+        self.assertGreater(before, 0.6 * truth, f"weightless {before:.3f} px off of {truth:.3f}")
+        self.assertLess(after, 0.25 * before, f"{before:.3f} px off untrained, {after:.3f} px after 60 steps")
 
 
 if __name__ == "__main__":

@@ -57,6 +57,9 @@ class NetConfig:
     :mod:`gyrofuse_py.net.registration` (robust Gauss–Newton on the frames at the input size,
     no weights), whose correction moves the pixels by at most ``hd_solver_trust_px`` px RMS at
     the input size; checkpoints from before it existed load with it off.
+    ``hd_solver_learned`` makes that step learned (:mod:`gyrofuse_py.net.learned_registration`:
+    learned features, pixel weights and shrinkage, trained through its Gauss–Newton steps;
+    it starts as the weightless step); it needs ``hd_solver``.
     ``motion_search`` runs the motion search of :mod:`gyrofuse_py.net.motion_search` on the
     output flow (matching the frames around it for the independently moving objects, no
     weights); checkpoints from before it existed load with it off.
@@ -102,6 +105,7 @@ class NetConfig:
     input_normalisation: str = "none"
     hd_solver: bool = False
     hd_solver_trust_px: float = 0.5
+    hd_solver_learned: bool = False
     motion_search: bool = False
     shared_estimator: bool = True
     sgf: bool = True
@@ -142,6 +146,8 @@ class NetConfig:
             raise ValueError(f"{self.name}: cost_normalisation {self.cost_normalisation!r} not in {COST_NORMALISATIONS}")
         if self.input_normalisation not in INPUT_NORMALISATIONS:
             raise ValueError(f"{self.name}: input_normalisation {self.input_normalisation!r} not in {INPUT_NORMALISATIONS}")
+        if self.hd_solver_learned and not self.hd_solver:
+            raise ValueError(f"{self.name}: hd_solver_learned needs hd_solver")
         if not self.hd_solver_trust_px > 0.0:
             raise ValueError(f"{self.name}: hd_solver_trust_px must be > 0, not {self.hd_solver_trust_px}")
         if self.state not in STATES:
@@ -214,7 +220,7 @@ PRESETS = {c.name: c for c in (FULL, MOBILE)}
 OVERRIDABLE = ("cost_readout", "cost_normalisation", "input_normalisation", "search_range", "hd_mask_refine",
                "hd_solver", "hd_solver_trust_px", "motion_search", "shared_estimator", "sgf", "hd", "head_gain",
                "map_gain", "state", "fused_floor", "hd_flow_input", "hd_gain", "hd_mask", "hd_rebase",
-               "hd_level", "map_evidence")
+               "hd_level", "map_evidence", "hd_solver_learned")
 """The fields ``--set KEY=VALUE`` may change (scalars, and ``fused_floor`` as a comma-separated
 list of one value per decoded level, whose change keeps the preset's shapes consistent)."""
 

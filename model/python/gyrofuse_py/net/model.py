@@ -56,6 +56,7 @@ from torch import nn
 
 from . import homography
 from .motion_search import MotionSearch
+from .learned_registration import LearnedRegistration
 from .registration import Registration
 from .config import NetConfig
 from .layers import conv, cost_volume, he_initialise, local_contrast, resize, resize_flow, warp
@@ -347,7 +348,8 @@ class GyroFlowPlus(nn.Module):
         )
         self.hd = HomographyDecoder(cfg, act)
         self.readout = CostReadout(cfg.search_range, cfg.decoded_levels) if cfg.cost_readout else None
-        self.registration = Registration(cfg.input_size, cfg.hd_solver_trust_px) if cfg.hd_solver else None
+        step = LearnedRegistration if cfg.hd_solver_learned else Registration
+        self.registration = step(cfg.input_size, cfg.hd_solver_trust_px) if cfg.hd_solver else None
         self.motion_search = MotionSearch(cfg.input_size) if cfg.motion_search else None
         if weight_init == "he":
             he_initialise(self, act)
@@ -355,6 +357,16 @@ class GyroFlowPlus(nn.Module):
                 if isinstance(module, Stack):
                     module.scale_last()
             self.hd.zero_motion()
+            if isinstance(self.registration, LearnedRegistration):
+                self.registration.start_neutral()
+
+    def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
+        # A learned registration step's weights, loaded into a network built without it (say with
+        # ``hd_solver=false`` to see the learned head alone), are left out, as the step is.
+        if not isinstance(self.registration, LearnedRegistration):
+            for key in [k for k in state_dict if k.startswith(prefix + "registration.")]:
+                del state_dict[key]
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def forward(self, frame_a: torch.Tensor, frame_b: torch.Tensor, gyro_field: torch.Tensor) -> Outputs:
         cfg = self.cfg
@@ -404,7 +416,9 @@ class GyroFlowPlus(nn.Module):
             if i == cfg.hd_level:
                 if cfg.hd:
                     coeffs, _ = self.hd(fa, fb, gyro, fusion_map, residual * div)
-                if self.registration is not None:
+                if isinstance(self.registration, LearnedRegistration):
+                    coeffs = self.registration(frame_a, frame_b, gyro_field, coeffs)
+                elif self.registration is not None:
                     with torch.no_grad():
                         solved = self.registration(frame_a, frame_b, gyro_field, coeffs.detach())
                     coeffs = coeffs + (solved - coeffs.detach())

@@ -125,9 +125,19 @@ def solve_spd(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 def _raw_jacobian(gx: torch.Tensor, gy: torch.Tensor, x: torch.Tensor, y: torch.Tensor, scale: float) -> torch.Tensor:
-    """``(N, 8, H, W)``: ``s · ∇Ĩ · b_k`` for the 8 polynomial bases (order of :mod:`.homography`)."""
+    """``(N, 8, H, W)``: ``s · ∇Ĩ · b_k`` for the 8 polynomial bases (order of :mod:`.homography`);
+    for ``C`` channels ``(N, 8, H, C·W)``, each channel's row beside the others' (a channel is
+    one more set of pixels to the normal equations)."""
     terms = [gx, gy, gx * x, gy * y, gx * y, gy * x, gx * x * x + gy * x * y, gx * x * y + gy * y * y]
-    return torch.cat([t.expand_as(gx) for t in terms], dim=1) * scale
+    if gx.shape[1] == 1:
+        return torch.cat([t.expand_as(gx) for t in terms], dim=1) * scale
+    return torch.stack([side_by_side(t.expand_as(gx)) for t in terms], dim=1)[:, :, 0] * scale
+
+
+def side_by_side(image: torch.Tensor) -> torch.Tensor:
+    """``(N, C, H, W) -> (N, 1, H, C·W)``: the channels of each row laid end to end."""
+    n, c, h, w = image.shape
+    return image.permute(0, 2, 1, 3).reshape(n, 1, h, c * w)
 
 
 def _normal_equations(raw: torch.Tensor, rho: torch.Tensor, r: torch.Tensor, transform: torch.Tensor):
@@ -176,8 +186,8 @@ class Registration(torch.nn.Module):
             t, xs, ys = self.transform, self.x, self.y
         else:  # a training crop: computed here (the exported graph has the input size)
             t, xs, ys = (v.to(frame_a.device) for v in self.grid(h, w))
-        grey_a = smooth(frame_a.mean(dim=1, keepdim=True))
-        grey_b = smooth(frame_b.mean(dim=1, keepdim=True))
+        grey_a, grey_b = self.features(frame_a), self.features(frame_b)
+        channels = grey_a.shape[1]
         ax, ay = central_differences(grey_a)
         eye = torch.eye(8, dtype=start.dtype, device=start.device)
         weights = torch.zeros_like(start)  # orthonormal-basis weights of the correction
@@ -188,12 +198,15 @@ class Registration(torch.nn.Module):
             inside = in_view(flow)
             bx, by = central_differences(seen)
             r = seen - grey_a
+            magnitude = r.abs() if channels == 1 else torch.sqrt((r * r).sum(dim=1, keepdim=True) + 1e-12)
             # The scale from every other pixel of every other row: a quarter of the bisection's cost.
-            sigma = 1.4826 * masked_median(r[..., ::MEDIAN_STRIDE, ::MEDIAN_STRIDE].abs(), inside[..., ::MEDIAN_STRIDE, ::MEDIAN_STRIDE]) + 1e-9
-            rho = inside / (1.0 + (r / (CAUCHY_SCALE * sigma)) ** 2)
-            normal, gradient = _normal_equations(
-                _raw_jacobian(0.5 * (ax + bx), 0.5 * (ay + by), xs, ys, self.scale), rho, r, t
-            )
+            sigma = 1.4826 * masked_median(magnitude[..., ::MEDIAN_STRIDE, ::MEDIAN_STRIDE], inside[..., ::MEDIAN_STRIDE, ::MEDIAN_STRIDE]) + 1e-9
+            rho = inside / (1.0 + (magnitude / (CAUCHY_SCALE * sigma)) ** 2)
+            rho = self.weigh(rho, magnitude, sigma, ax, ay, frame_a)
+            jacobian = _raw_jacobian(0.5 * (ax + bx), 0.5 * (ay + by), xs, ys, self.scale)
+            if channels > 1:
+                rho, r = side_by_side(rho.expand_as(r)), side_by_side(r)
+            normal, gradient = _normal_equations(jacobian, rho, r, t)
             n = normal.shape[0]
             diagonal = (normal * eye).sum(dim=(1, 2)) / 8.0
             damping = (DAMPING * diagonal + FLOOR * h * w).view(n, 1, 1)
@@ -203,7 +216,25 @@ class Registration(torch.nn.Module):
             coeffs = start + torch.matmul(weights, t)
         # Shrinkage by the signal-to-noise ratio of the last step's residual.
         dims = (1, 2, 3)
-        texture = ((ax * ax + ay * ay) * inside).sum(dim=dims) / (inside.sum(dim=dims) + 1.0)
+        energy = ax * ax + ay * ay
+        if channels > 1:
+            energy = energy.sum(dim=1, keepdim=True)
+        texture = (energy * inside).sum(dim=dims) / (inside.sum(dim=dims) + 1.0)
         snr = (texture / (sigma.reshape(-1) ** 2)).reshape(-1, 1)
-        weights = weights * (snr / (snr + SNR_HALF))
+        weights = weights * (snr / (snr + self.snr_half()))
         return start + torch.matmul(weights, t)
+
+    def features(self, frame: torch.Tensor) -> torch.Tensor:
+        """``(N, C, H, W)``: what is aligned, here the smoothed grey (``C = 1``)."""
+        return smooth(frame.mean(dim=1, keepdim=True))
+
+    def weigh(self, rho: torch.Tensor, magnitude: torch.Tensor, sigma: torch.Tensor, ax: torch.Tensor, ay: torch.Tensor,
+              frame_a: torch.Tensor) -> torch.Tensor:
+        """The pixels' weights ``ρ`` of a step, given its residuals' magnitude ``magnitude``, their
+        scale ``σ``, the gradients of frame a's features and frame a itself: here the Cauchy
+        weights as they are."""
+        return rho
+
+    def snr_half(self):
+        """The signal-to-noise ratio at which the correction is halved (step 6)."""
+        return SNR_HALF
