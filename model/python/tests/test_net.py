@@ -750,6 +750,33 @@ class WithTheTool(unittest.TestCase):
         self.assertEqual(code, 2)
         self.assertIn("no ground truth", err.getvalue())
 
+    def test_training_only_a_prefix_keeps_the_rest_as_loaded(self):
+        from gyrofuse_py.training import train
+
+        first = Path(self.tmp.name) / "before-only"
+        args = ["--data", str(self.data), "--size", "mobile", "--input-size", "96x64", "--crop", "64x64", "--batch", "1",
+                "--supervised-steps", "2", "--stage1-steps", "0", "--stage2-steps", "0", "--quiet", "--threads", "1",
+                "--log-every", "1", "--set", "motion_search=false", "--set", "hd_solver=true",
+                "--set", "hd_solver_learned=true", "--supervised-hd-weight", "1"]
+        self.assertEqual(train.main(args + ["--out", str(first)]), 0)
+        only = Path(self.tmp.name) / "registration-only"
+        self.assertEqual(train.main(args + ["--init", str(first / "checkpoint.pt"), "--train-only", "registration.",
+                                            "--supervised-flow-weight", "0", "--lr", "1e-2", "--out", str(only)]), 0)
+        before = torch.load(first / "checkpoint.pt", weights_only=False)["model"]
+        after = torch.load(only / "checkpoint.pt", weights_only=False)["model"]
+        changed = {k for k in before if not torch.equal(before[k], after[k])}
+        self.assertTrue(changed, "the learned registration step trained")
+        self.assertTrue(all(k.startswith("registration.") for k in changed), sorted(changed)[:3])
+        # Without the flow's term the loss is the homography field's alone.
+        line = json.loads((only / "log.jsonl").read_text().splitlines()[0])
+        self.assertAlmostEqual(line["total"], line["hd_epe"], places=6)
+        self.assertNotAlmostEqual(line["epe"], 0.0)
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            code = train.main(args + ["--train-only", "nothing.", "--out", str(Path(self.tmp.name) / "none")])
+        self.assertEqual(code, 2)
+        self.assertIn("no parameter", err.getvalue())
+
     def test_training_resumes_into_the_supervised_stage_bit_for_bit(self):
         from gyrofuse_py.training import train
 

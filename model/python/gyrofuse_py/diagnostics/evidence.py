@@ -31,6 +31,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from ..net import homography  # noqa: E402
+from ..net.config import add_override_argument  # noqa: E402
 from ..net.layers import resize_flow  # noqa: E402
 from ..training.checkpoint import load_network  # noqa: E402
 from ..training.data import PairSet  # noqa: E402
@@ -132,9 +133,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--limit", type=int, default=50)
     p.add_argument("--gyro-mode", default="slerp")
     p.add_argument("--threads", type=int, default=1)
+    add_override_argument(p)
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
-    net, _ = load_network(args.checkpoint, overrides=["motion_search=false", "hd_solver=false"])
+    # The learned layers alone unless --set puts a weightless stage (or a learned registration) back.
+    net, _ = load_network(args.checkpoint, overrides=["motion_search=false", "hd_solver=false", *args.set])
     pairs = PairSet(args.data, args.split, args.gyro_mode, tuple(net.cfg.input_size), args.limit, truth=True, camera=True)
     rows = [pair_scores(net, pair) for pair in pairs.pairs]
     names = list(dict.fromkeys(k for row in rows for k in row))
@@ -142,6 +145,11 @@ def main(argv: list[str] | None = None) -> int:
     for name in names:
         values = [row[name] for row in rows if name in row]
         print(f"  {name:32s} {np.mean(values):.4f}")
+    categories = list(dict.fromkeys(pair.sample.category for pair in pairs.pairs))
+    print("  per category:", " / ".join(categories))
+    for name in ("HD field: camera", "HD field: camera, gyro"):
+        means = [np.mean([row[name] for row, pair in zip(rows, pairs.pairs) if pair.sample.category == c]) for c in categories]
+        print(f"  {name:32s} " + " / ".join(f"{m:.4f}" for m in means))
     return 0
 
 

@@ -43,10 +43,11 @@ def calibration_inputs(data, split, mode, size, count, real_frames=None, real_lo
         for _, a, b, gyro in real_pairs(real_frames, real_log, real_camera, real_pairs_list, mode):
             yield _inputs(*preprocess(a, b, gyro, size))
 
-KEEP_F32 = ("/last",)
+KEEP_F32 = ("/last", "/registration/")
 """Convolutions kept in f32 (name fragments): the last layer of every block, whose output is a
 flow correction, a fusion-map logit or a mask in pixels or probabilities — an 8-bit output there
-adds noise straight to the flow."""
+adds noise straight to the flow; and the learned registration step's (``hd_solver_learned``),
+whose features are aligned to a hundredth of a pixel."""
 
 
 def quantize(f32_path: str | Path, int8_path: str | Path, inputs: list[dict], keep_f32=KEEP_F32, per_channel: bool = False) -> None:

@@ -116,6 +116,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--supervised-levels-weight", type=float, default=0.0, metavar="W",
                    help="stage 0 also supervises every decoded level's flow (losses.levels_epe), at this weight "
                         "(default 0: the final flow only)")
+    p.add_argument("--supervised-flow-weight", type=float, default=1.0, metavar="W",
+                   help="stage 0's weight of the final flow's error (0: train only what the other terms reach)")
+    p.add_argument("--train-only", action="append", default=[], metavar="PREFIX",
+                   help="train only the parameters whose names start with PREFIX (repeatable; "
+                        "e.g. registration. for a learned registration step); the rest stay as loaded")
     p.add_argument("--stage1-steps", type=int, default=2000)
     p.add_argument("--stage2-steps", type=int, default=1000)
     p.add_argument("--stage3-steps", type=int, default=0, help="stage 2 plus the paper's smoothness weight and a prior on the residual over the gyro field")
@@ -161,8 +166,9 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
 
 
 def supervised_loss(out, gyro, truth, valid, *camera, hd_weight: float = 0.0, levels_weight: float = 0.0,
-                    proposal_weight: float = 0.0, map_weight: float = 0.0, seen: torch.Tensor | None = None) -> LossTerms:
-    """Stage 0's loss: the mean end-point error of the final flow against the truth, plus
+                    proposal_weight: float = 0.0, map_weight: float = 0.0, seen: torch.Tensor | None = None,
+                    flow_weight: float = 1.0) -> LossTerms:
+    """Stage 0's loss: ``flow_weight`` times the mean end-point error of the final flow against the truth, plus
     ``levels_weight`` times the decoded levels' (:func:`~.losses.levels_epe`), ``proposal_weight``
     times the finest fusion's proposal's (``Outputs.proposal``), ``map_weight`` times the fusion
     map's choice loss (:func:`~.losses.map_choice`, against ``seen``, the gyro field the network
@@ -172,7 +178,7 @@ def supervised_loss(out, gyro, truth, valid, *camera, hd_weight: float = 0.0, le
     the gyro field's own errors are logged beside them."""
     epe = mean_epe(out.flow, truth, valid)
     parts = {"epe": float(epe.detach()), "epe_gyro": float(mean_epe(gyro, truth, valid))}
-    total = epe
+    total = flow_weight * epe
     if levels_weight > 0.0:
         levels = levels_epe(out.levels, truth, valid)
         total = total + levels_weight * levels
@@ -229,7 +235,15 @@ def main(argv: list[str] | None = None) -> int:
     torch.manual_seed(args.seed)
     net = GyroFlowPlus(cfg, args.weight_init).to(device)
     model = torch.nn.parallel.DistributedDataParallel(net) if distributed else net
-    optimiser = torch.optim.Adam(net.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
+    trained = [p for name, p in net.named_parameters() if not args.train_only or name.startswith(tuple(args.train_only))]
+    if not trained:
+        print(f"--train-only {' '.join(args.train_only)}: no parameter of the network has that prefix", file=sys.stderr)
+        return 2
+    for p in net.parameters():
+        p.requires_grad_(False)
+    for p in trained:
+        p.requires_grad_(True)
+    optimiser = torch.optim.Adam(trained, lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
     total_steps = args.supervised_steps + args.stage1_steps + args.stage2_steps + args.stage3_steps
     step = 0
     rng = np.random.default_rng(args.seed)
@@ -294,7 +308,8 @@ def main(argv: list[str] | None = None) -> int:
             loss = supervised_loss(model(a, b, seen), gf, *truth, hd_weight=args.supervised_hd_weight,
                                    levels_weight=args.supervised_levels_weight,
                                    proposal_weight=args.supervised_proposal_weight,
-                                   map_weight=args.supervised_map_weight, seen=seen)
+                                   map_weight=args.supervised_map_weight, seen=seen,
+                                   flow_weight=args.supervised_flow_weight)
         else:
             seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng, args.gyro_jitter_share)
             both = model(torch.cat([a, b]), torch.cat([b, a]), seen)
@@ -302,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
             loss = total_loss(forward, backward, a, b, gf, gb, STAGE3 if stage == 3 else weights, use_occlusion=stage >= 2, use_census=stage >= 2)
         optimiser.zero_grad(set_to_none=True)
         loss.total.backward()
-        torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
+        torch.nn.utils.clip_grad_norm_(trained, 10.0)
         optimiser.step()
         step += 1
         if bar is not None:
