@@ -776,6 +776,12 @@ class WithTheTool(unittest.TestCase):
             code = train.main(args + ["--train-only", "nothing.", "--out", str(Path(self.tmp.name) / "none")])
         self.assertEqual(code, 2)
         self.assertIn("no parameter", err.getvalue())
+        # Several --data folders are one training set, in order.
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            code = train.main([*args[:2], str(self.data), *args[2:], "--limit", "1", "--out", str(Path(self.tmp.name) / "two")])
+        self.assertEqual(code, 0)
+        self.assertIn(" 2 training pairs", err.getvalue())
 
     def test_training_resumes_into_the_supervised_stage_bit_for_bit(self):
         from gyrofuse_py.training import train

@@ -90,7 +90,8 @@ def parse_size(text: str) -> tuple[int, int]:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m gyrofuse_py train", description=__doc__.split("\n")[0])
-    p.add_argument("--data", required=True, help="training dataset folder (gyrofuse synth, or a GHOF training folder)")
+    p.add_argument("--data", required=True, nargs="+", metavar="DIR",
+                   help="training dataset folder(s) (gyrofuse synth, or a GHOF training folder); several are one set, in order")
     p.add_argument("--train-split", default="train")
     p.add_argument("--val", help="validation dataset folder (gyrofuse synth, with ground truth)")
     p.add_argument("--val-split", default="val")
@@ -141,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=20241213)
     p.add_argument("--threads", type=int, default=0, help="CPU threads (0: every core)")
     p.add_argument("--device", default="cpu")
-    p.add_argument("--limit", type=int, help="use only the first N training samples")
+    p.add_argument("--limit", type=int, help="use only the first N training samples of each --data folder")
     p.add_argument("--log-every", type=int, default=20)
     p.add_argument("--val-every", type=int, default=500)
     p.add_argument("--checkpoint-every", type=int, default=200)
@@ -273,9 +274,12 @@ def main(argv: list[str] | None = None) -> int:
 
         progress = lambda items, total: tqdm(items, total=total, desc="loading", unit="pair", leave=False)  # noqa: E731
     try:
-        train = PairSet(args.data, args.train_split, args.gyro_mode, cfg.input_size, args.limit, progress,
+        sets = [PairSet(folder, args.train_split, args.gyro_mode, cfg.input_size, args.limit, progress,
                         truth=args.supervised_steps > 0 and step < args.supervised_steps,
-                        camera=args.supervised_hd_weight > 0)
+                        camera=args.supervised_hd_weight > 0) for folder in args.data]
+        train = sets[0]
+        for more in sets[1:]:
+            train.pairs += more.pairs
     except DatasetError as e:
         print(f"--data: {e}", file=sys.stderr)
         return 2
