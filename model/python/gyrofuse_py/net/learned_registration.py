@@ -1,4 +1,4 @@
-"""The homography decoder as a learned Lucas–Kanade (``NetConfig.hd_solver = "learned"``): the
+"""The homography decoder as a learned Lucas–Kanade (``NetConfig.hd_solver_learned``): the
 registration step of :mod:`.registration` run on learned features with learned pixel weights,
 trained through its Gauss–Newton steps.
 
