@@ -67,10 +67,13 @@ class LearnedRegistration(Registration):
         grey = frame.mean(dim=1, keepdim=True) / math.sqrt(FEATURES)
         return smooth(grey + self.delta(frame - 0.5))
 
-    def weigh(self, rho, magnitude, sigma, ax, ay, frame_a):
-        gradient = torch.sqrt((ax * ax + ay * ay).sum(dim=1, keepdim=True) + 1e-12)
+    def weighing_context(self, frame_a, ax, ay):
+        return torch.sqrt((ax * ax + ay * ay).sum(dim=1, keepdim=True) + 1e-12), frame_a - 0.5
+
+    def weigh(self, rho, magnitude, sigma, context):
+        gradient, colour = context
         scale = sigma.detach()
-        evidence = torch.cat([magnitude / scale, gradient / scale, frame_a - 0.5], dim=1)
+        evidence = torch.cat([magnitude / scale, gradient / scale, colour], dim=1)
         return rho * 2.0 * torch.sigmoid(self.confidence(evidence))
 
     def snr_half(self):

@@ -125,17 +125,14 @@ def solve_spd(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 def _raw_jacobian(gx: torch.Tensor, gy: torch.Tensor, x: torch.Tensor, y: torch.Tensor, scale: float) -> torch.Tensor:
-    """``(N, 8, H, W)``: ``s · ∇Ĩ · b_k`` for the 8 polynomial bases (order of :mod:`.homography`);
-    for ``C`` channels ``(N, 8, H, C·W)``, each channel's row beside the others' (a channel is
-    one more set of pixels to the normal equations)."""
+    """``(N, 8, H, W)``: ``s · ∇Ĩ · b_k`` for the 8 polynomial bases (order of :mod:`.homography`)."""
     terms = [gx, gy, gx * x, gy * y, gx * y, gy * x, gx * x * x + gy * x * y, gx * x * y + gy * y * y]
-    if gx.shape[1] == 1:
-        return torch.cat([t.expand_as(gx) for t in terms], dim=1) * scale
-    return torch.stack([side_by_side(t.expand_as(gx)) for t in terms], dim=1)[:, :, 0] * scale
+    return torch.cat([t.expand_as(gx) for t in terms], dim=1) * scale
 
 
 def side_by_side(image: torch.Tensor) -> torch.Tensor:
-    """``(N, C, H, W) -> (N, 1, H, C·W)``: the channels of each row laid end to end."""
+    """``(N, C, H, W) -> (N, 1, H, C·W)``: the channels of each row laid end to end, so that to the
+    normal equations a feature channel is one more set of pixels."""
     n, c, h, w = image.shape
     return image.permute(0, 2, 1, 3).reshape(n, 1, h, c * w)
 
@@ -189,6 +186,8 @@ class Registration(torch.nn.Module):
         grey_a, grey_b = self.features(frame_a), self.features(frame_b)
         channels = grey_a.shape[1]
         ax, ay = central_differences(grey_a)
+        context = self.weighing_context(frame_a, ax, ay)
+        row_x = xs if channels == 1 else xs.repeat(1, 1, 1, channels)  # the columns of side_by_side
         eye = torch.eye(8, dtype=start.dtype, device=start.device)
         weights = torch.zeros_like(start)  # orthonormal-basis weights of the correction
         coeffs = start
@@ -202,11 +201,11 @@ class Registration(torch.nn.Module):
             # The scale from every other pixel of every other row: a quarter of the bisection's cost.
             sigma = 1.4826 * masked_median(magnitude[..., ::MEDIAN_STRIDE, ::MEDIAN_STRIDE], inside[..., ::MEDIAN_STRIDE, ::MEDIAN_STRIDE]) + 1e-9
             rho = inside / (1.0 + (magnitude / (CAUCHY_SCALE * sigma)) ** 2)
-            rho = self.weigh(rho, magnitude, sigma, ax, ay, frame_a)
-            jacobian = _raw_jacobian(0.5 * (ax + bx), 0.5 * (ay + by), xs, ys, self.scale)
+            rho = self.weigh(rho, magnitude, sigma, context)
+            gx, gy = 0.5 * (ax + bx), 0.5 * (ay + by)
             if channels > 1:
-                rho, r = side_by_side(rho.expand_as(r)), side_by_side(r)
-            normal, gradient = _normal_equations(jacobian, rho, r, t)
+                gx, gy, rho, r = side_by_side(gx), side_by_side(gy), side_by_side(rho.expand_as(r)), side_by_side(r)
+            normal, gradient = _normal_equations(_raw_jacobian(gx, gy, row_x, ys, self.scale), rho, r, t)
             n = normal.shape[0]
             diagonal = (normal * eye).sum(dim=(1, 2)) / 8.0
             damping = (DAMPING * diagonal + FLOOR * h * w).view(n, 1, 1)
@@ -228,11 +227,14 @@ class Registration(torch.nn.Module):
         """``(N, C, H, W)``: what is aligned, here the smoothed grey (``C = 1``)."""
         return smooth(frame.mean(dim=1, keepdim=True))
 
-    def weigh(self, rho: torch.Tensor, magnitude: torch.Tensor, sigma: torch.Tensor, ax: torch.Tensor, ay: torch.Tensor,
-              frame_a: torch.Tensor) -> torch.Tensor:
+    def weighing_context(self, frame_a: torch.Tensor, ax: torch.Tensor, ay: torch.Tensor):
+        """What :meth:`weigh` reads of frame a and its features' gradients, the same at every
+        step (computed once): here nothing."""
+        return None
+
+    def weigh(self, rho: torch.Tensor, magnitude: torch.Tensor, sigma: torch.Tensor, context) -> torch.Tensor:
         """The pixels' weights ``ρ`` of a step, given its residuals' magnitude ``magnitude``, their
-        scale ``σ``, the gradients of frame a's features and frame a itself: here the Cauchy
-        weights as they are."""
+        scale ``σ`` and :meth:`weighing_context`: here the Cauchy weights as they are."""
         return rho
 
     def snr_half(self):

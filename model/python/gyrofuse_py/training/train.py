@@ -236,14 +236,12 @@ def main(argv: list[str] | None = None) -> int:
     torch.manual_seed(args.seed)
     net = GyroFlowPlus(cfg, args.weight_init).to(device)
     model = torch.nn.parallel.DistributedDataParallel(net) if distributed else net
-    trained = [p for name, p in net.named_parameters() if not args.train_only or name.startswith(tuple(args.train_only))]
+    for name, p in net.named_parameters():
+        p.requires_grad_(not args.train_only or name.startswith(tuple(args.train_only)))
+    trained = [p for p in net.parameters() if p.requires_grad]
     if not trained:
         print(f"--train-only {' '.join(args.train_only)}: no parameter of the network has that prefix", file=sys.stderr)
         return 2
-    for p in net.parameters():
-        p.requires_grad_(False)
-    for p in trained:
-        p.requires_grad_(True)
     optimiser = torch.optim.Adam(trained, lr=args.lr, betas=(0.9, 0.999), eps=1e-7)
     total_steps = args.supervised_steps + args.stage1_steps + args.stage2_steps + args.stage3_steps
     step = 0
