@@ -101,9 +101,22 @@ fn orientation(motion: Motion, t_ns: f64) -> Rotation3<f64> {
 }
 
 /// Matches of frame `n` → `n + 1` on a grid, with the true readout; `noise` px per coordinate
-/// and every `outlier_every`-th match moved at random.
+/// and every `outlier_every`-th match moved at random. The camera centre moves at `velocity`
+/// (world, m/s) past points 1.5–6 m away.
 fn matches(
     motion: Motion,
+    n: i64,
+    true_skew_ns: f64,
+    noise: f64,
+    outlier_every: usize,
+    rng: &mut Lcg,
+) -> (Frame, Frame, Vec<PointMatch>) {
+    travelling_matches(motion, Vector3::zeros(), n, true_skew_ns, noise, outlier_every, rng)
+}
+
+fn travelling_matches(
+    motion: Motion,
+    velocity: Vector3<f64>,
     n: i64,
     true_skew_ns: f64,
     noise: f64,
@@ -125,15 +138,17 @@ fn matches(
     for gy in 0..12 {
         for gx in 0..16 {
             let (xa, ya) = (25.0 + gx as f64 * 50.0 + 3.0 * gy as f64, 20.0 + gy as f64 * 50.0);
+            let centre = |t_ns: f64| velocity * ((t_ns - ORIGIN_NS as f64) * 1e-9);
             let ca = orientation(motion, row_time(&a, ya));
             let ray = k_inv * Vector3::new(xa, ya, 1.0);
-            let world = ca * ray;
+            let depth = 1.5 + 4.5 * f64::from((gx * 7 + gy * 3) % 10) / 9.0;
+            let world = centre(row_time(&a, ya)) + ca * ray * depth;
             // The row that sees it in b depends on when that row is read: fixed point.
             let mut yb = ya;
             let mut xb = xa;
             for _ in 0..8 {
-                let cb = orientation(motion, row_time(&b, yb));
-                let p = k * (cb.inverse() * world);
+                let t_b = row_time(&b, yb);
+                let p = k * (orientation(motion, t_b).inverse() * (world - centre(t_b)));
                 (xb, yb) = (p.x / p.z, p.y / p.z);
             }
             let mut m = PointMatch {
@@ -190,6 +205,43 @@ fn outliers_and_a_noisy_400_hz_gyro_still_give_the_offset() {
     assert!((e.gyro_time_offset_ns - true_offset).abs() < 300_000, "{e:?}");
     assert!((e.readout_ns as f64 / true_skew - 1.0).abs() < 0.02, "{e:?}");
     assert!(e.inlier_fraction > 0.7 && e.inlier_fraction < 0.9, "a fifth are outliers: {e:?}");
+}
+
+#[test]
+fn a_travelling_camera_gives_the_offset_when_its_direction_is_estimated() {
+    // A walk at 1 m/s, mostly sideways, past points 1.5–6 m away: parallax of 2–10 px per frame
+    // against the 0.05–0.1 px that 1 ms of offset moves a point. The rotation-only model reads
+    // the parallax as time; one direction of travel for the window takes it out.
+    let (true_offset, true_skew) = (6_200_000i64, 28_000_000.0);
+    let cam = camera(0);
+    let history = gyro(Motion::Shake, &cam, 1000.0, 0.0, true_offset);
+    let walk = Vector3::new(0.9, 0.1, 0.4);
+    let fill = |sync: &mut SyncEstimator<16, 256>| {
+        let mut rng = Lcg(23);
+        for n in 0..11 {
+            let (a, b, m) = travelling_matches(Motion::Shake, walk, n, true_skew, 0.1, 0, &mut rng);
+            sync.add_pair(&cam, &a, &b, &m).unwrap();
+        }
+    };
+    let translating = SyncConfig { estimate_translation: true, ..SyncConfig::default() };
+    let mut sync = estimator(translating);
+    fill(&mut sync);
+    let e = sync.estimate(&history, &cam).unwrap();
+    // Noiseless matches give it to 0.1 µs; the 0.1 px noise, measured across the lines only,
+    // leaves tens of µs, which the deviation must own.
+    let error = (e.gyro_time_offset_ns - true_offset).abs() as f64;
+    assert!(error < 100_000.0 && error < 4.0 * e.offset_std_ns, "{e:?}");
+    assert!((e.readout_ns as f64 / true_skew - 1.0).abs() < 0.01, "{e:?}");
+    assert!(e.inlier_rms_px < 0.2, "the parallax is along the lines: {e:?}");
+    // The same matches under the rotation-only model: refused or off by far more.
+    let mut rotation_only = estimator(SyncConfig::default());
+    fill(&mut rotation_only);
+    let r = rotation_only.estimate(&history, &cam);
+    let off = |e: &gyrofuse_core::SyncEstimate| (e.gyro_time_offset_ns - true_offset).abs();
+    assert!(
+        matches!(r, Err(SyncError::Uncertain { .. })) || r.as_ref().is_ok_and(|e| off(e) > 500_000),
+        "{r:?}"
+    );
 }
 
 #[test]

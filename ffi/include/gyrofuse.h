@@ -437,8 +437,9 @@ typedef struct {
   // Most matches the tracker finds per pair, 1..=`GYROFUSE_SYNC_MAX_MATCHES` (default
   // 300, the host tool's). The tracker's other settings are its defaults.
   uint32_t tracker_max_corners;
-  // Zero (reserved for later settings; must be 0).
-  uint32_t reserved;
+  // Non-zero: the camera also travels (a walk, a drive); estimate one direction of travel
+  // and measure each match across its epipolar line (docs/sync.md). Zero: rotation only.
+  uint32_t estimate_translation;
 } gyrofuse_sync_config;
 
 // One scene point seen at `a` in frame a and at `b` in frame b, stream px (x right, y down,

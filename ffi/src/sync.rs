@@ -76,8 +76,9 @@ pub struct gyrofuse_sync_config {
     /// Most matches the tracker finds per pair, 1..=`GYROFUSE_SYNC_MAX_MATCHES` (default
     /// 300, the host tool's). The tracker's other settings are its defaults.
     pub tracker_max_corners: u32,
-    /// Zero (reserved for later settings; must be 0).
-    pub reserved: u32,
+    /// Non-zero: the camera also travels (a walk, a drive); estimate one direction of travel
+    /// and measure each match across its epipolar line (docs/sync.md). Zero: rotation only.
+    pub estimate_translation: u32,
 }
 
 impl gyrofuse_sync_config {
@@ -100,7 +101,7 @@ impl gyrofuse_sync_config {
         min_points: 0,
         iterations: 0,
         tracker_max_corners: 0,
-        reserved: 0,
+        estimate_translation: 0,
     };
 
     /// The defaults: the core's [`SyncConfig`] and [`TrackerConfig`] defaults, read from them
@@ -126,7 +127,7 @@ impl gyrofuse_sync_config {
             min_points: count(s.min_points),
             iterations: count(s.iterations),
             tracker_max_corners: count(t.max_corners),
-            reserved: 0,
+            estimate_translation: u32::from(s.estimate_translation),
         }
     }
 
@@ -138,6 +139,7 @@ impl gyrofuse_sync_config {
             robust_scale_px: self.robust_scale_px,
             estimate_readout: self.estimate_readout != 0,
             estimate_bias: false,
+            estimate_translation: self.estimate_translation != 0,
             readout_bounds: (self.readout_min_factor, self.readout_max_factor),
             readout_start_ns: (self.readout_start_ns >= 0).then_some(self.readout_start_ns),
             min_pairs: self.min_pairs as usize,
@@ -148,7 +150,6 @@ impl gyrofuse_sync_config {
         };
         sync.validate().map_err(|_| GYROFUSE_BAD_CONFIG)?;
         if !(1..=GYROFUSE_SYNC_MAX_MATCHES).contains(&self.tracker_max_corners)
-            || self.reserved != 0
             || self.max_plane_width == 0
             || self.max_plane_height == 0
             || self.max_plane_width > 65535
@@ -457,7 +458,6 @@ mod tests {
             gyrofuse_sync_config { min_pairs: 1, ..d },
             gyrofuse_sync_config { max_plane_width: 0, ..d },
             gyrofuse_sync_config { tracker_max_corners: 5000, ..d },
-            gyrofuse_sync_config { reserved: 1, ..d },
             gyrofuse_sync_config { search_step_ns: 0, ..d },
         ] {
             assert_eq!(bad.check().unwrap_err(), GYROFUSE_BAD_CONFIG, "{bad:?}");

@@ -27,7 +27,9 @@ use std::path::{Path, PathBuf};
 
 use gyrofuse::capi::*;
 use gyrofuse::gyrofuse_result::{self, *};
-use gyrofuse::{gyrofuse_config, gyrofuse_point_match, gyrofuse_sync_estimate};
+use gyrofuse::{
+    gyrofuse_config, gyrofuse_point_match, gyrofuse_sync_config, gyrofuse_sync_estimate,
+};
 use gyrofuse_core::{
     CameraModel, DeviceToCamera, Frame, GyroHistory, GyroSample, HistoryConfig, Intrinsics,
     LensFacing, PointMatch, ReadoutDirection, RowInstant, SyncConfig, SyncError, SyncEstimate,
@@ -62,9 +64,12 @@ fn engine_config(camera: &CameraModel, degrees: u32, readout_ns: i64) -> gyrofus
     }
 }
 
-/// An engine with default sync.
-fn new_engine(config: &gyrofuse_config) -> *mut gyrofuse_engine {
-    let sync = gyrofuse_sync_config_default();
+/// An engine with default sync, or with the translating model too.
+fn new_engine(config: &gyrofuse_config, translation: bool) -> *mut gyrofuse_engine {
+    let sync = gyrofuse_sync_config {
+        estimate_translation: u32::from(translation),
+        ..gyrofuse_sync_config_default()
+    };
     let mut e = std::ptr::null_mut();
     // SAFETY: valid pointers.
     assert_eq!(unsafe { gyrofuse_engine_new_with_sync(config, &sync, &mut e) }, GYROFUSE_OK);
@@ -128,10 +133,17 @@ fn big_stack(f: impl FnOnce() + Send + 'static) {
 
 #[test]
 fn the_c_path_gives_the_host_estimate_on_the_real_recording() {
-    big_stack(real_recording);
+    big_stack(|| real_recording(false));
 }
 
-fn real_recording() {
+/// The translating model: the car drives forward, and with its direction estimated the
+/// recording gets an estimate (the rotation-only model refuses it), the same through C.
+#[test]
+fn the_c_path_gives_the_host_estimate_with_the_translating_model() {
+    big_stack(|| real_recording(true));
+}
+
+fn real_recording(translation: bool) {
     let dir = data_dir();
     let log = dir.join("gyro_dump.txt");
     assert!(log.exists(), "{} is missing (set GYROFUSE_DATA)", log.display());
@@ -149,12 +161,15 @@ fn real_recording() {
         &frames,
         (FIRST_PAIR, LAST_PAIR),
         &TrackerConfig::default(),
-        SyncConfig::default(),
+        SyncConfig { estimate_translation: translation, ..SyncConfig::default() },
     )
     .unwrap();
+    if translation {
+        assert!(host.estimate.is_ok(), "the translating model estimates: {:?}", host.estimate);
+    }
 
     let camera = profile.camera;
-    let e = new_engine(&engine_config(&camera, 90, profile.readout_ns));
+    let e = new_engine(&engine_config(&camera, 90, profile.readout_ns), translation);
     let replay = gyrofuse_io::replay::Replay::new(
         &loaded.log.gyro,
         &loaded.frames,
@@ -278,7 +293,7 @@ fn synthetic() {
         landing_row: gyrofuse::config::GYROFUSE_LANDING_ROW_SOLVED,
         ..engine_config(&synthetic_camera(TRUE_OFFSET_NS), 90, TRUE_READOUT_NS)
     };
-    let truth = new_engine(&truth_config);
+    let truth = new_engine(&truth_config, false);
     push_gyro(truth, &gyro);
     let (w, h) = (320usize, 240usize);
     let mut pairs: Vec<Vec<gyrofuse_point_match>> = Vec::new();
@@ -315,7 +330,7 @@ fn synthetic() {
     }
 
     // Through C: an engine declaring offset 0 and a readout 10 % short.
-    let e = new_engine(&engine_config(&synthetic_camera(0), 90, DECLARED_READOUT_NS));
+    let e = new_engine(&engine_config(&synthetic_camera(0), 90, DECLARED_READOUT_NS), false);
     push_gyro(e, &gyro);
     for n in 0..=PAIRS {
         push_frame(e, &frame(n, -1));

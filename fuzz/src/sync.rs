@@ -22,6 +22,8 @@ fn config(flags: u8, more: u8) -> SyncConfig {
         search_step_ns: step_ns,
         estimate_readout: flags & 0x10 != 0,
         estimate_bias: flags & 0x20 != 0,
+        // The direction of travel too with the bias's bit and `more`'s lowest.
+        estimate_translation: flags & 0x20 != 0 && more & 1 != 0,
         robust_scale_px: [1.0, 0.25, 4.0, 1e-3][usize::from((flags >> 6) & 3)],
         min_pairs: 2 + usize::from(more & 3),
         min_points: usize::from(more >> 2),

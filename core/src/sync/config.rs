@@ -25,6 +25,10 @@ pub struct SyncConfig {
     pub estimate_readout: bool,
     /// Estimate a constant gyro bias too (three more unknowns; needs pairs with varied motion).
     pub estimate_bias: bool,
+    /// The camera also travels (a walk, a drive): estimate one direction of travel in the
+    /// world for the whole window (two more unknowns) and measure each match across its
+    /// epipolar line instead of by its rotation-only transfer, so that parallax costs nothing.
+    pub estimate_translation: bool,
     /// The readout stays within `[min, max]` times the declared one.
     pub readout_bounds: (f64, f64),
     /// The readout to start from, ns (default: the mean skew the frames declare).
@@ -58,6 +62,7 @@ impl Default for SyncConfig {
             robust_scale_px: 1.0,
             estimate_readout: true,
             estimate_bias: false,
+            estimate_translation: false,
             readout_bounds: (0.5, 1.5),
             readout_start_ns: None,
             min_pairs: 3,

@@ -11,15 +11,20 @@ use nalgebra::Vector3;
 use crate::camera::CameraModel;
 use crate::frame::Frame;
 use crate::gyro::GyroHistory;
+use crate::integrate::{Integrator, relative_rotation};
+use crate::rotation;
 use crate::sync::config::{MAX_GRID_POINTS, SyncConfig, SyncError};
 use crate::sync::observation::PointMatch;
 use crate::sync::orientations::{OrientationTable, TableError};
-use crate::sync::solve::{Geometry, PairView, Problem, Skip, Unknowns};
+use crate::sync::solve::{Geometry, Motion, PairView, Problem, Skip, UNKNOWNS, Unknowns};
 
 /// Golden-section steps after the grid: the bracket of two grid steps shrinks by 0.618 each.
 const GOLDEN_STEPS: usize = 30;
 /// Solver steps of each jackknife refit (it starts at the full estimate).
 const JACKKNIFE_ITERATIONS: usize = 6;
+/// Directions of travel the coarse search tries: a spiral over the half sphere (a direction
+/// and its opposite give the same epipolar lines), about 18° apart.
+const DIRECTION_GRID: usize = 48;
 /// Most jackknife groups: with more pairs than this, each group leaves out every
 /// `groups`-th pair (the delete-d jackknife), which bounds the refits.
 const JACKKNIFE_GROUPS: usize = 8;
@@ -226,7 +231,8 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
                 pairs: core::slice::from_ref(view),
                 u_c: 0.5,
                 scale_px: config.robust_scale_px,
-                free: [false; 5],
+                free: [false; UNKNOWNS],
+                motion: Motion::Rotation,
                 offset_bounds: (0.0, 0.0),
                 readout_bounds: (0.0, 0.0),
                 table: &mut self.table,
@@ -251,6 +257,30 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         if points < config.min_points {
             return Err(SyncError::TooFewPoints { have: points, need: config.min_points });
         }
+        // The translating model's direction is one in the world: each pair's rotation from
+        // the first pair's table axes to its own, at the declared time base (an offset error
+        // turns them by its rate times the error, a fraction of a degree).
+        let mut references = Vec::<nalgebra::Matrix3<f64>, PAIRS>::new();
+        if config.estimate_translation {
+            let origin = |view: &PairView<'_>| {
+                history
+                    .window(view.window.0, view.window.1)
+                    .map(|w| history.get(w.first).map_or(view.window.0, |s| s.t_ns))
+            };
+            let first = covered.first().map(origin).transpose().map_err(SyncError::Coverage)?;
+            for view in &covered {
+                let (Some(first), Ok(at)) = (first, origin(view)) else { continue };
+                let g = relative_rotation(
+                    history,
+                    &geometry.device_to_camera,
+                    Integrator::default(),
+                    first,
+                    at,
+                )
+                .map_err(SyncError::Coverage)?;
+                let _ = references.push(rotation::to_matrix(&g));
+            }
+        }
         let mut problem = Problem {
             history,
             geometry,
@@ -263,25 +293,46 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
                 config.estimate_bias,
                 config.estimate_bias,
                 config.estimate_bias,
+                config.estimate_translation,
+                config.estimate_translation,
             ],
+            motion: if config.estimate_translation {
+                Motion::Translation(&references)
+            } else {
+                Motion::Rotation
+            },
             offset_bounds: (centre_ms - range_ms - step_ms, centre_ms + range_ms + step_ms),
             readout_bounds,
             table: &mut self.table,
             table_for: None,
         };
 
-        // The grid over the offset at the declared readout.
-        let start = |offset: f64| -> Unknowns { [offset, readout0, 0.0, 0.0, 0.0] };
-        let steps = (config.search_range_ns / config.search_step_ns) as usize;
-        let (mut best, mut best_cost) = (0usize, f64::INFINITY);
-        for i in 0..(2 * steps + 1).min(MAX_GRID_POINTS) {
-            let offset = centre_ms + (i as f64 - steps as f64) * step_ms;
-            let cost = problem.cost(&start(offset), None);
-            if cost < best_cost {
-                (best, best_cost) = (i, cost);
-            }
+        // The grid over the offset at the declared readout (translating: at the best direction
+        // for the declared offset, the offset's grid, then the best direction again there).
+        let mut heading = (0.0, 0.0);
+        if config.estimate_translation {
+            heading = best_heading(&mut problem, [centre_ms, readout0, 0.0, 0.0, 0.0, 0.0, 0.0]);
         }
+        let steps = (config.search_range_ns / config.search_step_ns) as usize;
+        let offset_grid = |problem: &mut Problem<'_, '_, N>, heading: (f64, f64)| {
+            let (mut best, mut best_cost) = (0usize, f64::INFINITY);
+            for i in 0..(2 * steps + 1).min(MAX_GRID_POINTS) {
+                let offset = centre_ms + (i as f64 - steps as f64) * step_ms;
+                let x = [offset, readout0, 0.0, 0.0, 0.0, heading.0, heading.1];
+                let cost = problem.cost(&x, None);
+                if cost < best_cost {
+                    (best, best_cost) = (i, cost);
+                }
+            }
+            best
+        };
+        let best = offset_grid(&mut problem, heading);
         let grid_offset = centre_ms + (best as f64 - steps as f64) * step_ms;
+        if config.estimate_translation {
+            heading = best_heading(&mut problem, [grid_offset, readout0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        }
+        let start =
+            |offset: f64| -> Unknowns { [offset, readout0, 0.0, 0.0, 0.0, heading.0, heading.1] };
         // The first row's correction of a centre-row correction and a readout, ms.
         let first_row = |x: &Unknowns| x[0] - x[1] * u_c;
         let at_edge = |first_row_ms: f64| SyncError::AtSearchEdge {
@@ -401,4 +452,24 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         }
         Ok(sum / count as f64 * 1e-6)
     }
+}
+
+/// The direction of travel (azimuth, elevation, rad) of the spiral grid with the lowest cost
+/// at `x`'s other unknowns.
+fn best_heading<const N: usize>(problem: &mut Problem<'_, '_, N>, mut x: Unknowns) -> (f64, f64) {
+    let (mut best, mut best_cost) = ((0.0, 0.0), f64::INFINITY);
+    // The golden-angle spiral: point i at height z = 1 − (i + ½)/n over the half sphere z > 0.
+    let golden = core::f64::consts::PI * (3.0 - libm::sqrt(5.0));
+    for i in 0..DIRECTION_GRID {
+        let z = 1.0 - (i as f64 + 0.5) / DIRECTION_GRID as f64;
+        let r = libm::sqrt(1.0 - z * z);
+        let (dx, dy) = (r * libm::cos(golden * i as f64), r * libm::sin(golden * i as f64));
+        let heading = (libm::atan2(dx, z), libm::asin(dy.clamp(-1.0, 1.0)));
+        (x[5], x[6]) = heading;
+        let cost = problem.cost(&x, None);
+        if cost < best_cost {
+            (best, best_cost) = (heading, cost);
+        }
+    }
+    best
 }

@@ -13,7 +13,9 @@
 //! the Cauchy loss `c² ln(1 + |x̂_b − x_b|² / c²)` summed over matches: the transfer error is
 //! what the gyro field itself gets wrong, in pixels, and the Cauchy loss lets movers,
 //! parallax and mistracks weigh as their logarithm. The offset is moved at the centre row (see
-//! `solve`), where it and the readout are nearly uncorrelated.
+//! `solve`), where it and the readout are nearly uncorrelated. A camera that also travels
+//! ([`SyncConfig::estimate_translation`]) is measured across each match's epipolar line
+//! instead, with one direction of travel in the world for the whole window.
 //!
 //! **Search.** The cost over the offset has one basin per swing of the hand but is not convex
 //! over ±50 ms, so a grid (1 ms by default) finds the basin, a golden section refines it at the

@@ -1,14 +1,25 @@
-//! The objective and its minimisation: the robust per-row transfer error of every point
-//! match under the rotation-only model, as a function of the time offset, the readout and
-//! (optionally) a gyro bias.
+//! The objective and its minimisation: the robust per-row error of every point match under
+//! the gyro's rotations, as a function of the time offset, the readout and (optionally) a gyro
+//! bias and the camera's direction of travel.
 //!
 //! Unknowns `x` (scaled so that one unit moves the predictions by comparable amounts):
 //! `x[0]` the offset correction at the centre row, ms; `x[1]` the readout, ms; `x[2..5]` the
-//! bias in camera axes, mrad/s. A point seen on readout fraction `u` of a frame was read at
+//! bias in camera axes, mrad/s; `x[5..7]` the direction of travel (azimuth and elevation, rad,
+//! in the first pair's reference axes). A point seen on readout fraction `u` of a frame was read at
 //! `base + x[0] + x[1] · (u − u_c)` on the gyro clock, `base` being the frame's timestamp plus
 //! the declared offset (plus half the exposure for mid-exposure rows), `u_c` the mean fraction
 //! of all points: the offset of the centre row and the readout are then nearly uncorrelated,
 //! where the first row's offset and the readout trade off against each other.
+//!
+//! **Two errors.** Rotation-only ([`Motion::Rotation`]): the transfer error `x̂_b − x_b`, 2-D.
+//! Translating ([`Motion::Translation`]): a point at unknown depth seen from a camera that also
+//! moves lands on its epipolar line, the line through the rotation-only prediction (the point
+//! at infinity) and the epipole (the direction of travel seen from frame b's row); the error is
+//! the distance from `x_b` to that line, so parallax along it costs nothing. The direction is
+//! one for the whole window, fixed in the world: a walk, a drive or a pan past near surfaces
+//! keeps its heading over a few hundred ms while the hand turns the camera around it, and the
+//! gyro says how it turned. A direction per pair would take along with it the common shift an
+//! offset error gives each pair, which is the offset's signal.
 
 use nalgebra::{Matrix2x3, Matrix3, SMatrix, SVector, Vector2, Vector3};
 
@@ -19,14 +30,37 @@ use crate::rotation;
 use crate::sync::observation::PointMatch;
 use crate::sync::orientations::{OrientationTable, TableError};
 
-/// Unknowns: offset at the centre row (ms), readout (ms), bias (mrad/s, camera axes).
-pub(crate) type Unknowns = [f64; 5];
-type Normal = SMatrix<f64, 5, 5>;
-type Gradient = SVector<f64, 5>;
-type Jacobian = SMatrix<f64, 2, 5>;
+/// How many unknowns there are.
+pub(crate) const UNKNOWNS: usize = 7;
+/// Unknowns: offset at the centre row (ms), readout (ms), bias (mrad/s, camera axes),
+/// direction of travel (azimuth, elevation, rad).
+pub(crate) type Unknowns = [f64; UNKNOWNS];
+type Normal = SMatrix<f64, UNKNOWNS, UNKNOWNS>;
+type Gradient = SVector<f64, UNKNOWNS>;
+type Jacobian = SMatrix<f64, 2, UNKNOWNS>;
+
+/// What moves the camera between the rows compared.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Motion<'a> {
+    /// Rotation only: the transfer error.
+    Rotation,
+    /// Rotation and a translation along one world direction: the epipolar error. Per pair,
+    /// the rotation `G_p` from the first pair's reference axes to this pair's table's axes.
+    Translation(&'a [Matrix3<f64>]),
+}
+
+/// The unit direction of azimuth `x[5]` and elevation `x[6]`, rad (z forward, x right, y
+/// down, as the camera's axes).
+pub(crate) fn direction(x: &Unknowns) -> Vector3<f64> {
+    let (sa, ca) = (libm::sin(x[5]), libm::cos(x[5]));
+    let (se, ce) = (libm::sin(x[6]), libm::cos(x[6]));
+    Vector3::new(ce * sa, se, ce * ca)
+}
 
 /// Finite-difference step of the time derivatives, ms (1 µs).
 const TIME_STEP_MS: f64 = 1e-3;
+/// Finite-difference step of the direction's derivatives, rad.
+const DIRECTION_STEP_RAD: f64 = 1e-4;
 /// Cost of a point whose prediction falls behind the camera: as if 100 px off.
 const BEHIND_ERROR_PX: f64 = 100.0;
 
@@ -116,7 +150,9 @@ pub(crate) struct Problem<'a, 'h, const N: usize> {
     pub(crate) u_c: f64,
     pub(crate) scale_px: f64,
     /// Which unknowns move.
-    pub(crate) free: [bool; 5],
+    pub(crate) free: [bool; UNKNOWNS],
+    /// The model of the camera's motion, and so of the error.
+    pub(crate) motion: Motion<'a>,
     /// Bounds of `x[0]` and `x[1]`, ms.
     pub(crate) offset_bounds: (f64, f64),
     pub(crate) readout_bounds: (f64, f64),
@@ -143,7 +179,7 @@ impl<const N: usize> Problem<'_, '_, N> {
 
     /// Whether every pair can be tabled (at zero bias).
     pub(crate) fn check_pair(&mut self, p: usize) -> Result<(), TableError> {
-        self.table_for_pair(p, &[0.0; 5])
+        self.table_for_pair(p, &[0.0; UNKNOWNS])
     }
 
     /// The cost summed over every pair but `skip`.
@@ -155,7 +191,7 @@ impl<const N: usize> Problem<'_, '_, N> {
             }
             let Some(pair) = self.pairs.get(p) else { continue };
             for m in pair.matches {
-                let e = self.transfer(pair, x, m, (0.0, 0.0)).map(|t| t.error);
+                let e = self.transfer(p, pair, x, m, (0.0, 0.0)).map(|t| t.error);
                 cost += self.rho(e);
             }
         }
@@ -173,7 +209,7 @@ impl<const N: usize> Problem<'_, '_, N> {
             let Some(pair) = self.pairs.get(p) else { continue };
             for m in pair.matches {
                 totals.points += 1;
-                let Some(t0) = self.transfer(pair, x, m, (0.0, 0.0)) else {
+                let Some(t0) = self.transfer(p, pair, x, m, (0.0, 0.0)) else {
                     totals.cost += self.rho(None);
                     continue;
                 };
@@ -186,7 +222,7 @@ impl<const N: usize> Problem<'_, '_, N> {
                     totals.inliers += 1;
                     totals.inlier_square_px += e2;
                 }
-                let j = self.jacobian(pair, x, m, &t0);
+                let j = self.jacobian(p, pair, x, m, &t0);
                 totals.offset_information += w * j.column(0).norm_squared();
                 let ev = Vector2::new(e[0], e[1]);
                 a += j.transpose() * j * w;
@@ -196,26 +232,32 @@ impl<const N: usize> Problem<'_, '_, N> {
         (a, g, totals)
     }
 
-    /// ∂e/∂x (2×5) at `x`: time derivatives by central differences on the table, the bias's
-    /// to first order (`q'(t) ≈ q(t) exp(−b (t − t₀))` over a window of a few hundred ms).
+    /// ∂e/∂x at `x`: time and direction derivatives by central differences on the table, the
+    /// bias's to first order (`q'(t) ≈ q(t) exp(−b (t − t₀))` over a window of a few hundred
+    /// ms; for the epipolar error, the transfer's derivative across the line).
     fn jacobian(
         &self,
+        pair_index: usize,
         pair: &PairView<'_>,
         x: &Unknowns,
         m: &PointMatch,
         at: &Transfer,
     ) -> Jacobian {
-        let mut columns = [Vector2::zeros(); 5];
+        let mut columns = [Vector2::zeros(); UNKNOWNS];
         let h = TIME_STEP_MS * 1e6;
-        let difference = |da: f64, db: f64| {
-            let plus = self.transfer(pair, x, m, (da, db));
-            let minus = self.transfer(pair, x, m, (-da, -db));
-            match (plus, minus) {
+        let central =
+            |plus: Option<Transfer>, minus: Option<Transfer>, step: f64| match (plus, minus) {
                 (Some(p), Some(q)) => {
-                    (Vector2::from(p.error) - Vector2::from(q.error)) / (2.0 * TIME_STEP_MS)
+                    (Vector2::from(p.error) - Vector2::from(q.error)) / (2.0 * step)
                 }
                 _ => Vector2::zeros(),
-            }
+            };
+        let difference = |da: f64, db: f64| {
+            central(
+                self.transfer(pair_index, pair, x, m, (da, db)),
+                self.transfer(pair_index, pair, x, m, (-da, -db)),
+                TIME_STEP_MS,
+            )
         };
         if self.free[0] {
             columns[0] = difference(h, h);
@@ -231,8 +273,38 @@ impl<const N: usize> Problem<'_, '_, N> {
             let z = p.z;
             let dpi = Matrix2x3::new(1.0 / z, 0.0, -p.x / (z * z), 0.0, 1.0 / z, -p.y / (z * z));
             let d = dpi * self.geometry.k * dv * 1e-3;
-            (columns[2], columns[3], columns[4]) =
-                (d.column(0).into(), d.column(1).into(), d.column(2).into());
+            // The epipolar error is the transfer's component across the line (the line's own
+            // turn with the bias is second order).
+            let across = |c: Vector2<f64>| match at.normal {
+                Some(n) => Vector2::new(-n.dot(&c), 0.0),
+                None => c,
+            };
+            (columns[2], columns[3], columns[4]) = (
+                across(d.column(0).into()),
+                across(d.column(1).into()),
+                across(d.column(2).into()),
+            );
+        }
+        if let Motion::Translation(_) = self.motion {
+            let (azimuth, elevation) = (self.free[5], self.free[6]);
+            let along = |i: usize| {
+                let (mut plus, mut minus) = (*x, *x);
+                if let (Some(p), Some(q)) = (plus.get_mut(i), minus.get_mut(i)) {
+                    *p += DIRECTION_STEP_RAD;
+                    *q -= DIRECTION_STEP_RAD;
+                }
+                central(
+                    self.transfer(pair_index, pair, &plus, m, (0.0, 0.0)),
+                    self.transfer(pair_index, pair, &minus, m, (0.0, 0.0)),
+                    DIRECTION_STEP_RAD,
+                )
+            };
+            if azimuth {
+                columns[5] = along(5);
+            }
+            if elevation {
+                columns[6] = along(6);
+            }
         }
         Jacobian::from_columns(&columns)
     }
@@ -256,7 +328,11 @@ impl<const N: usize> Problem<'_, '_, N> {
                 }
                 self.clamp(&mut next);
                 if self.cost(&next, skip) < totals.cost {
-                    let moved = (next[0] - x[0]).abs().max((next[1] - x[1]).abs());
+                    let moved = (next[0] - x[0])
+                        .abs()
+                        .max((next[1] - x[1]).abs())
+                        .max((next[5] - x[5]).abs() * 1e2)
+                        .max((next[6] - x[6]).abs() * 1e2);
                     x = next;
                     lambda = (lambda / 3.0).max(1e-9);
                     stepped = moved > 1e-5;
@@ -298,11 +374,14 @@ impl<const N: usize> Problem<'_, '_, N> {
         c2 * libm::log1p(e2 / c2)
     }
 
-    /// Where `m.a` lands in frame b at `x`, minus `m.b`; `shift` moves frame a's and frame b's
-    /// instants by that many ns (for the derivatives). `None` when it lands behind the camera.
+    /// Where `m.a` lands in frame b at `x`, minus `m.b` (the rotation-only error), or the
+    /// distance of `m.b` from its epipolar line (the translating one, as `[d, 0]`); `shift`
+    /// moves frame a's and frame b's instants by that many ns (for the derivatives). `None`
+    /// when it lands behind the camera.
     #[inline]
     fn transfer(
         &self,
+        pair_index: usize,
         pair: &PairView<'_>,
         x: &Unknowns,
         m: &PointMatch,
@@ -312,16 +391,38 @@ impl<const N: usize> Problem<'_, '_, N> {
         let (offset, readout) = (x[0] * 1e6, x[1] * 1e6);
         let t_a = self.table.local(pair.base_a_ns) + offset + readout * (u_a - self.u_c) + shift.0;
         let t_b = self.table.local(pair.base_b_ns) + offset + readout * (u_b - self.u_c) + shift.1;
-        let g = rotation::to_matrix(&(self.table.at(t_b).inverse() * self.table.at(t_a)));
+        let (q_a, q_b) = (self.table.at(t_a), self.table.at(t_b));
+        let g_b = rotation::to_matrix(&q_b);
+        let g = rotation::to_matrix(&(q_b.inverse() * q_a));
         let ray = self.geometry.k_inv * Vector3::new(f64::from(m.a[0]), f64::from(m.a[1]), 1.0);
         let v = g * ray;
         let p = self.geometry.k * v;
         if p.z.is_nan() || p.z <= 1e-9 {
             return None;
         }
-        let error = [p.x / p.z - f64::from(m.b[0]), p.y / p.z - f64::from(m.b[1])];
+        let landed = Vector2::new(p.x / p.z, p.y / p.z);
+        let seen = Vector2::new(f64::from(m.b[0]), f64::from(m.b[1]));
+        let mut error = [landed.x - seen.x, landed.y - seen.y];
+        let mut normal = None;
+        if let Motion::Translation(references) = self.motion {
+            // The epipole: the direction of travel seen from frame b's row.
+            let reference = references.get(pair_index).copied().unwrap_or_else(Matrix3::identity);
+            let travel = self.geometry.k * (g_b.transpose() * (reference * direction(x)));
+            let line = Vector3::new(landed.x, landed.y, 1.0).cross(&travel);
+            let across = libm::hypot(line.x, line.y);
+            // At the epipole itself every line passes: the point is where it was predicted.
+            if across > 1e-12 * travel.norm() {
+                let n = Vector2::new(line.x, line.y) / across;
+                // Signed distance of x_b from the line, along the line's normal.
+                error = [n.dot(&(seen - landed)), 0.0];
+                normal = Some(n);
+            } else {
+                error = [0.0, 0.0];
+            }
+        }
         error.iter().all(|e| e.is_finite()).then_some(Transfer {
             error,
+            normal,
             u_a,
             u_b,
             t_a,
@@ -345,6 +446,8 @@ struct Transfer {
     g: Matrix3<f64>,
     ray: Vector3<f64>,
     v: Vector3<f64>,
+    /// The epipolar line's unit normal in frame b (translating model, away from the epipole).
+    normal: Option<Vector2<f64>>,
 }
 
 fn cross_matrix(v: &Vector3<f64>) -> Matrix3<f64> {

@@ -1,6 +1,6 @@
 //! The sync natives of `dev.gyrofuse.GyroFuse` (`syncAddLuma`, `syncAddMatches`,
 //! `syncEstimate`, `syncApply`, `syncReset`, and the constructor taking a `SyncConfig`), over
-//! the engine's `sync_*` as the C calls are. `dev.gyrofuse.SyncConfig` crosses as a `long[10]`
+//! the engine's `sync_*` as the C calls are. `dev.gyrofuse.SyncConfig` crosses as a `long[11]`
 //! and a `double[5]` (`SyncConfig.packScalars` / `packReals`, keep the order in sync), an
 //! estimate as a `long[5]` and a `double[5]` (`SyncEstimate`'s constructor order). Luma planes
 //! are read straight from direct buffers; matches from a direct `FloatBuffer` (4 floats each),
@@ -19,7 +19,7 @@ use crate::result::gyrofuse_result::{self, *};
 use crate::sync::{gyrofuse_sync_config, gyrofuse_sync_estimate};
 
 /// Values in `SyncConfig.packScalars()`.
-pub(crate) const SYNC_SCALARS: usize = 10;
+pub(crate) const SYNC_SCALARS: usize = 11;
 /// Values in `SyncConfig.packReals()`.
 pub(crate) const SYNC_REALS: usize = 5;
 
@@ -30,8 +30,19 @@ pub fn unpack(
     r: &[f64; SYNC_REALS],
 ) -> Result<gyrofuse_sync_config, gyrofuse_result> {
     let u = |v: i64| u32::try_from(v).map_err(|_| GYROFUSE_BAD_CONFIG);
-    let [range, step, start, width, height, estimate_readout, pairs, points, iterations, corners] =
-        *s;
+    let [
+        range,
+        step,
+        start,
+        width,
+        height,
+        estimate_readout,
+        pairs,
+        points,
+        iterations,
+        corners,
+        estimate_translation,
+    ] = *s;
     let [scale, min_factor, max_factor, sensitivity, max_std] = *r;
     Ok(gyrofuse_sync_config {
         search_range_ns: range,
@@ -49,7 +60,7 @@ pub fn unpack(
         min_points: u(points)?,
         iterations: u(iterations)?,
         tracker_max_corners: u(corners)?,
-        reserved: 0,
+        estimate_translation: u32::from(estimate_translation != 0),
     })
 }
 
@@ -67,6 +78,7 @@ pub fn pack(c: &gyrofuse_sync_config) -> ([i64; SYNC_SCALARS], [f64; SYNC_REALS]
             c.min_points.into(),
             c.iterations.into(),
             c.tracker_max_corners.into(),
+            i64::from(c.estimate_translation != 0),
         ],
         [
             c.robust_scale_px,

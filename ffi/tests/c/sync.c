@@ -107,7 +107,7 @@ int main(void) {
         bad.search_step_ns = 0;
         EXPECT(gyrofuse_engine_new_with_sync(&c, &bad, &e), GYROFUSE_BAD_CONFIG);
         bad = s;
-        bad.reserved = 7;
+        bad.iterations = 0;
         EXPECT(gyrofuse_engine_new_with_sync(&c, &bad, &e), GYROFUSE_BAD_CONFIG);
         CHECK(e == NULL);
         /* The output pointer inside the sync configuration. */

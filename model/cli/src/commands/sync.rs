@@ -46,6 +46,10 @@ pub struct SyncArgs {
     /// Estimate a constant gyro bias too.
     #[arg(long)]
     pub bias: bool,
+    /// The camera also travels: estimate one direction of travel for the window and measure
+    /// each match across its epipolar line (docs/sync.md).
+    #[arg(long)]
+    pub translation: bool,
     /// Scale of the robust (Cauchy) loss on each match's transfer error, px.
     #[arg(long, default_value_t = SyncConfig::default().robust_scale_px)]
     pub robust_px: f64,
@@ -65,6 +69,7 @@ pub fn run(args: &SyncArgs) -> Result<(), CliError> {
         search_range_ns: range_ns.round() as i64,
         estimate_readout: !args.keep_readout,
         estimate_bias: args.bias,
+        estimate_translation: args.translation,
         robust_scale_px: args.robust_px,
         ..SyncConfig::default()
     };

@@ -29,6 +29,11 @@ public final class SyncConfig {
     public int iterations;
     /** Most matches the tracker finds per pair, 1..=4096. */
     public int trackerMaxCorners;
+    /**
+     * True: the camera also travels (a walk, a drive); estimate one direction of travel and
+     * measure each match across its epipolar line. False: rotation only.
+     */
+    public boolean estimateTranslation;
     /** Scale of the Cauchy loss on each match's transfer error, px. */
     public double robustScalePx;
     /** The readout stays within [min, max] × the start readout; the interval holds 1. */
@@ -58,6 +63,7 @@ public final class SyncConfig {
         c.minPoints = (int) s[7];
         c.iterations = (int) s[8];
         c.trackerMaxCorners = (int) s[9];
+        c.estimateTranslation = s[10] != 0;
         c.robustScalePx = r[0];
         c.readoutMinFactor = r[1];
         c.readoutMaxFactor = r[2];
@@ -69,12 +75,13 @@ public final class SyncConfig {
     /**
      * The integer fields in the order ffi/src/jni/sync.rs reads them (keep in sync):
      * searchRangeNs, searchStepNs, readoutStartNs, maxPlaneWidth, maxPlaneHeight,
-     * estimateReadout (0 or 1), minPairs, minPoints, iterations, trackerMaxCorners.
+     * estimateReadout (0 or 1), minPairs, minPoints, iterations, trackerMaxCorners,
+     * estimateTranslation (0 or 1).
      */
     long[] packScalars() {
         return new long[] {
             searchRangeNs, searchStepNs, readoutStartNs, maxPlaneWidth, maxPlaneHeight, estimateReadout ? 1 : 0,
-            minPairs, minPoints, iterations, trackerMaxCorners,
+            minPairs, minPoints, iterations, trackerMaxCorners, estimateTranslation ? 1 : 0,
         };
     }
 
