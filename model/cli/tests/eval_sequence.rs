@@ -265,7 +265,9 @@ fn every_pair_folder_is_scored_and_a_refused_sync_falls_back_visibly() {
     assert_ne!(declared[..PAIRS], synced[..PAIRS], "an accepted sync changes the field");
     let row = format!("| gyro-slerp-synced | gyro | {samples} | 0 | 0 | {REST_PAIRS} |");
     assert!(markdown.contains(&row), "{markdown}");
-    assert!(markdown.contains("Sync per sequence: 1 of 3 refused"), "{markdown}");
+    assert!(markdown.contains("Sync per sequence (rotation model): 1 of 3 refused"), "{markdown}");
+    assert!(markdown.contains("Accepted: |offset error| median"), "{markdown}");
+    assert!(syncs.iter().all(|s| s.model == "rotation"), "{syncs:?}");
 
     // The truth beats the declared offset and readout on the camera's motion, per hand-held
     // sequence and on average.
@@ -284,6 +286,22 @@ fn every_pair_folder_is_scored_and_a_refused_sync_falls_back_visibly() {
         avg("gyro-slerp-synced"),
         avg("gyro-slerp-true")
     );
+}
+
+#[test]
+fn the_sync_options_reach_every_sequence_s_estimator() {
+    let data = sequences();
+    let dir = scratch("eval-seq-options");
+    let out = dir.join("report.json");
+    let args = ["eval", "--data", s(data), "--out", s(&out), "--threads", "2"];
+    let options = ["--method", "gyro-slerp-synced", "--sync-bias", "--sync-translation"];
+    let markdown = ok(&[&args[..], &options].concat());
+    let report = Report::load(&out).unwrap();
+    assert_eq!(report.sequences.len(), 3);
+    assert!(report.sequences.iter().all(|s| s.model == "translation+bias"), "{report:?}");
+    assert!(markdown.contains("Sync per sequence (translation+bias model)"), "{markdown}");
+    // The camera at rest is refused whatever the model.
+    assert!(report.sequences[2].refused.is_some(), "{:?}", report.sequences[2]);
 }
 
 #[test]

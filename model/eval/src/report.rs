@@ -341,11 +341,24 @@ pub fn sync_markdown(sequences: &[SequenceSync]) -> String {
     let mut out = String::new();
     let refused = sequences.iter().filter(|s| s.refused.is_some()).count();
     let seconds: f64 = sequences.iter().map(|s| s.seconds).sum();
+    let model = sequences.first().map_or("", |s| s.model.as_str());
     let _ = writeln!(
         out,
-        "\n## Sync per sequence: {refused} of {} refused, {seconds:.1} s of syncing\n",
+        "\n## Sync per sequence ({model} model): {refused} of {} refused, {seconds:.1} s of syncing\n",
         sequences.len()
     );
+    // The accepted estimates' errors: median, 95th percentile (nearest rank) and worst.
+    let mut offsets: Vec<f64> =
+        sequences.iter().filter_map(|s| s.offset_error_ns).map(|e| e.abs() as f64 * 1e-6).collect();
+    let mut readouts: Vec<f64> =
+        sequences.iter().filter_map(|s| s.readout_error_pct).map(f64::abs).collect();
+    if let (Some(o), Some(r)) = (spread(&mut offsets), spread(&mut readouts)) {
+        let _ = writeln!(
+            out,
+            "Accepted: |offset error| median {:.3} ms, 95th percentile {:.3}, worst {:.3}; |readout error| median {:.2} %, worst {:.2} %.\n",
+            o.0, o.1, o.2, r.0, r.2
+        );
+    }
     let _ = writeln!(
         out,
         "| sequence | category | offset error (ms) | readout error (%) | declared: offset error (ms), readout error (%) | pairs used / fed | points | time (s) | refused |\n|---|---|---|---|---|---|---|---|---|"
@@ -371,9 +384,35 @@ pub fn sync_markdown(sequences: &[SequenceSync]) -> String {
     out
 }
 
+/// Median, 95th percentile (nearest rank) and largest of `values`, or `None` when empty.
+fn spread(values: &mut [f64]) -> Option<(f64, f64, f64)> {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n == 0 {
+        return None;
+    }
+    let at = |q: f64| values.get(((q * n as f64).ceil() as usize).clamp(1, n) - 1).copied();
+    let median = if n % 2 == 1 {
+        values.get(n / 2).copied()?
+    } else {
+        (values.get(n / 2 - 1).copied()? + values.get(n / 2).copied()?) / 2.0
+    };
+    Some((median, at(0.95)?, *values.last()?))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sync_spread_is_median_nearest_rank_95th_and_worst() {
+        assert_eq!(spread(&mut []), None);
+        assert_eq!(spread(&mut [3.0, 1.0, 2.0]), Some((2.0, 3.0, 3.0)));
+        assert_eq!(spread(&mut [4.0, 1.0, 3.0, 2.0]), Some((2.5, 4.0, 4.0)));
+        // 20 values: the 95th percentile's nearest rank is the 19th.
+        let mut twenty: Vec<f64> = (1..=20).map(f64::from).collect();
+        assert_eq!(spread(&mut twenty), Some((10.5, 19.0, 20.0)));
+    }
 
     fn sample(name: &str, category: &str, aepe: f64) -> SampleScores {
         let values = BTreeMap::from([("aepe".to_string(), Some(aepe))]);

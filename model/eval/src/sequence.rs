@@ -58,6 +58,10 @@ pub struct SequenceSync {
     pub sequence: String,
     /// Its category.
     pub category: String,
+    /// The estimator's model: `rotation` or `translation` (`gyrofuse eval --sync-translation`),
+    /// `+bias` with the gyro bias estimated too (`--sync-bias`).
+    #[serde(default)]
+    pub model: String,
     /// Why the estimator refused (the `-synced` methods then use the declared recording), or
     /// `None` where it estimated.
     pub refused: Option<String>,
@@ -211,14 +215,14 @@ impl SequenceMeta {
 
 impl SequenceGyro {
     /// Loads the sequence's `recording.txt` as declared and with the truth of its `meta.json`;
-    /// with `sync`, also syncs it from all its pairs (one run of `sync_recording`) and gives the
-    /// estimate against the truth. An estimator's refusal (or the tracker's, or a pair the gyro
+    /// with `sync`, also syncs it from all its pairs (one run of `sync_recording` with that
+    /// configuration) and gives the estimate against the truth. An estimator's refusal (or the tracker's, or a pair the gyro
     /// does not cover) is no error: the declared recording stands in for the synced one. A
     /// frame missing, unreadable or of another size than the camera's is an error.
     pub fn load(
         data: &Path,
         entry: &SequenceEntry,
-        sync: bool,
+        sync: Option<SyncConfig>,
     ) -> Result<(Self, Option<SequenceSync>), EvalError> {
         let dir = entry.dir(data);
         let recording = dir.join("recording.txt");
@@ -226,10 +230,10 @@ impl SequenceGyro {
         let declared = SampleRecording::load(&recording)?;
         let truth =
             SampleRecording::load(&recording)?.with_timing(meta.time_offset_ns, meta.readout_ns)?;
-        if !sync {
+        let Some(config) = sync else {
             let synced = Err("not synced".to_string());
             return Ok((Self { declared, truth, synced }, None));
-        }
+        };
         let start = Instant::now();
         let frames = entry.frame_files(data);
         let last = entry.frames as u64 - 1;
@@ -239,7 +243,7 @@ impl SequenceGyro {
             &frames,
             (1, last),
             &TrackerConfig::default(),
-            SyncConfig::default(),
+            config,
         );
         let seconds = start.elapsed().as_secs_f64();
         let pct =
@@ -247,6 +251,11 @@ impl SequenceGyro {
         let mut record = SequenceSync {
             sequence: entry.sequence.clone(),
             category: entry.category.clone(),
+            model: format!(
+                "{}{}",
+                if config.estimate_translation { "translation" } else { "rotation" },
+                if config.estimate_bias { "+bias" } else { "" }
+            ),
             refused: None,
             pairs: 0,
             pairs_used: 0,

@@ -7,7 +7,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use gyrofuse_core::{FieldSettings, HistoryConfig};
+use gyrofuse_core::{FieldSettings, HistoryConfig, SyncConfig};
 
 use gyrofuse_eval::EvalError;
 use gyrofuse_eval::dataset::{Entry, Truth, category_order, read_index, sample_dir};
@@ -92,6 +92,14 @@ pub struct EvalArgs {
     /// Real mode: border excluded from the photometric score, px.
     #[arg(long, default_value_t = 40)]
     pub margin: usize,
+    /// Sequences: the -synced methods' sync also estimates a constant gyro bias (as `gyrofuse
+    /// sync --bias`).
+    #[arg(long)]
+    pub sync_bias: bool,
+    /// Sequences: the -synced methods' sync uses the translating model (as `gyrofuse sync
+    /// --translation`).
+    #[arg(long)]
+    pub sync_translation: bool,
     /// Worker threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -465,7 +473,14 @@ fn sequence_report(
 ) -> Result<Report, CliError> {
     let mut entries: Vec<SequenceEntry> = read_sequence_index(data, &args.split)?;
     keep_categories(&mut entries, |e| &e.category, args, data, "sequences")?;
-    let sync = methods.iter().any(|m| matches!(m, Method::GyroTimed(_, _, Timing::Synced)));
+    let sync = methods
+        .iter()
+        .any(|m| matches!(m, Method::GyroTimed(_, _, Timing::Synced)))
+        .then_some(SyncConfig {
+            estimate_bias: args.sync_bias,
+            estimate_translation: args.sync_translation,
+            ..SyncConfig::default()
+        });
     let per_sequence = parallel(entries.len(), threads, |i| {
         let entry = &entries[i];
         let (gyro, record) = SequenceGyro::load(data, entry, sync)?;
