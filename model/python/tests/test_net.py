@@ -456,6 +456,29 @@ class Losses(unittest.TestCase):
         self.assertAlmostEqual(cost(left), -float(np.log(0.9)), places=5)
         self.assertAlmostEqual(cost(1.0 - left), -float(np.log(0.1)), places=5)
 
+    def test_the_maps_choice_can_weigh_the_proposal_against_the_homography_field(self):
+        """``train --supervised-map-base homography``: the choice's other side is the homography
+        field (the finest fusion's base once the HD has run), not the gyro field the network saw.
+        Here the homography field is right on the right half and the gyro field wrong everywhere,
+        so a map open on the left only is right against the first and wrong against the second."""
+        from gyrofuse_py.training.train import supervised_loss
+        truth = torch.zeros(1, 2, 4, 6)
+        proposal, field = truth.clone(), truth.clone()
+        proposal[..., 3:] = 1.0
+        field[..., :3] = 1.0
+        gyro = torch.full_like(truth, 3.0)
+        valid = torch.ones(1, 1, 4, 6)
+        left = torch.full((1, 1, 4, 6), 0.1)
+        left[..., :3] = 0.9
+        out = Outputs(flow=truth, network_flow=truth, fusion_map=left, homography_field=field, levels=[],
+                      coefficients=torch.zeros(1, 8), proposal=proposal)
+        def choice(base):
+            return supervised_loss(out, gyro, truth, valid, map_weight=1.0, map_base=base).parts["map_choice"]
+        self.assertAlmostEqual(choice("homography"), float(losses.map_choice(out, field, truth, valid)), places=6)
+        self.assertAlmostEqual(choice("homography"), -float(np.log(0.9)), places=5)
+        self.assertAlmostEqual(choice("gyro"), float(losses.map_choice(out, gyro, truth, valid)), places=6)
+        self.assertGreater(choice("gyro"), 5 * choice("homography"), "against the wrong gyro field the proposal is nearer everywhere")
+
     def test_ssim_of_an_image_with_itself_is_zero(self):
         x = torch.rand(1, 3, 16, 16)
         self.assertLess(float(losses.ssim_dissimilarity(x, x).max()), 1e-5)

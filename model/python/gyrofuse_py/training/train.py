@@ -114,6 +114,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stage 0 also teaches the finest fusion map to choose: its binary cross-entropy against where the "
                         "fusion's own flow is nearer the truth than the gyro field the network saw (losses.map_choice), "
                         "at this weight (default 0)")
+    p.add_argument("--supervised-map-base", choices=("gyro", "homography"), default="gyro",
+                   help="what the map's choice weighs the fusion's own flow against: the gyro field the network saw "
+                        "(default), or the homography field, the base the finest fusion blends in once the HD has run "
+                        "(the gyro field plus the HD's field)")
     p.add_argument("--supervised-levels-weight", type=float, default=0.0, metavar="W",
                    help="stage 0 also supervises every decoded level's flow (losses.levels_epe), at this weight "
                         "(default 0: the final flow only)")
@@ -168,12 +172,13 @@ def learning_rate(step: int, total: int, lr: float, lr_final: float, warmup: int
 
 def supervised_loss(out, gyro, truth, valid, *camera, hd_weight: float = 0.0, levels_weight: float = 0.0,
                     proposal_weight: float = 0.0, map_weight: float = 0.0, seen: torch.Tensor | None = None,
-                    flow_weight: float = 1.0) -> LossTerms:
+                    flow_weight: float = 1.0, map_base: str = "gyro") -> LossTerms:
     """Stage 0's loss: ``flow_weight`` times the mean end-point error of the final flow against the truth, plus
     ``levels_weight`` times the decoded levels' (:func:`~.losses.levels_epe`), ``proposal_weight``
     times the finest fusion's proposal's (``Outputs.proposal``), ``map_weight`` times the fusion
     map's choice loss (:func:`~.losses.map_choice`, against ``seen``, the gyro field the network
-    saw; ``gyro`` by default) and, given the
+    saw, ``gyro`` by default; with ``map_base="homography"`` against the homography field, the
+    base the finest fusion blends in once the HD has run) and, given the
     camera-motion field and its mask (``camera``), plus ``hd_weight`` times that of the homography
     field against it (what the HD is for: the camera's motion, which the movers do not share);
     the gyro field's own errors are logged beside them."""
@@ -189,7 +194,10 @@ def supervised_loss(out, gyro, truth, valid, *camera, hd_weight: float = 0.0, le
         total = total + proposal_weight * proposal
         parts["proposal_epe"] = float(proposal.detach())
     if map_weight > 0.0:
-        choice = map_choice(out, gyro if seen is None else seen, truth, valid)
+        base = gyro if seen is None else seen
+        if map_base == "homography":
+            base = out.homography_field.detach()
+        choice = map_choice(out, base, truth, valid)
         total = total + map_weight * choice
         parts["map_choice"] = float(choice.detach())
     if camera:
@@ -311,7 +319,8 @@ def main(argv: list[str] | None = None) -> int:
                                    levels_weight=args.supervised_levels_weight,
                                    proposal_weight=args.supervised_proposal_weight,
                                    map_weight=args.supervised_map_weight, seen=seen,
-                                   flow_weight=args.supervised_flow_weight)
+                                   flow_weight=args.supervised_flow_weight,
+                                   map_base=args.supervised_map_base)
         else:
             seen = jitter_gyro(torch.cat([gf, gb]), args.gyro_jitter, rng, args.gyro_jitter_share)
             both = model(torch.cat([a, b]), torch.cat([b, a]), seen)
