@@ -267,9 +267,13 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
                     .window(view.window.0, view.window.1)
                     .map(|w| history.get(w.first).map_or(view.window.0, |s| s.t_ns))
             };
+            // Every covered pair's window is in the history, so neither fails; if one did, the
+            // references would no longer line up with the pairs, so it is an error, not a skip.
             let first = covered.first().map(origin).transpose().map_err(SyncError::Coverage)?;
             for view in &covered {
-                let (Some(first), Ok(at)) = (first, origin(view)) else { continue };
+                let (Some(first), at) = (first, origin(view).map_err(SyncError::Coverage)?) else {
+                    break;
+                };
                 let g = relative_rotation(
                     history,
                     &geometry.device_to_camera,
