@@ -446,7 +446,7 @@ struct Transfer {
     g: Matrix3<f64>,
     ray: Vector3<f64>,
     v: Vector3<f64>,
-    /// The epipolar line's unit normal in frame b (translating model, away from the epipole).
+    /// The unit normal of the epipolar line in frame b (translating model).
     normal: Option<Vector2<f64>>,
 }
 
