@@ -15,7 +15,7 @@ use crate::integrate::{Integrator, relative_rotation};
 use crate::rotation;
 use crate::sync::config::{MAX_GRID_POINTS, SyncConfig, SyncError};
 use crate::sync::observation::PointMatch;
-use crate::sync::orientations::{OrientationTable, TableError};
+use crate::sync::orientations::{OrientationTable, TableError, table_origin};
 use crate::sync::solve::{Geometry, Motion, PairView, Problem, Skip, UNKNOWNS, Unknowns};
 
 /// Golden-section steps after the grid: the bracket of two grid steps shrinks by 0.618 each.
@@ -262,18 +262,18 @@ impl<const PAIRS: usize, const POINTS: usize> SyncEstimator<PAIRS, POINTS> {
         // turns them by its rate times the error, a fraction of a degree).
         let mut references = Vec::<nalgebra::Matrix3<f64>, PAIRS>::new();
         if config.estimate_translation {
+            // The instants each pair's table is the identity at. Every covered pair's window is
+            // in the history, so none fails; if one did, the references would no longer line up
+            // with the pairs, so it is an error, not a skip.
             let origin = |view: &PairView<'_>| {
-                history
-                    .window(view.window.0, view.window.1)
-                    .map(|w| history.get(w.first).map_or(view.window.0, |s| s.t_ns))
+                table_origin(history, view.window.0, view.window.1).map_err(SyncError::Coverage)
             };
-            // Every covered pair's window is in the history, so neither fails; if one did, the
-            // references would no longer line up with the pairs, so it is an error, not a skip.
-            let first = covered.first().map(origin).transpose().map_err(SyncError::Coverage)?;
+            let first = match covered.first() {
+                Some(view) => origin(view)?,
+                None => 0,
+            };
             for view in &covered {
-                let (Some(first), at) = (first, origin(view).map_err(SyncError::Coverage)?) else {
-                    break;
-                };
+                let at = origin(view)?;
                 let g = relative_rotation(
                     history,
                     &geometry.device_to_camera,

@@ -8,7 +8,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::gyro::{CoverageError, GyroHistory};
+use crate::gyro::{CoverageError, GyroHistory, Window};
 use crate::integrate::linear_step;
 use crate::rotation::{self, Rotation};
 
@@ -62,7 +62,7 @@ impl OrientationTable {
         if count > MAX_WINDOW_SAMPLES {
             return Err(TableError::TooManySamples);
         }
-        self.origin_ns = history.get(window.first).map_or(from_ns, |s| s.t_ns);
+        self.origin_ns = origin_of(history, &window, from_ns);
         let mut q = Rotation::identity();
         let mut previous: Option<(f64, Vector3<f64>)> = None;
         let slots = self.t.iter_mut().zip(self.q.iter_mut()).zip(self.w.iter_mut());
@@ -110,6 +110,20 @@ impl OrientationTable {
         };
         rotation::compose(q0, &step)
     }
+}
+
+/// The instant a table of `window` (from `from_ns`) is the identity at: its first sample's, ns.
+fn origin_of<const N: usize>(history: &GyroHistory<N>, window: &Window, from_ns: i64) -> i64 {
+    history.get(window.first).map_or(from_ns, |s| s.t_ns)
+}
+
+/// The instant the table of `[from_ns, to_ns]` would be the identity at, ns (gyro clock).
+pub(crate) fn table_origin<const N: usize>(
+    history: &GyroHistory<N>,
+    from_ns: i64,
+    to_ns: i64,
+) -> Result<i64, CoverageError> {
+    Ok(origin_of(history, &history.window(from_ns, to_ns)?, from_ns))
 }
 
 #[cfg(test)]

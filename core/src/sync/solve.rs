@@ -392,7 +392,6 @@ impl<const N: usize> Problem<'_, '_, N> {
         let t_a = self.table.local(pair.base_a_ns) + offset + readout * (u_a - self.u_c) + shift.0;
         let t_b = self.table.local(pair.base_b_ns) + offset + readout * (u_b - self.u_c) + shift.1;
         let (q_a, q_b) = (self.table.at(t_a), self.table.at(t_b));
-        let g_b = rotation::to_matrix(&q_b);
         let g = rotation::to_matrix(&(q_b.inverse() * q_a));
         let ray = self.geometry.k_inv * Vector3::new(f64::from(m.a[0]), f64::from(m.a[1]), 1.0);
         let v = g * ray;
@@ -407,7 +406,8 @@ impl<const N: usize> Problem<'_, '_, N> {
         if let Motion::Translation(references) = self.motion {
             // The epipole: the direction of travel seen from frame b's row.
             let reference = references.get(pair_index).copied().unwrap_or_else(Matrix3::identity);
-            let travel = self.geometry.k * (g_b.transpose() * (reference * direction(x)));
+            let travel =
+                self.geometry.k * q_b.inverse_transform_vector(&(reference * direction(x)));
             let line = Vector3::new(landed.x, landed.y, 1.0).cross(&travel);
             let across = libm::hypot(line.x, line.y);
             // At the epipole itself every line passes: the point is where it was predicted.

@@ -233,9 +233,10 @@ impl Method {
                  landing row, from the recording with the gyro time offset and readout that \
                  gyrofuse_io::sync::sync_recording (TrackerConfig and SyncConfig defaults, the \
                  bias and the translating model as --sync-bias and --sync-translation ask: \
-                 `sequences[].model`) estimates from all pairs of the sample's sequence, once per sequence; where the \
-                 sync refuses, the declared recording: such samples are counted in `fallbacks`, \
-                 their reason in the sample's `fallback`, the sequence's in `sequences`"
+                 `sequences[].model`) estimates from all pairs of the sample's sequence, once per \
+                 sequence; where the sync refuses, the declared recording: such samples are \
+                 counted in `fallbacks`, their reason in the sample's `fallback`, the sequence's \
+                 in `sequences`"
                     .into(),
             ),
             Self::GyroTimed(_, _, Timing::True) => Some(
